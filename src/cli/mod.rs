@@ -1,0 +1,48 @@
+//! The command line: parsing (clap), file handling and printing.
+//!
+//! Only this module knows about paths, clap and exit codes; the library
+//! takes and returns values. Each subcommand is a file with its `Args`
+//! (clap derive) and its `run`.
+
+use clap::{Parser, Subcommand};
+
+mod settle;
+mod util;
+
+/// isopile: granular piles, their isostaticity and their response.
+#[derive(Parser, Debug)]
+#[command(name = "isopile", version, about, long_about = None)]
+pub struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand, Debug)]
+enum Command {
+    /// Settle a pile under gravity with the DEM and write it as a pile file.
+    Settle(settle::Args),
+}
+
+/// Parse the command line and run it; returns the process exit code.
+pub fn run() -> i32 {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Settle(a) => settle::run(a),
+    };
+    match result {
+        Ok(()) => 0,
+        Err(e) => {
+            if is_broken_pipe(&e) {
+                return 0;
+            }
+            eprintln!("error: {e:#}");
+            1
+        }
+    }
+}
+
+fn is_broken_pipe(e: &anyhow::Error) -> bool {
+    e.chain().any(|c| {
+        c.downcast_ref::<std::io::Error>().is_some_and(|io| io.kind() == std::io::ErrorKind::BrokenPipe)
+    })
+}

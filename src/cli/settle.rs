@@ -1,0 +1,182 @@
+//! `isopile settle`: make a pile from a scene.
+
+use std::path::PathBuf;
+use std::time::{Duration, Instant};
+
+use anyhow::{Context, Result};
+use clap::ValueEnum;
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+
+use isopile::dem::{Progress, StopRule, settle};
+use isopile::law::Friction;
+use isopile::pile::{Dynamics, Init, Scene, write_csv, write_pile};
+
+use super::util::write_atomic;
+
+#[derive(Clone, Copy, Debug, ValueEnum)]
+enum FrictionArg {
+    None,
+    Infinite,
+}
+
+#[derive(Clone, Copy, Debug, ValueEnum)]
+enum DynamicsArg {
+    Newtonian,
+    Viscous,
+}
+
+#[derive(Clone, Copy, Debug, ValueEnum)]
+enum InitArg {
+    Random,
+    Lattice,
+}
+
+/// Settle a pile: a scene file (TOML) and/or flags; flags override the file.
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    /// Scene file (TOML, keys as the flags: n, width, k_n, friction, ...).
+    scene: Option<PathBuf>,
+    /// Number of mobile disks N [default: 400].
+    #[arg(long)]
+    n: Option<usize>,
+    /// Strip width L in sigma0, also the number of floor disks [default: 20].
+    #[arg(long)]
+    width: Option<u32>,
+    /// Normal stiffness k_n in m0 g/sigma0 [default: 1e4].
+    #[arg(long)]
+    kn: Option<f64>,
+    /// Friction: none, or infinite (tangential spring, no slip) [default: none].
+    #[arg(long, value_enum)]
+    friction: Option<FrictionArg>,
+    /// Equation of motion [default: newtonian].
+    #[arg(long, value_enum)]
+    dynamics: Option<DynamicsArg>,
+    /// Initial configuration [default: random].
+    #[arg(long, value_enum)]
+    init: Option<InitArg>,
+    /// Random seed [default: 1].
+    #[arg(long)]
+    seed: Option<u64>,
+    /// Stop when every disk's kinetic energy stays below this, m0 g sigma0 [default: 1e-15].
+    #[arg(long)]
+    stop_ke: Option<f64>,
+    /// Time step in sqrt(sigma0/g) [default: 0.05 sqrt(0.81/k_n) Newtonian, 0.08 gamma/k_n viscous].
+    #[arg(long)]
+    dt: Option<f64>,
+    /// Give up with an error (and no pile file) after this simulated time [default: 5000].
+    #[arg(long)]
+    max_time: Option<f64>,
+    /// Output pile file.
+    #[arg(short = 'o', long, default_value = "pile.json")]
+    output: PathBuf,
+    /// Also write disks.csv and contacts.csv into this directory.
+    #[arg(long)]
+    csv: Option<PathBuf>,
+    /// No progress bar.
+    #[arg(long, short)]
+    quiet: bool,
+}
+
+impl Args {
+    fn scene(&self) -> Result<Scene> {
+        let mut scene = match &self.scene {
+            Some(path) => {
+                let text = std::fs::read_to_string(path).with_context(|| format!("reading scene file {}", path.display()))?;
+                toml::from_str::<Scene>(&text).with_context(|| format!("reading scene file {}", path.display()))?
+            }
+            None => Scene::default(),
+        };
+        if let Some(v) = self.n {
+            scene.n = v;
+        }
+        if let Some(v) = self.width {
+            scene.width = v;
+        }
+        if let Some(v) = self.kn {
+            scene.k_n = v;
+        }
+        if let Some(v) = self.friction {
+            scene.friction = match v {
+                FrictionArg::None => Friction::Frictionless,
+                FrictionArg::Infinite => Friction::Frictional,
+            };
+        }
+        if let Some(v) = self.dynamics {
+            scene.dynamics = match v {
+                DynamicsArg::Newtonian => Dynamics::Newtonian,
+                DynamicsArg::Viscous => Dynamics::Viscous,
+            };
+        }
+        if let Some(v) = self.init {
+            scene.init = match v {
+                InitArg::Random => Init::Random,
+                InitArg::Lattice => Init::Lattice,
+            };
+        }
+        if let Some(v) = self.seed {
+            scene.seed = v;
+        }
+        if let Some(v) = self.stop_ke {
+            scene.stop_ke = v;
+        }
+        if self.dt.is_some() {
+            scene.dt = self.dt;
+        }
+        if let Some(v) = self.max_time {
+            scene.max_time = v;
+        }
+        match &self.scene {
+            Some(path) => scene.validate().with_context(|| format!("scene file {} with flags", path.display()))?,
+            None => scene.validate()?,
+        }
+        Ok(scene)
+    }
+}
+
+pub fn run(args: Args) -> Result<()> {
+    let scene = args.scene()?;
+    let bar = if args.quiet {
+        ProgressBar::hidden()
+    } else {
+        let b = ProgressBar::with_draw_target(None, ProgressDrawTarget::stderr_with_hz(5));
+        b.set_style(ProgressStyle::with_template("{spinner} [{elapsed_precise}] {msg}").expect("valid template"));
+        b.enable_steady_tick(Duration::from_millis(200));
+        b
+    };
+    let n = scene.n as f64;
+    let start = Instant::now();
+    let mut callback = |p: &Progress| {
+        let rate = p.steps as f64 * n / start.elapsed().as_secs_f64().max(1e-9);
+        bar.set_message(format!(
+            "t = {:.1} / {}  max KE = {:.2e} (stop < {:.0e}, {}/{} checks)  {:.2e} particle-steps/s",
+            p.time, p.max_time, p.max_kinetic_energy, p.stop_ke, p.checks_passed.0, p.checks_passed.1, rate
+        ));
+    };
+    let settled = settle(&scene, &StopRule::default(), &mut callback);
+    bar.finish_and_clear();
+    let settled = settled.with_context(|| format!("settling {} (seed {})", scene.procedure(), scene.seed))?;
+    let wall = start.elapsed().as_secs_f64();
+    let pile = &settled.pile;
+    write_atomic(&args.output, |w| Ok(write_pile(pile, w)?))?;
+    if let Some(dir) = &args.csv {
+        std::fs::create_dir_all(dir).with_context(|| format!("creating csv directory {}", dir.display()))?;
+        let (dpath, cpath) = (dir.join("disks.csv"), dir.join("contacts.csv"));
+        let mut contacts = Vec::new();
+        write_atomic(&dpath, |w| Ok(write_csv(pile, w, &mut contacts)?))?;
+        write_atomic(&cpath, |w| Ok(w.write_all(&contacts)?))?;
+    }
+    let n_mf = pile.contacts.iter().filter(|c| c.floor).count();
+    let n_mm = pile.contacts.len() - n_mf;
+    println!("pile        {}", args.output.display());
+    println!("procedure   {} (seed {}, k_n = {:e})", scene.procedure(), scene.seed, scene.k_n);
+    println!("N           {}  (L = {})", pile.mobile.len(), scene.width);
+    println!("contacts    N_mm = {n_mm}, N_mf = {n_mf}");
+    println!("z           {:.4}  = (2 N_mm + N_mf) / N", pile.coordination());
+    println!("settled     t = {:.2} in {} steps (dt = {:.3e}), max KE = {:.2e}", pile.run.time, pile.run.steps, pile.run.dt, pile.run.max_kinetic_energy);
+    println!(
+        "wall time   {:.2} s  ({:.3e} particle-steps/s)",
+        wall,
+        pile.run.steps as f64 * n / wall
+    );
+    Ok(())
+}

@@ -1,0 +1,25 @@
+//! Settling: the only module that advances time.
+//!
+//! Reads a [`Scene`](crate::pile::Scene); produces a settled
+//! [`Pile`](crate::pile::Pile). Entry point: [`settle`]. Next stage:
+//! [`crate::network`].
+//!
+//! One step, in order (see [`System`]): kick and drift (Newtonian, velocity
+//! Verlet) or a drift with $\dot x = F/\gamma$ (viscous, explicit Euler);
+//! rebuild the Verlet neighbour list from the [`CellList`](crate::geometry::CellList)
+//! when a disk has moved half the skin; advance every tangential spring by
+//! $ds = v_t\,dt$ and evaluate [`law`](crate::law) for each touching pair;
+//! add gravity $-m g \hat y$; kick again (Newtonian).
+//!
+//! The physics set is two types, resolved once in [`settle`]: a
+//! [`FrictionModel`](crate::law::FrictionModel) ([`Frictionless`](crate::law::Frictionless)
+//! stores no spin and no spring) and an [`Integrator`] ([`Newtonian`] or
+//! [`Viscous`], which has no inertia).
+
+mod init;
+mod settle;
+mod system;
+
+pub use init::{initial_disks, floor_disks};
+pub use settle::{Progress, RunSummary, SettleError, Settled, StopRule, freeze, settle, settle_system};
+pub use system::{Integrator, Newtonian, System, Viscous};

@@ -1,0 +1,224 @@
+use serde::{Deserialize, Serialize};
+
+use crate::law::{ContactLaw, Friction};
+use crate::math::Real;
+
+/// Equation of motion used to form the pile (paper eqs. 1-2).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize, PartialOrd, Ord)]
+#[serde(rename_all = "lowercase")]
+pub enum Dynamics {
+    /// $m \ddot x = F$ with damped contacts.
+    Newtonian,
+    /// $\gamma \dot x = F$ with undamped contacts.
+    Viscous,
+}
+
+/// Initial configuration (paper Sec. 3, Fig. 1).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize, PartialOrd, Ord)]
+#[serde(rename_all = "lowercase")]
+pub enum Init {
+    /// Random non-overlapping positions at area fraction about 0.6.
+    Random,
+    /// Triangular lattice of lattice constant sigma0, random diameters.
+    Lattice,
+}
+
+impl Dynamics {
+    /// Scene-file spelling.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Dynamics::Newtonian => "newtonian",
+            Dynamics::Viscous => "viscous",
+        }
+    }
+}
+
+impl Init {
+    /// Scene-file spelling.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Init::Random => "random",
+            Init::Lattice => "lattice",
+        }
+    }
+}
+
+/// How to make a pile: the procedure, the parameters and the seed.
+///
+/// Every field has the paper's default ([`Scene::default`]); the optional
+/// ones are resolved by [`Scene::contact_law`], [`Scene::drag`] and
+/// [`Scene::time_step`]. In TOML scene files, keys are these field names.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Scene {
+    /// Number of mobile disks N (paper: 400 for structure, 1200 for response).
+    pub n: usize,
+    /// Width L of the periodic strip in sigma0; also the number of floor
+    /// disks (paper: 20 or 60).
+    pub width: u32,
+    /// Normal stiffness $k_n$ in m0 g / sigma0 (paper: 1e2 .. 1e6).
+    pub k_n: Real,
+    /// Frictionless or infinite friction.
+    pub friction: Friction,
+    /// Newtonian or viscous equation of motion.
+    pub dynamics: Dynamics,
+    /// Initial configuration.
+    pub init: Init,
+    /// Seed of the random numbers (diameters and random positions).
+    pub seed: u64,
+    /// Stop when every disk's kinetic energy stays below this, in
+    /// m0 g sigma0 (paper: 1e-15).
+    pub stop_ke: Real,
+    /// Time step in sqrt(sigma0/g); `None` = the rule of [`Scene::time_step`].
+    pub dt: Option<Real>,
+    /// Give up (with an error, and no pile) after this simulated time.
+    pub max_time: Real,
+    /// Tangential stiffness override; default $0.2 k_n$ when frictional.
+    pub k_t: Option<Real>,
+    /// Normal damping override; default $2\sqrt{k_n}$ Newtonian, 0 viscous.
+    pub gamma_n: Option<Real>,
+    /// Tangential damping override; default $2\sqrt{k_n}$ Newtonian
+    /// frictional, 0 otherwise.
+    pub gamma_t: Option<Real>,
+    /// Drag coefficient $\gamma$ of the viscous equation in
+    /// m0 sqrt(g/sigma0); default 5 (paper Sec. 2).
+    pub gamma: Option<Real>,
+}
+
+impl Default for Scene {
+    fn default() -> Self {
+        Self {
+            n: 400,
+            width: 20,
+            k_n: 1e4,
+            friction: Friction::Frictionless,
+            dynamics: Dynamics::Newtonian,
+            init: Init::Random,
+            seed: 1,
+            stop_ke: 1e-15,
+            dt: None,
+            max_time: 5000.0,
+            k_t: None,
+            gamma_n: None,
+            gamma_t: None,
+            gamma: None,
+        }
+    }
+}
+
+/// A scene whose parameters cannot make a pile.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum SceneError {
+    /// A parameter outside its range.
+    #[error("scene field `{field}` {reason}, got {value}")]
+    Invalid {
+        /// Field name, as in the scene file.
+        field: &'static str,
+        /// The offending value.
+        value: String,
+        /// What it must be.
+        reason: &'static str,
+    },
+}
+
+/// Smallest mass of a mobile disk, $m_0 (0.9)^2$.
+pub(crate) const MIN_MASS: Real = 0.81;
+
+impl Scene {
+    /// Check every parameter; the first problem is returned.
+    pub fn validate(&self) -> Result<(), SceneError> {
+        fn bad(field: &'static str, value: impl ToString, reason: &'static str) -> Result<(), SceneError> {
+            Err(SceneError::Invalid { field, value: value.to_string(), reason })
+        }
+        let pos = |x: Real| x.is_finite() && x > 0.0;
+        let nonneg = |x: Real| x.is_finite() && x >= 0.0;
+        if self.n == 0 {
+            return bad("n", self.n, "must be at least 1 (an empty pile has nothing to settle)");
+        }
+        if self.width < 3 {
+            return bad("width", self.width, "must be at least 3 sigma0");
+        }
+        if !pos(self.k_n) {
+            return bad("k_n", self.k_n, "must be positive and finite");
+        }
+        if !pos(self.stop_ke) {
+            return bad("stop_ke", self.stop_ke, "must be positive and finite");
+        }
+        if !pos(self.max_time) {
+            return bad("max_time", self.max_time, "must be positive and finite");
+        }
+        if let Some(dt) = self.dt {
+            if !pos(dt) {
+                return bad("dt", dt, "must be positive and finite");
+            }
+        }
+        for (f, v) in [("k_t", self.k_t), ("gamma_n", self.gamma_n), ("gamma_t", self.gamma_t)] {
+            if let Some(v) = v {
+                if !nonneg(v) {
+                    return bad(f, v, "must be non-negative and finite");
+                }
+            }
+        }
+        if let Some(g) = self.gamma {
+            if !pos(g) {
+                return bad("gamma", g, "must be positive and finite");
+            }
+        }
+        Ok(())
+    }
+
+    /// The contact law of this scene (paper Sec. 2 defaults, overrides applied).
+    ///
+    /// Newtonian: $\gamma_n = 2\sqrt{k_n}$, and when frictional $k_t = 0.2 k_n$,
+    /// $\gamma_t = 2\sqrt{k_n}$. Viscous: the same springs, $\gamma_n = \gamma_t = 0$.
+    pub fn contact_law(&self) -> ContactLaw {
+        let base = match self.friction {
+            Friction::Frictionless => ContactLaw::frictionless(self.k_n),
+            Friction::Frictional => ContactLaw::frictional(self.k_n),
+        };
+        let base = match self.dynamics {
+            Dynamics::Newtonian => base,
+            Dynamics::Viscous => base.undamped(),
+        };
+        ContactLaw {
+            k_n: self.k_n,
+            k_t: self.k_t.unwrap_or(base.k_t),
+            gamma_n: self.gamma_n.unwrap_or(base.gamma_n),
+            gamma_t: self.gamma_t.unwrap_or(base.gamma_t),
+        }
+    }
+
+    /// Drag $\gamma$ of the viscous equation (default 5 m0 sqrt(g/sigma0)).
+    pub fn drag(&self) -> Real {
+        self.gamma.unwrap_or(5.0)
+    }
+
+    /// Time step: the scene's `dt`, or the default rule
+    ///
+    /// - Newtonian: $dt = 0.05 \sqrt{m_{min} / k_n}$ with $m_{min} = 0.81 m_0$,
+    ///   about 1/60 of the shortest contact period $\pi\sqrt{m_{min}/(2k_n)}$ and
+    ///   well inside the stability limit of velocity Verlet with the paper's
+    ///   heavy contact damping (overdamped for small disk pairs);
+    /// - viscous: $dt = 0.08\,\gamma / k_n$, inside the explicit-Euler limit
+    ///   $dt < 2\gamma/\lambda_{max}$ with $\lambda_{max} \lesssim 2 z k_n$
+    ///   for the contact stiffness of a disk with z contacts.
+    pub fn time_step(&self) -> Real {
+        if let Some(dt) = self.dt {
+            return dt;
+        }
+        match self.dynamics {
+            Dynamics::Newtonian => 0.05 * (MIN_MASS / self.k_n).sqrt(),
+            Dynamics::Viscous => 0.08 * self.drag() / self.k_n,
+        }
+    }
+
+    /// The paper's procedure name, e.g. `newtonian-random-frictionless`.
+    pub fn procedure(&self) -> String {
+        let f = match self.friction {
+            Friction::Frictionless => "frictionless",
+            Friction::Frictional => "frictional",
+        };
+        format!("{}-{}-{}", self.dynamics.as_str(), self.init.as_str(), f)
+    }
+}
