@@ -18,3 +18,4 @@ pub mod geometry;
 pub mod law;
 pub mod math;
 pub mod pile;
+pub mod network;
