@@ -1,1 +1,5 @@
+//! Integration tests: one binary, one module per command or stage.
 
+mod util;
+
+mod settle;
