@@ -2,4 +2,5 @@
 
 mod util;
 
+mod dem;
 mod settle;

@@ -42,6 +42,9 @@ pub struct System<F: FrictionModel> {
     pub law: ContactLaw,
     /// Verlet skin (sigma0).
     pub skin: Real,
+    /// Gravitational acceleration in units of g (1 for every pile; 0 in
+    /// tests of collisions and energy conservation).
+    pub gravity: Real,
     pairs: Vec<Pair<F::Spring>>,
     scratch_pairs: Vec<(u32, u32)>,
     next_pairs: Vec<Pair<F::Spring>>,
@@ -131,6 +134,7 @@ impl<F: FrictionModel> System<F> {
             torque: vec![F::Spin::default(); n],
             law,
             skin,
+            gravity: 1.0,
             pairs: Vec::new(),
             scratch_pairs: Vec::new(),
             next_pairs: Vec::new(),
@@ -223,7 +227,7 @@ impl<F: FrictionModel> System<F> {
     pub fn compute_forces(&mut self, dt: Real) {
         let n = self.n_mobile;
         for i in 0..n {
-            self.force[i] = Vec2::new(0.0, -self.mass[i]);
+            self.force[i] = Vec2::new(0.0, -self.gravity * self.mass[i]);
             self.torque[i] = F::Spin::default();
         }
         let width = self.width;
@@ -290,7 +294,7 @@ impl<F: FrictionModel> System<F> {
         for i in 0..self.n_mobile {
             let w = F::value(self.spin[i]);
             e += 0.5 * self.mass[i] * self.vel[i].norm_squared() + 0.5 * self.inertia(i) * w * w;
-            e += self.mass[i] * self.pos[i].y;
+            e += self.gravity * self.mass[i] * self.pos[i].y;
         }
         for p in &self.pairs {
             let (i, j) = (p.i as usize, p.j as usize);
