@@ -3,4 +3,5 @@
 mod util;
 
 mod dem;
+mod pile;
 mod settle;

@@ -41,3 +41,16 @@ pub fn load_pile(path: &Path) -> Result<Pile> {
 pub fn data_dir() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("data")
 }
+
+/// The bundled piles, `data/piles/*.json`, sorted by name.
+pub fn bundled_piles() -> Result<Vec<PathBuf>> {
+    let dir = data_dir().join("piles");
+    let mut v: Vec<PathBuf> = std::fs::read_dir(&dir)
+        .with_context(|| format!("listing bundled piles in {}", dir.display()))?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.extension().is_some_and(|x| x == "json"))
+        .collect();
+    v.sort();
+    anyhow::ensure!(!v.is_empty(), "no pile files in {}", dir.display());
+    Ok(v)
+}

@@ -17,10 +17,10 @@ pub const VERSION: u32 = 1;
 #[non_exhaustive]
 pub enum PileError {
     /// I/O failure while reading or writing.
-    #[error("{0}")]
+    #[error(transparent)]
     Io(#[from] std::io::Error),
     /// Not JSON, truncated, or a field of the wrong type.
-    #[error("not a valid pile document: {0}")]
+    #[error("not a valid pile document")]
     Parse(#[from] serde_json::Error),
     /// The `format` tag is missing or different.
     #[error("field `format` must be \"{FORMAT}\", got {found}")]
