@@ -8,6 +8,9 @@ use crate::pile::Disk;
 struct Pair<S> {
     i: u32,
     j: u32,
+    /// Periodic shift of j, image * L, fixed between rebuilds (a disk moves
+    /// less than half the skin, far less than L/2, in that time).
+    shift: Real,
     s: S,
 }
 
@@ -18,6 +21,7 @@ struct Pair<S> {
 ///
 /// Positions are kept unwrapped in x (the minimum image is taken pair by
 /// pair) and wrapped into $[0, L)$ when a pile is written.
+#[derive(Clone)]
 pub struct System<F: FrictionModel> {
     /// Strip width L (sigma0).
     pub width: Real,
@@ -88,11 +92,13 @@ impl Integrator for Newtonian {
     fn step<F: FrictionModel>(&self, sys: &mut System<F>, dt: Real) {
         let half = 0.5 * dt;
         sys.kick(half);
+        let mut moved: Real = 0.0;
         for i in 0..sys.n_mobile {
             let v = sys.vel[i];
             sys.pos[i] += v * dt;
+            moved = moved.max((sys.pos[i] - sys.ref_pos[i]).norm_squared());
         }
-        sys.update_neighbours_if_needed();
+        sys.rebuild_if_moved(moved);
         sys.compute_forces(dt);
         sys.kick(half);
     }
@@ -102,15 +108,17 @@ impl Integrator for Viscous {
     #[inline]
     fn step<F: FrictionModel>(&self, sys: &mut System<F>, dt: Real) {
         let inv = 1.0 / self.gamma;
+        let mut moved: Real = 0.0;
         for i in 0..sys.n_mobile {
             let v = sys.force[i] * inv;
             sys.vel[i] = v;
             sys.pos[i] += v * dt;
+            moved = moved.max((sys.pos[i] - sys.ref_pos[i]).norm_squared());
             let r = sys.radius[i];
             // gamma (R^2/2) dtheta/dt = tau
             sys.spin[i] = F::axpy(F::Spin::default(), 2.0 * inv / (r * r), sys.torque[i]);
         }
-        sys.update_neighbours_if_needed();
+        sys.rebuild_if_moved(moved);
         sys.compute_forces(dt);
     }
 }
@@ -177,16 +185,11 @@ impl<F: FrictionModel> System<F> {
         }
     }
 
-    /// Rebuild the neighbour list when some disk has moved more than half
-    /// the skin since the last build.
+    /// Rebuild the neighbour list if the largest squared displacement since
+    /// the last build, `moved`, exceeds (skin/2)^2.
     #[inline]
-    pub fn update_neighbours_if_needed(&mut self) {
-        let lim = 0.25 * self.skin * self.skin;
-        let moved = self.pos[..self.n_mobile]
-            .iter()
-            .zip(&self.ref_pos)
-            .any(|(p, r)| (p - r).norm_squared() > lim);
-        if moved {
+    fn rebuild_if_moved(&mut self, moved: Real) {
+        if moved > 0.25 * self.skin * self.skin {
             self.rebuild_neighbours();
         }
     }
@@ -213,7 +216,8 @@ impl<F: FrictionModel> System<F> {
                     std::cmp::Ordering::Greater => break,
                 }
             }
-            self.next_pairs.push(Pair { i, j, s });
+            let (_, image) = crate::math::min_image(self.pos[i as usize].x - self.pos[j as usize].x, self.width);
+            self.next_pairs.push(Pair { i, j, shift: image as Real * self.width, s });
         }
         std::mem::swap(&mut self.pairs, &mut self.next_pairs);
         self.ref_pos.clear();
@@ -230,15 +234,12 @@ impl<F: FrictionModel> System<F> {
             self.force[i] = Vec2::new(0.0, -self.gravity * self.mass[i]);
             self.torque[i] = F::Spin::default();
         }
-        let width = self.width;
-        let inv_width = 1.0 / width;
         let law = self.law;
         for p in self.pairs.iter_mut() {
             let (i, j) = (p.i as usize, p.j as usize);
             let xi = self.pos[i];
             let xj = self.pos[j];
-            let mut dx = xi.x - xj.x;
-            dx -= width * (dx * inv_width).round();
+            let dx = xi.x - xj.x - p.shift;
             let dy = xi.y - xj.y;
             let (ri, rj) = (self.radius[i], self.radius[j]);
             let sum = ri + rj;
