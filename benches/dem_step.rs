@@ -17,7 +17,13 @@ const STEPS: u64 = 200;
 
 fn landed<F: FrictionModel>(scene: &Scene) -> System<F> {
     let mobile = initial_disks(scene);
-    let mut sys = System::<F>::new(scene.width as f64, &mobile, &floor_disks(scene.width), scene.contact_law(), 0.1);
+    let mut sys = System::<F>::new(
+        scene.width as f64,
+        &mobile,
+        &floor_disks(scene.width),
+        scene.contact_law(),
+        0.1,
+    );
     let dt = scene.time_step();
     for _ in 0..(20.0 / dt) as usize {
         Newtonian.step(&mut sys, dt);
@@ -32,7 +38,11 @@ fn bench_case<F: FrictionModel>(c: &mut Criterion, scene: &Scene) {
         "dem_step/N{}_kn{:e}_{}",
         scene.n,
         scene.k_n,
-        if F::FRICTION == Friction::Frictional { "frictional" } else { "frictionless" }
+        if F::FRICTION == Friction::Frictional {
+            "frictional"
+        } else {
+            "frictionless"
+        }
     );
     let mut g = c.benchmark_group(name);
     g.throughput(Throughput::Elements(STEPS * scene.n as u64));
@@ -54,16 +64,28 @@ fn bench_case<F: FrictionModel>(c: &mut Criterion, scene: &Scene) {
 fn dem_step(c: &mut Criterion) {
     for (n, width) in [(400, 20), (1200, 60)] {
         for k_n in [1e4, 1e6] {
-            let scene = Scene { n, width, k_n, ..Scene::default() };
+            let scene = Scene {
+                n,
+                width,
+                k_n,
+                ..Scene::default()
+            };
             bench_case::<Frictionless>(c, &scene);
-            let scene = Scene { friction: Friction::Frictional, ..scene };
+            let scene = Scene {
+                friction: Friction::Frictional,
+                ..scene
+            };
             bench_case::<Frictional>(c, &scene);
         }
     }
 }
 
 fn broad_phase(c: &mut Criterion) {
-    let scene = Scene { n: 1200, width: 60, ..Scene::default() };
+    let scene = Scene {
+        n: 1200,
+        width: 60,
+        ..Scene::default()
+    };
     let sys = landed::<Frictionless>(&scene);
     let mut g = c.benchmark_group("broad_phase/N1200");
     g.sample_size(20);
@@ -75,7 +97,9 @@ fn broad_phase(c: &mut Criterion) {
             black_box(out.len())
         })
     });
-    g.bench_function("brute_force", |b| b.iter(|| black_box(brute_force_pairs(&sys.pos, &sys.radius, 60.0, 0.1, 1200).len())));
+    g.bench_function("brute_force", |b| {
+        b.iter(|| black_box(brute_force_pairs(&sys.pos, &sys.radius, 60.0, 0.1, 1200).len()))
+    });
     g.finish();
 }
 

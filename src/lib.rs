@@ -17,5 +17,5 @@ pub mod dem;
 pub mod geometry;
 pub mod law;
 pub mod math;
-pub mod pile;
 pub mod network;
+pub mod pile;

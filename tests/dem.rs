@@ -1,13 +1,20 @@
 //! DEM physics against independent results: the analytic spring-dashpot
 //! collision, energy conservation, static force balance, pure rolling.
 
-use isopile::dem::{Integrator, Newtonian, StopRule, System, floor_disks, initial_disks, settle_system};
+use isopile::dem::{
+    Integrator, Newtonian, StopRule, System, floor_disks, initial_disks, settle_system,
+};
 use isopile::law::{ContactLaw, Frictional, Frictionless};
 use isopile::math::Vec2;
 use isopile::pile::{Disk, Scene};
 
 fn disk(x: f64, y: f64, radius: f64) -> Disk {
-    Disk { x, y, radius, mass: 4.0 * radius * radius }
+    Disk {
+        x,
+        y,
+        radius,
+        mass: 4.0 * radius * radius,
+    }
 }
 
 /// Two equal disks meet head on with a linear spring-dashpot: the overlap
@@ -20,7 +27,12 @@ fn head_on_collision_matches_the_analytic_spring_dashpot() {
     let m_eff: f64 = 0.5;
     let zeta: f64 = 0.1;
     let gamma_n = 2.0 * zeta * (k_n * m_eff).sqrt();
-    let law = ContactLaw { k_n, k_t: 0.0, gamma_n, gamma_t: 0.0 };
+    let law = ContactLaw {
+        k_n,
+        k_t: 0.0,
+        gamma_n,
+        gamma_t: 0.0,
+    };
     let mobile = [disk(5.0, 50.0, 0.5), disk(6.05, 50.0, 0.5)];
     let mut sys = System::<Frictionless>::new(20.0, &mobile, &floor_disks(20), law, 0.1);
     sys.gravity = 0.0;
@@ -49,8 +61,14 @@ fn head_on_collision_matches_the_analytic_spring_dashpot() {
     }
     let duration = end.unwrap() - start.unwrap();
     let v_out = sys.vel[1].x - sys.vel[0].x;
-    assert!((duration / t_c - 1.0).abs() < 2e-3, "duration {duration} vs {t_c}");
-    assert!((v_out / 1.0 / e - 1.0).abs() < 2e-3, "restitution {v_out} vs {e}");
+    assert!(
+        (duration / t_c - 1.0).abs() < 2e-3,
+        "duration {duration} vs {t_c}"
+    );
+    assert!(
+        (v_out / 1.0 / e - 1.0).abs() < 2e-3,
+        "restitution {v_out} vs {e}"
+    );
 }
 
 /// Without damping and gravity, velocity Verlet conserves the energy
@@ -59,9 +77,19 @@ fn head_on_collision_matches_the_analytic_spring_dashpot() {
 /// and hundreds of collisions (disk-disk and disk-floor).
 #[test]
 fn energy_is_conserved_without_damping_or_gravity() {
-    let scene = Scene { n: 60, width: 8, seed: 11, ..Scene::default() };
+    let scene = Scene {
+        n: 60,
+        width: 8,
+        seed: 11,
+        ..Scene::default()
+    };
     let mobile = initial_disks(&scene);
-    let law = ContactLaw { k_n: 1e4, k_t: 0.0, gamma_n: 0.0, gamma_t: 0.0 };
+    let law = ContactLaw {
+        k_n: 1e4,
+        k_t: 0.0,
+        gamma_n: 0.0,
+        gamma_t: 0.0,
+    };
     let mut sys = System::<Frictionless>::new(8.0, &mobile, &floor_disks(8), law, 0.1);
     sys.gravity = 0.0;
     for (i, v) in sys.vel.iter_mut().enumerate() {
@@ -100,14 +128,21 @@ fn disk_on_two_floor_disks_has_the_static_overlap_of_force_balance() {
     let (mut lo, mut hi) = (0.5, 0.95);
     for _ in 0..200 {
         let mid = 0.5 * (lo + hi);
-        if balance(mid) > 0.0 { lo = mid } else { hi = mid }
+        if balance(mid) > 0.0 {
+            lo = mid
+        } else {
+            hi = mid
+        }
     }
     let y = 0.5 * (lo + hi);
     let delta_exact = r + 0.5 - (0.25 + y * y).sqrt();
     let p = sys.pos[0];
     let delta = r + 0.5 - ((p.x - 0.5).powi(2) + p.y * p.y).sqrt();
     assert!((p.x - 1.0).abs() < 1e-12, "x drifted: {}", p.x);
-    assert!((delta / delta_exact - 1.0).abs() < 1e-8, "delta {delta} vs {delta_exact}");
+    assert!(
+        (delta / delta_exact - 1.0).abs() < 1e-8,
+        "delta {delta} vs {delta_exact}"
+    );
 }
 
 /// A frictional disk rolling over the top of a floor disk without slipping
@@ -121,7 +156,11 @@ fn frictional_disk_rolls_over_a_floor_disk_without_losing_energy() {
     let k_n: f64 = 1e5;
     // A tenth of the paper's damping: the overdamped spring lags the
     // friction it must supply by gamma_t / k_t, which would blur the check.
-    let law = ContactLaw { gamma_n: 0.2 * k_n.sqrt(), gamma_t: 0.2 * k_n.sqrt(), ..ContactLaw::frictional(k_n) };
+    let law = ContactLaw {
+        gamma_n: 0.2 * k_n.sqrt(),
+        gamma_t: 0.2 * k_n.sqrt(),
+        ..ContactLaw::frictional(k_n)
+    };
     let (r, m) = (0.5, 1.0);
     let delta0 = m / k_n; // static overlap on top
     let mobile = [disk(0.5, 1.0 - delta0, r)];
@@ -150,13 +189,85 @@ fn frictional_disk_rolls_over_a_floor_disk_without_losing_energy() {
     let e1 = sys.total_energy();
     let ke = 0.5 * m * sys.vel[0].norm_squared() + 0.5 * sys.inertia(0) * sys.spin[0].powi(2);
     // the kinetic energy grew by the potential drop, m g (1 - cos 20) ~ 0.06
-    assert!(ke > 0.5 * m * v * v * 1.5, "disk did not roll down: ke {ke}");
-    assert!(((e1 - e0) / (ke - 0.5 * 1.5 * v * v)).abs() < 1e-3, "energy lost {}", e0 - e1);
+    assert!(
+        ke > 0.5 * m * v * v * 1.5,
+        "disk did not roll down: ke {ke}"
+    );
+    assert!(
+        ((e1 - e0) / (ke - 0.5 * 1.5 * v * v)).abs() < 1e-3,
+        "energy lost {}",
+        e0 - e1
+    );
     // Rolling down a circle needs friction: with I = m r^2/2 the tangential
     // equations give |f_t| = m g sin(angle) / 3, held by the spring k_t |s|.
     let f_needed = m * angle.sin() / 3.0;
-    assert!((law.k_t * s_now.abs() / f_needed - 1.0).abs() < 1e-2, "friction {} vs {f_needed}", law.k_t * s_now);
+    assert!(
+        (law.k_t * s_now.abs() / f_needed - 1.0).abs() < 1e-2,
+        "friction {} vs {f_needed}",
+        law.k_t * s_now
+    );
     // still rolling: omega = -|v| / a (clockwise)
     let w_roll = -sys.vel[0].norm() / arm;
-    assert!((sys.spin[0] / w_roll - 1.0).abs() < 1e-2, "omega {} vs {w_roll}", sys.spin[0]);
+    assert!(
+        (sys.spin[0] / w_roll - 1.0).abs() < 1e-2,
+        "omega {} vs {w_roll}",
+        sys.spin[0]
+    );
+}
+
+/// Pushing floor disk 0 under a disk resting on floor disks 0 and 1: in the
+/// stiff limit both overlaps stay fixed, so $n_0\cdot(u - \epsilon\hat y) = 0$
+/// and $n_1 \cdot u = 0$, giving $d = (y, 1/2)$ with y the disk's height.
+/// Elastic corrections are of order $m g / (k_n \sigma_0)$ = 1e-5 here.
+#[test]
+fn slow_push_of_a_floor_disk_under_one_disk_matches_the_stiff_limit() {
+    use isopile::dem::{PushParams, freeze, push_floor_disk};
+    use isopile::pile::RunInfo;
+    let (r, k_n) = (0.45, 1e5);
+    let law = ContactLaw::frictionless(k_n);
+    let mobile = [disk(1.0, 0.9, r)];
+    let floor = floor_disks(20);
+    let mut sys = System::<Frictionless>::new(20.0, &mobile, &floor, law, 0.1);
+    let dt = 0.05 * (0.81 / k_n).sqrt();
+    settle_system(
+        &mut sys,
+        &Newtonian,
+        dt,
+        1e-20,
+        500.0,
+        &StopRule::default(),
+        &mut |_| {},
+    )
+    .unwrap();
+    let scene = Scene {
+        n: 1,
+        k_n,
+        ..Scene::default()
+    };
+    let run = RunInfo {
+        steps: 0,
+        time: 0.0,
+        dt,
+        max_kinetic_energy: 0.0,
+        stop_rule: String::new(),
+    };
+    let pile = freeze(&sys, &floor, scene, run);
+    let y = pile.mobile[0].y;
+    let mut params = PushParams::for_pile(&pile, 0);
+    params.push = 1e-3 / k_n;
+    params.stop_ke = 1e-24;
+    params.ramp = 1.0;
+    let out = push_floor_disk(&pile, &params).unwrap();
+    assert!(out.opened.is_empty() && out.closed.is_empty());
+    let d = out.d[0];
+    assert!((d.x / y - 1.0).abs() < 1e-3, "d_x = {} vs {y}", d.x);
+    assert!((d.y / 0.5 - 1.0).abs() < 1e-3, "d_y = {} vs 0.5", d.y);
+    assert!((out.d_y_sum() - d.y.abs()).abs() < 1e-15);
+
+    params.site = 20;
+    let err = push_floor_disk(&pile, &params).unwrap_err();
+    assert!(
+        err.to_string().contains("push site 20 is out of range"),
+        "{err}"
+    );
 }

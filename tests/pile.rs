@@ -6,11 +6,19 @@ use isopile::pile::{Scene, read_pile, write_pile};
 use crate::util::*;
 
 fn small_scene() -> Scene {
-    Scene { n: 40, width: 8, k_n: 1e3, seed: 5, ..Scene::default() }
+    Scene {
+        n: 40,
+        width: 8,
+        k_n: 1e3,
+        seed: 5,
+        ..Scene::default()
+    }
 }
 
 fn small_pile_text() -> String {
-    let p = settle(&small_scene(), &StopRule::default(), &mut |_| {}).unwrap().pile;
+    let p = settle(&small_scene(), &StopRule::default(), &mut |_| {})
+        .unwrap()
+        .pile;
     let mut buf = Vec::new();
     write_pile(&p, &mut buf).unwrap();
     String::from_utf8(buf).unwrap()
@@ -18,9 +26,17 @@ fn small_pile_text() -> String {
 
 #[test]
 fn pile_round_trips_exactly() {
-    let scene = Scene { friction: isopile::law::Friction::Frictional, ..small_scene() };
-    let p = settle(&scene, &StopRule::default(), &mut |_| {}).unwrap().pile;
-    assert!(p.contacts.iter().any(|c| c.s != 0.0), "frictional pile should store springs");
+    let scene = Scene {
+        friction: isopile::law::Friction::Frictional,
+        ..small_scene()
+    };
+    let p = settle(&scene, &StopRule::default(), &mut |_| {})
+        .unwrap()
+        .pile;
+    assert!(
+        p.contacts.iter().any(|c| c.s != 0.0),
+        "frictional pile should store springs"
+    );
     let mut a = Vec::new();
     write_pile(&p, &mut a).unwrap();
     let q = read_pile(&a[..]).unwrap();
@@ -34,10 +50,25 @@ fn pile_round_trips_exactly() {
 fn same_scene_and_seed_give_byte_identical_piles() {
     let d = Dir::new("determinism");
     let args = |out: &str| {
-        vec!["settle", "--n", "60", "--width", "8", "--kn", "1e3", "--friction", "infinite", "--seed", "9", "-o", out, "--quiet"]
-            .into_iter()
-            .map(String::from)
-            .collect::<Vec<_>>()
+        vec![
+            "settle",
+            "--n",
+            "60",
+            "--width",
+            "8",
+            "--kn",
+            "1e3",
+            "--friction",
+            "infinite",
+            "--seed",
+            "9",
+            "-o",
+            out,
+            "--quiet",
+        ]
+        .into_iter()
+        .map(String::from)
+        .collect::<Vec<_>>()
     };
     for out in ["a.json", "b.json"] {
         let a = args(out);
@@ -48,7 +79,22 @@ fn same_scene_and_seed_give_byte_identical_piles() {
     let b = std::fs::read(d.join("b.json")).unwrap();
     assert_eq!(a, b);
     // a different seed gives a different pile
-    let o = d.run(&["settle", "--n", "60", "--width", "8", "--kn", "1e3", "--friction", "infinite", "--seed", "10", "-o", "c.json", "--quiet"]);
+    let o = d.run(&[
+        "settle",
+        "--n",
+        "60",
+        "--width",
+        "8",
+        "--kn",
+        "1e3",
+        "--friction",
+        "infinite",
+        "--seed",
+        "10",
+        "-o",
+        "c.json",
+        "--quiet",
+    ]);
     assert!(o.status.success());
     assert_ne!(a, std::fs::read(d.join("c.json")).unwrap());
 }
@@ -56,8 +102,13 @@ fn same_scene_and_seed_give_byte_identical_piles() {
 #[test]
 fn scene_file_and_flags_with_flags_winning() {
     let d = Dir::new("scene-file");
-    d.write("s.toml", "n = 30\nwidth = 6\nk_n = 1e3\nfriction = \"infinite\"\nseed = 4\n");
-    let o = d.run(&["settle", "s.toml", "--n", "25", "-o", "p.json", "--quiet", "--csv", "csv"]);
+    d.write(
+        "s.toml",
+        "n = 30\nwidth = 6\nk_n = 1e3\nfriction = \"infinite\"\nseed = 4\n",
+    );
+    let o = d.run(&[
+        "settle", "s.toml", "--n", "25", "-o", "p.json", "--quiet", "--csv", "csv",
+    ]);
     assert!(o.status.success(), "{}", stderr(&o));
     let p = read_pile(std::fs::File::open(d.join("p.json")).unwrap()).unwrap();
     assert_eq!(p.mobile.len(), 25);
@@ -75,20 +126,43 @@ fn scene_file_and_flags_with_flags_winning() {
 fn bad_scenes_are_rejected_by_name() {
     let d = Dir::new("bad-scene");
     d.write("typo.toml", "n = 30\nwidht = 6\n");
-    assert_error(&d.run(&["settle", "typo.toml", "--quiet"]), &["typo.toml", "widht"]);
+    assert_error(
+        &d.run(&["settle", "typo.toml", "--quiet"]),
+        &["typo.toml", "widht"],
+    );
     assert_error(&d.run(&["settle", "--kn=-5", "--quiet"]), &["k_n", "-5"]);
     assert_error(&d.run(&["settle", "--n", "0", "--quiet"]), &["empty"]);
-    assert_error(&d.run(&["settle", "missing.toml", "--quiet"]), &["missing.toml"]);
+    assert_error(
+        &d.run(&["settle", "missing.toml", "--quiet"]),
+        &["missing.toml"],
+    );
     // unknown flag values are usage errors (clap's exit code 2)
     let o = d.run(&["settle", "--friction", "some"]);
     assert_eq!(o.status.code(), Some(2));
-    assert!(d.files().iter().all(|f| !f.ends_with(".json")), "{:?}", d.files());
+    assert!(
+        d.files().iter().all(|f| !f.ends_with(".json")),
+        "{:?}",
+        d.files()
+    );
 }
 
 #[test]
 fn max_time_guard_fails_cleanly_without_a_pile_file() {
     let d = Dir::new("max-time");
-    let o = d.run(&["settle", "--n", "40", "--width", "8", "--kn", "1e3", "--max-time", "2", "-o", "p.json", "--quiet"]);
+    let o = d.run(&[
+        "settle",
+        "--n",
+        "40",
+        "--width",
+        "8",
+        "--kn",
+        "1e3",
+        "--max-time",
+        "2",
+        "-o",
+        "p.json",
+        "--quiet",
+    ]);
     assert_error(&o, &["did not settle", "max_time"]);
     assert_eq!(d.files(), Vec::<String>::new());
 }
@@ -103,15 +177,25 @@ fn malformed_pile_files_are_rejected_with_the_field_and_value() {
 
     let truncated = &good[..good.len() / 2];
     d.write("truncated.json", truncated);
-    assert_error(&d.run(&["info", "truncated.json"]), &["truncated.json", "EOF"]);
+    assert_error(
+        &d.run(&["info", "truncated.json"]),
+        &["truncated.json", "EOF"],
+    );
 
     let first_radius = good.find("\"radius\":0.").expect("mobile radius");
     let mobile_start = good.find("\"mobile\"").unwrap();
     let r_at = good[mobile_start..].find("\"radius\":").unwrap() + mobile_start;
     assert!(first_radius < r_at || first_radius > 0);
-    let neg = format!("{}\"radius\":-0.45,{}", &good[..r_at], &good[r_at..].splitn(2, ',').nth(1).unwrap());
+    let neg = format!(
+        "{}\"radius\":-0.45,{}",
+        &good[..r_at],
+        &good[r_at..].splitn(2, ',').nth(1).unwrap()
+    );
     d.write("negative.json", &neg);
-    assert_error(&d.run(&["info", "negative.json"]), &["negative.json", "mobile[0].radius", "-0.45"]);
+    assert_error(
+        &d.run(&["info", "negative.json"]),
+        &["negative.json", "mobile[0].radius", "-0.45"],
+    );
 
     let nan = good.replacen("\"width\": 8.0", "\"width\": NaN", 1);
     assert_ne!(nan, good);
@@ -124,19 +208,35 @@ fn malformed_pile_files_are_rejected_with_the_field_and_value() {
 
     let c_at = good.find("\"contacts\": [").unwrap();
     let i_at = good[c_at..].find("\"i\":").unwrap() + c_at;
-    let bad_index = format!("{}\"i\":4000,{}", &good[..i_at], &good[i_at..].splitn(2, ',').nth(1).unwrap());
+    let bad_index = format!(
+        "{}\"i\":4000,{}",
+        &good[..i_at],
+        &good[i_at..].splitn(2, ',').nth(1).unwrap()
+    );
     d.write("index.json", &bad_index);
-    assert_error(&d.run(&["info", "index.json"]), &["index.json", "contacts[0].i", "4000"]);
+    assert_error(
+        &d.run(&["info", "index.json"]),
+        &["index.json", "contacts[0].i", "4000"],
+    );
 
     let version = good.replacen("\"version\": 1", "\"version\": 7", 1);
     d.write("version.json", &version);
-    assert_error(&d.run(&["info", "version.json"]), &["version.json", "unknown pile version 7"]);
+    assert_error(
+        &d.run(&["info", "version.json"]),
+        &["version.json", "unknown pile version 7"],
+    );
 
     let format = good.replacen("isopile-pile", "something-else", 1);
     d.write("format.json", &format);
-    assert_error(&d.run(&["info", "format.json"]), &["format.json", "something-else"]);
+    assert_error(
+        &d.run(&["info", "format.json"]),
+        &["format.json", "something-else"],
+    );
 
     d.write("empty.json", "");
     assert_error(&d.run(&["info", "empty.json"]), &["empty.json"]);
-    assert_error(&d.run(&["info", "nothing-here.json"]), &["nothing-here.json"]);
+    assert_error(
+        &d.run(&["info", "nothing-here.json"]),
+        &["nothing-here.json"],
+    );
 }

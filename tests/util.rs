@@ -14,7 +14,8 @@ pub struct Dir {
 impl Dir {
     pub fn new(name: &str) -> Dir {
         let k = COUNTER.fetch_add(1, Ordering::SeqCst);
-        let path = std::env::temp_dir().join(format!("isopile-test-{}-{name}-{k}", std::process::id()));
+        let path =
+            std::env::temp_dir().join(format!("isopile-test-{}-{name}-{k}", std::process::id()));
         let _ = std::fs::remove_dir_all(&path);
         std::fs::create_dir_all(&path).unwrap();
         Dir { path }
@@ -32,13 +33,19 @@ impl Dir {
 
     /// Run `isopile ARGS...` in this directory.
     pub fn run(&self, args: &[&str]) -> Output {
-        Command::new(env!("CARGO_BIN_EXE_isopile")).args(args).current_dir(&self.path).output().unwrap()
+        Command::new(env!("CARGO_BIN_EXE_isopile"))
+            .args(args)
+            .current_dir(&self.path)
+            .output()
+            .unwrap()
     }
 
     /// Names of the files in the directory.
     pub fn files(&self) -> Vec<String> {
-        let mut v: Vec<String> =
-            std::fs::read_dir(&self.path).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
+        let mut v: Vec<String> = std::fs::read_dir(&self.path)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect();
         v.sort();
         v
     }

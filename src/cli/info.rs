@@ -14,9 +14,19 @@ pub struct Args {
 }
 
 pub fn run(args: Args) -> Result<()> {
-    let paths = if args.piles.is_empty() { bundled_piles()? } else { args.piles };
-    let piles = paths.iter().map(|p| load_pile(p)).collect::<Result<Vec<_>>>()?;
-    println!("{:<48} {:>5} {:>4} {:>8} {:<32} {:>6} {:>6} {:>7} {:>10}", "pile", "N", "L", "k_n", "procedure", "N_mm", "N_mf", "z", "max KE");
+    let paths = if args.piles.is_empty() {
+        bundled_piles()?
+    } else {
+        args.piles
+    };
+    let piles = paths
+        .iter()
+        .map(|p| load_pile(p))
+        .collect::<Result<Vec<_>>>()?;
+    println!(
+        "{:<48} {:>5} {:>4} {:>8} {:<32} {:>6} {:>6} {:>7} {:>10}",
+        "pile", "N", "L", "k_n", "procedure", "N_mm", "N_mf", "z", "max KE"
+    );
     for (path, p) in paths.iter().zip(&piles) {
         let n_mf = p.contacts.iter().filter(|c| c.floor).count();
         println!(

@@ -81,8 +81,10 @@ impl Args {
     fn scene(&self) -> Result<Scene> {
         let mut scene = match &self.scene {
             Some(path) => {
-                let text = std::fs::read_to_string(path).with_context(|| format!("reading scene file {}", path.display()))?;
-                toml::from_str::<Scene>(&text).with_context(|| format!("reading scene file {}", path.display()))?
+                let text = std::fs::read_to_string(path)
+                    .with_context(|| format!("reading scene file {}", path.display()))?;
+                toml::from_str::<Scene>(&text)
+                    .with_context(|| format!("reading scene file {}", path.display()))?
             }
             None => Scene::default(),
         };
@@ -126,7 +128,9 @@ impl Args {
             scene.max_time = v;
         }
         match &self.scene {
-            Some(path) => scene.validate().with_context(|| format!("scene file {} with flags", path.display()))?,
+            Some(path) => scene
+                .validate()
+                .with_context(|| format!("scene file {} with flags", path.display()))?,
             None => scene.validate()?,
         }
         Ok(scene)
@@ -139,7 +143,10 @@ pub fn run(args: Args) -> Result<()> {
         ProgressBar::hidden()
     } else {
         let b = ProgressBar::with_draw_target(None, ProgressDrawTarget::stderr_with_hz(5));
-        b.set_style(ProgressStyle::with_template("{spinner} [{elapsed_precise}] {msg}").expect("valid template"));
+        b.set_style(
+            ProgressStyle::with_template("{spinner} [{elapsed_precise}] {msg}")
+                .expect("valid template"),
+        );
         b.enable_steady_tick(Duration::from_millis(200));
         b
     };
@@ -154,12 +161,14 @@ pub fn run(args: Args) -> Result<()> {
     };
     let settled = settle(&scene, &StopRule::default(), &mut callback);
     bar.finish_and_clear();
-    let settled = settled.with_context(|| format!("settling {} (seed {})", scene.procedure(), scene.seed))?;
+    let settled =
+        settled.with_context(|| format!("settling {} (seed {})", scene.procedure(), scene.seed))?;
     let wall = start.elapsed().as_secs_f64();
     let pile = &settled.pile;
     write_atomic(&args.output, |w| Ok(write_pile(pile, w)?))?;
     if let Some(dir) = &args.csv {
-        std::fs::create_dir_all(dir).with_context(|| format!("creating csv directory {}", dir.display()))?;
+        std::fs::create_dir_all(dir)
+            .with_context(|| format!("creating csv directory {}", dir.display()))?;
         let (dpath, cpath) = (dir.join("disks.csv"), dir.join("contacts.csv"));
         let mut contacts = Vec::new();
         write_atomic(&dpath, |w| Ok(write_csv(pile, w, &mut contacts)?))?;
@@ -168,11 +177,22 @@ pub fn run(args: Args) -> Result<()> {
     let n_mf = pile.contacts.iter().filter(|c| c.floor).count();
     let n_mm = pile.contacts.len() - n_mf;
     println!("pile        {}", args.output.display());
-    println!("procedure   {} (seed {}, k_n = {:e})", scene.procedure(), scene.seed, scene.k_n);
+    println!(
+        "procedure   {} (seed {}, k_n = {:e})",
+        scene.procedure(),
+        scene.seed,
+        scene.k_n
+    );
     println!("N           {}  (L = {})", pile.mobile.len(), scene.width);
     println!("contacts    N_mm = {n_mm}, N_mf = {n_mf}");
-    println!("z           {:.4}  = (2 N_mm + N_mf) / N", pile.coordination());
-    println!("settled     t = {:.2} in {} steps (dt = {:.3e}), max KE = {:.2e}", pile.run.time, pile.run.steps, pile.run.dt, pile.run.max_kinetic_energy);
+    println!(
+        "z           {:.4}  = (2 N_mm + N_mf) / N",
+        pile.coordination()
+    );
+    println!(
+        "settled     t = {:.2} in {} steps (dt = {:.3e}), max KE = {:.2e}",
+        pile.run.time, pile.run.steps, pile.run.dt, pile.run.max_kinetic_energy
+    );
     println!(
         "wall time   {:.2} s  ({:.3e} particle-steps/s)",
         wall,

@@ -8,7 +8,14 @@ use crate::pile::{Disk, Init, Scene};
 /// The floor: L fixed disks of diameter sigma0 centred at
 /// $x = (k + 1/2)\sigma_0$, $y = 0$ (PHYSICS.md § The pile).
 pub fn floor_disks(width: u32) -> Vec<Disk> {
-    (0..width).map(|k| Disk { x: k as Real + 0.5, y: 0.0, radius: 0.5, mass: 1.0 }).collect()
+    (0..width)
+        .map(|k| Disk {
+            x: k as Real + 0.5,
+            y: 0.0,
+            radius: 0.5,
+            mass: 1.0,
+        })
+        .collect()
 }
 
 /// Mobile disks at the start of settling, zero velocity implied.
@@ -28,7 +35,12 @@ pub fn initial_disks(scene: &Scene) -> Vec<Disk> {
     let mut disks: Vec<Disk> = (0..scene.n)
         .map(|_| {
             let d = 0.9 + 0.1 * rng.random::<Real>();
-            Disk { x: 0.0, y: 0.0, radius: 0.5 * d, mass: d * d }
+            Disk {
+                x: 0.0,
+                y: 0.0,
+                radius: 0.5 * d,
+                mass: d * d,
+            }
         })
         .collect();
     match scene.init {
@@ -43,7 +55,10 @@ pub fn initial_disks(scene: &Scene) -> Vec<Disk> {
             }
         }
         Init::Random => {
-            let area: Real = disks.iter().map(|d| std::f64::consts::PI * d.radius * d.radius).sum();
+            let area: Real = disks
+                .iter()
+                .map(|d| std::f64::consts::PI * d.radius * d.radius)
+                .sum();
             let height = area / (0.6 * width);
             let y0 = 1.0;
             for d in disks.iter_mut() {
@@ -103,13 +118,25 @@ mod tests {
 
     #[test]
     fn random_start_has_no_overlap_and_fills_about_sixty_percent() {
-        let scene = Scene { n: 400, width: 20, seed: 7, ..Scene::default() };
+        let scene = Scene {
+            n: 400,
+            width: 20,
+            seed: 7,
+            ..Scene::default()
+        };
         let disks = initial_disks(&scene);
         let pos: Vec<Vec2> = disks.iter().map(|d| d.center()).collect();
         let r: Vec<Real> = disks.iter().map(|d| d.radius).collect();
         assert!(brute_force_pairs(&pos, &r, 20.0, 0.0, disks.len()).is_empty());
-        assert!(disks.iter().all(|d| d.y >= 0.5 + d.radius && (0.0..20.0).contains(&d.x)));
-        let area: Real = disks.iter().map(|d| std::f64::consts::PI * d.radius * d.radius).sum();
+        assert!(
+            disks
+                .iter()
+                .all(|d| d.y >= 0.5 + d.radius && (0.0..20.0).contains(&d.x))
+        );
+        let area: Real = disks
+            .iter()
+            .map(|d| std::f64::consts::PI * d.radius * d.radius)
+            .sum();
         let top = disks.iter().map(|d| d.y + d.radius).fold(0.0, Real::max);
         let phi = area / (20.0 * (top - 0.5));
         assert!((0.5..0.62).contains(&phi), "area fraction {phi}");
@@ -117,7 +144,12 @@ mod tests {
 
     #[test]
     fn lattice_start_has_no_overlap() {
-        let scene = Scene { n: 410, width: 20, init: Init::Lattice, ..Scene::default() };
+        let scene = Scene {
+            n: 410,
+            width: 20,
+            init: Init::Lattice,
+            ..Scene::default()
+        };
         let disks = initial_disks(&scene);
         let mut all: Vec<Vec2> = disks.iter().map(|d| d.center()).collect();
         let mut r: Vec<Real> = disks.iter().map(|d| d.radius).collect();

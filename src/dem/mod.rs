@@ -17,9 +17,13 @@
 //! [`Viscous`], which has no inertia).
 
 mod init;
+mod push;
 mod settle;
 mod system;
 
-pub use init::{initial_disks, floor_disks};
-pub use settle::{Progress, RunSummary, SettleError, Settled, StopRule, freeze, settle, settle_system};
+pub use init::{floor_disks, initial_disks};
+pub use push::{PushError, PushOutcome, PushParams, push_floor_disk};
+pub use settle::{
+    Progress, RunSummary, SettleError, Settled, StopRule, freeze, settle, settle_system,
+};
 pub use system::{Integrator, Newtonian, System, Viscous};

@@ -25,7 +25,10 @@ impl Default for StopRule {
     /// threshold, longer than the period of the slowest vertical mode of a
     /// 20-layer pile at k_n >= 1e3 (about $2\pi \cdot 20/\sqrt{k_n}$).
     fn default() -> Self {
-        Self { check_interval: 0.5, checks_in_a_row: 8 }
+        Self {
+            check_interval: 0.5,
+            checks_in_a_row: 8,
+        }
     }
 }
 
@@ -80,7 +83,9 @@ pub enum SettleError {
         stop_ke: Real,
     },
     /// The integration blew up.
-    #[error("the integration became unstable at t = {time} (disk {disk}: {what}); try a smaller --dt than {dt}")]
+    #[error(
+        "the integration became unstable at t = {time} (disk {disk}: {what}); try a smaller --dt than {dt}"
+    )]
     Unstable {
         /// Simulated time.
         time: Real,
@@ -118,19 +123,41 @@ pub struct RunSummary {
 /// until [`StopRule`] holds, and freeze the result as a [`Pile`].
 ///
 /// `progress` is called at every check (the CLI draws a progress bar).
-pub fn settle(scene: &Scene, rule: &StopRule, progress: &mut dyn FnMut(&Progress)) -> Result<Settled, SettleError> {
+pub fn settle(
+    scene: &Scene,
+    rule: &StopRule,
+    progress: &mut dyn FnMut(&Progress),
+) -> Result<Settled, SettleError> {
     scene.validate()?;
     let mobile = initial_disks(scene);
     let floor = floor_disks(scene.width);
     match (scene.friction, scene.dynamics) {
-        (Friction::Frictionless, Dynamics::Newtonian) => run::<Frictionless, _>(scene, Newtonian, &mobile, &floor, rule, progress),
-        (Friction::Frictional, Dynamics::Newtonian) => run::<Frictional, _>(scene, Newtonian, &mobile, &floor, rule, progress),
-        (Friction::Frictionless, Dynamics::Viscous) => {
-            run::<Frictionless, _>(scene, Viscous { gamma: scene.drag() }, &mobile, &floor, rule, progress)
+        (Friction::Frictionless, Dynamics::Newtonian) => {
+            run::<Frictionless, _>(scene, Newtonian, &mobile, &floor, rule, progress)
         }
-        (Friction::Frictional, Dynamics::Viscous) => {
-            run::<Frictional, _>(scene, Viscous { gamma: scene.drag() }, &mobile, &floor, rule, progress)
+        (Friction::Frictional, Dynamics::Newtonian) => {
+            run::<Frictional, _>(scene, Newtonian, &mobile, &floor, rule, progress)
         }
+        (Friction::Frictionless, Dynamics::Viscous) => run::<Frictionless, _>(
+            scene,
+            Viscous {
+                gamma: scene.drag(),
+            },
+            &mobile,
+            &floor,
+            rule,
+            progress,
+        ),
+        (Friction::Frictional, Dynamics::Viscous) => run::<Frictional, _>(
+            scene,
+            Viscous {
+                gamma: scene.drag(),
+            },
+            &mobile,
+            &floor,
+            rule,
+            progress,
+        ),
     }
 }
 
@@ -148,7 +175,15 @@ fn run<F: FrictionModel, I: Integrator>(
     let law = scene.contact_law();
     let dt = scene.time_step();
     let mut sys = System::<F>::new(scene.width as Real, mobile, floor, law, SKIN);
-    let summary = settle_system(&mut sys, &integrator, dt, scene.stop_ke, scene.max_time, rule, progress)?;
+    let summary = settle_system(
+        &mut sys,
+        &integrator,
+        dt,
+        scene.stop_ke,
+        scene.max_time,
+        rule,
+        progress,
+    )?;
     let run = RunInfo {
         steps: summary.steps,
         time: summary.time,
@@ -156,7 +191,10 @@ fn run<F: FrictionModel, I: Integrator>(
         max_kinetic_energy: summary.max_kinetic_energy,
         stop_rule: rule.describe(scene.stop_ke),
     };
-    Ok(Settled { pile: freeze(&sys, floor, scene.clone(), run), rebuilds: sys.rebuilds })
+    Ok(Settled {
+        pile: freeze(&sys, floor, scene.clone(), run),
+        rebuilds: sys.rebuilds,
+    })
 }
 
 /// Integrate `sys` until the stop rule holds (or `max_time` passes).
@@ -183,10 +221,20 @@ pub fn settle_system<F: FrictionModel, I: Integrator>(
             let ke = integrator.kinetic_energy(sys, i);
             let y = sys.pos[i].y;
             if !ke.is_finite() || !y.is_finite() {
-                return Err(SettleError::Unstable { time, disk: i, what: "non-finite velocity or position", dt });
+                return Err(SettleError::Unstable {
+                    time,
+                    disk: i,
+                    what: "non-finite velocity or position",
+                    dt,
+                });
             }
             if y < 0.0 {
-                return Err(SettleError::Unstable { time, disk: i, what: "fell through the floor", dt });
+                return Err(SettleError::Unstable {
+                    time,
+                    disk: i,
+                    what: "fell through the floor",
+                    dt,
+                });
             }
             max_ke = max_ke.max(ke);
         }
@@ -200,21 +248,40 @@ pub fn settle_system<F: FrictionModel, I: Integrator>(
             checks_passed: (passed, rule.checks_in_a_row),
         });
         if passed >= rule.checks_in_a_row {
-            return Ok(RunSummary { steps, time, max_kinetic_energy: max_ke });
+            return Ok(RunSummary {
+                steps,
+                time,
+                max_kinetic_energy: max_ke,
+            });
         }
         if time >= max_time {
-            return Err(SettleError::NotSettled { time, steps, max_kinetic: max_ke, stop_ke });
+            return Err(SettleError::NotSettled {
+                time,
+                steps,
+                max_kinetic: max_ke,
+                stop_ke,
+            });
         }
     }
 }
 
 /// Freeze a system into a [`Pile`]: mobile x wrapped into [0, L), contacts
 /// (overlap > 0) with their springs and periodic images.
-pub fn freeze<F: FrictionModel>(sys: &System<F>, floor: &[Disk], scene: Scene, run: RunInfo) -> Pile {
+pub fn freeze<F: FrictionModel>(
+    sys: &System<F>,
+    floor: &[Disk],
+    scene: Scene,
+    run: RunInfo,
+) -> Pile {
     let n = sys.n_mobile;
     let width = sys.width;
     let mobile: Vec<Disk> = (0..n)
-        .map(|i| Disk { x: wrap_x(sys.pos[i].x, width), y: sys.pos[i].y, radius: sys.radius[i], mass: sys.mass[i] })
+        .map(|i| Disk {
+            x: wrap_x(sys.pos[i].x, width),
+            y: sys.pos[i].y,
+            radius: sys.radius[i],
+            mass: sys.mass[i],
+        })
         .collect();
     let contacts = sys
         .touching()
@@ -222,11 +289,22 @@ pub fn freeze<F: FrictionModel>(sys: &System<F>, floor: &[Disk], scene: Scene, r
         .map(|(i, j, s)| {
             let (iu, ju) = (i as usize, j as usize);
             let a = &mobile[iu];
-            let (xj, floor_j, jj) = if ju < n { (mobile[ju].center(), false, j) } else { (floor[ju - n].center(), true, j - n as u32) };
+            let (xj, floor_j, jj) = if ju < n {
+                (mobile[ju].center(), false, j)
+            } else {
+                (floor[ju - n].center(), true, j - n as u32)
+            };
             let (dx, image) = min_image(a.x - xj.x, width);
             let l = (dx * dx + (a.y - xj.y).powi(2)).sqrt();
             let delta = sys.radius[iu] + sys.radius[ju] - l;
-            Contact { i, j: jj, floor: floor_j, image, delta, s }
+            Contact {
+                i,
+                j: jj,
+                floor: floor_j,
+                image,
+                delta,
+                s,
+            }
         })
         .collect();
     Pile {

@@ -38,6 +38,9 @@ pub struct System<F: FrictionModel> {
     pub vel: Vec<Vec2>,
     /// Angular velocities of the mobile disks (`()` when frictionless).
     pub spin: Vec<F::Spin>,
+    /// Velocities of the floor disks: zero, except for a floor disk being
+    /// pushed (it enters the contact damping and the spring increments).
+    pub floor_vel: Vec<Vec2>,
     /// Force on each mobile disk at the last evaluation, gravity included.
     pub force: Vec<Vec2>,
     /// Torque on each mobile disk at the last evaluation.
@@ -138,6 +141,7 @@ impl<F: FrictionModel> System<F> {
             mass: mobile.iter().map(|d| d.mass).collect(),
             vel: vec![Vec2::zeros(); n],
             spin: vec![F::Spin::default(); n],
+            floor_vel: vec![Vec2::zeros(); floor.len()],
             force: vec![Vec2::zeros(); n],
             torque: vec![F::Spin::default(); n],
             law,
@@ -198,7 +202,14 @@ impl<F: FrictionModel> System<F> {
     /// carried over (both lists are sorted by (i, j)).
     pub fn rebuild_neighbours(&mut self) {
         self.rebuilds += 1;
-        self.cells.pairs(&self.pos, &self.radius, self.width, self.skin, self.n_mobile, &mut self.scratch_pairs);
+        self.cells.pairs(
+            &self.pos,
+            &self.radius,
+            self.width,
+            self.skin,
+            self.n_mobile,
+            &mut self.scratch_pairs,
+        );
         self.next_pairs.clear();
         let mut old = self.pairs.iter().peekable();
         for &(i, j) in &self.scratch_pairs {
@@ -216,8 +227,14 @@ impl<F: FrictionModel> System<F> {
                     std::cmp::Ordering::Greater => break,
                 }
             }
-            let (_, image) = crate::math::min_image(self.pos[i as usize].x - self.pos[j as usize].x, self.width);
-            self.next_pairs.push(Pair { i, j, shift: image as Real * self.width, s });
+            let (_, image) =
+                crate::math::min_image(self.pos[i as usize].x - self.pos[j as usize].x, self.width);
+            self.next_pairs.push(Pair {
+                i,
+                j,
+                shift: image as Real * self.width,
+                s,
+            });
         }
         std::mem::swap(&mut self.pairs, &mut self.next_pairs);
         self.ref_pos.clear();
@@ -261,8 +278,13 @@ impl<F: FrictionModel> System<F> {
                 image: 0,
             };
             let mobile_j = j < n;
-            let (vj, wj) = if mobile_j { (self.vel[j], self.spin[j]) } else { (Vec2::zeros(), F::Spin::default()) };
-            let (f, ti, tj) = F::contact(&g, self.vel[i] - vj, self.spin[i], wj, &mut p.s, dt, &law);
+            let (vj, wj) = if mobile_j {
+                (self.vel[j], self.spin[j])
+            } else {
+                (self.floor_vel[j - n], F::Spin::default())
+            };
+            let (f, ti, tj) =
+                F::contact(&g, self.vel[i] - vj, self.spin[i], wj, &mut p.s, dt, &law);
             self.force[i] += f;
             self.torque[i] = F::axpy(self.torque[i], 1.0, ti);
             if mobile_j {

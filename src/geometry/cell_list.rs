@@ -166,7 +166,12 @@ mod tests {
             let width = [5.0, 7.3, 20.0, 3.0][seed as usize % 4];
             let n = 30 + (seed as usize * 13) % 200;
             let pos: Vec<Vec2> = (0..n)
-                .map(|_| Vec2::new(rng.random::<f64>() * width, rng.random::<f64>() * 12.0 - 1.0))
+                .map(|_| {
+                    Vec2::new(
+                        rng.random::<f64>() * width,
+                        rng.random::<f64>() * 12.0 - 1.0,
+                    )
+                })
                 .collect();
             let radius: Vec<Real> = (0..n).map(|_| 0.45 + 0.05 * rng.random::<f64>()).collect();
             let first_fixed = n - 5;
@@ -175,9 +180,9 @@ mod tests {
             cl.pairs(&pos, &radius, width, 0.1, first_fixed, &mut got);
             let want = brute_force_pairs(&pos, &radius, width, 0.1, first_fixed);
             assert_eq!(got, want, "seed {seed}");
-            let across = want.iter().any(|&(i, j)| {
-                (pos[i as usize].x - pos[j as usize].x).abs() > width / 2.0
-            });
+            let across = want
+                .iter()
+                .any(|&(i, j)| (pos[i as usize].x - pos[j as usize].x).abs() > width / 2.0);
             if width >= 20.0 {
                 assert!(across, "seed {seed}: test should include periodic pairs");
             }

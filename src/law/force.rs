@@ -23,19 +23,33 @@ impl ContactLaw {
     /// Frictionless Newtonian: $\gamma_n = 2\sqrt{k_n}$, critical damping of
     /// a unit mass on a spring $k_n$; no tangential force.
     pub fn frictionless(k_n: Real) -> Self {
-        Self { k_n, k_t: 0.0, gamma_n: 2.0 * k_n.sqrt(), gamma_t: 0.0 }
+        Self {
+            k_n,
+            k_t: 0.0,
+            gamma_n: 2.0 * k_n.sqrt(),
+            gamma_t: 0.0,
+        }
     }
 
     /// Frictional Newtonian: $k_t = 0.2 k_n$, $\gamma_n = \gamma_t = 2\sqrt{k_n}$.
     pub fn frictional(k_n: Real) -> Self {
         let g = 2.0 * k_n.sqrt();
-        Self { k_n, k_t: 0.2 * k_n, gamma_n: g, gamma_t: g }
+        Self {
+            k_n,
+            k_t: 0.2 * k_n,
+            gamma_n: g,
+            gamma_t: g,
+        }
     }
 
     /// The same springs without contact damping (the viscous equation's law,
     /// and the static law the stiffness matrix linearizes).
     pub fn undamped(self) -> Self {
-        Self { gamma_n: 0.0, gamma_t: 0.0, ..self }
+        Self {
+            gamma_n: 0.0,
+            gamma_t: 0.0,
+            ..self
+        }
     }
 }
 
@@ -89,7 +103,12 @@ pub fn normal_force(g: &ContactGeometry, dv: Vec2, law: &ContactLaw) -> (Real, V
 /// $\tau_j = -a_j f_t$. With `law.k_t = law.gamma_t = 0` it is the
 /// frictionless law. The caller advances the spring, $ds = v_t\,dt$.
 #[inline]
-pub fn pair_force(g: &ContactGeometry, rel: &RelativeMotion, s: Real, law: &ContactLaw) -> PairForce {
+pub fn pair_force(
+    g: &ContactGeometry,
+    rel: &RelativeMotion,
+    s: Real,
+    law: &ContactLaw,
+) -> PairForce {
     let (f_n, fn_vec) = normal_force(g, rel.dv, law);
     let v_t = slip_rate(g, rel);
     let f_t = -law.k_t * s - law.gamma_t * v_t;
@@ -112,9 +131,14 @@ mod tests {
     fn rigid_rotation_of_the_pair_makes_no_slip() {
         // Two disks rotating rigidly about their common centre with rate w:
         // v_i - v_j = w z x (x_i - x_j) = w l t, w_i = w_j = w.
-        let g = contact_geometry(Vec2::new(1.0, 0.9), 0.5, Vec2::new(0.4, 0.1), 0.48, 20.0).unwrap();
+        let g =
+            contact_geometry(Vec2::new(1.0, 0.9), 0.5, Vec2::new(0.4, 0.1), 0.48, 20.0).unwrap();
         let w = 0.7;
-        let rel = RelativeMotion { dv: w * g.l * g.t, w_i: w, w_j: w };
+        let rel = RelativeMotion {
+            dv: w * g.l * g.t,
+            w_i: w,
+            w_j: w,
+        };
         assert!(slip_rate(&g, &rel).abs() < 1e-15);
     }
 
@@ -122,9 +146,14 @@ mod tests {
     fn newton_third_law_for_torque_about_the_contact_point() {
         // The total angular momentum change about any point vanishes:
         // tau_i + tau_j + (x_i - x_j) x F_i = 0.
-        let g = contact_geometry(Vec2::new(1.0, 0.9), 0.5, Vec2::new(0.4, 0.1), 0.48, 20.0).unwrap();
+        let g =
+            contact_geometry(Vec2::new(1.0, 0.9), 0.5, Vec2::new(0.4, 0.1), 0.48, 20.0).unwrap();
         let law = ContactLaw::frictional(1e4);
-        let rel = RelativeMotion { dv: Vec2::new(0.1, -0.3), w_i: 0.2, w_j: -0.5 };
+        let rel = RelativeMotion {
+            dv: Vec2::new(0.1, -0.3),
+            w_i: 0.2,
+            w_j: -0.5,
+        };
         let p = pair_force(&g, &rel, 1e-4, &law);
         let r = g.l * g.n;
         let cross = r.x * p.force_i.y - r.y * p.force_i.x;

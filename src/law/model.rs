@@ -74,7 +74,15 @@ impl FrictionModel for Frictionless {
     const FRICTION: Friction = Friction::Frictionless;
 
     #[inline(always)]
-    fn contact(g: &ContactGeometry, dv: Vec2, _: (), _: (), _: &mut (), _: Real, law: &ContactLaw) -> (Vec2, (), ()) {
+    fn contact(
+        g: &ContactGeometry,
+        dv: Vec2,
+        _: (),
+        _: (),
+        _: &mut (),
+        _: Real,
+        law: &ContactLaw,
+    ) -> (Vec2, (), ()) {
         (normal_force(g, dv, law).1, (), ())
     }
     #[inline(always)]

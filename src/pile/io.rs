@@ -136,13 +136,29 @@ pub fn read_pile(mut r: impl Read) -> Result<Pile, PileError> {
     let header: Header = serde_json::from_str(&text)?;
     match &header.format {
         Some(serde_json::Value::String(s)) if s == FORMAT => {}
-        Some(v) => return Err(PileError::Format { found: v.to_string() }),
-        None => return Err(PileError::Format { found: "nothing (field missing)".into() }),
+        Some(v) => {
+            return Err(PileError::Format {
+                found: v.to_string(),
+            });
+        }
+        None => {
+            return Err(PileError::Format {
+                found: "nothing (field missing)".into(),
+            });
+        }
     }
     match &header.version {
         Some(v) if v.as_u64() == Some(VERSION as u64) => {}
-        Some(v) => return Err(PileError::Version { found: v.to_string() }),
-        None => return Err(PileError::Version { found: "nothing (field missing)".into() }),
+        Some(v) => {
+            return Err(PileError::Version {
+                found: v.to_string(),
+            });
+        }
+        None => {
+            return Err(PileError::Version {
+                found: "nothing (field missing)".into(),
+            });
+        }
     }
     let doc: PileDoc = serde_json::from_str(&text)?;
     let pile = Pile {
@@ -160,16 +176,28 @@ pub fn read_pile(mut r: impl Read) -> Result<Pile, PileError> {
 }
 
 fn invalid(field: String, value: impl ToString, reason: &'static str) -> PileError {
-    PileError::Invalid { field, value: value.to_string(), reason }
+    PileError::Invalid {
+        field,
+        value: value.to_string(),
+        reason,
+    }
 }
 
 /// Validate a pile held in memory (the checks of [`read_pile`] after parsing).
 pub(crate) fn validate(p: &Pile) -> Result<(), PileError> {
     if !(p.width.is_finite() && p.width > 0.0) {
-        return Err(invalid("width".into(), p.width, "must be positive and finite"));
+        return Err(invalid(
+            "width".into(),
+            p.width,
+            "must be positive and finite",
+        ));
     }
     if p.mobile.is_empty() {
-        return Err(invalid("mobile".into(), "[]", "must hold at least one disk (the pile is empty)"));
+        return Err(invalid(
+            "mobile".into(),
+            "[]",
+            "must hold at least one disk (the pile is empty)",
+        ));
     }
     if p.floor.is_empty() {
         return Err(invalid("floor".into(), "[]", "must hold at least one disk"));
@@ -183,7 +211,11 @@ pub(crate) fn validate(p: &Pile) -> Result<(), PileError> {
             }
             for (f, v) in [("radius", d.radius), ("mass", d.mass)] {
                 if !(v.is_finite() && v > 0.0) {
-                    return Err(invalid(format!("{name}[{k}].{f}"), v, "must be positive and finite"));
+                    return Err(invalid(
+                        format!("{name}[{k}].{f}"),
+                        v,
+                        "must be positive and finite",
+                    ));
                 }
             }
         }
@@ -191,18 +223,30 @@ pub(crate) fn validate(p: &Pile) -> Result<(), PileError> {
     let (nm, nf) = (p.mobile.len(), p.floor.len());
     for (k, c) in p.contacts.iter().enumerate() {
         if c.i as usize >= nm {
-            return Err(invalid(format!("contacts[{k}].i"), c.i, "must index a mobile disk"));
+            return Err(invalid(
+                format!("contacts[{k}].i"),
+                c.i,
+                "must index a mobile disk",
+            ));
         }
         let bound = if c.floor { nf } else { nm };
         if c.j as usize >= bound {
             return Err(invalid(
                 format!("contacts[{k}].j"),
                 c.j,
-                if c.floor { "must index a floor disk" } else { "must index a mobile disk" },
+                if c.floor {
+                    "must index a floor disk"
+                } else {
+                    "must index a mobile disk"
+                },
             ));
         }
         if !c.floor && c.j == c.i {
-            return Err(invalid(format!("contacts[{k}].j"), c.j, "must differ from i"));
+            return Err(invalid(
+                format!("contacts[{k}].j"),
+                c.j,
+                "must differ from i",
+            ));
         }
         for (f, v) in [("delta", c.delta), ("s", c.s)] {
             if !v.is_finite() {
@@ -210,16 +254,29 @@ pub(crate) fn validate(p: &Pile) -> Result<(), PileError> {
             }
         }
     }
-    for (f, v) in [("k_n", p.law.k_n), ("k_t", p.law.k_t), ("gamma_n", p.law.gamma_n), ("gamma_t", p.law.gamma_t)] {
+    for (f, v) in [
+        ("k_n", p.law.k_n),
+        ("k_t", p.law.k_t),
+        ("gamma_n", p.law.gamma_n),
+        ("gamma_t", p.law.gamma_t),
+    ] {
         if !(v.is_finite() && v >= 0.0) {
-            return Err(invalid(format!("law.{f}"), v, "must be non-negative and finite"));
+            return Err(invalid(
+                format!("law.{f}"),
+                v,
+                "must be non-negative and finite",
+            ));
         }
     }
     if !(p.law.k_n > 0.0) {
         return Err(invalid("law.k_n".into(), p.law.k_n, "must be positive"));
     }
     p.scene.validate().map_err(|e| match e {
-        super::SceneError::Invalid { field, value, reason } => invalid(format!("scene.{field}"), value, reason),
+        super::SceneError::Invalid {
+            field,
+            value,
+            reason,
+        } => invalid(format!("scene.{field}"), value, reason),
     })?;
     Ok(())
 }
@@ -259,8 +316,16 @@ pub fn write_csv(pile: &Pile, disks: impl Write, contacts: impl Write) -> Result
     let n = pile.mobile.len();
     for (kind, list, offset) in [("mobile", &pile.mobile, 0), ("floor", &pile.floor, n)] {
         for (k, d) in list.iter().enumerate() {
-            w.serialize(DiskRow { id: offset + k, kind, index: k, x: d.x, y: d.y, radius: d.radius, mass: d.mass })
-                .map_err(to_io)?;
+            w.serialize(DiskRow {
+                id: offset + k,
+                kind,
+                index: k,
+                x: d.x,
+                y: d.y,
+                radius: d.radius,
+                mass: d.mass,
+            })
+            .map_err(to_io)?;
         }
     }
     w.flush()?;

@@ -12,6 +12,6 @@ mod io;
 mod scene;
 mod types;
 
-pub use io::{PileError, read_pile, write_csv, write_pile, FORMAT, VERSION};
+pub use io::{FORMAT, PileError, VERSION, read_pile, write_csv, write_pile};
 pub use scene::{Dynamics, Init, Scene, SceneError};
 pub use types::{Contact, Disk, Pile, RunInfo};

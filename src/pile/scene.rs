@@ -128,13 +128,25 @@ pub(crate) const MIN_MASS: Real = 0.81;
 impl Scene {
     /// Check every parameter; the first problem is returned.
     pub fn validate(&self) -> Result<(), SceneError> {
-        fn bad(field: &'static str, value: impl ToString, reason: &'static str) -> Result<(), SceneError> {
-            Err(SceneError::Invalid { field, value: value.to_string(), reason })
+        fn bad(
+            field: &'static str,
+            value: impl ToString,
+            reason: &'static str,
+        ) -> Result<(), SceneError> {
+            Err(SceneError::Invalid {
+                field,
+                value: value.to_string(),
+                reason,
+            })
         }
         let pos = |x: Real| x.is_finite() && x > 0.0;
         let nonneg = |x: Real| x.is_finite() && x >= 0.0;
         if self.n == 0 {
-            return bad("n", self.n, "must be at least 1 (an empty pile has nothing to settle)");
+            return bad(
+                "n",
+                self.n,
+                "must be at least 1 (an empty pile has nothing to settle)",
+            );
         }
         if self.width < 3 {
             return bad("width", self.width, "must be at least 3 sigma0");
@@ -153,7 +165,11 @@ impl Scene {
                 return bad("dt", dt, "must be positive and finite");
             }
         }
-        for (f, v) in [("k_t", self.k_t), ("gamma_n", self.gamma_n), ("gamma_t", self.gamma_t)] {
+        for (f, v) in [
+            ("k_t", self.k_t),
+            ("gamma_n", self.gamma_n),
+            ("gamma_t", self.gamma_t),
+        ] {
             if let Some(v) = v {
                 if !nonneg(v) {
                     return bad(f, v, "must be non-negative and finite");

@@ -87,7 +87,11 @@ pub struct Pile {
 impl Pile {
     /// The other disk of a contact.
     pub fn other(&self, c: &Contact) -> &Disk {
-        if c.floor { &self.floor[c.j as usize] } else { &self.mobile[c.j as usize] }
+        if c.floor {
+            &self.floor[c.j as usize]
+        } else {
+            &self.mobile[c.j as usize]
+        }
     }
 
     /// Geometry of a stored contact, recomputed from the disk positions.
