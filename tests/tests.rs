@@ -3,5 +3,6 @@
 mod util;
 
 mod dem;
+mod import;
 mod pile;
 mod settle;

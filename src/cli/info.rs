@@ -4,13 +4,16 @@ use std::path::PathBuf;
 
 use anyhow::Result;
 
-use super::util::{bundled_piles, load_pile};
+use super::import::ImportArgs;
+use super::util::{bundled_piles, load_pile_with};
 
 /// Validate pile files and print what each holds.
 #[derive(clap::Args, Debug)]
 pub struct Args {
     /// Pile files (default: the bundled piles in data/piles).
     piles: Vec<PathBuf>,
+    #[command(flatten)]
+    import: ImportArgs,
 }
 
 pub fn run(args: Args) -> Result<()> {
@@ -21,7 +24,7 @@ pub fn run(args: Args) -> Result<()> {
     };
     let piles = paths
         .iter()
-        .map(|p| load_pile(p))
+        .map(|p| load_pile_with(p, &args.import))
         .collect::<Result<Vec<_>>>()?;
     println!(
         "{:<48} {:>5} {:>4} {:>8} {:<32} {:>6} {:>6} {:>7} {:>10}",

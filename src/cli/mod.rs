@@ -6,6 +6,7 @@
 
 use clap::{Parser, Subcommand};
 
+mod import;
 mod info;
 mod settle;
 mod util;
@@ -24,6 +25,8 @@ enum Command {
     Settle(settle::Args),
     /// Validate pile files and summarize them (N, L, k_n, procedure, z).
     Info(info::Args),
+    /// Import a pile made elsewhere (LAMMPS dump or data file, CSV).
+    Import(import::Args),
 }
 
 /// Parse the command line and run it; returns the process exit code.
@@ -32,6 +35,7 @@ pub fn run() -> i32 {
     let result = match cli.command {
         Command::Settle(a) => settle::run(a),
         Command::Info(a) => info::run(a),
+        Command::Import(a) => import::run(a),
     };
     match result {
         Ok(()) => 0,

@@ -41,8 +41,24 @@ pub fn write_atomic(path: &Path, body: impl FnOnce(&mut dyn Write) -> Result<()>
     }
 }
 
-/// Read and validate a pile file, with the path in every error.
+/// Read and validate a pile file, with the path in every error. Files that
+/// are not pile files (LAMMPS dumps and data files, CSV) are imported with
+/// the default [`ImportArgs`](super::import::ImportArgs).
 pub fn load_pile(path: &Path) -> Result<Pile> {
+    load_pile_with(path, &super::import::ImportArgs::default())
+}
+
+/// [`load_pile`] with the import flags of a command.
+pub fn load_pile_with(path: &Path, import: &super::import::ImportArgs) -> Result<Pile> {
+    let mut f =
+        File::open(path).with_context(|| format!("reading pile file {}", path.display()))?;
+    let mut head = [0u8; 64];
+    let k = std::io::Read::read(&mut f, &mut head)
+        .with_context(|| format!("reading pile file {}", path.display()))?;
+    let first = head[..k].iter().find(|b| !b.is_ascii_whitespace());
+    if first.is_some_and(|&b| b != b'{') {
+        return super::import::import_file(path, None, &import.options());
+    }
     let f = File::open(path).with_context(|| format!("reading pile file {}", path.display()))?;
     read_pile(BufReader::new(f)).with_context(|| format!("reading pile file {}", path.display()))
 }

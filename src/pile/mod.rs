@@ -8,10 +8,12 @@
 //! pile as two CSV tables. Produced by [`crate::dem::settle`]; read by
 //! [`crate::network`].
 
+mod import;
 mod io;
 mod scene;
 mod types;
 
+pub use import::{FloorSelect, ImportError, ImportFormat, ImportOptions, import_pile};
 pub use io::{FORMAT, PileError, VERSION, read_pile, write_csv, write_pile};
 pub use scene::{Dynamics, Init, Scene, SceneError};
 pub use types::{Contact, Disk, Pile, RunInfo};

@@ -1,0 +1,226 @@
+//! Piles made elsewhere: LAMMPS dump and data files and CSV, written here in
+//! those tools' own formats, import to the same pile.
+
+use isopile::dem::{StopRule, settle};
+use isopile::pile::{Pile, Scene, read_pile};
+
+use crate::util::*;
+
+fn source_pile() -> Pile {
+    let scene = Scene {
+        n: 50,
+        width: 8,
+        k_n: 1e3,
+        seed: 21,
+        ..Scene::default()
+    };
+    settle(&scene, &StopRule::default(), &mut |_| {})
+        .unwrap()
+        .pile
+}
+
+/// All disks, floor last, as (type, x, y, radius, mass); type 2 = floor.
+fn atoms(p: &Pile) -> Vec<(u32, f64, f64, f64, f64)> {
+    let m = p.mobile.iter().map(|d| (1, d.x, d.y, d.radius, d.mass));
+    let f = p.floor.iter().map(|d| (2, d.x, d.y, d.radius, d.mass));
+    m.chain(f).collect()
+}
+
+fn lammps_dump(p: &Pile) -> String {
+    let a = atoms(p);
+    let mut s = format!(
+        "ITEM: TIMESTEP\n250000\nITEM: NUMBER OF ATOMS\n{}\nITEM: BOX BOUNDS pp ff pp\n0.0000000000000000e+00 {:e}\n-5.0e-01 4.0e+01\n-5.0e-01 5.0e-01\nITEM: ATOMS id type x y z radius mass vx vy\n",
+        a.len(),
+        p.width
+    );
+    for (k, (t, x, y, r, m)) in a.iter().enumerate() {
+        s += &format!("{} {t} {x:?} {y:?} 0 {r:?} {m:?} 0 0\n", k + 1);
+    }
+    s
+}
+
+fn lammps_data(p: &Pile) -> String {
+    let a = atoms(p);
+    let mut s = format!(
+        "LAMMPS data file via write_data, version 2Aug2023, timestep = 250000, units = lj\n\n{} atoms\n2 atom types\n\n0 {:?} xlo xhi\n-0.5 40 ylo yhi\n-0.5 0.5 zlo zhi\n\nAtoms # sphere\n\n",
+        a.len(),
+        p.width
+    );
+    for (k, (t, x, y, r, m)) in a.iter().enumerate() {
+        let density = m / (std::f64::consts::PI * r * r);
+        s += &format!(
+            "{} {t} {:?} {density:?} {x:?} {y:?} 0 0 0 0\n",
+            k + 1,
+            2.0 * r
+        );
+    }
+    s += "\nVelocities\n\n";
+    for k in 0..a.len() {
+        s += &format!("{} 0 0 0 0 0 0\n", k + 1);
+    }
+    s
+}
+
+fn csv(p: &Pile) -> String {
+    let mut s = format!("# width={:?}\nx,y,radius,fixed,mass\n", p.width);
+    for (t, x, y, r, m) in atoms(p) {
+        s += &format!("{x:?},{y:?},{r:?},{},{m:?}\n", if t == 2 { 1 } else { 0 });
+    }
+    s
+}
+
+fn import(d: &Dir, file: &str, extra: &[&str]) -> Pile {
+    let out = format!("{file}.pile.json");
+    let mut args = vec!["import", file, "-o", &out];
+    args.extend_from_slice(extra);
+    let o = d.run(&args);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stdout(&o).contains("tangential springs start at zero"));
+    read_pile(std::fs::File::open(d.join(&out)).unwrap()).unwrap()
+}
+
+#[test]
+fn lammps_dump_data_and_csv_import_to_the_same_pile() {
+    let p = source_pile();
+    let d = Dir::new("import-same");
+    d.write("pile.dump", &lammps_dump(&p));
+    d.write("pile.data", &lammps_data(&p));
+    d.write("pile.csv", &csv(&p));
+    let a = import(&d, "pile.dump", &["--floor-type", "2"]);
+    let b = import(&d, "pile.data", &["--floor-type", "2"]);
+    let c = import(&d, "pile.csv", &[]);
+    let e = import(&d, "pile.dump", &["--floor-below", "0.1"]);
+    for q in [&a, &b, &c, &e] {
+        assert_eq!(q.width, p.width);
+        assert_eq!(q.mobile.len(), p.mobile.len());
+        assert_eq!(q.floor.len(), p.floor.len());
+        for (u, v) in q.mobile.iter().zip(&p.mobile) {
+            assert_eq!((u.x, u.y, u.radius), (v.x, v.y, v.radius));
+            assert!((u.mass / v.mass - 1.0).abs() < 1e-12);
+        }
+        let key = |p: &Pile| {
+            p.contacts
+                .iter()
+                .map(|c| (c.i, c.j, c.floor, c.image))
+                .collect::<Vec<_>>()
+        };
+        assert_eq!(
+            key(q),
+            key(&p),
+            "contacts must be recomputed to the same network"
+        );
+        assert!(q.contacts.iter().all(|c| c.s == 0.0));
+    }
+    assert_eq!(a.contacts, c.contacts);
+    assert_eq!(a.contacts, b.contacts);
+    // every command reads the foreign file directly
+    let o = d.run(&["info", "pile.csv"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let o = d.run(&["info", "pile.dump", "--floor-type", "2"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+}
+
+#[test]
+fn bad_foreign_files_are_rejected_naming_line_and_column() {
+    let p = source_pile();
+    let d = Dir::new("import-bad");
+    let good = csv(&p);
+    let mut lines: Vec<String> = good.lines().map(String::from).collect();
+    let row: Vec<&str> = lines[2].split(',').collect();
+    lines[2] = format!("{},NaN,{}", row[0], row[2..].join(","));
+    let nan = lines.join("\n");
+    d.write("nan.csv", &nan);
+    assert_error(
+        &d.run(&["import", "nan.csv", "-o", "x.json"]),
+        &["nan.csv", "line 3", "column y", "must be finite"],
+    );
+
+    d.write(
+        "cols.csv",
+        &good.replace("x,y,radius,fixed,mass", "x,height,radius,fixed,mass"),
+    );
+    assert_error(
+        &d.run(&["import", "cols.csv", "-o", "x.json"]),
+        &["cols.csv", "line 2", "x and y"],
+    );
+
+    d.write(
+        "nohead.csv",
+        &good.lines().skip(2).collect::<Vec<_>>().join("\n"),
+    );
+    assert_error(
+        &d.run(&["import", "nohead.csv", "-o", "x.json"]),
+        &["nohead.csv"],
+    );
+
+    let mut over = good.clone();
+    let m = &p.mobile[0];
+    over += &format!("{:?},{:?},{:?},0,1\n", m.x, m.y + 0.1, m.radius);
+    d.write("overlap.csv", &over);
+    assert_error(
+        &d.run(&["import", "overlap.csv", "-o", "x.json"]),
+        &["overlap.csv", "lines 3 and", "overlap by"],
+    );
+
+    d.write("nofloor.csv", &good.replace(",1,", ",0,"));
+    assert_error(
+        &d.run(&["import", "nofloor.csv", "-o", "x.json"]),
+        &["nofloor.csv", "no floor"],
+    );
+
+    d.write(
+        "nowidth.csv",
+        &good.lines().skip(1).collect::<Vec<_>>().join("\n"),
+    );
+    assert_error(
+        &d.run(&["import", "nowidth.csv", "-o", "x.json"]),
+        &["nowidth.csv", "--import-width"],
+    );
+    assert_error(
+        &d.run(&[
+            "import",
+            "nowidth.csv",
+            "--import-width",
+            "5",
+            "-o",
+            "x.json",
+        ]),
+        &["does not fit the periodic width 5"],
+    );
+
+    let dump = lammps_dump(&p);
+    d.write("nofloor.dump", &dump);
+    assert_error(
+        &d.run(&["import", "nofloor.dump", "-o", "x.json"]),
+        &["nofloor.dump", "--floor-type"],
+    );
+    d.write("short.dump", &dump[..dump.len() * 2 / 3]);
+    assert_error(
+        &d.run(&["import", "short.dump", "--floor-type", "2", "-o", "x.json"]),
+        &["short.dump", "line"],
+    );
+    d.write(
+        "ff.dump",
+        &dump.replace("BOX BOUNDS pp ff pp", "BOX BOUNDS ff ff pp"),
+    );
+    assert_error(
+        &d.run(&["import", "ff.dump", "--floor-type", "2", "-o", "x.json"]),
+        &["ff.dump", "line 5", "not periodic"],
+    );
+    d.write(
+        "noradius.dump",
+        &dump.replace("z radius mass", "z size mass"),
+    );
+    assert_error(
+        &d.run(&[
+            "import",
+            "noradius.dump",
+            "--floor-type",
+            "2",
+            "-o",
+            "x.json",
+        ]),
+        &["noradius.dump", "line 9", "radius or diameter"],
+    );
+    assert!(d.files().iter().all(|f| f != "x.json"), "{:?}", d.files());
+}
