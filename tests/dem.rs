@@ -221,7 +221,7 @@ fn frictional_disk_rolls_over_a_floor_disk_without_losing_energy() {
 /// Elastic corrections are of order $m g / (k_n \sigma_0)$ = 1e-5 here.
 #[test]
 fn slow_push_of_a_floor_disk_under_one_disk_matches_the_stiff_limit() {
-    use isopile::dem::{PushParams, freeze, push_floor_disk};
+    use isopile::dem::{PushParams, freeze, slow_push};
     use isopile::pile::RunInfo;
     let (r, k_n) = (0.45, 1e5);
     let law = ContactLaw::frictionless(k_n);
@@ -257,7 +257,7 @@ fn slow_push_of_a_floor_disk_under_one_disk_matches_the_stiff_limit() {
     params.push = 1e-3 / k_n;
     params.stop_ke = 1e-24;
     params.ramp = 1.0;
-    let out = push_floor_disk(&pile, &params).unwrap();
+    let out = slow_push(&pile, &params).unwrap();
     assert!(out.opened.is_empty() && out.closed.is_empty());
     let d = out.d[0];
     assert!((d.x / y - 1.0).abs() < 1e-3, "d_x = {} vs {y}", d.x);
@@ -265,7 +265,7 @@ fn slow_push_of_a_floor_disk_under_one_disk_matches_the_stiff_limit() {
     assert!((out.d_y_sum() - d.y.abs()).abs() < 1e-15);
 
     params.site = 20;
-    let err = push_floor_disk(&pile, &params).unwrap_err();
+    let err = slow_push(&pile, &params).unwrap_err();
     assert!(
         err.to_string().contains("push site 20 is out of range"),
         "{err}"

@@ -143,7 +143,7 @@ pub enum PushError {
 /// 2. Move the floor disk at $v = |\delta r_0| / T_{ramp}$ (its velocity
 ///    enters the contact damping and the spring increments), then hold it.
 /// 3. Relax to `stop_ke` again; $d_i = (x_i - x_i^{ref}) / |\delta r_0|$.
-pub fn push_floor_disk(pile: &Pile, params: &PushParams) -> Result<PushOutcome, PushError> {
+pub fn slow_push(pile: &Pile, params: &PushParams) -> Result<PushOutcome, PushError> {
     if params.site >= pile.floor.len() {
         return Err(PushError::SiteOutOfRange {
             site: params.site,
