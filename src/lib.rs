@@ -11,6 +11,10 @@
 //! Module map: [`math`] (aliases, minimum image), [`geometry`] (contact
 //! frames, cell list), [`law`] (the contact law, shared by the DEM and the
 //! stiffness), [`pile`] (data model and file format), [`dem`] (settling).
+//! The response: [`stiffness`] (sparse $K_{ff}$, $K_{fb}$ from per-contact
+//! blocks, [`stiffness::assemble`]), [`solve`] (faer $LDL^\top$ / $LU$ with
+//! iterative refinement and pivot checks), [`response`] (the floor push,
+//! [`response::push_floor_disk`], and the maps).
 #![warn(missing_docs)]
 
 pub mod dem;
@@ -19,3 +23,6 @@ pub mod law;
 pub mod math;
 pub mod pile;
 pub mod network;
+pub mod stiffness;
+pub mod solve;
+pub mod response;

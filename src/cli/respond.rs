@@ -1,0 +1,382 @@
+//! `isopile respond`: the floor-push response by a direct sparse solve.
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, Result, bail};
+use clap::ValueEnum;
+
+use isopile::network::Body;
+use isopile::pile::Pile;
+use isopile::response::{Maps, Response, ResponseParams, Site, maps, push_floor_disk};
+use isopile::solve::Method;
+use isopile::stiffness::{Prestress, StiffnessParams, Tangential};
+
+use super::util::{data_dir, load_pile, write_atomic};
+
+/// The pile used when none is given.
+const DEFAULT_PILE: &str = "piles/response-frictionless-kn1e6.json";
+
+#[derive(Clone, Copy, Debug, ValueEnum)]
+enum TangentialArg {
+    /// As the pile was made.
+    Auto,
+    /// Tangential springs everywhere (s = 0 on a frictionless pile).
+    On,
+    /// No tangential springs.
+    Off,
+}
+
+#[derive(Clone, Copy, Debug, ValueEnum)]
+enum OnOff {
+    On,
+    Off,
+}
+
+#[derive(Clone, Copy, Debug, ValueEnum, PartialEq, Eq)]
+enum Format {
+    Table,
+    Json,
+}
+
+/// Solve the static response to a unit upward push of a floor disk.
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    /// Pile file [default: the bundled frictionless k_n = 1e6 response pile].
+    pile: Option<PathBuf>,
+    /// Push site: `center` (floor disk nearest x = L/2, ties to the lower
+    /// k), a floor disk index k, or `all` (every floor disk, one factorization).
+    #[arg(long, default_value = "center", value_parser = parse_site)]
+    site: Site,
+    /// Tangential springs: as the pile was made, on (s = 0 and k_t = 0.2 k_n
+    /// on a frictionless pile), or off.
+    #[arg(long, value_enum, default_value = "auto")]
+    tangential: TangentialArg,
+    /// Geometric (prestress) part of K.
+    #[arg(long, value_enum, default_value = "on")]
+    prestress: OnOff,
+    /// Output format on stdout.
+    #[arg(long, value_enum, default_value = "table")]
+    format: Format,
+    /// Write d.csv (per-disk displacements) and maps.csv (hat d_y and Delta
+    /// on a sigma0 grid) into this directory. Maps are computed only then.
+    #[arg(long)]
+    out: Option<PathBuf>,
+}
+
+fn parse_site(s: &str) -> Result<Site, String> {
+    match s {
+        "center" | "centre" => Ok(Site::Center),
+        "all" => Ok(Site::All),
+        _ => s
+            .parse::<u32>()
+            .map(Site::Index)
+            .map_err(|_| format!("expected `center`, `all` or a floor disk index, got {s:?}")),
+    }
+}
+
+pub fn run(args: Args) -> Result<()> {
+    let path = args
+        .pile
+        .clone()
+        .unwrap_or_else(|| data_dir().join(DEFAULT_PILE));
+    let pile = load_pile(&path).with_context(|| {
+        if args.pile.is_none() {
+            "the bundled response pile is missing; pass a pile file".to_string()
+        } else {
+            "loading the pile".to_string()
+        }
+    })?;
+    let params = ResponseParams {
+        stiffness: StiffnessParams {
+            tangential: match args.tangential {
+                TangentialArg::Auto => Tangential::Auto,
+                TangentialArg::On => Tangential::On,
+                TangentialArg::Off => Tangential::Off,
+            },
+            prestress: match args.prestress {
+                OnOff::On => Prestress::On,
+                OnOff::Off => Prestress::Off,
+            },
+        },
+        site: args.site,
+        ..Default::default()
+    };
+    let r = push_floor_disk(&pile, &params)
+        .with_context(|| format!("response of pile {}", path.display()))?;
+    if !r.d_y.iter().all(|v| v.is_finite()) {
+        bail!("response of pile {}: D_y is not finite", path.display());
+    }
+    let p = &r.diagnostics.pivots;
+    if p.n_negative > 0 {
+        let what = p.first_negative.map(|q| {
+            let (i, c) = r.dofs.owner(q);
+            format!(" (the first at {} of mobile disk {i})", c.as_str())
+        });
+        eprintln!(
+            "warning: the stiffness matrix is indefinite: {} negative pivot(s){}; the pile is \
+             unstable under its prestress, so its linear response is not a static response \
+             (compare with --prestress off)",
+            p.n_negative,
+            what.unwrap_or_default()
+        );
+    }
+    if let Some(dir) = &args.out {
+        let m = maps(&pile, &r);
+        write_outputs(dir, &pile, &r, &m)?;
+    }
+    let mut out = std::io::stdout().lock();
+    match args.format {
+        Format::Table => print_table(&mut out, &path, &pile, &r)?,
+        Format::Json => print_json(&mut out, &path, &pile, &r)?,
+    }
+    Ok(())
+}
+
+fn write_outputs(dir: &Path, pile: &Pile, r: &Response, m: &Maps) -> Result<()> {
+    std::fs::create_dir_all(dir)
+        .with_context(|| format!("creating output directory {}", dir.display()))?;
+    let all = r.sites.len() > 1;
+    write_atomic(&dir.join("d.csv"), |w| {
+        let mut c = csv::Writer::from_writer(w);
+        if all {
+            c.write_record(["site", "id", "x", "y", "d_x", "d_y", "d_theta"])?;
+        } else {
+            c.write_record(["id", "x", "y", "d_x", "d_y", "d_theta"])?;
+        }
+        for (s, &site) in r.sites.iter().enumerate() {
+            for (i, disk) in pile.mobile.iter().enumerate() {
+                let d = r.d[s][i];
+                let mut row = Vec::with_capacity(7);
+                if all {
+                    row.push(site.to_string());
+                }
+                row.extend([i.to_string(), disk.x.to_string(), disk.y.to_string()]);
+                row.extend(d.iter().map(|v| v.to_string()));
+                c.write_record(&row)?;
+            }
+        }
+        c.flush()?;
+        Ok(())
+    })?;
+    write_atomic(&dir.join("maps.csv"), |w| {
+        let mut c = csv::Writer::from_writer(w);
+        c.write_record(["x", "y", "d_y_hat", "delta_x", "delta_y", "disks"])?;
+        for iy in 0..m.ny {
+            for ix in 0..m.nx {
+                let b = iy * m.nx + ix;
+                c.write_record([
+                    (m.x0 + ix as f64 + 0.5).to_string(),
+                    (iy as f64 + 0.5).to_string(),
+                    m.d_y_hat[b].to_string(),
+                    m.delta_x[b].to_string(),
+                    m.delta_y[b].to_string(),
+                    m.count[b].to_string(),
+                ])?;
+            }
+        }
+        c.flush()?;
+        Ok(())
+    })?;
+    Ok(())
+}
+
+fn secs(d: std::time::Duration) -> f64 {
+    d.as_secs_f64()
+}
+
+fn body(b: Body) -> String {
+    match b {
+        Body::Mobile(j) => format!("mobile {j}"),
+        Body::Floor(k) => format!("floor {k}"),
+    }
+}
+
+fn print_table(w: &mut impl Write, path: &Path, pile: &Pile, r: &Response) -> Result<()> {
+    let dg = &r.diagnostics;
+    let k_n = pile.law.k_n;
+    writeln!(w, "pile          {}", path.display())?;
+    writeln!(
+        w,
+        "procedure     {} (seed {}, k_n = {:e}), N = {}, L = {}",
+        pile.scene.procedure(),
+        pile.scene.seed,
+        k_n,
+        pile.mobile.len(),
+        pile.width
+    )?;
+    if r.sites.len() == 1 {
+        let s = r.sites[0];
+        writeln!(
+            w,
+            "site          {s} (floor disk at x = {})",
+            pile.floor[s as usize].x
+        )?;
+        writeln!(
+            w,
+            "D_y           {:.6}  = sum_i |d_iy| per unit push",
+            r.d_y[0]
+        )?;
+    } else {
+        let (lo, hi) = r
+            .d_y
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
+                (a.min(v), b.max(v))
+            });
+        writeln!(w, "site          all {} floor disks", r.sites.len())?;
+        writeln!(
+            w,
+            "D_y           {:.6}  mean over sites (min {lo:.6}, max {hi:.6})",
+            r.d_y_mean()
+        )?;
+    }
+    writeln!(
+        w,
+        "residual      {:.2e}  relative, after {} refinement step(s) ({:.2e} before)",
+        dg.relative_residual, dg.refinement_steps, dg.initial_residual
+    )?;
+    let lim = r
+        .linear_limit
+        .iter()
+        .flatten()
+        .cloned()
+        .fold(f64::INFINITY, f64::min);
+    if lim.is_finite() {
+        let s = r
+            .linear_limit
+            .iter()
+            .position(|v| *v == Some(lim))
+            .unwrap_or(0);
+        let (i, j) = r.first_opening[s].expect("a limit has a contact");
+        writeln!(
+            w,
+            "linear limit  push < {lim:.3e} sigma0 = {:.3e} m0/k_n (contact mobile {i} - {} opens first)",
+            lim * k_n,
+            body(j)
+        )?;
+    } else {
+        writeln!(w, "linear limit  none: no contact opens under the push")?;
+    }
+    writeln!(
+        w,
+        "system        n_dof = {}, contacts = {}, nnz(K) = {}, nnz(L) = {}",
+        dg.n_dof,
+        dg.n_contacts,
+        dg.nnz_k,
+        dg.nnz_l.map_or("n/a (LU)".to_string(), |v| v.to_string())
+    )?;
+    writeln!(
+        w,
+        "solver        {}, {}, ordering {}, K {}",
+        dg.method.as_str(),
+        dg.kind,
+        dg.ordering,
+        if dg.symmetric {
+            "symmetric"
+        } else {
+            "unsymmetric"
+        }
+    )?;
+    writeln!(
+        w,
+        "model         tangential {}, prestress {}, k_n = {:e}, k_t = {:e}",
+        if dg.frictional { "on" } else { "off" },
+        if dg.prestress { "on" } else { "off" },
+        dg.k_n,
+        dg.k_t
+    )?;
+    let shown: Vec<String> = r.rattlers.iter().take(20).map(|v| v.to_string()).collect();
+    writeln!(
+        w,
+        "rattlers      {}{}{}",
+        r.rattlers.len(),
+        if r.rattlers.is_empty() { "" } else { ": " },
+        shown.join(" ") + if r.rattlers.len() > 20 { " ..." } else { "" }
+    )?;
+    writeln!(
+        w,
+        "pivots        min |d_k|/K_kk = {:.2e}, negative = {}{}",
+        dg.pivots.min_ratio,
+        dg.pivots.n_negative,
+        if dg.method == Method::Lu {
+            " (material part)"
+        } else {
+            ""
+        }
+    )?;
+    let t = &dg.timings;
+    writeln!(
+        w,
+        "timings (s)   network {:.4}, assembly {:.4}, analysis {:.4}, factorization {:.4}, solve {:.4}{}",
+        secs(t.network),
+        secs(t.assembly),
+        secs(t.analysis),
+        secs(t.factorization),
+        secs(t.solve),
+        if t.floppy_check.is_zero() {
+            String::new()
+        } else {
+            format!(", floppy check {:.4}", secs(t.floppy_check))
+        }
+    )?;
+    Ok(())
+}
+
+fn print_json(w: &mut impl Write, path: &Path, pile: &Pile, r: &Response) -> Result<()> {
+    use serde_json::json;
+    let dg = &r.diagnostics;
+    let t = &dg.timings;
+    let site = if r.sites.len() == 1 {
+        json!(r.sites[0])
+    } else {
+        json!("all")
+    };
+    let lim = r
+        .linear_limit
+        .iter()
+        .flatten()
+        .cloned()
+        .fold(f64::INFINITY, f64::min);
+    let v = json!({
+        "pile": path.display().to_string(),
+        "procedure": pile.scene.procedure(),
+        "k_n": pile.law.k_n,
+        "n_mobile": pile.mobile.len(),
+        "site": site,
+        "sites": r.sites,
+        "D_y": r.d_y_mean(),
+        "D_y_sites": r.d_y,
+        "relative_residual": dg.relative_residual,
+        "initial_residual": dg.initial_residual,
+        "refinement_steps": dg.refinement_steps,
+        "n_dof": dg.n_dof,
+        "nnz_k": dg.nnz_k,
+        "nnz_l": dg.nnz_l,
+        "n_contacts": dg.n_contacts,
+        "factorization": match dg.method { Method::Ldlt => "ldlt", Method::Lu => "lu" },
+        "kind": dg.kind,
+        "ordering": dg.ordering,
+        "symmetric": dg.symmetric,
+        "tangential": dg.frictional,
+        "prestress": dg.prestress,
+        "k_t": dg.k_t,
+        "rattlers": r.rattlers,
+        "negative_pivots": dg.pivots.n_negative,
+        "indefinite": dg.pivots.n_negative > 0,
+        "min_pivot_ratio": dg.pivots.min_ratio,
+        "linear_limit": if lim.is_finite() { json!(lim) } else { json!(null) },
+        "linear_limit_sites": r.linear_limit,
+        "timings": {
+            "network": secs(t.network),
+            "assembly": secs(t.assembly),
+            "analysis": secs(t.analysis),
+            "factorization": secs(t.factorization),
+            "solve": secs(t.solve),
+            "floppy_check": secs(t.floppy_check),
+        },
+    });
+    serde_json::to_writer_pretty(&mut *w, &v)?;
+    writeln!(w)?;
+    Ok(())
+}

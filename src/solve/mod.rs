@@ -1,0 +1,686 @@
+//! Direct sparse solve of $K_{ff}\,d = b$ with faer.
+//!
+//! Reads a sparse $K_{ff}$ (from [`crate::stiffness`]); produces the
+//! solution for one or many right-hand sides, its relative residual after
+//! iterative refinement, and a report on the pivots. Entry points:
+//! [`analyze`] (fill-reducing ordering and symbolic factorization, once per
+//! pattern), [`factorize`] (numeric, once per set of values) and
+//! [`solve_refined`] (every right-hand side at once). Next stage:
+//! [`crate::response`].
+//!
+//! Symmetric $K$: sparse $LDL^\top$ (faer's low-level Cholesky API, AMD
+//! ordering, simplicial or supernodal by faer's flop-ratio rule), chosen
+//! over $LL^\top$ because it does not stop at the first non-positive pivot,
+//! so the pivots can be inspected: a floppy mode shows up as a pivot that is
+//! zero up to round-off, an unstable configuration as a negative one.
+//! Unsymmetric $K$ (tangential prestress): sparse $LU$ with partial
+//! pivoting (faer's `Lu`, COLAMD ordering).
+//!
+//! NOTE: faer's $LDL^\top$ does not fail on a singular $K$ (round-off leaves
+//! tiny pivots of either sign), so [`factorize`] never relies on the
+//! factorization's error: it reads the pivots, and [`solve_refined`] checks
+//! the residual.
+
+use std::time::{Duration, Instant};
+
+use faer::dyn_stack::{MemBuffer, MemStack};
+use faer::sparse::linalg::cholesky::{
+    CholeskySymbolicParams, LdltRef, SymbolicCholesky, SymbolicCholeskyRaw, SymmetricOrdering,
+    factorize_symbolic_cholesky, simplicial::SimplicialLdltRef, supernodal::SupernodalLdltRef,
+};
+use faer::sparse::linalg::solvers::{Lu, SymbolicLu};
+use faer::sparse::{SparseColMat, SparseColMatRef};
+use faer::{Conj, Mat, MatMut, Par, Side};
+
+use crate::math::Real;
+
+/// Which factorization is used.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Method {
+    /// Sparse $LDL^\top$ of a symmetric $K$.
+    Ldlt,
+    /// Sparse $LU$ with partial pivoting of an unsymmetric $K$.
+    Lu,
+}
+
+impl Method {
+    /// Name for reports.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Method::Ldlt => "sparse LDL^T (faer, AMD)",
+            Method::Lu => "sparse LU (faer, COLAMD, partial pivoting)",
+        }
+    }
+}
+
+/// Knobs of the solve.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SolveParams {
+    /// A pivot $d_k$ counts as zero when $|d_k| \le$ `pivot_tol` $K_{kk}$.
+    /// Default 1e-11: round-off pivots of a floppy mode are $\sim 10^{-16}$
+    /// to $10^{-13}$ of the diagonal, while the softest genuine modes of
+    /// the paper's piles stay above $10^{-9}$.
+    pub pivot_tol: Real,
+    /// At most this many refinement steps (default 10).
+    pub max_refinement: usize,
+    /// Largest relative residual accepted after refinement (default 1e-8);
+    /// above it the system is declared singular.
+    pub max_residual: Real,
+}
+
+impl Default for SolveParams {
+    fn default() -> Self {
+        Self {
+            pivot_tol: 1e-11,
+            max_refinement: 10,
+            max_residual: 1e-8,
+        }
+    }
+}
+
+/// Why the solve failed.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum SolveError {
+    /// Zero pivots: $K$ is singular (floppy modes left in the system).
+    #[error(
+        "the stiffness matrix is singular: {count} zero pivot(s) of {n} (|d| <= {tol:e} K_kk), \
+         the first at dof {first}; the network has floppy modes (run `isopile count` on the pile)"
+    )]
+    Singular {
+        /// Number of zero pivots.
+        count: usize,
+        /// Number of dofs.
+        n: usize,
+        /// The dof of the first zero pivot in elimination order.
+        first: usize,
+        /// The tolerance used.
+        tol: Real,
+    },
+    /// The refined solution does not satisfy the equations.
+    #[error(
+        "the solve did not converge: relative residual {residual:e} after {steps} refinement \
+         steps (accepted: {max:e}); the stiffness matrix is singular or too badly conditioned \
+         (run `isopile count` on the pile)"
+    )]
+    Inaccurate {
+        /// Relative residual reached.
+        residual: Real,
+        /// Refinement steps taken.
+        steps: usize,
+        /// The bound.
+        max: Real,
+    },
+    /// faer reported a failure (structurally singular, memory, overflow).
+    #[error("sparse factorization failed: {0}")]
+    Faer(String),
+}
+
+/// The pattern-only stage: ordering and symbolic factorization.
+pub struct Analysis {
+    method: Method,
+    n: usize,
+    chol: Option<SymbolicCholesky<usize>>,
+    lu: Option<SymbolicLu<usize>>,
+    /// Wall time of the analysis.
+    pub time: Duration,
+}
+
+impl Analysis {
+    /// Which factorization this analysis prepares.
+    pub fn method(&self) -> Method {
+        self.method
+    }
+
+    /// Dimension of $K$.
+    pub fn n(&self) -> usize {
+        self.n
+    }
+
+    /// Storage of the Cholesky factor $L$ (explicit zeros of supernodes
+    /// included); `None` for LU.
+    pub fn nnz_l(&self) -> Option<usize> {
+        self.chol.as_ref().map(|c| c.len_val())
+    }
+
+    /// `simplicial` or `supernodal` for $LDL^\top$.
+    pub fn kind(&self) -> &'static str {
+        match &self.chol {
+            Some(c) => match c.raw() {
+                SymbolicCholeskyRaw::Simplicial(_) => "simplicial",
+                SymbolicCholeskyRaw::Supernodal(_) => "supernodal",
+            },
+            None => "supernodal/simplicial (faer LU)",
+        }
+    }
+
+    /// The ordering used.
+    pub fn ordering(&self) -> &'static str {
+        match self.method {
+            Method::Ldlt => "AMD",
+            Method::Lu => "COLAMD",
+        }
+    }
+}
+
+/// Ordering and symbolic factorization of `k` (only its pattern is read):
+/// $LDL^\top$ when `symmetric`, else $LU$.
+pub fn analyze(
+    k: SparseColMatRef<'_, usize, Real>,
+    symmetric: bool,
+) -> Result<Analysis, SolveError> {
+    let start = Instant::now();
+    let n = k.nrows();
+    assert_eq!(n, k.ncols(), "K must be square");
+    let faer_err = |e: &dyn std::fmt::Debug| SolveError::Faer(format!("{e:?}"));
+    let (method, chol, lu) = if symmetric {
+        let s = factorize_symbolic_cholesky(
+            k.symbolic(),
+            Side::Lower,
+            SymmetricOrdering::Amd,
+            CholeskySymbolicParams::default(),
+        )
+        .map_err(|e| faer_err(&e))?;
+        (Method::Ldlt, Some(s), None)
+    } else {
+        let s = SymbolicLu::try_new(k.symbolic()).map_err(|e| faer_err(&e))?;
+        (Method::Lu, None, Some(s))
+    };
+    Ok(Analysis {
+        method,
+        n,
+        chol,
+        lu,
+        time: start.elapsed(),
+    })
+}
+
+/// What the pivots of an $LDL^\top$ factorization say.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct PivotReport {
+    /// Pivots with $|d_k| \le$ `pivot_tol` $K_{kk}$.
+    pub n_zero: usize,
+    /// The dof of the first of them, in elimination order.
+    pub first_zero: Option<usize>,
+    /// Clearly negative pivots: $K$ is indefinite (the configuration is
+    /// unstable under its prestress).
+    pub n_negative: usize,
+    /// The dof of the first of them.
+    pub first_negative: Option<usize>,
+    /// Smallest $|d_k| / K_{kk}$.
+    pub min_ratio: Real,
+}
+
+/// A numeric factorization, ready to solve.
+pub struct Factor<'a> {
+    analysis: &'a Analysis,
+    l_values: Vec<Real>,
+    lu: Option<Lu<usize, Real>>,
+    /// The pivot report ($LDL^\top$ only; empty for LU).
+    pub pivots: PivotReport,
+    /// Wall time of the numeric factorization.
+    pub time: Duration,
+}
+
+/// Numeric factorization of `k` on the pattern analysed in `analysis`.
+///
+/// For $LDL^\top$ the pivots are read and zero pivots are an error
+/// ([`SolveError::Singular`]); negative pivots are reported in
+/// [`Factor::pivots`]. Runs on one thread.
+pub fn factorize<'a>(
+    analysis: &'a Analysis,
+    k: SparseColMatRef<'_, usize, Real>,
+    params: &SolveParams,
+) -> Result<Factor<'a>, SolveError> {
+    let start = Instant::now();
+    let par = Par::Seq;
+    if let Some(sym) = &analysis.chol {
+        let mut l_values = vec![0.0; sym.len_val()];
+        let mut mem =
+            MemBuffer::new(sym.factorize_numeric_ldlt_scratch::<Real>(par, Default::default()));
+        // NOTE: a ZeroPivot error (exact zero or NaN pivot) is a singular K
+        // too; it is reported the same way as a round-off zero pivot.
+        let res = sym.factorize_numeric_ldlt::<Real>(
+            &mut l_values,
+            k,
+            Side::Lower,
+            Default::default(),
+            par,
+            MemStack::new(&mut mem),
+            Default::default(),
+        );
+        let n = analysis.n;
+        if let Err(e) = res {
+            // NOTE: faer reports the pivot as a 1-based count of the steps
+            // done (`index = k + 1` for elimination step k).
+            let step = match e {
+                faer::linalg::cholesky::ldlt::factor::LdltError::ZeroPivot { index } => {
+                    index.saturating_sub(1).min(n - 1)
+                }
+            };
+            let first = sym.perm().map(|p| p.arrays().0[step]).unwrap_or(step);
+            return Err(SolveError::Singular {
+                count: 1,
+                n,
+                first,
+                tol: params.pivot_tol,
+            });
+        }
+        let time = start.elapsed();
+        let pivots = pivot_report(sym, &l_values, k, params.pivot_tol);
+        if pivots.n_zero > 0 {
+            return Err(SolveError::Singular {
+                count: pivots.n_zero,
+                n,
+                first: pivots.first_zero.unwrap_or(0),
+                tol: params.pivot_tol,
+            });
+        }
+        Ok(Factor {
+            analysis,
+            l_values,
+            lu: None,
+            pivots,
+            time,
+        })
+    } else {
+        let sym = analysis.lu.as_ref().expect("LU analysis");
+        let lu = Lu::try_new_with_symbolic(sym.clone(), k).map_err(|e| match e {
+            faer::sparse::linalg::LuError::SymbolicSingular { index } => SolveError::Singular {
+                count: 1,
+                n: analysis.n,
+                first: index,
+                tol: 0.0,
+            },
+            e => SolveError::Faer(format!("{e:?}")),
+        })?;
+        Ok(Factor {
+            analysis,
+            l_values: Vec::new(),
+            lu: Some(lu),
+            pivots: PivotReport::default(),
+            time: start.elapsed(),
+        })
+    }
+}
+
+/// The pivots $d_k$ of an $LDL^\top$ factor, in elimination order.
+fn ldlt_pivots(sym: &SymbolicCholesky<usize>, l_values: &[Real]) -> Vec<Real> {
+    match sym.raw() {
+        SymbolicCholeskyRaw::Simplicial(s) => {
+            let l = SimplicialLdltRef::new(s, l_values);
+            let (cp, ri) = (s.col_ptr(), s.row_idx());
+            let vals = l.values();
+            (0..s.ncols())
+                .map(|j| {
+                    let range = cp[j]..cp[j + 1];
+                    let pos = ri[range.clone()]
+                        .iter()
+                        .position(|&r| r == j)
+                        .expect("diagonal stored");
+                    vals[range.start + pos]
+                })
+                .collect()
+        }
+        SymbolicCholeskyRaw::Supernodal(s) => {
+            let l = SupernodalLdltRef::new(s, l_values);
+            let mut d = Vec::with_capacity(s.ncols());
+            for sn in 0..s.n_supernodes() {
+                let v = l.supernode(sn).val();
+                let ncols = v.ncols();
+                for c in 0..ncols {
+                    d.push(v[(c, c)]);
+                }
+            }
+            d
+        }
+    }
+}
+
+fn pivot_report(
+    sym: &SymbolicCholesky<usize>,
+    l_values: &[Real],
+    k: SparseColMatRef<'_, usize, Real>,
+    tol: Real,
+) -> PivotReport {
+    let d = ldlt_pivots(sym, l_values);
+    let n = d.len();
+    let fwd: Vec<usize> = match sym.perm() {
+        Some(p) => p.arrays().0.to_vec(),
+        None => (0..n).collect(),
+    };
+    let diag = diagonal(k);
+    let mut r = PivotReport {
+        min_ratio: Real::INFINITY,
+        ..Default::default()
+    };
+    for (step, &dk) in d.iter().enumerate() {
+        let dof = fwd[step];
+        let kk = diag[dof].abs();
+        let ratio = if kk > 0.0 { dk.abs() / kk } else { 0.0 };
+        r.min_ratio = r.min_ratio.min(ratio);
+        if !dk.is_finite() || ratio <= tol {
+            r.n_zero += 1;
+            r.first_zero.get_or_insert(dof);
+        } else if dk < 0.0 {
+            r.n_negative += 1;
+            r.first_negative.get_or_insert(dof);
+        }
+    }
+    r
+}
+
+/// The diagonal of `k`.
+pub fn diagonal(k: SparseColMatRef<'_, usize, Real>) -> Vec<Real> {
+    (0..k.ncols())
+        .map(|j| {
+            k.row_idx_of_col_raw(j)
+                .iter()
+                .zip(k.val_of_col(j))
+                .filter(|&(&i, _)| i == j)
+                .map(|(_, &v)| v)
+                .sum()
+        })
+        .collect()
+}
+
+impl Factor<'_> {
+    /// Which factorization this is.
+    pub fn method(&self) -> Method {
+        self.analysis.method
+    }
+
+    /// Overwrite `rhs` (n x m, one right-hand side per column) with
+    /// $K^{-1}$ `rhs`.
+    pub fn solve_in_place(&self, rhs: MatMut<'_, Real>) {
+        let par = Par::Seq;
+        if let Some(sym) = &self.analysis.chol {
+            let ldlt = LdltRef::new(sym, &self.l_values);
+            let mut mem = MemBuffer::new(sym.solve_in_place_scratch::<Real>(rhs.ncols(), par));
+            ldlt.solve_in_place_with_conj(Conj::No, rhs, par, MemStack::new(&mut mem));
+        } else {
+            use faer::linalg::solvers::SolveCore;
+            self.lu
+                .as_ref()
+                .expect("LU factor")
+                .solve_in_place_with_conj(Conj::No, rhs);
+        }
+    }
+}
+
+/// A refined solution.
+#[derive(Clone, Debug)]
+pub struct Solution {
+    /// $x = K^{-1} b$, one column per right-hand side.
+    pub x: Mat<Real>,
+    /// Largest relative residual over the columns,
+    /// $\max_c \|b_c - K x_c\|_2 / \|b_c\|_2$ (0 for a zero column),
+    /// with the residual computed in compensated arithmetic.
+    pub relative_residual: Real,
+    /// The same before refinement.
+    pub initial_residual: Real,
+    /// Refinement steps taken (each one a solve with the residual).
+    pub refinement_steps: usize,
+    /// Wall time of the solves and residuals.
+    pub time: Duration,
+}
+
+/// Solve $K x = b$ for every column of `b` with `factor`, then refine:
+/// $x \leftarrow x + K^{-1}(b - K x)$ while the relative residual keeps
+/// dropping by at least a factor 2, at most `params.max_refinement` times.
+/// A residual above `params.max_residual` or a non-finite solution is an
+/// error.
+pub fn solve_refined(
+    factor: &Factor<'_>,
+    k: SparseColMatRef<'_, usize, Real>,
+    b: &Mat<Real>,
+    params: &SolveParams,
+) -> Result<Solution, SolveError> {
+    let start = Instant::now();
+    let mut x = b.clone();
+    factor.solve_in_place(x.as_mut());
+    let mut r = residual(k, &x, b);
+    let b_norm: Vec<Real> = (0..b.ncols()).map(|c| b.col(c).norm_l2()).collect();
+    let rel = |r: &Mat<Real>| -> Real {
+        (0..r.ncols())
+            .map(|c| {
+                if b_norm[c] > 0.0 {
+                    r.col(c).norm_l2() / b_norm[c]
+                } else {
+                    r.col(c).norm_l2()
+                }
+            })
+            .fold(
+                0.0,
+                |a: Real, v| if v.is_nan() { Real::NAN } else { a.max(v) },
+            )
+    };
+    let mut current = rel(&r);
+    let initial = current;
+    let mut steps = 0;
+    while steps < params.max_refinement && current.is_finite() && current > 0.0 {
+        let mut dx = r.clone();
+        factor.solve_in_place(dx.as_mut());
+        let x_new = &x + &dx;
+        let r_new = residual(k, &x_new, b);
+        let next = rel(&r_new);
+        if !(next < current) {
+            break;
+        }
+        steps += 1;
+        x = x_new;
+        r = r_new;
+        let improved_enough = next <= 0.5 * current;
+        current = next;
+        if !improved_enough {
+            break;
+        }
+    }
+    let finite = (0..x.ncols()).all(|c| x.col(c).iter().all(|v| v.is_finite()));
+    if !finite || !(current <= params.max_residual) {
+        return Err(SolveError::Inaccurate {
+            residual: current,
+            steps,
+            max: params.max_residual,
+        });
+    }
+    Ok(Solution {
+        x,
+        relative_residual: current,
+        initial_residual: initial,
+        refinement_steps: steps,
+        time: start.elapsed(),
+    })
+}
+
+/// $b - K x$ for every column, each entry accumulated in compensated
+/// (double-double) arithmetic, so the residual is accurate even when
+/// $|K||x| \gg |b|$.
+pub fn residual(k: SparseColMatRef<'_, usize, Real>, x: &Mat<Real>, b: &Mat<Real>) -> Mat<Real> {
+    let n = k.nrows();
+    let mut out = Mat::zeros(n, b.ncols());
+    let mut hi = vec![0.0; n];
+    let mut lo = vec![0.0; n];
+    for c in 0..b.ncols() {
+        for i in 0..n {
+            hi[i] = b[(i, c)];
+            lo[i] = 0.0;
+        }
+        for j in 0..k.ncols() {
+            let xj = x[(j, c)];
+            if xj == 0.0 {
+                continue;
+            }
+            for (&i, &v) in k.row_idx_of_col_raw(j).iter().zip(k.val_of_col(j)) {
+                // two-product: p + pe = v xj exactly
+                let p = v * xj;
+                let pe = v.mul_add(xj, -p);
+                // two-sum: s + e = hi - p exactly
+                let s = hi[i] - p;
+                let bb = s - hi[i];
+                let e = (hi[i] - (s - bb)) + (-p - bb);
+                hi[i] = s;
+                lo[i] += e - pe;
+            }
+        }
+        for i in 0..n {
+            out[(i, c)] = hi[i] + lo[i];
+        }
+    }
+    out
+}
+
+/// The AMD elimination order faer uses for `k` (`fwd[step]` = the dof
+/// eliminated at that step), for handing the same ordering to other
+/// libraries.
+pub fn amd_order(k: SparseColMatRef<'_, usize, Real>) -> Vec<usize> {
+    let s = factorize_symbolic_cholesky(
+        k.symbolic(),
+        Side::Lower,
+        SymmetricOrdering::Amd,
+        CholeskySymbolicParams::default(),
+    )
+    .expect("symbolic analysis");
+    match s.perm() {
+        Some(p) => p.arrays().0.to_vec(),
+        None => (0..k.nrows()).collect(),
+    }
+}
+
+/// Convenience: dense columns as a faer matrix.
+pub fn columns(n: usize, cols: &[Vec<Real>]) -> Mat<Real> {
+    Mat::from_fn(n, cols.len(), |i, c| cols[c][i])
+}
+
+/// Sparse product $K x$ (plain f64), for tests and diagnostics.
+pub fn mul(k: &SparseColMat<usize, Real>, x: &[Real]) -> Vec<Real> {
+    let kr = k.as_ref();
+    let mut y = vec![0.0; kr.nrows()];
+    for (j, &xj) in x.iter().enumerate() {
+        for (&i, &v) in kr.row_idx_of_col_raw(j).iter().zip(kr.val_of_col(j)) {
+            y[i] += v * xj;
+        }
+    }
+    y
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use faer::sparse::Triplet;
+
+    /// A 1D chain of springs, fixed at one end: SPD, tridiagonal.
+    fn chain(n: usize, k: Real, free_end: bool) -> SparseColMat<usize, Real> {
+        let mut t = Vec::new();
+        for i in 0..n {
+            let d = if free_end && i == n - 1 { k } else { 2.0 * k };
+            t.push(Triplet::new(i, i, d));
+            if i + 1 < n {
+                t.push(Triplet::new(i, i + 1, -k));
+                t.push(Triplet::new(i + 1, i, -k));
+            }
+        }
+        SparseColMat::try_new_from_triplets(n, n, &t).unwrap()
+    }
+
+    #[test]
+    fn ldlt_solves_and_refines_an_spd_chain() {
+        let k = chain(200, 1e9, true);
+        let a = analyze(k.as_ref(), true).unwrap();
+        let f = factorize(&a, k.as_ref(), &SolveParams::default()).unwrap();
+        assert_eq!(f.pivots.n_negative, 0);
+        let b = Mat::from_fn(200, 3, |i, c| if i == c * 50 { 1e9 } else { 0.0 });
+        let s = solve_refined(&f, k.as_ref(), &b, &SolveParams::default()).unwrap();
+        assert!(
+            s.relative_residual <= 1e3 * Real::EPSILON,
+            "{}",
+            s.relative_residual
+        );
+    }
+
+    #[test]
+    fn pivots_multiply_to_the_determinant() {
+        // det of the fixed-fixed chain of n springs k: (n+1) k^n
+        let n = 30;
+        let k = chain(n, 2.0, false);
+        let a = analyze(k.as_ref(), true).unwrap();
+        let f = factorize(&a, k.as_ref(), &SolveParams::default()).unwrap();
+        let d = ldlt_pivots(a.chol.as_ref().unwrap(), &f.l_values);
+        let log_det: Real = d.iter().map(|v| v.ln()).sum();
+        let want = ((n + 1) as Real).ln() + n as Real * 2.0f64.ln();
+        assert!((log_det - want).abs() < 1e-10, "{log_det} vs {want}");
+    }
+
+    #[test]
+    fn a_singular_matrix_is_caught_by_its_pivots() {
+        // free-free chain: a rigid translation is a zero mode
+        let n = 50;
+        let mut t = Vec::new();
+        for i in 0..n - 1 {
+            for (a, b, v) in [
+                (i, i, 1.0),
+                (i + 1, i + 1, 1.0),
+                (i, i + 1, -1.0),
+                (i + 1, i, -1.0),
+            ] {
+                t.push(Triplet::new(a, b, v * 1e6));
+            }
+        }
+        let k = SparseColMat::try_new_from_triplets(n, n, &t).unwrap();
+        let a = analyze(k.as_ref(), true).unwrap();
+        match factorize(&a, k.as_ref(), &SolveParams::default()) {
+            Err(SolveError::Singular { count, .. }) => assert_eq!(count, 1),
+            Err(e) => panic!("wrong error {e}"),
+            Ok(f) => panic!("singular K factorized without error: {:?}", f.pivots),
+        }
+    }
+
+    #[test]
+    fn an_indefinite_matrix_has_negative_pivots() {
+        let mut t = Vec::new();
+        for i in 0..10 {
+            t.push(Triplet::new(i, i, if i == 4 { -3.0 } else { 2.0 }));
+        }
+        let k = SparseColMat::try_new_from_triplets(10, 10, &t).unwrap();
+        let a = analyze(k.as_ref(), true).unwrap();
+        let f = factorize(&a, k.as_ref(), &SolveParams::default()).unwrap();
+        assert_eq!(f.pivots.n_negative, 1);
+        assert_eq!(f.pivots.first_negative, Some(4));
+    }
+
+    #[test]
+    fn lu_solves_an_unsymmetric_system() {
+        let n = 100;
+        let mut t = Vec::new();
+        for i in 0..n {
+            t.push(Triplet::new(i, i, 4.0));
+            if i + 1 < n {
+                t.push(Triplet::new(i, i + 1, -1.5));
+                t.push(Triplet::new(i + 1, i, -0.5));
+            }
+        }
+        let k = SparseColMat::try_new_from_triplets(n, n, &t).unwrap();
+        let a = analyze(k.as_ref(), false).unwrap();
+        let f = factorize(&a, k.as_ref(), &SolveParams::default()).unwrap();
+        let b = Mat::from_fn(n, 1, |i, _| (i as Real).sin());
+        let s = solve_refined(&f, k.as_ref(), &b, &SolveParams::default()).unwrap();
+        assert!(s.relative_residual < 1e-14);
+        let kx = mul(&k, &s.x.col(0).iter().copied().collect::<Vec<_>>());
+        for i in 0..n {
+            assert!((kx[i] - b[(i, 0)]).abs() < 1e-12);
+        }
+    }
+
+    #[test]
+    fn compensated_residual_is_exact_for_exactly_representable_data() {
+        let k = chain(5, 3.0, true);
+        let x = Mat::from_fn(5, 1, |i, _| (1u64 << 50) as Real + i as Real);
+        let kx = mul(&k, &x.col(0).iter().copied().collect::<Vec<_>>());
+        let b = Mat::from_fn(5, 1, |i, _| kx[i]);
+        let r = residual(k.as_ref(), &x, &b);
+        assert!(
+            r.col(0).norm_l2()
+                <= 1e-3 * kx.iter().map(|v| v.abs()).fold(0.0, Real::max) * Real::EPSILON
+        );
+    }
+}

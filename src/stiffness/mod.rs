@@ -1,0 +1,85 @@
+//! Stiffness matrix of a frozen contact network.
+//!
+//! Reads a [`ContactNetwork`](crate::network::ContactNetwork) and the
+//! contact law; produces a [`Stiffness`]: the free-free block $K_{ff}$ and the
+//! free-boundary block $K_{fb}$ in compressed sparse columns, assembled from
+//! one element block per contact, and the [`DofMap`] that numbers the degrees
+//! of freedom. Entry point: [`assemble`]. Next stage: [`crate::solve`].
+//!
+//! PHYSICS.md § Static linear response: $K$ is the tangent of the static
+//! force, so the change of force and torque on the mobile disks is
+//! $-K_{ff}\,dq - K_{fb}\,dq_b$. Per contact, with
+//! $b_n = (n, 0, -n, 0)$ and $b_t = (t, -a_i, -t, -a_j)$ acting on
+//! $(u_i, \theta_i, u_j, \theta_j)$, the element block is the material part
+//! $k_n b_n b_n^\top + k_t b_t b_t^\top$ plus the geometric (prestress) part
+//! of [`geometric_block`].
+
+mod assemble;
+mod block;
+mod dof;
+
+pub use assemble::{Stiffness, StiffnessError, assemble};
+pub use block::{ElementBlock, contact_block, geometric_block, material_block};
+pub use dof::{Component, DofMap};
+
+use crate::law::Friction;
+use crate::math::Real;
+
+/// Whether the response carries tangential springs (and rotations).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Tangential {
+    /// As the pile was made: springs if and only if the pile is frictional.
+    #[default]
+    Auto,
+    /// Tangential springs at every contact. On a frictionless pile the
+    /// springs start at $s = 0$ with $k_t = 0.2 k_n$: the paper's
+    /// "frictional response of frictionless piles" (Fig. 6, open squares).
+    On,
+    /// No tangential springs, no rotations (frictionless response).
+    Off,
+}
+
+/// Whether the geometric (prestress) part of $K$ is included.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Prestress {
+    /// Material plus geometric part: the exact tangent of the DEM's law.
+    #[default]
+    On,
+    /// Material part only, $k_n b_n b_n^\top + k_t b_t b_t^\top$.
+    Off,
+}
+
+/// Knobs of the assembly. The default is the exact tangent of the law the
+/// pile was made with.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct StiffnessParams {
+    /// Tangential springs: as the pile (default), on or off.
+    pub tangential: Tangential,
+    /// Prestress part: on (default) or off.
+    pub prestress: Prestress,
+}
+
+impl StiffnessParams {
+    /// Whether the response has tangential springs, for a pile made with
+    /// `friction`.
+    pub fn frictional(&self, friction: Friction) -> bool {
+        match self.tangential {
+            Tangential::Auto => friction == Friction::Frictional,
+            Tangential::On => true,
+            Tangential::Off => false,
+        }
+    }
+
+    /// The tangential stiffness used: the pile's $k_t$ when the pile is
+    /// frictional and it is positive, else $0.2 k_n$ (paper Sec. 2), or 0
+    /// without springs.
+    pub fn k_t(&self, friction: Friction, k_n: Real, pile_k_t: Real) -> Real {
+        if !self.frictional(friction) {
+            0.0
+        } else if friction == Friction::Frictional && pile_k_t > 0.0 {
+            pile_k_t
+        } else {
+            0.2 * k_n
+        }
+    }
+}
