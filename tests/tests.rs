@@ -6,3 +6,4 @@ mod dem;
 mod import;
 mod pile;
 mod settle;
+mod respond;

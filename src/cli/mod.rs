@@ -8,6 +8,7 @@ use clap::{Parser, Subcommand};
 
 mod import;
 mod info;
+mod respond;
 mod settle;
 mod util;
 
@@ -27,6 +28,8 @@ enum Command {
     Info(info::Args),
     /// Import a pile made elsewhere (LAMMPS dump or data file, CSV).
     Import(import::Args),
+    /// Solve the static response of a pile to the push of a floor disk.
+    Respond(respond::Args),
 }
 
 /// Parse the command line and run it; returns the process exit code.
@@ -36,6 +39,7 @@ pub fn run() -> i32 {
         Command::Settle(a) => settle::run(a),
         Command::Info(a) => info::run(a),
         Command::Import(a) => import::run(a),
+        Command::Respond(a) => respond::run(a),
     };
     match result {
         Ok(()) => 0,
