@@ -19,3 +19,4 @@ pub mod law;
 pub mod math;
 pub mod pile;
 pub mod network;
+pub mod count;

@@ -171,22 +171,44 @@ impl ContactNetwork {
 
 /// Rattlers, removed iteratively until every remaining mobile disk is held.
 ///
-/// A disk is held when its contacts with non-rattlers and the floor can fix
-/// it: at least 2 contacts (one contact leaves a frictionless disk free to
-/// slide along $t$, and a frictional disk free to roll about the contact
-/// point: 2 constraints for 3 degrees of freedom), and, for frictionless
-/// disks, contact normals that are not all parallel (two antiparallel
-/// contacts leave the perpendicular direction free). Removing a rattler can
-/// make a neighbour a rattler, so the rule is applied until nothing changes.
-/// This is a local rule; a floppy cluster of several disks is found by the
-/// rank of the counting report, not here.
+/// A disk is held when its contacts with non-rattlers and the floor can
+/// carry its weight: there are contact forces, compressive in the normal
+/// direction ($f_n \ge 0$), that balance gravity $-m g \hat y$.
+///
+/// - Frictionless (forces along $n$ only): $\hat y$ lies in the cone of the
+///   contact normals (pointing into the disk). This is the gravity-aware
+///   form of "contacts not all on one side": normals that positively span
+///   the plane can balance any load, and a disk resting on two lower
+///   neighbours (all contacts below it) is held too.
+/// - Frictional (the tangential spring has no slip threshold, PHYSICS.md
+///   § Contact law, so $f_t$ is unbounded in both signs): force and torque
+///   balance, $\sum_c (f_{n,c} n_c + f_{t,c} t_c) = \hat y$ and
+///   $\sum_c a_c f_{t,c} = 0$ with every $f_{n,c} \ge 0$. Three generic
+///   contacts always suffice; two suffice unless both contact forces and the
+///   weight are confined to one side (in wrench space) of the plane the two
+///   tangential forces span; one suffices only when it is straight below
+///   (an inverted pendulum: held, but with a floppy rolling mode that the
+///   rank of the counting report then finds).
+///
+/// Removing a rattler can make a neighbour a rattler, so the rule is applied
+/// until nothing changes. This is a local rule; a floppy cluster of several
+/// disks is found by the rank of the counting report, not here.
+///
+/// NOTE: why force balance and not a contact count: a frictional disk with
+/// two contacts has 4 constraints on 3 degrees of freedom and is held by
+/// any count; a frictionless disk with two lower contacts has 2 on 2 and is
+/// the isostatic building block of a pile under gravity, but its contacts
+/// are all on one side. Asking whether the weight can be carried decides
+/// both the way a settled pile does, and it does not depend on a tolerance
+/// except for exactly degenerate geometry ([`HELD_TOLERANCE`]).
 pub fn find_rattlers(n: usize, contacts: &[NetContact], rule: RattlerRule) -> Vec<bool> {
     let mut rattler = vec![false; n];
-    let mut touching: Vec<Vec<(usize, Vec2)>> = vec![Vec::new(); n];
+    // (contact index, normal into the disk, arm of the disk)
+    let mut touching: Vec<Vec<(usize, Vec2, Real)>> = vec![Vec::new(); n];
     for (k, c) in contacts.iter().enumerate() {
-        touching[c.i as usize].push((k, c.geom.n));
+        touching[c.i as usize].push((k, c.geom.n, c.geom.arm_i));
         if let Body::Mobile(j) = c.j {
-            touching[j as usize].push((k, -c.geom.n));
+            touching[j as usize].push((k, -c.geom.n, c.geom.arm_j));
         }
     }
     let other_alive = |k: usize, me: usize, rattler: &[bool]| -> bool {
@@ -198,22 +220,24 @@ pub fn find_rattlers(n: usize, contacts: &[NetContact], rule: RattlerRule) -> Ve
         let o = if o == me { c.i as usize } else { o };
         !rattler[o]
     };
+    let mut held_contacts: Vec<(Vec2, Real)> = Vec::new();
     loop {
         let mut changed = false;
         for i in 0..n {
             if rattler[i] {
                 continue;
             }
-            let normals: Vec<Vec2> =
-                touching[i].iter().filter(|(k, _)| other_alive(*k, i, &rattler)).map(|&(_, nv)| nv).collect();
-            let held = normals.len() >= 2
-                && match rule {
-                    RattlerRule::Frictional => true,
-                    RattlerRule::Frictionless => {
-                        let a = normals[0];
-                        normals.iter().any(|b| (a.x * b.y - a.y * b.x).abs() > 1e-9)
-                    }
-                };
+            held_contacts.clear();
+            held_contacts.extend(
+                touching[i]
+                    .iter()
+                    .filter(|(k, _, _)| other_alive(*k, i, &rattler))
+                    .map(|&(_, nv, a)| (nv, a)),
+            );
+            let held = match rule {
+                RattlerRule::Frictionless => weight_in_cone_2d(held_contacts.iter().map(|c| c.0)),
+                RattlerRule::Frictional => carries_weight_frictional(&held_contacts),
+            };
             if !held {
                 rattler[i] = true;
                 changed = true;
@@ -222,5 +246,186 @@ pub fn find_rattlers(n: usize, contacts: &[NetContact], rule: RattlerRule) -> Ve
         if !changed {
             return rattler;
         }
+    }
+}
+
+/// Tolerance of the force-balance tests of [`find_rattlers`], on unit
+/// vectors: a normal within about $10^{-9}$ rad of the boundary of a cone
+/// counts as inside.
+pub const HELD_TOLERANCE: Real = 1e-9;
+
+fn cross(a: Vec2, b: Vec2) -> Real {
+    a.x * b.y - a.y * b.x
+}
+
+/// Whether $b$ lies in the cone of the 2D vectors `gen` (Caratheodory: one
+/// generator or a pair suffices in 2D).
+fn in_cone_2d(b: Vec2, gens: &[Vec2]) -> bool {
+    let b = b / b.norm();
+    let unit: Vec<Vec2> = gens
+        .iter()
+        .filter(|g| g.norm() > 1e-14)
+        .map(|g| g / g.norm())
+        .collect();
+    if unit
+        .iter()
+        .any(|g| g.dot(&b) > 0.0 && cross(*g, b).abs() <= HELD_TOLERANCE)
+    {
+        return true;
+    }
+    for (p, &ga) in unit.iter().enumerate() {
+        for &gb in &unit[p + 1..] {
+            let det = cross(ga, gb);
+            if det.abs() <= HELD_TOLERANCE {
+                continue;
+            }
+            // b = alpha ga + beta gb
+            let alpha = cross(b, gb) / det;
+            let beta = cross(ga, b) / det;
+            if alpha >= -HELD_TOLERANCE && beta >= -HELD_TOLERANCE {
+                return true;
+            }
+        }
+    }
+    false
+}
+
+fn weight_in_cone_2d(normals: impl Iterator<Item = Vec2>) -> bool {
+    let gens: Vec<Vec2> = normals.collect();
+    in_cone_2d(Vec2::new(0.0, 1.0), &gens)
+}
+
+/// Frictional force balance of one disk: is $(0, 1, 0)$ in
+/// $\mathrm{cone}\{(n_c, 0)\} + \mathrm{span}\{(t_c, -a_c)\}$ (coordinates
+/// force x, force y, torque)? Project out the span of the tangential
+/// wrenches and test the cone in what is left.
+fn carries_weight_frictional(contacts: &[(Vec2, Real)]) -> bool {
+    type V3 = nalgebra::Vector3<Real>;
+    if contacts.is_empty() {
+        return false;
+    }
+    // Orthonormal basis of the span of the tangential wrenches (Gram-Schmidt).
+    let mut basis: Vec<V3> = Vec::new();
+    for &(nv, a) in contacts {
+        let mut v = V3::new(-nv.y, nv.x, -a);
+        let scale = v.norm();
+        for q in &basis {
+            v -= q * q.dot(&v);
+        }
+        if v.norm() > 1e-9 * scale && basis.len() < 3 {
+            basis.push(v / v.norm());
+        }
+    }
+    let project = |v: V3| -> V3 {
+        let mut v = v;
+        for q in &basis {
+            v -= q * q.dot(&v);
+        }
+        v
+    };
+    let b = project(V3::new(0.0, 1.0, 0.0));
+    match basis.len() {
+        3 => true,
+        2 => {
+            // the complement is a line along q: need a ray on b's side
+            let q = basis[0].cross(&basis[1]);
+            let qb = q.dot(&b);
+            if qb.abs() <= HELD_TOLERANCE {
+                return true;
+            }
+            contacts
+                .iter()
+                .any(|&(nv, _)| q.dot(&V3::new(nv.x, nv.y, 0.0)) * qb.signum() > HELD_TOLERANCE)
+        }
+        _ => {
+            // one tangential wrench: the complement is a plane; work in a basis of it
+            let l = basis[0];
+            let e1 = if l.x.abs() < 0.9 { V3::x() } else { V3::y() };
+            let u = (e1 - l * l.dot(&e1)).normalize();
+            let w = l.cross(&u);
+            let to2 = |v: V3| Vec2::new(u.dot(&v), w.dot(&v));
+            let gens: Vec<Vec2> = contacts
+                .iter()
+                .map(|&(nv, _)| to2(project(V3::new(nv.x, nv.y, 0.0))))
+                .collect();
+            let b2 = to2(b);
+            if b2.norm() <= HELD_TOLERANCE {
+                return true;
+            }
+            in_cone_2d(b2, &gens)
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn contact(i: u32, j: Body, n: Vec2) -> NetContact {
+        let n = n / n.norm();
+        let geom = ContactGeometry {
+            n,
+            t: Vec2::new(-n.y, n.x),
+            l: 1.0,
+            delta: 0.0,
+            arm_i: 0.5,
+            arm_j: 0.5,
+            image: 0,
+        };
+        NetContact { i, j, geom, s: 0.0 }
+    }
+
+    #[test]
+    fn a_disk_on_two_lower_neighbours_is_held_either_way() {
+        let c = [
+            contact(0, Body::Floor(0), Vec2::new(0.5, 0.8)),
+            contact(0, Body::Floor(1), Vec2::new(-0.5, 0.8)),
+        ];
+        assert_eq!(find_rattlers(1, &c, RattlerRule::Frictionless), vec![false]);
+        assert_eq!(find_rattlers(1, &c, RattlerRule::Frictional), vec![false]);
+    }
+
+    #[test]
+    fn contacts_above_only_do_not_hold_a_frictionless_disk() {
+        let c = [
+            contact(0, Body::Floor(0), Vec2::new(0.5, -0.8)),
+            contact(0, Body::Floor(1), Vec2::new(-0.5, -0.8)),
+        ];
+        assert_eq!(find_rattlers(1, &c, RattlerRule::Frictionless), vec![true]);
+    }
+
+    #[test]
+    fn one_contact_holds_only_when_straight_below_and_frictional() {
+        let below = [contact(0, Body::Floor(0), Vec2::new(0.0, 1.0))];
+        let tilted = [contact(0, Body::Floor(0), Vec2::new(0.1, 1.0))];
+        assert_eq!(
+            find_rattlers(1, &below, RattlerRule::Frictional),
+            vec![false]
+        );
+        assert_eq!(
+            find_rattlers(1, &tilted, RattlerRule::Frictional),
+            vec![true]
+        );
+        assert_eq!(
+            find_rattlers(1, &tilted, RattlerRule::Frictionless),
+            vec![true]
+        );
+        assert_eq!(find_rattlers(1, &[], RattlerRule::Frictional), vec![true]);
+    }
+
+    #[test]
+    fn removal_is_iterative() {
+        // disk 1 rests on disk 0 alone (tilted: a rattler), disk 0 on two floor disks;
+        // disk 2 rests only on disk 1, so it goes once disk 1 has gone.
+        let c = [
+            contact(0, Body::Floor(0), Vec2::new(0.5, 0.8)),
+            contact(0, Body::Floor(1), Vec2::new(-0.5, 0.8)),
+            contact(0, Body::Mobile(1), Vec2::new(-0.2, -1.0)),
+            contact(1, Body::Mobile(2), Vec2::new(0.0, -1.0)),
+        ];
+        assert_eq!(
+            find_rattlers(3, &c, RattlerRule::Frictionless),
+            vec![false, true, true]
+        );
     }
 }

@@ -1,0 +1,422 @@
+//! The isostaticity counting report of a pile (paper Sec. 3; PHYSICS.md §
+//! Reports).
+//!
+//! Reads a [`Pile`]; builds its [`ContactNetwork`] (rattlers removed with
+//! the friction-aware rule of [`find_rattlers`](crate::network::find_rattlers))
+//! and produces a [`CountReport`]: the coordination ([`Coordination`]), the
+//! Maxwell-Calladine count with the exact rank of the compatibility matrix
+//! ([`Rigidity`]), the rigid clusters of the pebble game ([`Clusters`]) and
+//! the histogram of $\zeta = |f_t| / f_n$ ([`ZetaHistogram`]). Entry point:
+//! [`count`]; [`summarize`] averages reports over piles of the same scene
+//! parameters. Next stage: the CLI prints them.
+//!
+//! The rank: $N_f = N_{dof} - \mathrm{rank}$, $N_s = N_{con} - \mathrm{rank}$
+//! (floor disks pinned, so there are no rigid motions to subtract). It is
+//! taken from the singular values of the dense compatibility matrix
+//! ([`compat`]) when the pile is small enough ([`NumericPolicy`]), which is
+//! exact for the pile's own geometry up to the stated tolerance, and from
+//! the pebble game ([`pebble`]) otherwise, which is the rank of the same
+//! graph at generic positions. Both are computed where both can be, and the
+//! report says whether they agree.
+
+pub mod compat;
+mod coordination;
+pub mod pebble;
+mod summary;
+mod zeta;
+
+pub use compat::{Dofs, NumericRank, RankError, compatibility_matrix, numeric_rank};
+pub use coordination::{BULK_DEPTH, Coordination, coordination, surface_heights};
+pub use pebble::PebbleGame;
+pub use summary::{Group, Stat, summarize};
+pub use zeta::{ZETA_BINS_PER_DECADE, ZETA_MAX, ZETA_MIN, ZetaHistogram, zeta_histogram};
+
+use crate::law::Friction;
+use crate::math::Real;
+use crate::network::{Body, ContactNetwork, NetContact, NetworkError, RattlerRule};
+use crate::pile::Pile;
+
+/// Whether the count gives disks a rotation and contacts a tangential
+/// constraint.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum Tangential {
+    /// As the pile was made: on for frictional piles.
+    #[default]
+    Auto,
+    /// Always (3 dof per disk, 2 constraints per contact).
+    On,
+    /// Never (2 dof per disk, 1 constraint per contact).
+    Off,
+}
+
+/// When to compute the numerical rank.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum NumericPolicy {
+    /// When the compatibility matrix has at most this many columns (dense
+    /// SVD, $O(N_{dof}^3)$ time and $8 N_{dof} N_{con}$ bytes).
+    UpTo(usize),
+    /// Always.
+    Always,
+    /// Never: the pebble game alone.
+    Never,
+}
+
+/// Default limit of [`NumericPolicy::UpTo`]: 2500 columns, a second or so,
+/// enough for the frictionless N = 1200 response piles.
+pub const NUMERIC_MAX_DOF: usize = 2500;
+
+/// Knobs of [`count`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CountParams {
+    /// Tangential degrees of freedom.
+    pub tangential: Tangential,
+    /// Numerical rank policy.
+    pub numeric: NumericPolicy,
+    /// Remove rattlers (the count of the report); `false` counts every
+    /// mobile disk, for hand-built networks.
+    pub remove_rattlers: bool,
+}
+
+impl Default for CountParams {
+    fn default() -> Self {
+        Self {
+            tangential: Tangential::Auto,
+            numeric: NumericPolicy::UpTo(NUMERIC_MAX_DOF),
+            remove_rattlers: true,
+        }
+    }
+}
+
+/// Why a pile could not be counted.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum CountError {
+    /// The contact network could not be built.
+    #[error(transparent)]
+    Network(#[from] NetworkError),
+    /// The SVD failed.
+    #[error(transparent)]
+    Rank(#[from] RankError),
+}
+
+/// The isostaticity verdict.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Verdict {
+    /// $N_f = N_s = 0$.
+    Isostatic,
+    /// $N_s > 0$, $N_f = 0$.
+    Hyperstatic,
+    /// $N_f > 0$, $N_s = 0$.
+    NotRigid,
+    /// $N_f > 0$ and $N_s > 0$: parts over- and parts under-constrained.
+    NotRigidAndHyperstatic,
+}
+
+impl Verdict {
+    /// The report spelling.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Verdict::Isostatic => "isostatic",
+            Verdict::Hyperstatic => "hyperstatic",
+            Verdict::NotRigid => "not rigid",
+            Verdict::NotRigidAndHyperstatic => "not rigid, hyperstatic",
+        }
+    }
+}
+
+/// Which computation gave the rank of the report.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum RankMethod {
+    /// Singular values of the compatibility matrix.
+    Numeric,
+    /// The pebble game (generic rank).
+    Pebble,
+}
+
+/// The Maxwell-Calladine count.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Rigidity {
+    /// Degrees of freedom and constraints used.
+    pub dofs: Dofs,
+    /// $N_{dof}$: 2 or 3 per non-rattler mobile disk.
+    pub n_dof: usize,
+    /// $N_{con}$: 1 or 2 per active contact.
+    pub n_con: usize,
+    /// The rank used (numeric where computed, else pebble).
+    pub rank: usize,
+    /// Floppy modes $N_f = N_{dof} - \mathrm{rank}$.
+    pub floppy_modes: usize,
+    /// States of self-stress $N_s = N_{con} - \mathrm{rank}$.
+    pub self_stress_states: usize,
+    /// Where `rank` comes from.
+    pub method: RankMethod,
+    /// The numerical rank, if computed.
+    pub numeric: Option<NumericRank>,
+    /// The pebble-game rank.
+    pub pebble_rank: usize,
+}
+
+impl Rigidity {
+    /// The verdict of the count.
+    pub fn verdict(&self) -> Verdict {
+        match (self.floppy_modes > 0, self.self_stress_states > 0) {
+            (false, false) => Verdict::Isostatic,
+            (false, true) => Verdict::Hyperstatic,
+            (true, false) => Verdict::NotRigid,
+            (true, true) => Verdict::NotRigidAndHyperstatic,
+        }
+    }
+
+    /// Whether the pebble game agrees with the numerical rank (`None` if
+    /// the numerical rank was not computed).
+    pub fn pebble_agrees(&self) -> Option<bool> {
+        self.numeric.map(|n| n.rank == self.pebble_rank)
+    }
+}
+
+/// Rigid clusters of the pebble game.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Clusters {
+    /// Mobile disks of each cluster, largest first. For frictionless disks
+    /// a disk can sit in two clusters (a hinge); for frictional disks the
+    /// clusters are disjoint and a disk rigid with nothing is a cluster of
+    /// one.
+    pub members: Vec<Vec<u32>>,
+    /// Whether each cluster is rigid with the floor.
+    pub grounded: Vec<bool>,
+    /// Cluster of each mobile disk (the largest one holding it), `None`
+    /// for rattlers.
+    pub cluster_of: Vec<Option<u32>>,
+}
+
+impl Clusters {
+    /// Number of clusters.
+    pub fn count(&self) -> usize {
+        self.members.len()
+    }
+
+    /// Size of the largest cluster, in mobile disks.
+    pub fn largest(&self) -> usize {
+        self.members.first().map_or(0, |m| m.len())
+    }
+}
+
+/// The counting report of one pile.
+#[derive(Clone, Debug, PartialEq)]
+pub struct CountReport {
+    /// Coordination and rattlers.
+    pub coordination: Coordination,
+    /// The Maxwell-Calladine count.
+    pub rigidity: Rigidity,
+    /// Rigid clusters.
+    pub clusters: Clusters,
+    /// $\zeta$ histogram, for piles with tangential springs.
+    pub zeta: Option<ZetaHistogram>,
+}
+
+/// Count a pile: coordination, rattlers, rank, clusters and $\zeta$.
+pub fn count(pile: &Pile, params: &CountParams) -> Result<CountReport, CountError> {
+    let dofs = match (params.tangential, pile.scene.friction) {
+        (Tangential::On, _) | (Tangential::Auto, Friction::Frictional) => Dofs::Frictional,
+        (Tangential::Off, _) | (Tangential::Auto, Friction::Frictionless) => Dofs::Frictionless,
+    };
+    let rule = match dofs {
+        Dofs::Frictionless => RattlerRule::Frictionless,
+        Dofs::Frictional => RattlerRule::Frictional,
+    };
+    let mut net = ContactNetwork::from_pile(pile, rule)?;
+    if !params.remove_rattlers {
+        net.rattler.iter_mut().for_each(|r| *r = false);
+    }
+    let coordination = coordination(pile, &net);
+    let (rigidity, clusters) = rigidity(pile, &net, dofs, params.numeric)?;
+    let zeta = (pile.law.k_t > 0.0 && pile.scene.friction == Friction::Frictional)
+        .then(|| zeta_histogram(net.contacts.iter(), &pile.law));
+    Ok(CountReport {
+        coordination,
+        rigidity,
+        clusters,
+        zeta,
+    })
+}
+
+/// The rank (numeric and pebble) and the clusters of a network.
+fn rigidity(
+    pile: &Pile,
+    net: &ContactNetwork,
+    dofs: Dofs,
+    numeric: NumericPolicy,
+) -> Result<(Rigidity, Clusters), CountError> {
+    let n = net.n_mobile;
+    let mut column_of = vec![None; n];
+    let mut n_free = 0;
+    for i in 0..n {
+        if !net.rattler[i] {
+            column_of[i] = Some(n_free * dofs.per_disk());
+            n_free += 1;
+        }
+    }
+    // Bottom-up order keeps the pebble searches short (see `pebble`).
+    let height = |c: &NetContact| {
+        let yi = pile.mobile[c.i as usize].y;
+        match c.j {
+            Body::Mobile(j) => yi.max(pile.mobile[j as usize].y),
+            Body::Floor(_) => yi,
+        }
+    };
+    let mut active: Vec<&NetContact> = net.active_contacts().collect();
+    active.sort_by(|a, b| {
+        height(a).total_cmp(&height(b)).then(
+            pile.mobile[a.i as usize]
+                .x
+                .total_cmp(&pile.mobile[b.i as usize].x),
+        )
+    });
+    let n_dof = n_free * dofs.per_disk();
+    let n_con = active.len() * dofs.per_contact();
+
+    let (pebble_rank, clusters) =
+        pebble_rank_and_clusters(n, net.n_floor, &column_of, &active, dofs);
+
+    let do_numeric = match numeric {
+        NumericPolicy::Always => true,
+        NumericPolicy::Never => false,
+        NumericPolicy::UpTo(m) => n_dof <= m,
+    };
+    let numeric = if do_numeric {
+        let radius: Vec<Real> = pile.mobile.iter().map(|d| d.radius).collect();
+        Some(numeric_rank(&compatibility_matrix(
+            &active, &column_of, &radius, dofs,
+        ))?)
+    } else {
+        None
+    };
+    let (rank, method) = match numeric {
+        Some(nr) => (nr.rank, RankMethod::Numeric),
+        None => (pebble_rank, RankMethod::Pebble),
+    };
+    let rigidity = Rigidity {
+        dofs,
+        n_dof,
+        n_con,
+        rank,
+        floppy_modes: n_dof - rank,
+        self_stress_states: n_con - rank,
+        method,
+        numeric,
+        pebble_rank,
+    };
+    Ok((rigidity, clusters))
+}
+
+/// Pebble-game rank with the floor pinned, and the rigid clusters.
+///
+/// Vertices: the non-rattler mobile disks (by index), then the floor: for
+/// frictionless disks each touched floor disk is a joint and $2G - 3$ bars
+/// make them one rigid body; for frictional disks the floor is one body.
+pub fn pebble_rank_and_clusters(
+    n_mobile: usize,
+    n_floor: usize,
+    column_of: &[Option<usize>],
+    active: &[&NetContact],
+    dofs: Dofs,
+) -> (usize, Clusters) {
+    let floor_vertex = |f: u32| -> u32 {
+        match dofs {
+            Dofs::Frictionless => (n_mobile + f as usize) as u32,
+            Dofs::Frictional => n_mobile as u32,
+        }
+    };
+    let n_vertices = match dofs {
+        Dofs::Frictionless => n_mobile + n_floor,
+        Dofs::Frictional => n_mobile + 1,
+    };
+    let (k, copies) = match dofs {
+        Dofs::Frictionless => (2u8, 1),
+        Dofs::Frictional => (3u8, 2),
+    };
+    let mut game = PebbleGame::new(n_vertices, k, 3);
+    let mut edges: Vec<(u32, u32)> = Vec::with_capacity(active.len() * copies + 2 * n_floor);
+    // The floor body.
+    let mut touched: Vec<u32> = active
+        .iter()
+        .filter_map(|c| match c.j {
+            Body::Floor(f) => Some(floor_vertex(f)),
+            Body::Mobile(_) => None,
+        })
+        .collect();
+    touched.sort_unstable();
+    touched.dedup();
+    let mut floor_bars = 0;
+    if dofs == Dofs::Frictionless {
+        for (p, &g) in touched.iter().enumerate() {
+            for back in [1, 2] {
+                if p >= back {
+                    let h = touched[p - back];
+                    let ok = game.insert(g, h);
+                    debug_assert!(ok, "floor bars are independent (Henneberg steps)");
+                    floor_bars += ok as usize;
+                    edges.push((g, h));
+                }
+            }
+        }
+    }
+    if touched.len() >= 2 || dofs == Dofs::Frictional {
+        game.mark_rigid(&touched);
+    }
+    for c in active {
+        let a = c.i;
+        let b = match c.j {
+            Body::Mobile(j) => j,
+            Body::Floor(f) => floor_vertex(f),
+        };
+        for _ in 0..copies {
+            game.insert(a, b);
+            edges.push((a, b));
+        }
+    }
+    let rank = game.accepted() - floor_bars;
+    let raw = game.rigid_clusters(&edges);
+    let is_floor = |v: u32| v as usize >= n_mobile;
+    let mut clusters: Vec<(Vec<u32>, bool)> = raw
+        .into_iter()
+        .map(|m| {
+            let grounded = m.iter().any(|&v| is_floor(v));
+            let mut disks: Vec<u32> = m.into_iter().filter(|&v| !is_floor(v)).collect();
+            disks.sort_unstable();
+            (disks, grounded)
+        })
+        .filter(|(d, _)| !d.is_empty())
+        .collect();
+    if dofs == Dofs::Frictional {
+        // bodies rigid with nothing are clusters of one
+        let mut seen = vec![false; n_mobile];
+        for (m, _) in &clusters {
+            for &v in m {
+                seen[v as usize] = true;
+            }
+        }
+        for i in 0..n_mobile {
+            if column_of[i].is_some() && !seen[i] {
+                clusters.push((vec![i as u32], false));
+            }
+        }
+    }
+    clusters.sort_by(|a, b| b.0.len().cmp(&a.0.len()).then(a.0.cmp(&b.0)));
+    let mut cluster_of = vec![None; n_mobile];
+    for (id, (m, _)) in clusters.iter().enumerate() {
+        for &v in m {
+            // largest first, so the first cluster seen is the largest
+            cluster_of[v as usize].get_or_insert(id as u32);
+        }
+    }
+    let (members, grounded) = clusters.into_iter().unzip();
+    (
+        rank,
+        Clusters {
+            members,
+            grounded,
+            cluster_of,
+        },
+    )
+}

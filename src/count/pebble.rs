@@ -1,0 +1,366 @@
+//! The pebble game (Jacobs & Hendrickson 1997; Lee & Streinu 2008) for the
+//! generic rank of a contact network and its rigid clusters.
+//!
+//! A $(k, l)$ game: every vertex holds $k$ pebbles, an edge is accepted
+//! (independent) when $l + 1$ pebbles can be gathered on its two ends, and
+//! one of them then covers it. Accepted edges are the generic rank.
+//!
+//! - Frictionless disks are joints with two degrees of freedom and a contact
+//!   is one bar: the $(2, 3)$ game (Laman). The floor is one rigid body made
+//!   of the floor disks that are touched, held together by $2G - 3$ extra
+//!   bars inserted first; the contact bars accepted after them are the rank
+//!   with the floor pinned (pinning a rigid body removes exactly its three
+//!   rigid motions, which the extra bars already took away).
+//! - Frictional disks are bodies with three degrees of freedom and a contact
+//!   is two bars through the contact point: the body-bar $(3, 3)$ game (Tay).
+//!   The whole floor is one body; pinning it removes its three motions, the
+//!   same three the $(3, 3)$ count discounts, so the accepted bars are the
+//!   rank with the floor pinned.
+//!
+//! Two speed-ups keep a pile of $10^5$ disks in seconds. A failed search
+//! visits a set with $k|R| - l$ edges: a rigid region, tagged so that later
+//! edges inside it are rejected at once (rigidity only grows as edges are
+//! added, so the tag never goes stale). A vertex that gets $k$ accepted
+//! edges into a tagged region joins it (Henneberg: a joint on two bars, a
+//! body on three, attached to a rigid body is rigid with it). Edges are best
+//! inserted bottom-up ([`crate::count`] sorts them by height), so the free
+//! pebbles stay near the front.
+//!
+//! NOTE: the game sees the graph only, so it is the rank for generic
+//! positions of the same graph. It can differ from the rank of the pile's own
+//! geometry (i) at special positions, e.g. parallel contact normals through
+//! one disk or a hand-built lattice, and (ii) through the periodic boundary:
+//! on a strip of fixed width a cluster that wraps around it cannot rotate,
+//! so it can take one independent constraint more than the planar count the
+//! game uses. A grounded cluster is unaffected by (ii) (the floor is pinned
+//! and already wraps); a floating cluster that wraps around the strip is
+//! rare in a pile but possible. The counting report therefore uses the
+//! numerical rank where it can and cross-checks the two.
+
+/// No region tag.
+const NONE: u32 = u32::MAX;
+
+/// The state of a $(k, l)$ pebble game on a multigraph.
+#[derive(Clone, Debug)]
+pub struct PebbleGame {
+    k: u8,
+    l: u8,
+    free: Vec<u8>,
+    /// Directed (pebble-covered) edges: `out[v]` lists the heads of edges
+    /// whose pebble sits on v.
+    out: Vec<Vec<u32>>,
+    /// Undirected neighbours through accepted edges.
+    accepted_nbrs: Vec<Vec<u32>>,
+    region: Vec<u32>,
+    next_region: u32,
+    seen: Vec<u32>,
+    stamp: u32,
+    parent: Vec<u32>,
+    queue: Vec<u32>,
+    visited: Vec<u32>,
+    accepted: usize,
+}
+
+impl PebbleGame {
+    /// A game on `n` vertices with `k` pebbles each, accepting an edge when
+    /// `l + 1` pebbles can be gathered on its ends ($l < 2k$).
+    pub fn new(n: usize, k: u8, l: u8) -> Self {
+        assert!(l < 2 * k, "the ({k}, {l}) game needs l < 2k");
+        Self {
+            k,
+            l,
+            free: vec![k; n],
+            out: vec![Vec::new(); n],
+            accepted_nbrs: vec![Vec::new(); n],
+            region: vec![NONE; n],
+            next_region: 0,
+            seen: vec![0; n],
+            stamp: 0,
+            parent: vec![NONE; n],
+            queue: Vec::new(),
+            visited: Vec::new(),
+            accepted: 0,
+        }
+    }
+
+    /// Number of accepted (independent) edges so far.
+    pub fn accepted(&self) -> usize {
+        self.accepted
+    }
+
+    /// Tag `vertices` as one rigid region (the caller knows it is rigid).
+    pub fn mark_rigid(&mut self, vertices: &[u32]) {
+        let id = self.next_region;
+        self.next_region += 1;
+        for &v in vertices {
+            self.region[v as usize] = id;
+        }
+    }
+
+    fn new_stamp(&mut self) -> u32 {
+        self.stamp = self.stamp.wrapping_add(1);
+        if self.stamp == 0 {
+            self.seen.iter_mut().for_each(|s| *s = 0);
+            self.stamp = 1;
+        }
+        self.stamp
+    }
+
+    /// Breadth-first search from `root` (not entering `block`) for a free
+    /// pebble; if found, move it to `root` along the path. Visited vertices
+    /// are appended to `self.visited`.
+    fn fetch(&mut self, root: u32, block: u32) -> bool {
+        let stamp = self.new_stamp();
+        self.seen[root as usize] = stamp;
+        self.seen[block as usize] = stamp;
+        self.queue.clear();
+        self.queue.push(root);
+        let mut head = 0;
+        while head < self.queue.len() {
+            let x = self.queue[head];
+            head += 1;
+            self.visited.push(x);
+            for idx in 0..self.out[x as usize].len() {
+                let y = self.out[x as usize][idx];
+                if self.seen[y as usize] == stamp {
+                    continue;
+                }
+                self.seen[y as usize] = stamp;
+                self.parent[y as usize] = x;
+                if self.free[y as usize] > 0 {
+                    self.free[y as usize] -= 1;
+                    let mut c = y;
+                    while c != root {
+                        let p = self.parent[c as usize];
+                        // the edge p -> c now points c -> p
+                        let list = &mut self.out[p as usize];
+                        let at = list
+                            .iter()
+                            .position(|&h| h == c)
+                            .expect("edge on the search path");
+                        list.swap_remove(at);
+                        self.out[c as usize].push(p);
+                        c = p;
+                    }
+                    self.free[root as usize] += 1;
+                    return true;
+                }
+                self.queue.push(y);
+            }
+        }
+        false
+    }
+
+    /// Gather up to `want` pebbles on `a` and `b`; returns whether it
+    /// succeeded. On failure `self.visited` holds the region reachable from
+    /// them (a rigid region when `want = l + 1`).
+    fn gather(&mut self, a: u32, b: u32, want: u8) -> bool {
+        let (ai, bi) = (a as usize, b as usize);
+        loop {
+            if self.free[ai] + self.free[bi] >= want {
+                return true;
+            }
+            self.visited.clear();
+            if self.free[ai] < self.k && self.fetch(a, b) {
+                continue;
+            }
+            if self.free[bi] < self.k && self.fetch(b, a) {
+                continue;
+            }
+            self.visited.push(a);
+            self.visited.push(b);
+            return false;
+        }
+    }
+
+    /// Offer the edge (a, b); returns whether it is independent of the
+    /// edges accepted so far (and then adds it).
+    pub fn insert(&mut self, a: u32, b: u32) -> bool {
+        let (ai, bi) = (a as usize, b as usize);
+        debug_assert_ne!(a, b);
+        if self.region[ai] != NONE && self.region[ai] == self.region[bi] {
+            return false;
+        }
+        if !self.gather(a, b, self.l + 1) {
+            let visited = std::mem::take(&mut self.visited);
+            self.mark_rigid(&visited);
+            self.visited = visited;
+            return false;
+        }
+        if self.free[ai] > 0 {
+            self.free[ai] -= 1;
+            self.out[ai].push(b);
+        } else {
+            self.free[bi] -= 1;
+            self.out[bi].push(a);
+        }
+        self.accepted += 1;
+        self.accepted_nbrs[ai].push(b);
+        self.accepted_nbrs[bi].push(a);
+        self.absorb(a, b);
+        self.absorb(b, a);
+        true
+    }
+
+    /// If `a` now has k accepted edges into the region of `b`, it is rigid
+    /// with that region.
+    fn absorb(&mut self, a: u32, b: u32) {
+        let r = self.region[b as usize];
+        if r == NONE || self.region[a as usize] == r {
+            return;
+        }
+        let into = self.accepted_nbrs[a as usize]
+            .iter()
+            .filter(|&&c| self.region[c as usize] == r)
+            .count();
+        if into >= self.k as usize {
+            self.region[a as usize] = r;
+        }
+    }
+
+    /// Rigid clusters of the accepted edges: vertex sets, each a maximal
+    /// rigid component with at least one edge. For the $(2, 3)$ game a vertex
+    /// can belong to several (a hinge); for $(3, 3)$ they are disjoint.
+    /// Vertices of no cluster are rigid on their own only.
+    pub fn rigid_clusters(&mut self, edges: &[(u32, u32)]) -> Vec<Vec<u32>> {
+        let n = self.free.len();
+        let mut member_of: Vec<Vec<u32>> = vec![Vec::new(); n];
+        let mut clusters: Vec<Vec<u32>> = Vec::new();
+        let mut in_cluster = vec![NONE; n];
+        let mut floppy = vec![NONE; n];
+        for &(a, b) in edges {
+            let (ai, bi) = (a as usize, b as usize);
+            if member_of[ai].iter().any(|c| member_of[bi].contains(c)) {
+                continue;
+            }
+            // a, b are rigid together iff l + 1 pebbles cannot be gathered
+            if self.gather(a, b, self.l + 1) {
+                continue;
+            }
+            // now exactly l pebbles sit on {a, b}; a vertex is in the
+            // cluster iff it cannot fetch a pebble (not entering a, b).
+            let id = clusters.len() as u32;
+            let mut cluster = vec![a, b];
+            in_cluster[ai] = id;
+            in_cluster[bi] = id;
+            let mut frontier = vec![a, b];
+            while let Some(x) = frontier.pop() {
+                for idx in 0..self.accepted_nbrs[x as usize].len() {
+                    let w = self.accepted_nbrs[x as usize][idx];
+                    let wi = w as usize;
+                    if in_cluster[wi] == id || floppy[wi] == id {
+                        continue;
+                    }
+                    match self.reaches_pebble(w, a, b, id, &in_cluster, &floppy) {
+                        Ok(()) => {
+                            // the visited path can reach a pebble
+                            for &v in &self.visited {
+                                floppy[v as usize] = id;
+                            }
+                        }
+                        Err(()) => {
+                            for &v in &self.visited {
+                                if in_cluster[v as usize] != id {
+                                    in_cluster[v as usize] = id;
+                                    cluster.push(v);
+                                    frontier.push(v);
+                                }
+                            }
+                        }
+                    }
+                }
+            }
+            for &v in &cluster {
+                member_of[v as usize].push(id);
+            }
+            clusters.push(cluster);
+        }
+        clusters
+    }
+
+    /// Depth-first search from `w` for a free pebble without moving it,
+    /// not entering a, b or known members; `Ok` if one is reachable (then
+    /// `visited` holds the path to it), `Err` if not (then `visited` holds
+    /// everything reached, all rigid with a, b).
+    fn reaches_pebble(
+        &mut self,
+        w: u32,
+        a: u32,
+        b: u32,
+        id: u32,
+        in_cluster: &[u32],
+        floppy: &[u32],
+    ) -> Result<(), ()> {
+        let stamp = self.new_stamp();
+        self.visited.clear();
+        self.seen[a as usize] = stamp;
+        self.seen[b as usize] = stamp;
+        self.seen[w as usize] = stamp;
+        self.queue.clear();
+        self.queue.push(w);
+        while let Some(x) = self.queue.pop() {
+            self.visited.push(x);
+            if self.free[x as usize] > 0 || floppy[x as usize] == id {
+                self.visited.clear();
+                self.visited.push(x);
+                self.visited.push(w);
+                return Ok(());
+            }
+            for idx in 0..self.out[x as usize].len() {
+                let y = self.out[x as usize][idx];
+                if self.seen[y as usize] == stamp || in_cluster[y as usize] == id {
+                    continue;
+                }
+                self.seen[y as usize] = stamp;
+                self.queue.push(y);
+            }
+        }
+        Err(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn laman_triangle_and_a_redundant_bar() {
+        let mut g = PebbleGame::new(4, 2, 3);
+        assert!(g.insert(0, 1) && g.insert(1, 2) && g.insert(2, 0));
+        // K4 has 6 edges, 2*4-3 = 5 independent
+        assert!(g.insert(3, 0) && g.insert(3, 1));
+        assert!(!g.insert(3, 2));
+        assert_eq!(g.accepted(), 5);
+        let edges = [(0, 1), (1, 2), (2, 0), (3, 0), (3, 1)];
+        let c = g.rigid_clusters(&edges);
+        assert_eq!(c.len(), 1);
+        assert_eq!(c[0].len(), 4);
+    }
+
+    #[test]
+    fn square_is_floppy_with_four_clusters() {
+        let mut g = PebbleGame::new(4, 2, 3);
+        let edges = [(0, 1), (1, 2), (2, 3), (3, 0)];
+        for &(a, b) in &edges {
+            assert!(g.insert(a, b));
+        }
+        let c = g.rigid_clusters(&edges);
+        assert_eq!(c.len(), 4, "{c:?}");
+        assert!(c.iter().all(|k| k.len() == 2));
+    }
+
+    #[test]
+    fn body_bar_two_bodies() {
+        // two bodies: 3 bars make them one rigid body, a 4th is redundant
+        let mut g = PebbleGame::new(2, 3, 3);
+        assert!(g.insert(0, 1) && g.insert(0, 1));
+        let two = g.clone().rigid_clusters(&[(0, 1)]);
+        assert!(
+            two.is_empty(),
+            "two bars do not make two bodies rigid: {two:?}"
+        );
+        assert!(g.insert(0, 1));
+        assert!(!g.insert(0, 1));
+        assert_eq!(g.rigid_clusters(&[(0, 1)]).len(), 1);
+    }
+}
