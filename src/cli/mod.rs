@@ -6,6 +6,7 @@
 
 use clap::{Parser, Subcommand};
 
+mod count;
 mod settle;
 mod util;
 
@@ -21,6 +22,8 @@ pub struct Cli {
 enum Command {
     /// Settle a pile under gravity with the DEM and write it as a pile file.
     Settle(settle::Args),
+    /// Isostaticity counting report: contacts, rattlers, rank, floppy modes, self-stress.
+    Count(count::Args),
 }
 
 /// Parse the command line and run it; returns the process exit code.
@@ -28,6 +31,7 @@ pub fn run() -> i32 {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Settle(a) => settle::run(a),
+        Command::Count(a) => count::run(a),
     };
     match result {
         Ok(()) => 0,

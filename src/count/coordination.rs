@@ -1,6 +1,6 @@
 //! Coordination numbers: N, N_mm, N_mf, z, z' and z in the bulk.
 
-use crate::math::{Real, wrap_x};
+use crate::math::{Real, min_image, wrap_x};
 use crate::network::{Body, ContactNetwork};
 use crate::pile::Pile;
 
@@ -24,7 +24,7 @@ pub struct Coordination {
     /// constraint on one disk).
     pub z_prime: Real,
     /// Mean number of contacts of a bulk disk (`NaN` if the pile has no
-    /// bulk); see [`BULK_DEPTH`] and [`surface_heights`].
+    /// bulk); see [`BULK_DEPTH`] and [`surface_depths`].
     pub z_bulk: Real,
     /// Bulk disks.
     pub n_bulk: usize,
@@ -38,29 +38,79 @@ pub struct Coordination {
     pub z_active: Real,
 }
 
-/// Height of the free surface over each sigma0-wide column of the strip:
-/// the top ($y + R$) of the highest mobile disk whose centre lies in the
-/// column (the floor line 0 for an empty column).
-pub fn surface_heights(pile: &Pile) -> Vec<Real> {
-    let columns = (pile.width.round() as usize).max(1);
-    let mut h = vec![0.0; columns];
-    for d in &pile.mobile {
-        let k = column(d.x, pile.width, columns);
-        h[k] = Real::max(h[k], d.y + d.radius);
+/// Depth of each mobile disk below the free surface (sigma0).
+///
+/// The surface over $x$ is $h(x) = \max\{y_j + R_j : |x_j - x| \le
+/// \sigma_0/2\}$, the top of the highest disk whose centre lies in the
+/// sigma0-wide column centred at $x$ (periodic); the depth of disk i is
+/// $\min_{|x - x_i| \le \sigma_0} h(x) - y_i$, so a disk beside a dip of
+/// the surface is not called deep. The definition moves with the pile, so
+/// shifting the pile in x changes no depth.
+pub fn surface_depths(pile: &Pile) -> Vec<Real> {
+    let width = pile.width;
+    let columns = (width.floor() as usize).max(1);
+    let col_width = width / columns as Real;
+    let col = |x: Real| ((wrap_x(x, width) / col_width) as usize).min(columns - 1);
+    let mut in_col: Vec<Vec<usize>> = vec![Vec::new(); columns];
+    for (j, d) in pile.mobile.iter().enumerate() {
+        in_col[col(d.x)].push(j);
     }
-    h
-}
-
-fn column(x: Real, width: Real, columns: usize) -> usize {
-    ((wrap_x(x, width) / width * columns as Real) as usize).min(columns - 1)
+    // columns within 1.5 sigma0 of a disk: |dk| <= ceil(1.5 / col_width) + 1
+    let reach = ((1.5 / col_width).ceil() as isize + 1).min(columns as isize / 2);
+    let mut near: Vec<(Real, Real)> = Vec::new();
+    let mut breaks: Vec<Real> = Vec::new();
+    pile.mobile
+        .iter()
+        .map(|d| {
+            near.clear();
+            let k = col(d.x) as isize;
+            let mut ks: Vec<usize> = (-reach..=reach)
+                .map(|dk| (k + dk).rem_euclid(columns as isize) as usize)
+                .collect();
+            ks.sort_unstable();
+            ks.dedup();
+            for kk in ks {
+                for &j in &in_col[kk] {
+                    let o = &pile.mobile[j];
+                    let (dx, _) = min_image(o.x - d.x, width);
+                    if dx.abs() <= 1.5 {
+                        near.push((dx, o.y + o.radius));
+                    }
+                }
+            }
+            breaks.clear();
+            breaks.extend([-1.0, 1.0]);
+            for &(dx, _) in &near {
+                for b in [dx - 0.5, dx + 0.5] {
+                    if b > -1.0 && b < 1.0 {
+                        breaks.push(b);
+                    }
+                }
+            }
+            breaks.sort_by(Real::total_cmp);
+            let h = |x: Real| {
+                near.iter()
+                    .filter(|(dx, _)| (dx - x).abs() <= 0.5)
+                    .map(|&(_, top)| top)
+                    .fold(0.0, Real::max)
+            };
+            let mut lowest = Real::INFINITY;
+            for w in breaks.windows(2) {
+                lowest = lowest.min(h(0.5 * (w[0] + w[1])));
+            }
+            for &b in &breaks {
+                lowest = lowest.min(h(b));
+            }
+            lowest - d.y
+        })
+        .collect()
 }
 
 /// Coordination of `pile` with the contacts and rattlers of `net`.
 ///
-/// Bulk: $y_i > 2\sigma_0$ above the floor line and
-/// $h_i - y_i > 2\sigma_0$ below the surface, where $h_i$ is the lowest of
-/// the [`surface_heights`] of the disk's column and its two neighbours (so
-/// a disk beside a dip of the surface is not called bulk).
+/// Bulk: $y_i > 2\sigma_0$ above the floor line (y = 0, the floor disk
+/// centres) and more than $2\sigma_0$ below the free surface
+/// ([`surface_depths`]).
 pub fn coordination(pile: &Pile, net: &ContactNetwork) -> Coordination {
     let n = net.n_mobile;
     let (n_mm, n_mf) = net.counts();
@@ -71,18 +121,12 @@ pub fn coordination(pile: &Pile, net: &ContactNetwork) -> Coordination {
             degree[j as usize] += 1;
         }
     }
-    let h = surface_heights(pile);
-    let cols = h.len();
+    let depth = surface_depths(pile);
     let bulk: Vec<bool> = pile
         .mobile
         .iter()
-        .map(|d| {
-            let k = column(d.x, pile.width, cols);
-            let top = [h[(k + cols - 1) % cols], h[k], h[(k + 1) % cols]]
-                .into_iter()
-                .fold(Real::INFINITY, Real::min);
-            d.y > BULK_DEPTH && top - d.y > BULK_DEPTH
-        })
+        .zip(&depth)
+        .map(|(d, &h)| d.y > BULK_DEPTH && h > BULK_DEPTH)
         .collect();
     let n_bulk = bulk.iter().filter(|&&b| b).count();
     let bulk_ends: usize = (0..n).filter(|&i| bulk[i]).map(|i| degree[i]).sum();

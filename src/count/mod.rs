@@ -26,7 +26,7 @@ mod summary;
 mod zeta;
 
 pub use compat::{Dofs, NumericRank, RankError, compatibility_matrix, numeric_rank};
-pub use coordination::{BULK_DEPTH, Coordination, coordination, surface_heights};
+pub use coordination::{BULK_DEPTH, Coordination, coordination, surface_depths};
 pub use pebble::PebbleGame;
 pub use summary::{Group, Stat, summarize};
 pub use zeta::{ZETA_BINS_PER_DECADE, ZETA_MAX, ZETA_MIN, ZetaHistogram, zeta_histogram};

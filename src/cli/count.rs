@@ -1,0 +1,461 @@
+//! `isopile count`: the isostaticity counting report (issue 4).
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, Result, bail};
+use clap::ValueEnum;
+use rayon::prelude::*;
+use serde_json::{Value, json};
+
+use isopile::count::{
+    CountParams, CountReport, Group, NUMERIC_MAX_DOF, NumericPolicy, RankMethod, Tangential, count,
+    summarize,
+};
+use isopile::pile::Pile;
+
+use super::util::{data_dir, load_pile, write_atomic};
+
+#[derive(Clone, Copy, Debug, ValueEnum)]
+enum Format {
+    Table,
+    Json,
+    Csv,
+}
+
+#[derive(Clone, Copy, Debug, ValueEnum)]
+enum TangentialArg {
+    Auto,
+    On,
+    Off,
+}
+
+#[derive(Clone, Copy, Debug, ValueEnum)]
+enum NumericArg {
+    Auto,
+    Always,
+    Never,
+}
+
+/// Count contacts, rattlers, floppy modes and states of self-stress.
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    /// Pile files; none: the bundled piles (data/piles/*.json).
+    piles: Vec<PathBuf>,
+    /// Output format.
+    #[arg(long, value_enum, default_value = "table")]
+    format: Format,
+    /// Rotations and tangential constraints: auto = as the pile was made.
+    #[arg(long, value_enum, default_value = "auto")]
+    tangential: TangentialArg,
+    /// Numerical rank (dense SVD): auto = when N_dof <= --max-numeric-dof.
+    #[arg(long, value_enum, default_value = "auto")]
+    numeric: NumericArg,
+    /// Largest N_dof for the automatic numerical rank.
+    #[arg(long, default_value_t = NUMERIC_MAX_DOF)]
+    max_numeric_dof: usize,
+    /// Also write per-disk CSV (rattler, bulk, rigid cluster), the zeta
+    /// histograms, summary.csv and groups.csv into this directory.
+    #[arg(long)]
+    out: Option<PathBuf>,
+}
+
+struct Counted {
+    path: PathBuf,
+    pile: Pile,
+    report: CountReport,
+}
+
+fn bundled_piles() -> Result<Vec<PathBuf>> {
+    let dir = data_dir().join("piles");
+    let mut v: Vec<PathBuf> = std::fs::read_dir(&dir)
+        .with_context(|| {
+            format!(
+                "no pile files given, and reading the bundled piles in {} failed",
+                dir.display()
+            )
+        })?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.extension().is_some_and(|x| x == "json"))
+        .collect();
+    v.sort();
+    if v.is_empty() {
+        bail!(
+            "no pile files given, and there are no bundled piles in {}",
+            dir.display()
+        );
+    }
+    Ok(v)
+}
+
+pub fn run(args: Args) -> Result<()> {
+    let paths = if args.piles.is_empty() {
+        bundled_piles()?
+    } else {
+        args.piles.clone()
+    };
+    let params = CountParams {
+        tangential: match args.tangential {
+            TangentialArg::Auto => Tangential::Auto,
+            TangentialArg::On => Tangential::On,
+            TangentialArg::Off => Tangential::Off,
+        },
+        numeric: match args.numeric {
+            NumericArg::Auto => NumericPolicy::UpTo(args.max_numeric_dof),
+            NumericArg::Always => NumericPolicy::Always,
+            NumericArg::Never => NumericPolicy::Never,
+        },
+        remove_rattlers: true,
+    };
+    // One pile per thread; each SVD runs on one core.
+    faer::set_global_parallelism(faer::Par::Seq);
+    let counted: Vec<Counted> = paths
+        .par_iter()
+        .map(|path| -> Result<Counted> {
+            let pile = load_pile(path)?;
+            let report = count(&pile, &params)
+                .with_context(|| format!("counting pile file {}", path.display()))?;
+            Ok(Counted {
+                path: path.clone(),
+                pile,
+                report,
+            })
+        })
+        .collect::<Result<_>>()?;
+    let groups = summarize(counted.iter().map(|c| (&c.pile, &c.report)));
+    let stdout = std::io::stdout();
+    let mut w = stdout.lock();
+    match args.format {
+        Format::Table => print_table(&mut w, &counted, &groups)?,
+        Format::Json => {
+            let doc = json!({
+                "piles": counted.iter().map(pile_json).collect::<Vec<_>>(),
+                "groups": groups.iter().map(group_json).collect::<Vec<_>>(),
+            });
+            writeln!(w, "{}", serde_json::to_string_pretty(&doc)?)?;
+        }
+        Format::Csv => write_summary_csv(&mut w, &counted)?,
+    }
+    w.flush()?;
+    if let Some(dir) = &args.out {
+        write_out_dir(dir, &counted, &groups)?;
+    }
+    Ok(())
+}
+
+fn name(p: &Path) -> String {
+    p.file_name().map_or_else(
+        || p.display().to_string(),
+        |n| n.to_string_lossy().into_owned(),
+    )
+}
+
+fn opt(x: Option<f64>) -> Value {
+    x.map_or(Value::Null, |v| json!(v))
+}
+
+fn pile_json(c: &Counted) -> Value {
+    let (co, g, cl) = (
+        &c.report.coordination,
+        &c.report.rigidity,
+        &c.report.clusters,
+    );
+    let nr = g.numeric;
+    json!({
+        "file": c.path.display().to_string(),
+        "procedure": c.pile.scene.procedure(),
+        "k_n": c.pile.scene.k_n,
+        "seed": c.pile.scene.seed,
+        "n": co.n,
+        "n_mm": co.n_mm,
+        "n_mf": co.n_mf,
+        "z": co.z,
+        "z_prime": co.z_prime,
+        "z_bulk": co.z_bulk,
+        "n_bulk": co.n_bulk,
+        "z_active": co.z_active,
+        "rattlers": co.rattlers.len(),
+        "rattler_ids": co.rattlers,
+        "dofs_per_disk": g.dofs.per_disk(),
+        "n_dof": g.n_dof,
+        "n_con": g.n_con,
+        "rank": g.rank,
+        "floppy_modes": g.floppy_modes,
+        "self_stress_states": g.self_stress_states,
+        "verdict": g.verdict().as_str(),
+        "rank_method": match g.method { RankMethod::Numeric => "numeric", RankMethod::Pebble => "pebble" },
+        "numeric_rank": nr.map(|n| n.rank),
+        "numeric_tolerance": opt(nr.map(|n| n.tolerance)),
+        "sigma_max": opt(nr.map(|n| n.sigma_max)),
+        "smallest_kept_singular_value": opt(nr.and_then(|n| n.smallest_kept)),
+        "largest_dropped_singular_value": opt(nr.and_then(|n| n.largest_dropped)),
+        "pebble_rank": g.pebble_rank,
+        "pebble_agrees": g.pebble_agrees(),
+        "clusters": cl.count(),
+        "largest_cluster": cl.largest(),
+        "grounded_cluster": cl.members.iter().zip(&cl.grounded).filter(|(_, gr)| **gr).map(|(m, _)| m.len()).max().unwrap_or(0),
+        "zeta": c.report.zeta.as_ref().map(|z| json!({
+            "edges": z.edges, "counts": z.counts, "below": z.below, "above": z.above, "max": z.max,
+        })),
+    })
+}
+
+fn group_json(g: &Group) -> Value {
+    let mut m = serde_json::Map::new();
+    m.insert("procedure".into(), json!(g.procedure));
+    m.insert("k_n".into(), json!(g.k_n));
+    m.insert("piles".into(), json!(g.piles));
+    for (k, s) in &g.stats {
+        m.insert((*k).into(), json!({"mean": s.mean, "stderr": s.stderr}));
+    }
+    Value::Object(m)
+}
+
+fn print_table(w: &mut impl Write, counted: &[Counted], groups: &[Group]) -> Result<()> {
+    writeln!(
+        w,
+        "{:<28} {:>6} {:>6} {:>5} {:>7} {:>7} {:>7} {:>5} {:>6} {:>6} {:>6} {:>5} {:>5}  {:<12} {:<14} {:>8} {:>7}",
+        "pile",
+        "N",
+        "N_mm",
+        "N_mf",
+        "z",
+        "z'",
+        "z_bulk",
+        "ratt",
+        "N_dof",
+        "N_con",
+        "rank",
+        "N_f",
+        "N_s",
+        "verdict",
+        "rank by",
+        "clusters",
+        "largest"
+    )?;
+    for c in counted {
+        let (co, g, cl) = (
+            &c.report.coordination,
+            &c.report.rigidity,
+            &c.report.clusters,
+        );
+        let by = match (g.method, g.pebble_agrees()) {
+            (RankMethod::Numeric, Some(true)) => "svd = pebble".to_string(),
+            (RankMethod::Numeric, _) => format!("svd (pebble {})", g.pebble_rank),
+            (RankMethod::Pebble, _) => "pebble".to_string(),
+        };
+        writeln!(
+            w,
+            "{:<28} {:>6} {:>6} {:>5} {:>7.4} {:>7.4} {:>7.4} {:>5} {:>6} {:>6} {:>6} {:>5} {:>5}  {:<12} {:<14} {:>8} {:>7}",
+            name(&c.path),
+            co.n,
+            co.n_mm,
+            co.n_mf,
+            co.z,
+            co.z_prime,
+            co.z_bulk,
+            co.rattlers.len(),
+            g.n_dof,
+            g.n_con,
+            g.rank,
+            g.floppy_modes,
+            g.self_stress_states,
+            g.verdict().as_str(),
+            by,
+            cl.count(),
+            cl.largest()
+        )?;
+    }
+    for c in counted {
+        if let Some(z) = &c.report.zeta {
+            writeln!(
+                w,
+                "\nzeta = |f_t|/f_n, {} ({} contacts, max {:.3e})",
+                name(&c.path),
+                z.counts.iter().sum::<u64>() + z.below + z.above,
+                z.max
+            )?;
+            writeln!(w, "  {:>21}  {:>6}", "< 1e-4", z.below)?;
+            for (k, &n) in z.counts.iter().enumerate() {
+                if n > 0 {
+                    writeln!(
+                        w,
+                        "  [{:>8.2e}, {:>8.2e})  {:>6}",
+                        z.edges[k],
+                        z.edges[k + 1],
+                        n
+                    )?;
+                }
+            }
+            writeln!(w, "  {:>21}  {:>6}", ">= 1e4", z.above)?;
+        }
+    }
+    if counted.len() > 1 {
+        writeln!(w, "\nmean +- standard error by scene")?;
+        for g in groups {
+            writeln!(w, "{} k_n = {:e} ({} piles)", g.procedure, g.k_n, g.piles)?;
+            for (k, s) in &g.stats {
+                writeln!(w, "  {:<20} {:>12.4} +- {:<10.4}", k, s.mean, s.stderr)?;
+            }
+        }
+    }
+    Ok(())
+}
+
+const SUMMARY_HEADER: [&str; 20] = [
+    "file",
+    "procedure",
+    "k_n",
+    "seed",
+    "n",
+    "n_mm",
+    "n_mf",
+    "z",
+    "z_prime",
+    "z_bulk",
+    "z_active",
+    "rattlers",
+    "n_dof",
+    "n_con",
+    "rank",
+    "floppy_modes",
+    "self_stress_states",
+    "verdict",
+    "pebble_rank",
+    "numeric_rank",
+];
+
+fn write_summary_csv(w: &mut dyn Write, counted: &[Counted]) -> Result<()> {
+    let mut cw = csv::Writer::from_writer(w);
+    let mut header: Vec<&str> = SUMMARY_HEADER.to_vec();
+    header.extend(["clusters", "largest_cluster"]);
+    cw.write_record(&header)?;
+    for c in counted {
+        let (co, g, cl) = (
+            &c.report.coordination,
+            &c.report.rigidity,
+            &c.report.clusters,
+        );
+        cw.write_record([
+            c.path.display().to_string(),
+            c.pile.scene.procedure(),
+            c.pile.scene.k_n.to_string(),
+            c.pile.scene.seed.to_string(),
+            co.n.to_string(),
+            co.n_mm.to_string(),
+            co.n_mf.to_string(),
+            co.z.to_string(),
+            co.z_prime.to_string(),
+            co.z_bulk.to_string(),
+            co.z_active.to_string(),
+            co.rattlers.len().to_string(),
+            g.n_dof.to_string(),
+            g.n_con.to_string(),
+            g.rank.to_string(),
+            g.floppy_modes.to_string(),
+            g.self_stress_states.to_string(),
+            g.verdict().as_str().to_string(),
+            g.pebble_rank.to_string(),
+            g.numeric.map_or(String::new(), |n| n.rank.to_string()),
+            cl.count().to_string(),
+            cl.largest().to_string(),
+        ])?;
+    }
+    cw.flush()?;
+    Ok(())
+}
+
+fn write_out_dir(dir: &Path, counted: &[Counted], groups: &[Group]) -> Result<()> {
+    std::fs::create_dir_all(dir)
+        .with_context(|| format!("creating output directory {}", dir.display()))?;
+    for c in counted {
+        let stem = c
+            .path
+            .file_stem()
+            .map_or_else(|| "pile".into(), |s| s.to_string_lossy().into_owned());
+        let (co, cl) = (&c.report.coordination, &c.report.clusters);
+        write_atomic(&dir.join(format!("{stem}-disks.csv")), |w| {
+            let mut cw = csv::Writer::from_writer(w);
+            cw.write_record([
+                "i",
+                "x",
+                "y",
+                "radius",
+                "contacts",
+                "rattler",
+                "bulk",
+                "cluster",
+                "cluster_size",
+                "grounded",
+            ])?;
+            let mut degree = vec![0usize; co.n];
+            for ct in &c.pile.contacts {
+                degree[ct.i as usize] += 1;
+                if !ct.floor {
+                    degree[ct.j as usize] += 1;
+                }
+            }
+            let rattler: std::collections::HashSet<u32> = co.rattlers.iter().copied().collect();
+            for (i, d) in c.pile.mobile.iter().enumerate() {
+                let cid = cl.cluster_of[i];
+                cw.write_record([
+                    i.to_string(),
+                    d.x.to_string(),
+                    d.y.to_string(),
+                    d.radius.to_string(),
+                    degree[i].to_string(),
+                    (rattler.contains(&(i as u32)) as u8).to_string(),
+                    (co.bulk[i] as u8).to_string(),
+                    cid.map_or(String::new(), |k| k.to_string()),
+                    cid.map_or(String::new(), |k| cl.members[k as usize].len().to_string()),
+                    cid.map_or(String::new(), |k| {
+                        (cl.grounded[k as usize] as u8).to_string()
+                    }),
+                ])?;
+            }
+            cw.flush()?;
+            Ok(())
+        })?;
+        if let Some(z) = &c.report.zeta {
+            write_atomic(&dir.join(format!("{stem}-zeta.csv")), |w| {
+                let mut cw = csv::Writer::from_writer(w);
+                cw.write_record(["zeta_lo", "zeta_hi", "contacts"])?;
+                cw.write_record(["0".to_string(), z.edges[0].to_string(), z.below.to_string()])?;
+                for (k, n) in z.counts.iter().enumerate() {
+                    cw.write_record([
+                        z.edges[k].to_string(),
+                        z.edges[k + 1].to_string(),
+                        n.to_string(),
+                    ])?;
+                }
+                cw.write_record([
+                    z.edges[z.counts.len()].to_string(),
+                    "inf".to_string(),
+                    z.above.to_string(),
+                ])?;
+                cw.flush()?;
+                Ok(())
+            })?;
+        }
+    }
+    write_atomic(&dir.join("summary.csv"), |w| write_summary_csv(w, counted))?;
+    write_atomic(&dir.join("groups.csv"), |w| {
+        let mut cw = csv::Writer::from_writer(w);
+        cw.write_record(["procedure", "k_n", "piles", "figure", "mean", "stderr"])?;
+        for g in groups {
+            for (k, s) in &g.stats {
+                cw.write_record([
+                    g.procedure.clone(),
+                    g.k_n.to_string(),
+                    g.piles.to_string(),
+                    (*k).to_string(),
+                    s.mean.to_string(),
+                    s.stderr.to_string(),
+                ])?;
+            }
+        }
+        cw.flush()?;
+        Ok(())
+    })?;
+    Ok(())
+}
