@@ -391,6 +391,7 @@ fn cli_table_json_csv_and_out_dir() {
     write_pile_file(&d, "a.json", &piles[0]);
     write_pile_file(&d, "b.json", &piles[1]);
     write_pile_file(&d, "c.json", &piles[2]);
+    assert_eq!(d.files(), ["a.json", "b.json", "c.json"]);
     let o = d.run(&["count", "a.json", "b.json", "c.json"]);
     assert!(o.status.success(), "{}", stderr(&o));
     let out = stdout(&o);
