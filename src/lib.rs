@@ -27,3 +27,4 @@ pub mod report;
 pub mod stiffness;
 pub mod solve;
 pub mod response;
+pub mod count;

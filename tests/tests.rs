@@ -7,3 +7,4 @@ mod import;
 mod pile;
 mod settle;
 mod respond;
+mod count;

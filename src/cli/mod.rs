@@ -9,6 +9,7 @@ use clap::{Parser, Subcommand};
 mod import;
 mod info;
 mod respond;
+mod count;
 mod settle;
 mod util;
 
@@ -30,6 +31,8 @@ enum Command {
     Import(import::Args),
     /// Solve the static response of a pile to the push of a floor disk.
     Respond(respond::Args),
+    /// Isostaticity counting report: contacts, rattlers, rank, floppy modes, self-stress.
+    Count(count::Args),
 }
 
 /// Parse the command line and run it; returns the process exit code.
@@ -40,6 +43,7 @@ pub fn run() -> i32 {
         Command::Info(a) => info::run(a),
         Command::Import(a) => import::run(a),
         Command::Respond(a) => respond::run(a),
+        Command::Count(a) => count::run(a),
     };
     match result {
         Ok(()) => 0,
