@@ -17,6 +17,7 @@
 //! [`response::push_floor_disk`], and the maps).
 #![warn(missing_docs)]
 
+pub mod count;
 pub mod dem;
 pub mod geometry;
 pub mod law;
@@ -24,7 +25,6 @@ pub mod math;
 pub mod network;
 pub mod pile;
 pub mod report;
-pub mod stiffness;
-pub mod solve;
 pub mod response;
-pub mod count;
+pub mod solve;
+pub mod stiffness;

@@ -2,9 +2,11 @@
 
 mod util;
 
+mod count;
 mod dem;
+mod export;
 mod import;
 mod pile;
-mod settle;
+mod push;
 mod respond;
-mod count;
+mod settle;

@@ -6,10 +6,12 @@
 
 use clap::{Parser, Subcommand};
 
+mod count;
+mod export;
 mod import;
 mod info;
+mod push;
 mod respond;
-mod count;
 mod settle;
 mod util;
 
@@ -31,6 +33,10 @@ enum Command {
     Import(import::Args),
     /// Solve the static response of a pile to the push of a floor disk.
     Respond(respond::Args),
+    /// Push a floor disk slowly in MD and compare with the linear solve.
+    Push(push::Args),
+    /// Export a pile, its stiffness system (Matrix Market) or its response (VTK).
+    Export(export::Args),
     /// Isostaticity counting report: contacts, rattlers, rank, floppy modes, self-stress.
     Count(count::Args),
 }
@@ -43,6 +49,8 @@ pub fn run() -> i32 {
         Command::Info(a) => info::run(a),
         Command::Import(a) => import::run(a),
         Command::Respond(a) => respond::run(a),
+        Command::Push(a) => push::run(a),
+        Command::Export(a) => export::run(a),
         Command::Count(a) => count::run(a),
     };
     match result {

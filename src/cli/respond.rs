@@ -18,7 +18,7 @@ use super::util::{data_dir, load_pile, write_atomic};
 const DEFAULT_PILE: &str = "piles/response-frictionless-kn1e6.json";
 
 #[derive(Clone, Copy, Debug, ValueEnum)]
-enum TangentialArg {
+pub(super) enum TangentialArg {
     /// As the pile was made.
     Auto,
     /// Tangential springs everywhere (s = 0 on a frictionless pile).
@@ -28,7 +28,7 @@ enum TangentialArg {
 }
 
 #[derive(Clone, Copy, Debug, ValueEnum)]
-enum OnOff {
+pub(super) enum OnOff {
     On,
     Off,
 }
@@ -64,7 +64,7 @@ pub struct Args {
     out: Option<PathBuf>,
 }
 
-fn parse_site(s: &str) -> Result<Site, String> {
+pub(super) fn parse_site(s: &str) -> Result<Site, String> {
     match s {
         "center" | "centre" => Ok(Site::Center),
         "all" => Ok(Site::All),

@@ -1,8 +1,11 @@
 //! Formatting only: piles and results to files other tools read. No physics.
 //!
 //! [`write_vtp`] writes a pile, its contact network with forces, and
-//! optionally a displacement field, as VTK XML PolyData for ParaView.
+//! optionally a displacement field, as VTK XML PolyData for ParaView;
+//! [`write_mtx`] writes sparse matrices as Matrix Market files.
 
+mod mtx;
 mod vtk;
 
+pub use mtx::{write_mtx, write_mtx_vector};
 pub use vtk::{VtkField, write_vtp};

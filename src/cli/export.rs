@@ -1,0 +1,156 @@
+//! `isopile export`: hand piles, stiffness matrices and responses to the
+//! tools users already have (scipy/Julia/MATLAB, ParaView, pandas).
+
+use std::path::PathBuf;
+
+use anyhow::{Context, Result};
+use clap::ValueEnum;
+
+use isopile::network::{ContactNetwork, RattlerRule};
+use isopile::pile::write_csv;
+use isopile::report::{VtkField, write_mtx, write_mtx_vector, write_vtp};
+use isopile::response::{ResponseParams, Site, push_floor_disk, sites};
+use isopile::stiffness::{Prestress, StiffnessParams, Tangential, assemble};
+
+use super::respond::{OnOff, TangentialArg, parse_site};
+use super::util::{data_dir, load_pile, write_atomic};
+
+#[derive(Clone, Copy, Debug, ValueEnum, PartialEq, Eq)]
+enum To {
+    /// K_ff.mtx, K_fb.mtx, rhs.mtx (Matrix Market) and dofs.csv.
+    Mtx,
+    /// pile.vtp: disks, contacts with forces, and the response d (VTK PolyData).
+    Vtk,
+    /// disks.csv and contacts.csv.
+    Csv,
+}
+
+/// Export a pile, its stiffness system or its response.
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    /// Pile file [default: the bundled frictionless k_n = 1e6 response pile].
+    pile: Option<PathBuf>,
+    /// What to write.
+    #[arg(long, value_enum)]
+    to: To,
+    /// Output directory.
+    #[arg(short = 'o', long, default_value = "export")]
+    out: PathBuf,
+    /// Push site for the right-hand side (mtx) and the response (vtk).
+    #[arg(long, default_value = "center", value_parser = parse_site)]
+    site: Site,
+    /// Tangential springs (as in respond).
+    #[arg(long, value_enum, default_value = "auto")]
+    tangential: TangentialArg,
+    /// Geometric (prestress) part of K.
+    #[arg(long, value_enum, default_value = "on")]
+    prestress: OnOff,
+}
+
+pub fn run(args: Args) -> Result<()> {
+    let path = args
+        .pile
+        .clone()
+        .unwrap_or_else(|| data_dir().join("piles/response-frictionless-kn1e6.json"));
+    let pile = load_pile(&path)?;
+    let stiffness = StiffnessParams {
+        tangential: match args.tangential {
+            TangentialArg::Auto => Tangential::Auto,
+            TangentialArg::On => Tangential::On,
+            TangentialArg::Off => Tangential::Off,
+        },
+        prestress: match args.prestress {
+            OnOff::On => Prestress::On,
+            OnOff::Off => Prestress::Off,
+        },
+    };
+    let site = match args.site {
+        Site::All => anyhow::bail!("--site all is not available for export: name one site"),
+        s => sites(&pile, s).with_context(|| format!("pile {}", path.display()))?[0],
+    };
+    std::fs::create_dir_all(&args.out)
+        .with_context(|| format!("creating output directory {}", args.out.display()))?;
+    let mut written = Vec::new();
+    match args.to {
+        To::Mtx => {
+            let frictional = stiffness.frictional(pile.scene.friction);
+            let rule = if frictional {
+                RattlerRule::Frictional
+            } else {
+                RattlerRule::Frictionless
+            };
+            let network = ContactNetwork::from_pile(&pile, rule)
+                .with_context(|| format!("contact network of {}", path.display()))?;
+            let k = assemble(&network, &pile.law, pile.scene.friction, &stiffness)
+                .with_context(|| format!("stiffness of {}", path.display()))?;
+            let note = format!(
+                "isopile {} export of {}\ntangential {}, prestress {}, k_n = {:e}, k_t = {:e}\nsolve K_ff d = rhs; rhs = -K_fb e_y for floor disk {site}; D_y = sum |d_y| (see dofs.csv)",
+                env!("CARGO_PKG_VERSION"),
+                path.display(),
+                if k.frictional { "on" } else { "off" },
+                if k.prestress { "on" } else { "off" },
+                k.k_n,
+                k.k_t
+            );
+            let rhs = k.push_rhs(site);
+            let files = [("K_ff.mtx", 0), ("K_fb.mtx", 1), ("rhs.mtx", 2)];
+            for (name, what) in files {
+                let p = args.out.join(name);
+                write_atomic(&p, |w| {
+                    match what {
+                        0 => write_mtx(&k.ff, &note, w)?,
+                        1 => write_mtx(&k.fb, &note, w)?,
+                        _ => write_mtx_vector(&rhs, &note, w)?,
+                    }
+                    Ok(())
+                })?;
+                written.push(p);
+            }
+            let p = args.out.join("dofs.csv");
+            write_atomic(&p, |w| {
+                writeln!(w, "dof,disk,component")?;
+                for q in 0..k.dofs.n_dof() {
+                    let (i, c) = k.dofs.owner(q);
+                    writeln!(w, "{q},{i},{}", c.as_str())?;
+                }
+                Ok(())
+            })?;
+            written.push(p);
+        }
+        To::Vtk => {
+            let r = push_floor_disk(
+                &pile,
+                &ResponseParams {
+                    stiffness,
+                    site: Site::Index(site),
+                    ..Default::default()
+                },
+            )
+            .with_context(|| format!("response of pile {}", path.display()))?;
+            let d: Vec<[f64; 2]> = r.d[0].iter().map(|v| [v[0], v[1]]).collect();
+            let p = args.out.join("pile.vtp");
+            write_atomic(&p, |w| {
+                Ok(write_vtp(
+                    &pile,
+                    &[VtkField {
+                        name: "d",
+                        values: &d,
+                    }],
+                    w,
+                )?)
+            })?;
+            written.push(p);
+        }
+        To::Csv => {
+            let (dp, cp) = (args.out.join("disks.csv"), args.out.join("contacts.csv"));
+            let mut contacts = Vec::new();
+            write_atomic(&dp, |w| Ok(write_csv(&pile, w, &mut contacts)?))?;
+            write_atomic(&cp, |w| Ok(w.write_all(&contacts)?))?;
+            written.extend([dp, cp]);
+        }
+    }
+    for p in written {
+        println!("wrote {}", p.display());
+    }
+    Ok(())
+}

@@ -1,0 +1,202 @@
+//! `isopile push`: slow-push MD of a floor disk, checked against the linear
+//! solve on the same pile.
+
+use std::path::PathBuf;
+use std::time::Instant;
+
+use anyhow::{Context, Result, bail};
+use clap::ValueEnum;
+
+use isopile::dem::{PushParams, slow_push};
+use isopile::law::{ContactLaw, Friction};
+use isopile::response::{ResponseParams, Site, push_floor_disk, sites};
+use isopile::stiffness::{Prestress, StiffnessParams, Tangential};
+
+use super::respond::{OnOff, TangentialArg, parse_site};
+use super::util::{data_dir, load_pile};
+
+#[derive(Clone, Copy, Debug, ValueEnum, PartialEq, Eq)]
+enum Format {
+    Table,
+    Json,
+}
+
+/// Push a floor disk slowly in MD and compare with `isopile respond`.
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    /// Pile file [default: the bundled frictionless k_n = 1e6 response pile].
+    pile: Option<PathBuf>,
+    /// Push site: `center` or a floor disk index k.
+    #[arg(long, default_value = "center", value_parser = parse_site)]
+    site: Site,
+    /// Push |delta r0| in sigma0 [default: m0/k_n, the paper's choice].
+    #[arg(long)]
+    push: Option<f64>,
+    /// Duration of the push at constant velocity, sqrt(sigma0/g).
+    #[arg(long, default_value_t = 5.0)]
+    ramp: f64,
+    /// Relax before and after the push until every disk's kinetic energy
+    /// stays below this (m0 g sigma0). Must shrink with the push.
+    #[arg(long, default_value_t = 1e-15)]
+    stop_ke: f64,
+    /// Guard on each relaxation's simulated time.
+    #[arg(long, default_value_t = 5000.0)]
+    max_time: f64,
+    /// Tangential springs in both MD and the linear solve (as in respond).
+    #[arg(long, value_enum, default_value = "auto")]
+    tangential: TangentialArg,
+    /// Geometric (prestress) part of K in the linear solve.
+    #[arg(long, value_enum, default_value = "on")]
+    prestress: OnOff,
+    /// Output format.
+    #[arg(long, value_enum, default_value = "table")]
+    format: Format,
+}
+
+pub fn run(args: Args) -> Result<()> {
+    let path = args
+        .pile
+        .clone()
+        .unwrap_or_else(|| data_dir().join("piles/response-frictionless-kn1e6.json"));
+    let pile = load_pile(&path)?;
+    if args.site == Site::All {
+        bail!("--site all is not available for the MD push: push one site at a time");
+    }
+    let site = sites(&pile, args.site).with_context(|| format!("pile {}", path.display()))?[0];
+    let stiffness = StiffnessParams {
+        tangential: match args.tangential {
+            TangentialArg::Auto => Tangential::Auto,
+            TangentialArg::On => Tangential::On,
+            TangentialArg::Off => Tangential::Off,
+        },
+        prestress: match args.prestress {
+            OnOff::On => Prestress::On,
+            OnOff::Off => Prestress::Off,
+        },
+    };
+    let t = Instant::now();
+    let lin = push_floor_disk(
+        &pile,
+        &ResponseParams {
+            stiffness,
+            site: Site::Index(site),
+            ..Default::default()
+        },
+    )
+    .with_context(|| format!("linear response of pile {}", path.display()))?;
+    let linear_seconds = t.elapsed().as_secs_f64();
+
+    let mut p = PushParams::for_pile(&pile, site as usize);
+    p.push = args.push.unwrap_or(1.0 / pile.law.k_n);
+    p.ramp = args.ramp;
+    p.stop_ke = args.stop_ke;
+    p.max_time = args.max_time;
+    let frictional = stiffness.frictional(pile.scene.friction);
+    p.friction = if frictional {
+        Friction::Frictional
+    } else {
+        Friction::Frictionless
+    };
+    let k_t = stiffness.k_t(pile.scene.friction, pile.law.k_n, pile.law.k_t);
+    p.law = if frictional && pile.scene.friction == Friction::Frictionless {
+        // frictional response of a frictionless pile: the paper's frictional
+        // law (tangential damping as the normal one when Newtonian)
+        ContactLaw {
+            k_t,
+            gamma_t: pile.law.gamma_n,
+            ..pile.law
+        }
+    } else {
+        ContactLaw { k_t, ..pile.law }
+    };
+    let t = Instant::now();
+    let md = slow_push(&pile, &p).with_context(|| format!("MD push of pile {}", path.display()))?;
+    let md_seconds = t.elapsed().as_secs_f64();
+
+    let d_lin = &lin.d[0];
+    let (mut num, mut den, mut worst) = (0.0f64, 0.0f64, (0.0f64, 0usize));
+    for (i, (a, b)) in md.d.iter().zip(d_lin).enumerate() {
+        let e = ((a.x - b[0]).powi(2) + (a.y - b[1]).powi(2)).sqrt();
+        num += e * e;
+        den += b[0] * b[0] + b[1] * b[1];
+        if e > worst.0 {
+            worst = (e, i);
+        }
+    }
+    let rel_d = (num / den).sqrt();
+    let (dy_md, dy_lin) = (md.d_y_sum(), lin.d_y[0]);
+    let rel_dy = (dy_md - dy_lin).abs() / dy_lin.abs();
+    let changed = md.opened.len() + md.closed.len();
+    match args.format {
+        Format::Json => {
+            let v = serde_json::json!({
+                "pile": path.display().to_string(),
+                "site": site,
+                "push": p.push,
+                "ramp": p.ramp,
+                "stop_ke": p.stop_ke,
+                "tangential": frictional,
+                "prestress": stiffness.prestress == Prestress::On,
+                "D_y_md": dy_md,
+                "D_y_linear": dy_lin,
+                "relative_error_d": rel_d,
+                "relative_error_D_y": rel_dy,
+                "max_disk_error": worst.0,
+                "max_disk_error_id": worst.1,
+                "contacts_changed": changed,
+                "contacts_opened": md.opened.len(),
+                "contacts_closed": md.closed.len(),
+                "md_steps": md.pre_relax.0 + md.push_relax.0,
+                "md_seconds": md_seconds,
+                "linear_seconds": linear_seconds,
+            });
+            println!("{}", serde_json::to_string_pretty(&v)?);
+        }
+        Format::Table => {
+            println!("pile          {}", path.display());
+            println!(
+                "site          {site} (floor disk at x = {:.1})",
+                pile.floor[site as usize].x
+            );
+            println!(
+                "push          {:.3e} sigma0 = {:.3e} m0/k_n over {} time units, relaxed to KE < {:.0e}",
+                p.push,
+                p.push * pile.law.k_n,
+                p.ramp,
+                p.stop_ke
+            );
+            println!(
+                "model         tangential {}, prestress {}",
+                if frictional { "on" } else { "off" },
+                if stiffness.prestress == Prestress::On {
+                    "on"
+                } else {
+                    "off"
+                }
+            );
+            println!(
+                "D_y           MD {dy_md:.6}   linear {dy_lin:.6}   relative error {rel_dy:.2e}"
+            );
+            println!(
+                "d             relative L2 error {rel_d:.2e}, largest per-disk error {:.2e} (disk {})",
+                worst.0, worst.1
+            );
+            if changed == 0 {
+                println!("contacts      none opened or closed: the linear answer applies");
+            } else {
+                println!(
+                    "contacts      {} opened, {} closed during the push: the network changed, so the linear answer is not expected to match (use a smaller --push)",
+                    md.opened.len(),
+                    md.closed.len()
+                );
+            }
+            println!(
+                "time          MD {md_seconds:.2} s ({} + {} steps), linear {linear_seconds:.4} s ({:.0}x)",
+                md.pre_relax.0,
+                md.push_relax.0,
+                md_seconds / linear_seconds.max(1e-9)
+            );
+        }
+    }
+    Ok(())
+}

@@ -1,0 +1,136 @@
+//! Slow-push MD against the linear solve: the ground truth of `respond`.
+
+use crate::util::*;
+
+fn json(o: &std::process::Output) -> serde_json::Value {
+    assert!(o.status.success(), "{}", stderr(o));
+    serde_json::from_str(&stdout(o)).unwrap()
+}
+
+/// On a settled 100-disk pile at k_n = 1e3, the MD push of 1e-3 m0/k_n,
+/// relaxed to KE < 1e-24, gives the D_y of the linear solve with prestress
+/// to better than 1e-4 (we see about 5e-7), and the linear solve without
+/// prestress does not (off by tens of percent): the geometric part of K is
+/// physics, not a detail.
+#[test]
+fn md_push_agrees_with_the_linear_solve_on_a_small_pile() {
+    let d = Dir::new("push-small");
+    for friction in ["none", "infinite"] {
+        let pile = format!("{friction}.json");
+        let o = d.run(&[
+            "settle",
+            "--n",
+            "100",
+            "--width",
+            "10",
+            "--kn",
+            "1e3",
+            "--seed",
+            "2",
+            "--friction",
+            friction,
+            "-o",
+            &pile,
+            "--quiet",
+        ]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        let v = json(&d.run(&[
+            "push",
+            &pile,
+            "--push",
+            "1e-6",
+            "--stop-ke",
+            "1e-24",
+            "--format",
+            "json",
+        ]));
+        assert_eq!(v["contacts_changed"], 0);
+        let e = v["relative_error_D_y"].as_f64().unwrap();
+        assert!(e < 1e-4, "{friction}: D_y error {e}");
+        assert!(v["relative_error_d"].as_f64().unwrap() < 1e-3, "{v}");
+        let v = json(&d.run(&[
+            "push",
+            &pile,
+            "--push",
+            "1e-6",
+            "--stop-ke",
+            "1e-24",
+            "--prestress",
+            "off",
+            "--format",
+            "json",
+        ]));
+        assert!(
+            v["relative_error_D_y"].as_f64().unwrap() > 1e-2,
+            "prestress off should not match: {v}"
+        );
+    }
+    // the frictional response of the frictionless pile
+    let v = json(&d.run(&[
+        "push",
+        "none.json",
+        "--tangential",
+        "on",
+        "--push",
+        "1e-6",
+        "--stop-ke",
+        "1e-24",
+        "--format",
+        "json",
+    ]));
+    assert!(v["relative_error_D_y"].as_f64().unwrap() < 1e-4, "{v}");
+}
+
+#[test]
+fn push_rejects_bad_sites_and_parameters() {
+    let d = Dir::new("push-bad");
+    let o = d.run(&[
+        "settle", "--n", "30", "--width", "6", "--kn", "1e3", "-o", "p.json", "--quiet",
+    ]);
+    assert!(o.status.success());
+    assert_error(
+        &d.run(&["push", "p.json", "--site", "6"]),
+        &["push site 6 is out of range"],
+    );
+    assert_error(
+        &d.run(&["push", "p.json", "--site", "all"]),
+        &["one site at a time"],
+    );
+    assert_error(&d.run(&["push", "p.json", "--push=-1"]), &["push", "-1"]);
+    assert_error(&d.run(&["push", "missing.json"]), &["missing.json"]);
+}
+
+/// The bundled N = 1200 response piles (slow: minutes each; run with
+/// `cargo test --release -- --ignored`).
+#[test]
+#[ignore]
+fn md_push_agrees_with_the_linear_solve_on_the_bundled_response_piles() {
+    let d = Dir::new("push-bundled");
+    for name in [
+        "frictionless-kn1e3",
+        "frictional-kn1e3",
+        "frictionless-kn1e6",
+        "frictional-kn1e6",
+    ] {
+        let pile = data(&format!("piles/response-{name}.json"));
+        let k_n: f64 = if name.ends_with("1e3") { 1e3 } else { 1e6 };
+        let push = format!("{:e}", 1e-3 / k_n);
+        let stop = if k_n > 1e4 { "1e-27" } else { "1e-24" };
+        let v = json(&d.run(&[
+            "push",
+            pile.to_str().unwrap(),
+            "--push",
+            &push,
+            "--stop-ke",
+            stop,
+            "--format",
+            "json",
+        ]));
+        eprintln!("{name}: {v}");
+        assert_eq!(v["contacts_changed"], 0, "{name}");
+        assert!(
+            v["relative_error_D_y"].as_f64().unwrap() < 1e-3,
+            "{name}: {v}"
+        );
+    }
+}
