@@ -391,6 +391,7 @@ fn cli_table_json_csv_and_out_dir() {
     write_pile_file(&d, "a.json", &piles[0]);
     write_pile_file(&d, "b.json", &piles[1]);
     write_pile_file(&d, "c.json", &piles[2]);
+    assert_eq!(d.files(), ["a.json", "b.json", "c.json"]);
     let o = d.run(&["count", "a.json", "b.json", "c.json"]);
     assert!(o.status.success(), "{}", stderr(&o));
     let out = stdout(&o);
@@ -477,4 +478,35 @@ fn cli_bad_input_names_the_file() {
         &d.run(&["count", "notpile.json"]),
         &["notpile.json", "format"],
     );
+}
+
+#[test]
+fn a_floating_band_around_the_strip_is_where_the_planar_pebble_count_falls_short() {
+    // two rows of 3 disks, triangulated, closing around a strip of width 3,
+    // far above the floor: rank 2N - 2 on the strip (no rotation), 2N - 3
+    // for the planar pebble count. The report flags it.
+    let mut m = Vec::new();
+    for x in [0.5, 1.5, 2.5] {
+        m.push(disk(x, 5.0, R));
+    }
+    for x in [1.0, 2.0, 0.0] {
+        m.push(disk(x, 5.0 + SQRT3_2, R));
+    }
+    let p = hand_pile(3, m, Friction::Frictionless);
+    let params = CountParams {
+        numeric: NumericPolicy::Always,
+        remove_rattlers: false,
+        ..CountParams::default()
+    };
+    let r = count(&p, &params).unwrap();
+    let g = &r.rigidity;
+    assert_eq!((r.coordination.n_mm, r.coordination.n_mf), (12, 0));
+    assert_eq!((g.n_dof, g.n_con), (12, 12));
+    assert_eq!(g.numeric.unwrap().rank, 10);
+    assert_eq!(g.pebble_rank, 9);
+    assert!(!r.clusters.pebble_exact_on_strip());
+    // the settled piles have no such cluster
+    for p in random_piles() {
+        assert!(count_all(p).clusters.pebble_exact_on_strip());
+    }
 }

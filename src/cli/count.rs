@@ -191,6 +191,7 @@ fn pile_json(c: &Counted) -> Value {
         "largest_dropped_singular_value": opt(nr.and_then(|n| n.largest_dropped)),
         "pebble_rank": g.pebble_rank,
         "pebble_agrees": g.pebble_agrees(),
+        "pebble_exact_on_strip": cl.pebble_exact_on_strip(),
         "clusters": cl.count(),
         "largest_cluster": cl.largest(),
         "grounded_cluster": cl.members.iter().zip(&cl.grounded).filter(|(_, gr)| **gr).map(|(m, _)| m.len()).max().unwrap_or(0),

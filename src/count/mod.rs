@@ -31,6 +31,8 @@ pub use pebble::PebbleGame;
 pub use summary::{Group, Stat, summarize};
 pub use zeta::{ZETA_BINS_PER_DECADE, ZETA_MAX, ZETA_MIN, ZetaHistogram, zeta_histogram};
 
+use std::collections::HashMap;
+
 use crate::law::Friction;
 use crate::math::Real;
 use crate::network::{Body, ContactNetwork, NetContact, NetworkError, RattlerRule};
@@ -184,6 +186,9 @@ pub struct Clusters {
     pub members: Vec<Vec<u32>>,
     /// Whether each cluster is rigid with the floor.
     pub grounded: Vec<bool>,
+    /// Whether each cluster closes a loop around the periodic strip while
+    /// not rigid with the floor (see [`Clusters::pebble_exact_on_strip`]).
+    pub wraps: Vec<bool>,
     /// Cluster of each mobile disk (the largest one holding it), `None`
     /// for rattlers.
     pub cluster_of: Vec<Option<u32>>,
@@ -193,6 +198,16 @@ impl Clusters {
     /// Number of clusters.
     pub fn count(&self) -> usize {
         self.members.len()
+    }
+
+    /// Whether the pebble game's planar count is the generic rank on the
+    /// periodic strip too. A constraint the planar count rejects lies in a
+    /// rigid cluster; on a strip of fixed width a cluster that wraps around
+    /// it cannot rotate, so it can hold one independent constraint more.
+    /// A cluster rigid with the (pinned) floor cannot move at all, so only
+    /// floating wrapping clusters matter; with none the two counts agree.
+    pub fn pebble_exact_on_strip(&self) -> bool {
+        !self.wraps.iter().any(|&w| w)
     }
 
     /// Size of the largest cluster, in mobile disks.
@@ -250,9 +265,9 @@ fn rigidity(
     let n = net.n_mobile;
     let mut column_of = vec![None; n];
     let mut n_free = 0;
-    for i in 0..n {
-        if !net.rattler[i] {
-            column_of[i] = Some(n_free * dofs.per_disk());
+    for (col, &rattler) in column_of.iter_mut().zip(&net.rattler) {
+        if !rattler {
+            *col = Some(n_free * dofs.per_disk());
             n_free += 1;
         }
     }
@@ -381,7 +396,13 @@ pub fn pebble_rank_and_clusters(
     let mut clusters: Vec<(Vec<u32>, bool)> = raw
         .into_iter()
         .map(|m| {
-            let grounded = m.iter().any(|&v| is_floor(v));
+            // rigid with the floor body: two floor joints (frictionless;
+            // one is only a hinge) or the floor body itself (frictional)
+            let floor_members = m.iter().filter(|&&v| is_floor(v)).count();
+            let grounded = match dofs {
+                Dofs::Frictionless => floor_members >= 2,
+                Dofs::Frictional => floor_members >= 1,
+            };
             let mut disks: Vec<u32> = m.into_iter().filter(|&v| !is_floor(v)).collect();
             disks.sort_unstable();
             (disks, grounded)
@@ -396,8 +417,8 @@ pub fn pebble_rank_and_clusters(
                 seen[v as usize] = true;
             }
         }
-        for i in 0..n_mobile {
-            if column_of[i].is_some() && !seen[i] {
+        for (i, (col, &s)) in column_of.iter().zip(&seen).enumerate() {
+            if col.is_some() && !s {
                 clusters.push((vec![i as u32], false));
             }
         }
@@ -410,13 +431,62 @@ pub fn pebble_rank_and_clusters(
             cluster_of[v as usize].get_or_insert(id as u32);
         }
     }
-    let (members, grounded) = clusters.into_iter().unzip();
+    let (members, grounded): (Vec<Vec<u32>>, Vec<bool>) = clusters.into_iter().unzip();
+    let wraps = members
+        .iter()
+        .zip(&grounded)
+        .map(|(m, &g)| !g && m.len() > 1 && wraps_around(m, n_mobile, active))
+        .collect();
     (
         rank,
         Clusters {
             members,
             grounded,
+            wraps,
             cluster_of,
         },
     )
+}
+
+/// Whether the contacts among `members` close a loop around the periodic
+/// strip: give each disk a winding number w (its copy at $x + wL$) along a
+/// spanning tree, $w_j = w_i + \mathrm{image}$ for a contact (i, j); a
+/// contact that disagrees closes a loop of nonzero net winding.
+fn wraps_around(members: &[u32], n_mobile: usize, active: &[&NetContact]) -> bool {
+    let mut inside = vec![false; n_mobile];
+    for &v in members {
+        inside[v as usize] = true;
+    }
+    let mut adj: HashMap<u32, Vec<(u32, i32)>> = HashMap::new();
+    for c in active {
+        if let Body::Mobile(j) = c.j
+            && inside[c.i as usize]
+            && inside[j as usize]
+        {
+            adj.entry(c.i).or_default().push((j, c.geom.image));
+            adj.entry(j).or_default().push((c.i, -c.geom.image));
+        }
+    }
+    let mut winding: HashMap<u32, i32> = HashMap::new();
+    for &root in members {
+        if winding.contains_key(&root) {
+            continue;
+        }
+        winding.insert(root, 0);
+        let mut stack = vec![root];
+        while let Some(i) = stack.pop() {
+            let wi = winding[&i];
+            for &(j, image) in adj.get(&i).map_or(&[][..], |v| &v[..]) {
+                match winding.get(&j) {
+                    Some(&wj) if wj != wi + image => return true,
+                    Some(_) => {}
+                    None => {
+                        winding.insert(j, wi + image);
+                        stack.push(j);
+                    }
+                }
+            }
+        }
+    }
+    false
 }

@@ -34,7 +34,9 @@
 //! so it can take one independent constraint more than the planar count the
 //! game uses. A grounded cluster is unaffected by (ii) (the floor is pinned
 //! and already wraps); a floating cluster that wraps around the strip is
-//! rare in a pile but possible. The counting report therefore uses the
+//! rare in a pile but possible, and
+//! [`Clusters::pebble_exact_on_strip`](super::Clusters::pebble_exact_on_strip)
+//! reports whether there is one. The counting report therefore uses the
 //! numerical rank where it can and cross-checks the two.
 
 /// No region tag.
