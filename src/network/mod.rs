@@ -109,8 +109,18 @@ impl ContactNetwork {
     /// from the file, rattlers found with `rule` (see [`find_rattlers`]).
     pub fn from_pile(pile: &Pile, rule: RattlerRule) -> Result<Self, NetworkError> {
         let n = pile.mobile.len();
-        let pos: Vec<Vec2> = pile.mobile.iter().chain(&pile.floor).map(|d| d.center()).collect();
-        let radius: Vec<Real> = pile.mobile.iter().chain(&pile.floor).map(|d| d.radius).collect();
+        let pos: Vec<Vec2> = pile
+            .mobile
+            .iter()
+            .chain(&pile.floor)
+            .map(|d| d.center())
+            .collect();
+        let radius: Vec<Real> = pile
+            .mobile
+            .iter()
+            .chain(&pile.floor)
+            .map(|d| d.radius)
+            .collect();
         let mut pairs = Vec::new();
         CellList::new().pairs(&pos, &radius, pile.width, 0.0, n, &mut pairs);
         // Springs keyed by (i, j) with i < j for mobile pairs. A pair stored
@@ -128,32 +138,53 @@ impl ContactNetwork {
         let mut contacts = Vec::with_capacity(pairs.len());
         for &(a, b) in &pairs {
             let (ai, bi) = (a as usize, b as usize);
-            let j = if bi < n { Body::Mobile(b) } else { Body::Floor(b - n as u32) };
+            let j = if bi < n {
+                Body::Mobile(b)
+            } else {
+                Body::Floor(b - n as u32)
+            };
             let geom = contact_geometry(pos[ai], radius[ai], pos[bi], radius[bi], pile.width)
                 .ok_or(NetworkError::Coincident { i: a, j })?;
             if geom.delta <= 0.0 {
                 continue;
             }
             if geom.delta > MAX_OVERLAP_FRACTION * radius[ai].min(radius[bi]) {
-                return Err(NetworkError::ImpossibleOverlap { i: a, j, delta: geom.delta });
+                return Err(NetworkError::ImpossibleOverlap {
+                    i: a,
+                    j,
+                    delta: geom.delta,
+                });
             }
             let s = springs.get(&(a, j)).copied().unwrap_or(0.0);
             contacts.push(NetContact { i: a, j, geom, s });
         }
         let rattler = find_rattlers(n, &contacts, rule);
-        Ok(Self { width: pile.width, n_mobile: n, n_floor: pile.floor.len(), contacts, rattler, rule })
+        Ok(Self {
+            width: pile.width,
+            n_mobile: n,
+            n_floor: pile.floor.len(),
+            contacts,
+            rattler,
+            rule,
+        })
     }
 
     /// Mobile-mobile and mobile-floor contact counts $(N_{mm}, N_{mf})$, all
     /// contacts (rattlers included).
     pub fn counts(&self) -> (usize, usize) {
-        let n_mf = self.contacts.iter().filter(|c| matches!(c.j, Body::Floor(_))).count();
+        let n_mf = self
+            .contacts
+            .iter()
+            .filter(|c| matches!(c.j, Body::Floor(_)))
+            .count();
         (self.contacts.len() - n_mf, n_mf)
     }
 
     /// Indices of the rattlers, ascending.
     pub fn rattler_ids(&self) -> Vec<u32> {
-        (0..self.n_mobile as u32).filter(|&i| self.rattler[i as usize]).collect()
+        (0..self.n_mobile as u32)
+            .filter(|&i| self.rattler[i as usize])
+            .collect()
     }
 
     /// Contacts between non-rattlers (and the floor): the ones that carry
