@@ -6,15 +6,35 @@
 //!
 //! The pipeline, one way:
 //! [`pile::Scene`] → [`dem::settle`] → [`pile::Pile`] (⇄ pile file)
-//! → [`network`] → stiffness → solve → response.
+//! → [`network`] → [`stiffness`] → [`solve`] → [`response`], with
+//! [`count`] reading the network and [`report`] writing files for other tools.
 //!
 //! Module map: [`math`] (aliases, minimum image), [`geometry`] (contact
 //! frames, cell list), [`law`] (the contact law, shared by the DEM and the
-//! stiffness), [`pile`] (data model and file format), [`dem`] (settling).
+//! stiffness), [`pile`] (data model, file format, import), [`dem`] (settling
+//! and the slow-push MD).
 //! The response: [`stiffness`] (sparse $K_{ff}$, $K_{fb}$ from per-contact
 //! blocks, [`stiffness::assemble`]), [`solve`] (faer $LDL^\top$ / $LU$ with
 //! iterative refinement and pivot checks), [`response`] (the floor push,
 //! [`response::push_floor_disk`], and the maps).
+//!
+//! The whole pipeline on 12 disks:
+//!
+//! ```
+//! use isopile::dem::{StopRule, settle};
+//! use isopile::pile::Scene;
+//! use isopile::response::{ResponseParams, push_floor_disk};
+//!
+//! // a frictionless pile of 12 disks on a floor of 4, k_n = 1e3 m0 g/sigma0
+//! let scene = Scene { n: 12, width: 4, k_n: 1e3, seed: 3, ..Scene::default() };
+//! let pile = settle(&scene, &StopRule::default(), &mut |_| {})?.pile;
+//! assert!(pile.run.max_kinetic_energy < 1e-15);
+//! // contact network, K_ff and K_fb, one factorization, solve, refinement
+//! let r = push_floor_disk(&pile, &ResponseParams::default())?;
+//! assert!(r.diagnostics.relative_residual < 1e-12);
+//! assert!(r.d_y_sum().is_finite() && r.d_y_sum() > 0.0);
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
 #![warn(missing_docs)]
 
 pub mod count;

@@ -2,6 +2,8 @@
 
 mod util;
 
+mod architecture;
+
 mod count;
 mod dem;
 mod export;

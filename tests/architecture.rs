@@ -1,0 +1,80 @@
+//! The dependency rule of the crate: a module uses only the modules to its
+//! left in the pipeline, so the data flow stays one way.
+
+const ORDER: [&str; 11] = [
+    "math",
+    "geometry",
+    "law",
+    "pile",
+    "dem",
+    "network",
+    "stiffness",
+    "solve",
+    "response",
+    "count",
+    "report",
+];
+
+fn files(dir: &std::path::Path, out: &mut Vec<std::path::PathBuf>) {
+    for e in std::fs::read_dir(dir).unwrap() {
+        let p = e.unwrap().path();
+        if p.is_dir() {
+            files(&p, out);
+        } else if p.extension().is_some_and(|x| x == "rs") {
+            out.push(p);
+        }
+    }
+}
+
+#[test]
+fn modules_use_only_the_modules_to_their_left() {
+    let src = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("src");
+    let mut checked = 0;
+    for (k, module) in ORDER.iter().enumerate() {
+        let mut fs = Vec::new();
+        let dir = src.join(module);
+        if dir.is_dir() {
+            files(&dir, &mut fs);
+        } else {
+            fs.push(src.join(format!("{module}.rs")));
+        }
+        for f in fs {
+            // code only: doc comments may link anywhere
+            let text: String = std::fs::read_to_string(&f)
+                .unwrap()
+                .lines()
+                .filter(|l| !l.trim_start().starts_with("//"))
+                .collect::<Vec<_>>()
+                .join("\n");
+            for other in &ORDER[k + 1..] {
+                for pat in [
+                    format!("crate::{other}::"),
+                    format!("crate::{other}}}"),
+                    format!("crate::{other};"),
+                    format!("crate::{other},"),
+                ] {
+                    assert!(
+                        !text.contains(&pat),
+                        "{} uses `{pat}`: {module} may only use modules left of it in {ORDER:?}",
+                        f.display()
+                    );
+                }
+            }
+            checked += 1;
+        }
+    }
+    assert!(checked > 20, "found only {checked} files");
+    // nothing in the library imports the CLI
+    let mut all = Vec::new();
+    files(&src, &mut all);
+    for f in all
+        .iter()
+        .filter(|f| !f.starts_with(src.join("cli")) && !f.ends_with("main.rs"))
+    {
+        assert!(
+            !std::fs::read_to_string(f).unwrap().contains("crate::cli"),
+            "{} imports the CLI",
+            f.display()
+        );
+    }
+}
