@@ -47,7 +47,7 @@ fn lammps_data(p: &Pile) -> String {
         p.width
     );
     for (k, (t, x, y, r, m)) in a.iter().enumerate() {
-        let density = m / (std::f64::consts::PI * r * r);
+        let density = m / (4.0 / 3.0 * std::f64::consts::PI * r * r * r);
         s += &format!(
             "{} {t} {:?} {density:?} {x:?} {y:?} 0 0 0 0\n",
             k + 1,

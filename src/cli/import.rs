@@ -93,8 +93,14 @@ pub fn import_file(
             path.display()
         ),
     };
-    import_pile(&text, format, opts)
-        .with_context(|| format!("importing {} as {format:?}", path.display()))
+    let pile = import_pile(&text, format, opts)
+        .with_context(|| format!("importing {} as {format:?}", path.display()))?;
+    if let Some(k) = pile.run.stop_rule.find("WARNING: ") {
+        let w = &pile.run.stop_rule[k + 9..];
+        let w = w.split(')').next().unwrap_or(w);
+        eprintln!("warning: {}: {w}", path.display());
+    }
+    Ok(pile)
 }
 
 pub fn run(args: Args) -> Result<()> {

@@ -309,7 +309,25 @@ fn read_dump(text: &str, opts: &ImportOptions) -> Result<(Vec<Raw>, Real, String
         });
     }
     mark_floor(&mut raw, &types, opts, "a LAMMPS dump")?;
-    Ok((raw, width, "LAMMPS text dump".into()))
+    let coarse = lines[a_at + 1..(a_at + 1 + n).min(lines.len())]
+        .iter()
+        .filter_map(|l| l.split_whitespace().nth(cx))
+        .all(|v| significant_digits(v) <= 7);
+    let origin = if coarse {
+        "LAMMPS text dump (WARNING: positions carry at most 7 significant digits, LAMMPS's default %g: \
+         overlaps below ~1e-5 sigma0 are lost and contacts may be missed; write the dump with \
+         `dump_modify ID format float %.17g` or use `write_data`)"
+    } else {
+        "LAMMPS text dump"
+    };
+    Ok((raw, width, origin.into()))
+}
+
+/// Significant digits of a decimal number as written.
+fn significant_digits(v: &str) -> usize {
+    let mantissa = v.split(['e', 'E']).next().unwrap_or("");
+    let digits: String = mantissa.chars().filter(|c| c.is_ascii_digit()).collect();
+    digits.trim_start_matches('0').trim_end_matches('0').len()
 }
 
 fn read_data(text: &str, opts: &ImportOptions) -> Result<(Vec<Raw>, Real, String), ImportError> {
@@ -389,12 +407,13 @@ fn read_data(text: &str, opts: &ImportOptions) -> Result<(Vec<Raw>, Real, String
         let y = number(ln, "y", f[5])?;
         let radius = 0.5 * d;
         types.push(number(ln, "type", f[1])? as i64);
-        // LAMMPS 2d: density is mass per area
+        // NOTE: LAMMPS's read_data sets mass = density * (4/3) pi r^3 for atom
+        // style sphere, in 2d too (unless `set density/disc` comes later).
         raw.push(Raw {
             x,
             y,
             radius,
-            mass: Some(rho * std::f64::consts::PI * radius * radius),
+            mass: Some(rho * 4.0 / 3.0 * std::f64::consts::PI * radius.powi(3)),
             fixed: false,
             line: ln,
         });
