@@ -14,7 +14,6 @@ use criterion::{Criterion, criterion_group, criterion_main};
 use faer::Mat;
 
 use isopile::dem::{StopRule, settle};
-use isopile::law::Friction;
 use isopile::network::{ContactNetwork, RattlerRule};
 use isopile::pile::{Pile, Scene, read_pile};
 use isopile::response::{ResponseParams, Site, center_site, push_floor_disk};
@@ -193,8 +192,122 @@ fn stages(c: &mut Criterion) {
         });
     }
     g.finish();
-    let _ = Friction::Frictionless;
 }
 
-criterion_group!(benches, stages);
+/// A crystalline pile, `width` x `rows`: a triangular lattice of constant
+/// 1 resting on the floor, radii $0.5 + U[3, 5] \cdot 10^{-4}$, so every
+/// lattice neighbour overlaps. Not a settled pile (settling 1e5 disks takes
+/// hours on these machines), but a stiffness matrix of the same size and
+/// sparsity.
+fn lattice_pile(width: u32, rows: usize) -> Pile {
+    use isopile::pile::{Disk, RunInfo};
+    use rand::{Rng, SeedableRng};
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+    let dy = 3f64.sqrt() / 2.0;
+    let floor: Vec<Disk> = (0..width)
+        .map(|k| Disk {
+            x: k as f64 + 0.5,
+            y: 0.0,
+            radius: 0.5,
+            mass: 1.0,
+        })
+        .collect();
+    let mut mobile = Vec::new();
+    for row in 0..rows {
+        for k in 0..width {
+            let shift = if row % 2 == 1 { 0.5 } else { 0.0 };
+            let x = (k as f64 + 0.5 + shift).rem_euclid(width as f64);
+            let r = 0.5 + 3e-4 + 2e-4 * rng.random::<f64>();
+            mobile.push(Disk {
+                x,
+                y: 1.0 - 1e-3 + row as f64 * dy,
+                radius: r,
+                mass: 4.0 * r * r,
+            });
+        }
+    }
+    let law = isopile::law::ContactLaw::frictionless(1e3);
+    Pile {
+        width: width as f64,
+        floor,
+        scene: Scene {
+            n: mobile.len(),
+            width,
+            k_n: 1e3,
+            ..Scene::default()
+        },
+        mobile,
+        contacts: Vec::new(),
+        law,
+        run: RunInfo {
+            steps: 0,
+            time: 0.0,
+            dt: 0.0,
+            max_kinetic_energy: 0.0,
+            stop_rule: "synthetic lattice".into(),
+        },
+        isopile_version: "bench".into(),
+    }
+}
+
+/// Large piles (1e5 disks, wide and deep), only with `ISOPILE_BENCH_LARGE=1`.
+fn large(c: &mut Criterion) {
+    if std::env::var_os("ISOPILE_BENCH_LARGE").is_none() {
+        return;
+    }
+    for (label, width, rows) in [
+        ("wide-5000x20", 5000u32, 20usize),
+        ("deep-316x316", 316, 316),
+    ] {
+        let pile = lattice_pile(width, rows);
+        let sp = StiffnessParams::default();
+        let net = ContactNetwork::from_pile(&pile, RattlerRule::Frictionless).unwrap();
+        let k = stiffness::assemble(&net, &pile.law, pile.scene.friction, &sp).unwrap();
+        let params = SolveParams::default();
+        let a = solve::analyze(k.ff.as_ref(), true).unwrap();
+        eprintln!(
+            "{label}: N = {}, n_dof = {}, nnz(K) = {}, nnz(L) = {:?}, {}",
+            pile.mobile.len(),
+            k.dofs.n_dof(),
+            k.nnz(),
+            a.nnz_l(),
+            a.kind()
+        );
+        let mut g = c.benchmark_group(format!("large-{label}"));
+        g.sample_size(10);
+        g.bench_function("assembly", |b| {
+            b.iter(|| {
+                stiffness::assemble(black_box(&net), &pile.law, pile.scene.friction, &sp).unwrap()
+            })
+        });
+        g.bench_function("faer-analysis", |b| {
+            b.iter(|| solve::analyze(black_box(k.ff.as_ref()), true).unwrap())
+        });
+        g.bench_function("faer-ldlt-factorization", |b| {
+            b.iter(|| {
+                solve::factorize(&a, black_box(k.ff.as_ref()), &params)
+                    .unwrap()
+                    .pivots
+                    .min_ratio
+            })
+        });
+        g.bench_function("faer-analysis+factorization", |b| {
+            b.iter(|| {
+                let a = solve::analyze(black_box(k.ff.as_ref()), true).unwrap();
+                solve::factorize(&a, k.ff.as_ref(), &params)
+                    .unwrap()
+                    .pivots
+                    .min_ratio
+            })
+        });
+        let f = solve::factorize(&a, k.ff.as_ref(), &params).unwrap();
+        let one = solve::columns(k.dofs.n_dof(), &[k.push_rhs(width / 2 - 1)]);
+        g.bench_function("solve-1-site-refined", |b| {
+            b.iter(|| solve::solve_refined(&f, k.ff.as_ref(), black_box(&one), &params).unwrap())
+        });
+        g.finish();
+    }
+}
+
+criterion_group!(benches, stages, large);
 criterion_main!(benches);
