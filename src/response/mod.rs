@@ -8,6 +8,42 @@
 //! site, the linear-regime limit and the diagnostics; [`maps`] bins
 //! $\hat d_y(r)$ and $\Delta(r)$ on a sigma0 grid. Entry point:
 //! [`push_floor_disk`]. Next stage: the reports of the CLI.
+//!
+//! One disk resting in the pocket of floor disks 1 and 2, pushed from
+//! floor disk 1 (frictionless, material part only: the isostatic answer is
+//! pure kinematics, $n_c \cdot (d - d_{floor}) = 0$ at both contacts):
+//!
+//! ```
+//! use isopile::law::{ContactLaw, Friction};
+//! use isopile::pile::{Disk, Pile, RunInfo, Scene};
+//! use isopile::response::{push_floor_disk, ResponseParams, Site};
+//! use isopile::stiffness::{Prestress, StiffnessParams};
+//!
+//! let disk = |x: f64, y: f64| Disk { x, y, radius: 0.5, mass: 1.0 };
+//! let l: f64 = 1.0 - 1e-3; // centre distance to each floor disk
+//! let h = (l * l - 0.25).sqrt();
+//! let law = ContactLaw::frictionless(1e3);
+//! let pile = Pile {
+//!     width: 4.0,
+//!     floor: (0..4).map(|k| disk(k as f64 + 0.5, 0.0)).collect(),
+//!     mobile: vec![disk(2.0, h)],
+//!     contacts: vec![],
+//!     scene: Scene { n: 1, width: 4, k_n: 1e3, friction: Friction::Frictionless, ..Scene::default() },
+//!     law,
+//!     run: RunInfo { steps: 0, time: 0.0, dt: 0.0, max_kinetic_energy: 0.0, stop_rule: String::new() },
+//!     isopile_version: String::new(),
+//! };
+//! let params = ResponseParams {
+//!     stiffness: StiffnessParams { prestress: Prestress::Off, ..Default::default() },
+//!     site: Site::Index(1),
+//!     ..Default::default()
+//! };
+//! let r = push_floor_disk(&pile, &params)?;
+//! // by symmetry the disk rises by half the push
+//! assert!((r.d_y_sum() - 0.5).abs() < 1e-12);
+//! assert!(r.diagnostics.relative_residual <= 1e-14);
+//! # Ok::<(), isopile::response::ResponseError>(())
+//! ```
 
 use std::time::{Duration, Instant};
 
