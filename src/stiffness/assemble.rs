@@ -377,7 +377,8 @@ mod tests {
     /// The assembled $K_{ff}$ equals central differences (h = 1e-6 sigma0)
     /// of the total generalized force on the free dofs, summed over the
     /// contacts from the DEM's own contact routine (springs updated by
-    /// $ds = v_t\,dt$), dof by dof; relative agreement 1e-6.
+    /// $ds = v_t\,dt$), dof by dof, and $K_{fb}$ likewise by displacing the floor
+    /// disks; relative agreement 1e-6.
     #[test]
     fn assembled_k_is_the_tangent_of_the_summed_dem_forces() {
         use super::super::block::tests::{PairCase, dem_force};
@@ -408,7 +409,9 @@ mod tests {
             let d = k.ff_dense();
             let n = k.dofs.n_dof();
             const COMP: [Component; 3] = [Component::Ux, Component::Uy, Component::Theta];
-            let total = |dof: usize, h: Real| -> Vec<Real> {
+            // perturb free dof `dof` (bound = false) or boundary column
+            // `dof` (bound = true) by h
+            let total = |dof: usize, bound: bool, h: Real| -> Vec<Real> {
                 let mut g = vec![0.0; n];
                 for c in net.active_contacts() {
                     let (x_j, r_j, j_mobile) = match c.j {
@@ -426,13 +429,16 @@ mod tests {
                     };
                     let mut dq = [0.0; 6];
                     for (slot, comp) in COMP.iter().enumerate() {
-                        if k.dofs.dof(c.i, *comp) == Some(dof) {
+                        if !bound && k.dofs.dof(c.i, *comp) == Some(dof) {
                             dq[slot] = h;
                         }
-                        if let Some(j) = j_mobile {
-                            if k.dofs.dof(j, *comp) == Some(dof) {
-                                dq[slot + 3] = h;
-                            }
+                        let j_dof = match c.j {
+                            Body::Mobile(j) if !bound => k.dofs.dof(j, *comp),
+                            Body::Floor(f) if bound => k.dofs.boundary(f, *comp),
+                            _ => None,
+                        };
+                        if j_dof == Some(dof) {
+                            dq[slot + 3] = h;
                         }
                     }
                     let f = dem_force(&pc, &dq, &law, k.frictional);
@@ -451,13 +457,26 @@ mod tests {
             };
             let h = 1e-6;
             for col in 0..n {
-                let (gp, gm) = (total(col, h), total(col, -h));
+                let (gp, gm) = (total(col, false, h), total(col, false, -h));
                 for row in 0..n {
                     let fd = -(gp[row] - gm[row]) / (2.0 * h);
                     assert!(
                         (d[(row, col)] - fd).abs() <= 1e-6 * d.amax(),
                         "{fr:?} {t:?}: K[{row},{col}] = {} vs fd {fd}",
                         d[(row, col)]
+                    );
+                }
+            }
+            // and K_fb, column by column (floor disk displacements)
+            let fb = k.fb.to_dense();
+            for col in 0..k.dofs.n_boundary() {
+                let (gp, gm) = (total(col, true, h), total(col, true, -h));
+                for row in 0..n {
+                    let fd = -(gp[row] - gm[row]) / (2.0 * h);
+                    assert!(
+                        (fb[(row, col)] - fd).abs() <= 1e-6 * d.amax(),
+                        "{fr:?} {t:?}: K_fb[{row},{col}] = {} vs fd {fd}",
+                        fb[(row, col)]
                     );
                 }
             }
