@@ -17,7 +17,7 @@ use isopile::dem::{StopRule, settle};
 use isopile::network::{ContactNetwork, RattlerRule};
 use isopile::pile::{Pile, Scene, read_pile};
 use isopile::response::{ResponseParams, Site, center_site, push_floor_disk};
-use isopile::solve::{self, SolveParams};
+use isopile::solve::{self, SolveParams, Supernodal};
 use isopile::stiffness::{self, StiffnessParams, Tangential};
 
 fn bench_pile() -> Pile {
@@ -101,6 +101,19 @@ fn stages(c: &mut Criterion) {
         });
         g.bench_function("solve-all-sites-refined", |b| {
             b.iter(|| solve::solve_refined(&f, k.ff.as_ref(), black_box(&all), &params).unwrap())
+        });
+        let a_sn = solve::analyze_with(k.ff.as_ref(), true, Supernodal::Always).unwrap();
+        let f_sn = solve::factorize(&a_sn, k.ff.as_ref(), &params).unwrap();
+        g.bench_function("supernodal-factorization", |b| {
+            b.iter(|| {
+                solve::factorize(&a_sn, black_box(k.ff.as_ref()), &params)
+                    .unwrap()
+                    .pivots
+                    .min_ratio
+            })
+        });
+        g.bench_function("supernodal-solve-all-sites-refined", |b| {
+            b.iter(|| solve::solve_refined(&f_sn, k.ff.as_ref(), black_box(&all), &params).unwrap())
         });
         g.bench_function("solve-1-site-plain", |b| {
             b.iter(|| {
@@ -294,6 +307,16 @@ fn large(c: &mut Criterion) {
         g.bench_function("faer-analysis+factorization", |b| {
             b.iter(|| {
                 let a = solve::analyze(black_box(k.ff.as_ref()), true).unwrap();
+                solve::factorize(&a, k.ff.as_ref(), &params)
+                    .unwrap()
+                    .pivots
+                    .min_ratio
+            })
+        });
+        g.bench_function("faer-analysis+factorization-supernodal", |b| {
+            b.iter(|| {
+                let a = solve::analyze_with(black_box(k.ff.as_ref()), true, Supernodal::Always)
+                    .unwrap();
                 solve::factorize(&a, k.ff.as_ref(), &params)
                     .unwrap()
                     .pivots

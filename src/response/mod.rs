@@ -300,7 +300,8 @@ pub fn push_floor_disk(pile: &Pile, params: &ResponseParams) -> Result<Response,
         timings.floppy_check = t.elapsed();
     }
 
-    let analysis = solve::analyze(k.ff.as_ref(), k.symmetric).map_err(|e| map_solve(e, &k.dofs))?;
+    let analysis = solve::analyze_with(k.ff.as_ref(), k.symmetric, params.solve.supernodal)
+        .map_err(|e| map_solve(e, &k.dofs))?;
     timings.analysis = analysis.time;
     let factor = solve::factorize(&analysis, k.ff.as_ref(), &params.solve)
         .map_err(|e| map_solve(e, &k.dofs))?;

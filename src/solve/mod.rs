@@ -9,7 +9,7 @@
 //! [`crate::response`].
 //!
 //! Symmetric $K$: sparse $LDL^\top$ (faer's low-level Cholesky API, AMD
-//! ordering, simplicial or supernodal by faer's flop-ratio rule), chosen
+//! ordering, supernodal by default, see [`Supernodal`]), chosen
 //! over $LL^\top$ because it does not stop at the first non-positive pivot,
 //! so the pivots can be inspected: a floppy mode shows up as a pivot that is
 //! zero up to round-off, an unstable configuration as a negative one.
@@ -24,6 +24,7 @@
 use std::time::{Duration, Instant};
 
 use faer::dyn_stack::{MemBuffer, MemStack};
+use faer::sparse::linalg::SupernodalThreshold;
 use faer::sparse::linalg::cholesky::{
     CholeskySymbolicParams, LdltRef, SymbolicCholesky, SymbolicCholeskyRaw, SymmetricOrdering,
     factorize_symbolic_cholesky, simplicial::SimplicialLdltRef, supernodal::SupernodalLdltRef,
@@ -53,6 +54,27 @@ impl Method {
     }
 }
 
+/// Simplicial or supernodal Cholesky.
+///
+/// The default is [`Supernodal::Always`]: faer's own rule
+/// ([`Supernodal::Auto`]) picks simplicial for the paper's N = 1200 piles
+/// and for wide 1e5-disk piles, but forcing supernodal was measured as fast
+/// or faster everywhere (`benches/solve.rs`, 2 shared cores): N = 1200
+/// frictional response (3600 dofs) factorization 1.8 ms instead of 3.7 ms,
+/// all 60 sites solved and refined in 9.6 ms instead of 14.2 ms
+/// (frictionless, 2400 dofs), a wide 1e5-disk lattice analysed and
+/// factorized in 0.55 s instead of 0.86 s.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Supernodal {
+    /// faer's rule: supernodal when flops / nnz(L) > 40.
+    Auto,
+    /// Always supernodal (dense blocks).
+    #[default]
+    Always,
+    /// Always simplicial.
+    Never,
+}
+
 /// Knobs of the solve.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SolveParams {
@@ -66,6 +88,8 @@ pub struct SolveParams {
     /// Largest relative residual accepted after refinement (default 1e-8);
     /// above it the system is declared singular.
     pub max_residual: Real,
+    /// Simplicial or supernodal $LDL^\top$ (default: always supernodal).
+    pub supernodal: Supernodal,
 }
 
 impl Default for SolveParams {
@@ -74,6 +98,7 @@ impl Default for SolveParams {
             pivot_tol: 1e-11,
             max_refinement: 10,
             max_residual: 1e-8,
+            supernodal: Supernodal::Always,
         }
     }
 }
@@ -169,18 +194,31 @@ pub fn analyze(
     k: SparseColMatRef<'_, usize, Real>,
     symmetric: bool,
 ) -> Result<Analysis, SolveError> {
+    analyze_with(k, symmetric, Supernodal::default())
+}
+
+/// [`analyze`] with the choice of simplicial or supernodal $LDL^\top$.
+pub fn analyze_with(
+    k: SparseColMatRef<'_, usize, Real>,
+    symmetric: bool,
+    supernodal: Supernodal,
+) -> Result<Analysis, SolveError> {
     let start = Instant::now();
     let n = k.nrows();
     assert_eq!(n, k.ncols(), "K must be square");
     let faer_err = |e: &dyn std::fmt::Debug| SolveError::Faer(format!("{e:?}"));
     let (method, chol, lu) = if symmetric {
-        let s = factorize_symbolic_cholesky(
-            k.symbolic(),
-            Side::Lower,
-            SymmetricOrdering::Amd,
-            CholeskySymbolicParams::default(),
-        )
-        .map_err(|e| faer_err(&e))?;
+        let threshold = match supernodal {
+            Supernodal::Auto => SupernodalThreshold::AUTO,
+            Supernodal::Always => SupernodalThreshold::FORCE_SUPERNODAL,
+            Supernodal::Never => SupernodalThreshold::FORCE_SIMPLICIAL,
+        };
+        let sp = CholeskySymbolicParams {
+            supernodal_flop_ratio_threshold: threshold,
+            ..Default::default()
+        };
+        let s = factorize_symbolic_cholesky(k.symbolic(), Side::Lower, SymmetricOrdering::Amd, sp)
+            .map_err(|e| faer_err(&e))?;
         (Method::Ldlt, Some(s), None)
     } else {
         let s = SymbolicLu::try_new(k.symbolic()).map_err(|e| faer_err(&e))?;
@@ -656,15 +694,22 @@ mod tests {
 
     #[test]
     fn pivots_multiply_to_the_determinant() {
-        // det of the fixed-fixed chain of n springs k: (n+1) k^n
+        // det of the fixed-fixed chain of n springs k: (n+1) k^n, with the
+        // pivots read from both the simplicial and the supernodal factor
         let n = 30;
         let k = chain(n, 2.0, false);
-        let a = analyze(k.as_ref(), true).unwrap();
-        let f = factorize(&a, k.as_ref(), &SolveParams::default()).unwrap();
-        let d = ldlt_pivots(a.chol.as_ref().unwrap(), &f.l_values);
-        let log_det: Real = d.iter().map(|v| v.ln()).sum();
-        let want = ((n + 1) as Real).ln() + n as Real * 2.0f64.ln();
-        assert!((log_det - want).abs() < 1e-10, "{log_det} vs {want}");
+        for sn in [Supernodal::Never, Supernodal::Always] {
+            let a = analyze_with(k.as_ref(), true, sn).unwrap();
+            let f = factorize(&a, k.as_ref(), &SolveParams::default()).unwrap();
+            let d = ldlt_pivots(a.chol.as_ref().unwrap(), &f.l_values);
+            assert_eq!(d.len(), n);
+            let log_det: Real = d.iter().map(|v| v.ln()).sum();
+            let want = ((n + 1) as Real).ln() + n as Real * 2.0f64.ln();
+            assert!(
+                (log_det - want).abs() < 1e-10,
+                "{sn:?}: {log_det} vs {want}"
+            );
+        }
     }
 
     #[test]
@@ -683,11 +728,13 @@ mod tests {
             }
         }
         let k = SparseColMat::try_new_from_triplets(n, n, &t).unwrap();
-        let a = analyze(k.as_ref(), true).unwrap();
-        match factorize(&a, k.as_ref(), &SolveParams::default()) {
-            Err(SolveError::Singular { count, .. }) => assert_eq!(count, 1),
-            Err(e) => panic!("wrong error {e}"),
-            Ok(f) => panic!("singular K factorized without error: {:?}", f.pivots),
+        for sn in [Supernodal::Never, Supernodal::Always] {
+            let a = analyze_with(k.as_ref(), true, sn).unwrap();
+            match factorize(&a, k.as_ref(), &SolveParams::default()) {
+                Err(SolveError::Singular { count, .. }) => assert_eq!(count, 1),
+                Err(e) => panic!("wrong error {e}"),
+                Ok(f) => panic!("singular K factorized without error: {:?}", f.pivots),
+            }
         }
     }
 
@@ -698,10 +745,12 @@ mod tests {
             t.push(Triplet::new(i, i, if i == 4 { -3.0 } else { 2.0 }));
         }
         let k = SparseColMat::try_new_from_triplets(10, 10, &t).unwrap();
-        let a = analyze(k.as_ref(), true).unwrap();
-        let f = factorize(&a, k.as_ref(), &SolveParams::default()).unwrap();
-        assert_eq!(f.pivots.n_negative, 1);
-        assert_eq!(f.pivots.first_negative, Some(4));
+        for sn in [Supernodal::Never, Supernodal::Always] {
+            let a = analyze_with(k.as_ref(), true, sn).unwrap();
+            let f = factorize(&a, k.as_ref(), &SolveParams::default()).unwrap();
+            assert_eq!(f.pivots.n_negative, 1);
+            assert_eq!(f.pivots.first_negative, Some(4));
+        }
     }
 
     #[test]
