@@ -433,3 +433,108 @@ fn cli_bad_input_gives_clear_errors_and_no_outputs() {
         d.files()
     );
 }
+
+/// Ground truth (PHYSICS.md § Static linear response): the linear response
+/// of a small settled pile matches the DEM's own slow push of the centre
+/// floor disk (constant velocity over 20 time units, springs carried over
+/// from the pile file), relaxed before and after to a kinetic energy of
+/// 1e-25, divided by the push. The push is 3e-3 of the linear-regime limit,
+/// so no contact opens; agreement to 1e-3 of the largest displacement.
+/// Slow-ish: `cargo test --release -- --ignored`.
+fn md_push_check<F: isopile::law::FrictionModel>(pile: &Pile) -> f64 {
+    use isopile::dem::{Integrator, Newtonian, System};
+    let n = pile.mobile.len();
+    let r = push_floor_disk(pile, &params(Tangential::Auto, Prestress::On, Site::Center)).unwrap();
+    let site = r.sites[0] as usize;
+    let push = 3e-3 * r.linear_limit[0].expect("some contact opens");
+    let dt = pile.run.dt;
+    let mut sys = System::<F>::new(pile.width, &pile.mobile, &pile.floor, pile.law, 0.1);
+    for c in &pile.contacts {
+        let j = if c.floor { n as u32 + c.j } else { c.j };
+        assert!(sys.set_spring(c.i.min(j), c.i.max(j), if c.i < j { c.s } else { -c.s }));
+    }
+    sys.compute_forces(0.0);
+    let max_ke = |sys: &System<F>| {
+        (0..n)
+            .map(|i| Newtonian.kinetic_energy(sys, i))
+            .fold(0.0, f64::max)
+    };
+    let relax = |sys: &mut System<F>, stop: f64| {
+        for step in 0..5_000_000u64 {
+            Newtonian.step(sys, dt);
+            if step % 1000 == 0 && max_ke(sys) < stop {
+                return;
+            }
+        }
+        panic!("did not relax below {stop:e}: {:e}", max_ke(sys));
+    };
+    // NOTE: 1e-25 is near the round-off floor of the relaxation; the
+    // leftover drift is then ~1e-12 sigma0, 1e-5 of the displacements
+    let stop = 1e-25;
+    relax(&mut sys, stop);
+    let before: Vec<_> = sys.pos[..n].to_vec();
+    let drift = (0..n)
+        .map(|i| (before[i] - pile.mobile[i].center()).norm())
+        .fold(0.0, f64::max);
+    eprintln!("pre-push relaxation moved the disks by up to {drift:.3e} sigma0 (push {push:.3e})");
+    let steps = (20.0 / dt).ceil() as usize;
+    let dy = push / steps as f64;
+    let floor = (n + site) as u32;
+    for _ in 0..steps {
+        // NOTE: the DEM gives floor disks no velocity, so the springs of the
+        // pushed disk's contacts would not see its motion: add the
+        // increment ds = (du_i - du_j) . t = -dy t_y by hand.
+        if F::FRICTION == Friction::Frictional {
+            for (i, j, s0) in sys.touching() {
+                if j == floor {
+                    let (iu, ju) = (i as usize, j as usize);
+                    let g = isopile::geometry::contact_geometry(
+                        sys.pos[iu],
+                        sys.radius[iu],
+                        sys.pos[ju],
+                        sys.radius[ju],
+                        sys.width,
+                    )
+                    .unwrap();
+                    sys.set_spring(i, j, s0 - dy * g.t.y);
+                }
+            }
+        }
+        sys.pos[n + site].y += dy;
+        Newtonian.step(&mut sys, dt);
+    }
+    relax(&mut sys, stop);
+    let d_max = r.d[0]
+        .iter()
+        .map(|d| d[0].abs().max(d[1].abs()))
+        .fold(0.0, f64::max);
+    let mut worst: f64 = 0.0;
+    for i in 0..n {
+        if r.rattlers.contains(&(i as u32)) {
+            continue;
+        }
+        let md = (sys.pos[i] - before[i]) / push;
+        worst = worst
+            .max((md.x - r.d[0][i][0]).abs())
+            .max((md.y - r.d[0][i][1]).abs());
+    }
+    eprintln!(
+        "{:?}: MD vs linear, worst {worst:.3e} of max |d| {d_max:.3e}",
+        pile.scene.friction
+    );
+    worst / d_max
+}
+
+#[test]
+#[ignore = "slow: MD slow push; run with --release -- --ignored"]
+fn linear_response_matches_a_slow_md_push_frictionless() {
+    let rel = md_push_check::<isopile::law::Frictionless>(&settled().0);
+    assert!(rel <= 1e-3, "{rel:e}");
+}
+
+#[test]
+#[ignore = "slow: MD slow push; run with --release -- --ignored"]
+fn linear_response_matches_a_slow_md_push_frictional() {
+    let rel = md_push_check::<isopile::law::Frictional>(&settled().1);
+    assert!(rel <= 1e-3, "{rel:e}");
+}
