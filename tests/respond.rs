@@ -509,14 +509,12 @@ fn md_push_check<F: isopile::law::FrictionModel>(pile: &Pile) -> f64 {
         .map(|d| d[0].abs().max(d[1].abs()))
         .fold(0.0, f64::max);
     let mut worst: f64 = 0.0;
-    for i in 0..n {
+    for (i, (x0, d)) in before.iter().zip(&r.d[0]).enumerate() {
         if r.rattlers.contains(&(i as u32)) {
             continue;
         }
-        let md = (sys.pos[i] - before[i]) / push;
-        worst = worst
-            .max((md.x - r.d[0][i][0]).abs())
-            .max((md.y - r.d[0][i][1]).abs());
+        let md = (sys.pos[i] - x0) / push;
+        worst = worst.max((md.x - d[0]).abs()).max((md.y - d[1]).abs());
     }
     eprintln!(
         "{:?}: MD vs linear, worst {worst:.3e} of max |d| {d_max:.3e}",
