@@ -9,7 +9,7 @@
 //! [`crate::response`].
 //!
 //! Symmetric $K$: sparse $LDL^\top$ (faer's low-level Cholesky API, AMD
-//! ordering, simplicial or supernodal by faer's flop-ratio rule), chosen
+//! ordering, supernodal by default, see [`Supernodal`]), chosen
 //! over $LL^\top$ because it does not stop at the first non-positive pivot,
 //! so the pivots can be inspected: a floppy mode shows up as a pivot that is
 //! zero up to round-off, an unstable configuration as a negative one.
@@ -24,6 +24,7 @@
 use std::time::{Duration, Instant};
 
 use faer::dyn_stack::{MemBuffer, MemStack};
+use faer::sparse::linalg::SupernodalThreshold;
 use faer::sparse::linalg::cholesky::{
     CholeskySymbolicParams, LdltRef, SymbolicCholesky, SymbolicCholeskyRaw, SymmetricOrdering,
     factorize_symbolic_cholesky, simplicial::SimplicialLdltRef, supernodal::SupernodalLdltRef,
@@ -53,6 +54,27 @@ impl Method {
     }
 }
 
+/// Simplicial or supernodal Cholesky.
+///
+/// The default is [`Supernodal::Always`]: faer's own rule
+/// ([`Supernodal::Auto`]) picks simplicial for the paper's N = 1200 piles
+/// and for wide 1e5-disk piles, but forcing supernodal was measured as fast
+/// or faster everywhere (`benches/solve.rs`, 2 shared cores): N = 1200
+/// frictional response (3600 dofs) factorization 1.8 ms instead of 3.7 ms,
+/// all 60 sites solved and refined in 9.6 ms instead of 14.2 ms
+/// (frictionless, 2400 dofs), a wide 1e5-disk lattice analysed and
+/// factorized in 0.55 s instead of 0.86 s.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Supernodal {
+    /// faer's rule: supernodal when flops / nnz(L) > 40.
+    Auto,
+    /// Always supernodal (dense blocks).
+    #[default]
+    Always,
+    /// Always simplicial.
+    Never,
+}
+
 /// Knobs of the solve.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SolveParams {
@@ -66,6 +88,8 @@ pub struct SolveParams {
     /// Largest relative residual accepted after refinement (default 1e-8);
     /// above it the system is declared singular.
     pub max_residual: Real,
+    /// Simplicial or supernodal $LDL^\top$ (default: always supernodal).
+    pub supernodal: Supernodal,
 }
 
 impl Default for SolveParams {
@@ -74,6 +98,7 @@ impl Default for SolveParams {
             pivot_tol: 1e-11,
             max_refinement: 10,
             max_residual: 1e-8,
+            supernodal: Supernodal::Always,
         }
     }
 }
@@ -169,18 +194,31 @@ pub fn analyze(
     k: SparseColMatRef<'_, usize, Real>,
     symmetric: bool,
 ) -> Result<Analysis, SolveError> {
+    analyze_with(k, symmetric, Supernodal::default())
+}
+
+/// [`analyze`] with the choice of simplicial or supernodal $LDL^\top$.
+pub fn analyze_with(
+    k: SparseColMatRef<'_, usize, Real>,
+    symmetric: bool,
+    supernodal: Supernodal,
+) -> Result<Analysis, SolveError> {
     let start = Instant::now();
     let n = k.nrows();
     assert_eq!(n, k.ncols(), "K must be square");
     let faer_err = |e: &dyn std::fmt::Debug| SolveError::Faer(format!("{e:?}"));
     let (method, chol, lu) = if symmetric {
-        let s = factorize_symbolic_cholesky(
-            k.symbolic(),
-            Side::Lower,
-            SymmetricOrdering::Amd,
-            CholeskySymbolicParams::default(),
-        )
-        .map_err(|e| faer_err(&e))?;
+        let threshold = match supernodal {
+            Supernodal::Auto => SupernodalThreshold::AUTO,
+            Supernodal::Always => SupernodalThreshold::FORCE_SUPERNODAL,
+            Supernodal::Never => SupernodalThreshold::FORCE_SIMPLICIAL,
+        };
+        let sp = CholeskySymbolicParams {
+            supernodal_flop_ratio_threshold: threshold,
+            ..Default::default()
+        };
+        let s = factorize_symbolic_cholesky(k.symbolic(), Side::Lower, SymmetricOrdering::Amd, sp)
+            .map_err(|e| faer_err(&e))?;
         (Method::Ldlt, Some(s), None)
     } else {
         let s = SymbolicLu::try_new(k.symbolic()).map_err(|e| faer_err(&e))?;
@@ -414,16 +452,25 @@ pub struct Solution {
     /// $x = K^{-1} b$, one column per right-hand side.
     pub x: Mat<Real>,
     /// Largest relative residual over the columns,
-    /// $\max_c \|b_c - K x_c\|_2 / \|b_c\|_2$ (0 for a zero column),
-    /// with the residual computed in compensated arithmetic.
+    /// $\max_c \|b_c - K x_c\|_2 / \|b_c\|_2$ (0 for a zero column).
     pub relative_residual: Real,
     /// The same before refinement.
     pub initial_residual: Real,
     /// Refinement steps taken (each one a solve with the residual).
     pub refinement_steps: usize,
+    /// Whether the residuals were accumulated in compensated
+    /// (double-double) arithmetic: switched on when the plain f64 residual
+    /// is above [`COMPENSATED_BELOW`], where its own rounding could matter.
+    pub compensated: bool,
     /// Wall time of the solves and residuals.
     pub time: Duration,
 }
+
+/// Plain f64 residuals are trusted below this relative size; above it the
+/// refinement switches to compensated residuals. The rounding error of a
+/// plain residual is about $\epsilon\,|K||x| / |b|$, which reaches 1e-12
+/// only for $|K||x| / |b| \gtrsim 10^4$.
+pub const COMPENSATED_BELOW: Real = 1e-12;
 
 /// Solve $K x = b$ for every column of `b` with `factor`, then refine:
 /// $x \leftarrow x + K^{-1}(b - K x)$ while the relative residual keeps
@@ -437,9 +484,14 @@ pub fn solve_refined(
     params: &SolveParams,
 ) -> Result<Solution, SolveError> {
     let start = Instant::now();
+    let rows = k
+        .to_row_major()
+        .map_err(|e| SolveError::Faer(format!("{e:?}")))?;
+    let rows = rows.as_ref();
     let mut x = b.clone();
     factor.solve_in_place(x.as_mut());
-    let mut r = residual(k, &x, b);
+    let mut compensated = false;
+    let mut r = residual_rows(rows, &x, b, compensated);
     let b_norm: Vec<Real> = (0..b.ncols()).map(|c| b.col(c).norm_l2()).collect();
     let rel = |r: &Mat<Real>| -> Real {
         (0..r.ncols())
@@ -450,21 +502,30 @@ pub fn solve_refined(
                     r.col(c).norm_l2()
                 }
             })
-            .fold(
-                0.0,
-                |a: Real, v| if v.is_nan() { Real::NAN } else { a.max(v) },
-            )
+            .fold(0.0, |a: Real, v| {
+                if v.is_nan() || a.is_nan() {
+                    Real::NAN
+                } else {
+                    a.max(v)
+                }
+            })
     };
     let mut current = rel(&r);
+    if current > COMPENSATED_BELOW {
+        compensated = true;
+        r = residual_rows(rows, &x, b, compensated);
+        current = rel(&r);
+    }
     let initial = current;
     let mut steps = 0;
     while steps < params.max_refinement && current.is_finite() && current > 0.0 {
         let mut dx = r.clone();
         factor.solve_in_place(dx.as_mut());
         let x_new = &x + &dx;
-        let r_new = residual(k, &x_new, b);
+        let r_new = residual_rows(rows, &x_new, b, compensated);
         let next = rel(&r_new);
-        if !(next < current) {
+        // NOTE: written so that a NaN residual also stops the refinement
+        if next.is_nan() || next >= current {
             break;
         }
         steps += 1;
@@ -476,8 +537,8 @@ pub fn solve_refined(
             break;
         }
     }
-    let finite = (0..x.ncols()).all(|c| x.col(c).iter().all(|v| v.is_finite()));
-    if !finite || !(current <= params.max_residual) {
+    let finite = (0..x.ncols()).all(|c| x.col_as_slice(c).iter().all(|v| v.is_finite()));
+    if !finite || current.is_nan() || current > params.max_residual {
         return Err(SolveError::Inaccurate {
             residual: current,
             steps,
@@ -489,45 +550,78 @@ pub fn solve_refined(
         relative_residual: current,
         initial_residual: initial,
         refinement_steps: steps,
+        compensated,
         time: start.elapsed(),
     })
 }
 
-/// $b - K x$ for every column, each entry accumulated in compensated
-/// (double-double) arithmetic, so the residual is accurate even when
-/// $|K||x| \gg |b|$.
-pub fn residual(k: SparseColMatRef<'_, usize, Real>, x: &Mat<Real>, b: &Mat<Real>) -> Mat<Real> {
-    let n = k.nrows();
+/// $b - K x$ for every column, from the rows of $K$ (CSR), one sparse dot
+/// product per entry. With `compensated`, each dot product is accumulated
+/// in double-double arithmetic (Dekker's exact product, Knuth's two-sum),
+/// so the residual is accurate even when $|K||x| \gg |b|$.
+pub fn residual_rows(
+    rows: faer::sparse::SparseRowMatRef<'_, usize, Real>,
+    x: &Mat<Real>,
+    b: &Mat<Real>,
+    compensated: bool,
+) -> Mat<Real> {
+    let n = rows.nrows();
     let mut out = Mat::zeros(n, b.ncols());
-    let mut hi = vec![0.0; n];
-    let mut lo = vec![0.0; n];
     for c in 0..b.ncols() {
+        let xc = x.col_as_slice(c);
+        let bc = b.col_as_slice(c);
         for i in 0..n {
-            hi[i] = b[(i, c)];
-            lo[i] = 0.0;
-        }
-        for j in 0..k.ncols() {
-            let xj = x[(j, c)];
-            if xj == 0.0 {
-                continue;
-            }
-            for (&i, &v) in k.row_idx_of_col_raw(j).iter().zip(k.val_of_col(j)) {
-                // two-product: p + pe = v xj exactly
-                let p = v * xj;
-                let pe = v.mul_add(xj, -p);
-                // two-sum: s + e = hi - p exactly
-                let s = hi[i] - p;
-                let bb = s - hi[i];
-                let e = (hi[i] - (s - bb)) + (-p - bb);
-                hi[i] = s;
-                lo[i] += e - pe;
-            }
-        }
-        for i in 0..n {
-            out[(i, c)] = hi[i] + lo[i];
+            let idx = rows.col_idx_of_row_raw(i);
+            let val = rows.val_of_row(i);
+            out[(i, c)] = if compensated {
+                let (mut hi, mut lo) = (bc[i], 0.0);
+                for (&j, &v) in idx.iter().zip(val) {
+                    let (p, pe) = two_product(v, xc[j]);
+                    let (s, e) = two_sum(hi, -p);
+                    hi = s;
+                    lo += e - pe;
+                }
+                hi + lo
+            } else {
+                let mut acc = bc[i];
+                for (&j, &v) in idx.iter().zip(val) {
+                    acc -= v * xc[j];
+                }
+                acc
+            };
         }
     }
     out
+}
+
+/// $b - K x$ from the columns of $K$ (compensated); see [`residual_rows`].
+pub fn residual(k: SparseColMatRef<'_, usize, Real>, x: &Mat<Real>, b: &Mat<Real>) -> Mat<Real> {
+    let rows = k.to_row_major().expect("transpose fits in memory");
+    residual_rows(rows.as_ref(), x, b, true)
+}
+
+/// $a b = p + e$ exactly (Dekker), without relying on a hardware FMA.
+#[inline(always)]
+fn two_product(a: Real, b: Real) -> (Real, Real) {
+    const SPLIT: Real = 134_217_729.0; // 2^27 + 1
+    let p = a * b;
+    let split = |v: Real| {
+        let c = SPLIT * v;
+        let hi = c - (c - v);
+        (hi, v - hi)
+    };
+    let (ah, al) = split(a);
+    let (bh, bl) = split(b);
+    let e = ((ah * bh - p) + ah * bl + al * bh) + al * bl;
+    (p, e)
+}
+
+/// $a + b = s + e$ exactly (Knuth).
+#[inline(always)]
+fn two_sum(a: Real, b: Real) -> (Real, Real) {
+    let s = a + b;
+    let bb = s - a;
+    (s, (a - (s - bb)) + (b - bb))
 }
 
 /// The AMD elimination order faer uses for `k` (`fwd[step]` = the dof
@@ -600,15 +694,22 @@ mod tests {
 
     #[test]
     fn pivots_multiply_to_the_determinant() {
-        // det of the fixed-fixed chain of n springs k: (n+1) k^n
+        // det of the fixed-fixed chain of n springs k: (n+1) k^n, with the
+        // pivots read from both the simplicial and the supernodal factor
         let n = 30;
         let k = chain(n, 2.0, false);
-        let a = analyze(k.as_ref(), true).unwrap();
-        let f = factorize(&a, k.as_ref(), &SolveParams::default()).unwrap();
-        let d = ldlt_pivots(a.chol.as_ref().unwrap(), &f.l_values);
-        let log_det: Real = d.iter().map(|v| v.ln()).sum();
-        let want = ((n + 1) as Real).ln() + n as Real * 2.0f64.ln();
-        assert!((log_det - want).abs() < 1e-10, "{log_det} vs {want}");
+        for sn in [Supernodal::Never, Supernodal::Always] {
+            let a = analyze_with(k.as_ref(), true, sn).unwrap();
+            let f = factorize(&a, k.as_ref(), &SolveParams::default()).unwrap();
+            let d = ldlt_pivots(a.chol.as_ref().unwrap(), &f.l_values);
+            assert_eq!(d.len(), n);
+            let log_det: Real = d.iter().map(|v| v.ln()).sum();
+            let want = ((n + 1) as Real).ln() + n as Real * 2.0f64.ln();
+            assert!(
+                (log_det - want).abs() < 1e-10,
+                "{sn:?}: {log_det} vs {want}"
+            );
+        }
     }
 
     #[test]
@@ -627,11 +728,13 @@ mod tests {
             }
         }
         let k = SparseColMat::try_new_from_triplets(n, n, &t).unwrap();
-        let a = analyze(k.as_ref(), true).unwrap();
-        match factorize(&a, k.as_ref(), &SolveParams::default()) {
-            Err(SolveError::Singular { count, .. }) => assert_eq!(count, 1),
-            Err(e) => panic!("wrong error {e}"),
-            Ok(f) => panic!("singular K factorized without error: {:?}", f.pivots),
+        for sn in [Supernodal::Never, Supernodal::Always] {
+            let a = analyze_with(k.as_ref(), true, sn).unwrap();
+            match factorize(&a, k.as_ref(), &SolveParams::default()) {
+                Err(SolveError::Singular { count, .. }) => assert_eq!(count, 1),
+                Err(e) => panic!("wrong error {e}"),
+                Ok(f) => panic!("singular K factorized without error: {:?}", f.pivots),
+            }
         }
     }
 
@@ -642,10 +745,12 @@ mod tests {
             t.push(Triplet::new(i, i, if i == 4 { -3.0 } else { 2.0 }));
         }
         let k = SparseColMat::try_new_from_triplets(10, 10, &t).unwrap();
-        let a = analyze(k.as_ref(), true).unwrap();
-        let f = factorize(&a, k.as_ref(), &SolveParams::default()).unwrap();
-        assert_eq!(f.pivots.n_negative, 1);
-        assert_eq!(f.pivots.first_negative, Some(4));
+        for sn in [Supernodal::Never, Supernodal::Always] {
+            let a = analyze_with(k.as_ref(), true, sn).unwrap();
+            let f = factorize(&a, k.as_ref(), &SolveParams::default()).unwrap();
+            assert_eq!(f.pivots.n_negative, 1);
+            assert_eq!(f.pivots.first_negative, Some(4));
+        }
     }
 
     #[test]
