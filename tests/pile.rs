@@ -182,14 +182,12 @@ fn malformed_pile_files_are_rejected_with_the_field_and_value() {
         &["truncated.json", "EOF"],
     );
 
-    let first_radius = good.find("\"radius\":0.").expect("mobile radius");
     let mobile_start = good.find("\"mobile\"").unwrap();
     let r_at = good[mobile_start..].find("\"radius\":").unwrap() + mobile_start;
-    assert!(first_radius < r_at || first_radius > 0);
     let neg = format!(
         "{}\"radius\":-0.45,{}",
         &good[..r_at],
-        &good[r_at..].splitn(2, ',').nth(1).unwrap()
+        good[r_at..].split_once(',').unwrap().1
     );
     d.write("negative.json", &neg);
     assert_error(
@@ -211,7 +209,7 @@ fn malformed_pile_files_are_rejected_with_the_field_and_value() {
     let bad_index = format!(
         "{}\"i\":4000,{}",
         &good[..i_at],
-        &good[i_at..].splitn(2, ',').nth(1).unwrap()
+        good[i_at..].split_once(',').unwrap().1
     );
     d.write("index.json", &bad_index);
     assert_error(

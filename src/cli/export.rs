@@ -12,8 +12,9 @@ use isopile::report::{VtkField, write_mtx, write_mtx_vector, write_vtp};
 use isopile::response::{ResponseParams, Site, push_floor_disk, sites};
 use isopile::stiffness::{Prestress, StiffnessParams, Tangential, assemble};
 
+use super::import::ImportArgs;
 use super::respond::{OnOff, TangentialArg, parse_site};
-use super::util::{data_dir, load_pile, write_atomic};
+use super::util::{data_dir, load_pile_with, write_atomic};
 
 #[derive(Clone, Copy, Debug, ValueEnum, PartialEq, Eq)]
 enum To {
@@ -45,6 +46,8 @@ pub struct Args {
     /// Geometric (prestress) part of K.
     #[arg(long, value_enum, default_value = "on")]
     prestress: OnOff,
+    #[command(flatten)]
+    import: ImportArgs,
 }
 
 pub fn run(args: Args) -> Result<()> {
@@ -52,7 +55,7 @@ pub fn run(args: Args) -> Result<()> {
         .pile
         .clone()
         .unwrap_or_else(|| data_dir().join("piles/response-frictionless-kn1e6.json"));
-    let pile = load_pile(&path)?;
+    let pile = load_pile_with(&path, &args.import)?;
     let stiffness = StiffnessParams {
         tangential: match args.tangential {
             TangentialArg::Auto => Tangential::Auto,

@@ -12,8 +12,9 @@ use isopile::law::{ContactLaw, Friction};
 use isopile::response::{ResponseParams, Site, push_floor_disk, sites};
 use isopile::stiffness::{Prestress, StiffnessParams, Tangential};
 
+use super::import::ImportArgs;
 use super::respond::{OnOff, TangentialArg, parse_site};
-use super::util::{data_dir, load_pile};
+use super::util::{data_dir, load_pile_with};
 
 #[derive(Clone, Copy, Debug, ValueEnum, PartialEq, Eq)]
 enum Format {
@@ -51,6 +52,8 @@ pub struct Args {
     /// Output format.
     #[arg(long, value_enum, default_value = "table")]
     format: Format,
+    #[command(flatten)]
+    import: ImportArgs,
 }
 
 pub fn run(args: Args) -> Result<()> {
@@ -58,7 +61,7 @@ pub fn run(args: Args) -> Result<()> {
         .pile
         .clone()
         .unwrap_or_else(|| data_dir().join("piles/response-frictionless-kn1e6.json"));
-    let pile = load_pile(&path)?;
+    let pile = load_pile_with(&path, &args.import)?;
     if args.site == Site::All {
         bail!("--site all is not available for the MD push: push one site at a time");
     }

@@ -12,7 +12,8 @@ use isopile::response::{Maps, Response, ResponseParams, Site, maps, push_floor_d
 use isopile::solve::Method;
 use isopile::stiffness::{Prestress, StiffnessParams, Tangential};
 
-use super::util::{data_dir, load_pile, write_atomic};
+use super::import::ImportArgs;
+use super::util::{data_dir, load_pile_with, write_atomic};
 
 /// The pile used when none is given.
 const DEFAULT_PILE: &str = "piles/response-frictionless-kn1e6.json";
@@ -62,6 +63,8 @@ pub struct Args {
     /// on a sigma0 grid) into this directory. Maps are computed only then.
     #[arg(long)]
     out: Option<PathBuf>,
+    #[command(flatten)]
+    import: ImportArgs,
 }
 
 pub(super) fn parse_site(s: &str) -> Result<Site, String> {
@@ -80,7 +83,7 @@ pub fn run(args: Args) -> Result<()> {
         .pile
         .clone()
         .unwrap_or_else(|| data_dir().join(DEFAULT_PILE));
-    let pile = load_pile(&path).with_context(|| {
+    let pile = load_pile_with(&path, &args.import).with_context(|| {
         if args.pile.is_none() {
             "the bundled response pile is missing; pass a pile file".to_string()
         } else {

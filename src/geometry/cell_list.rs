@@ -165,7 +165,7 @@ mod tests {
             let mut rng = ChaCha8Rng::seed_from_u64(seed);
             let width = [5.0, 7.3, 20.0, 3.0][seed as usize % 4];
             let n = 30 + (seed as usize * 13) % 200;
-            let pos: Vec<Vec2> = (0..n)
+            let mut pos: Vec<Vec2> = (0..n)
                 .map(|_| {
                     Vec2::new(
                         rng.random::<f64>() * width,
@@ -173,6 +173,10 @@ mod tests {
                     )
                 })
                 .collect();
+            // two disks straddling the periodic boundary, so every seed
+            // has at least one pair across it
+            pos[0] = Vec2::new(0.1, 5.0);
+            pos[1] = Vec2::new(width - 0.2, 5.3);
             let radius: Vec<Real> = (0..n).map(|_| 0.45 + 0.05 * rng.random::<f64>()).collect();
             let first_fixed = n - 5;
             let mut cl = CellList::new();
@@ -183,9 +187,7 @@ mod tests {
             let across = want
                 .iter()
                 .any(|&(i, j)| (pos[i as usize].x - pos[j as usize].x).abs() > width / 2.0);
-            if width >= 20.0 {
-                assert!(across, "seed {seed}: test should include periodic pairs");
-            }
+            assert!(across, "seed {seed}: test should include periodic pairs");
         }
     }
 }

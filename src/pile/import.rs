@@ -176,7 +176,7 @@ fn mark_floor(
 /// Width and offset of a periodic x range `xlo xhi` with its flags.
 fn x_bounds(line: usize, lo: &str, hi: &str, periodic: bool) -> Result<(Real, Real), ImportError> {
     let (lo, hi) = (number(line, "xlo", lo)?, number(line, "xhi", hi)?);
-    if !(hi > lo) {
+    if hi <= lo {
         return Err(line_err(
             line,
             format!("x bounds must have xhi > xlo, got {lo} {hi}"),
@@ -204,7 +204,7 @@ fn read_dump(text: &str, opts: &ImportOptions) -> Result<(Vec<Raw>, Real, String
     let b_at = find("ITEM: BOX BOUNDS")
         .ok_or_else(|| ImportError::Content("no `ITEM: BOX BOUNDS` line".into()))?;
     let flags: Vec<&str> = lines[b_at].split_whitespace().skip(3).collect();
-    if flags.iter().any(|f| *f == "xy") {
+    if flags.contains(&"xy") {
         return Err(line_err(b_at + 1, "triclinic boxes are not supported"));
     }
     let xb: Vec<&str> = lines
@@ -277,7 +277,7 @@ fn read_dump(text: &str, opts: &ImportOptions) -> Result<(Vec<Raw>, Real, String
         let mut x = number(ln, cols[cx], f[cx])?;
         let mut y = number(ln, cols[cy], f[cy])?;
         if scaled.0 {
-            x = x * width;
+            x *= width;
         } else {
             x -= xlo;
         }
@@ -536,13 +536,13 @@ fn build(
     opts: &ImportOptions,
     origin: String,
 ) -> Result<Pile, ImportError> {
-    if let Some(r) = raw.iter().find(|r| !(r.radius > 0.0)) {
+    if let Some(r) = raw.iter().find(|r| r.radius <= 0.0) {
         return Err(line_err(
             r.line,
             format!("radius must be positive, got {}", r.radius),
         ));
     }
-    if let Some(r) = raw.iter().find(|r| r.mass.is_some_and(|m| !(m > 0.0))) {
+    if let Some(r) = raw.iter().find(|r| r.mass.is_some_and(|m| m <= 0.0)) {
         return Err(line_err(
             r.line,
             format!("mass must be positive, got {}", r.mass.unwrap()),

@@ -268,7 +268,7 @@ pub(crate) fn validate(p: &Pile) -> Result<(), PileError> {
             ));
         }
     }
-    if !(p.law.k_n > 0.0) {
+    if p.law.k_n <= 0.0 {
         return Err(invalid("law.k_n".into(), p.law.k_n, "must be positive"));
     }
     p.scene.validate().map_err(|e| match e {
