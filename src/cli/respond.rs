@@ -110,6 +110,14 @@ pub fn run(args: Args) -> Result<()> {
     if !r.d_y.iter().all(|v| v.is_finite()) {
         bail!("response of pile {}: D_y is not finite", path.display());
     }
+    if let [site] = r.sites[..] {
+        if r.d_y[0] == 0.0 {
+            eprintln!(
+                "note: floor disk {site} touches no mobile disk (or only rattlers), so its push moves \
+                 nothing and D_y = 0; try another --site, or --site all"
+            );
+        }
+    }
     let p = &r.diagnostics.pivots;
     if p.n_negative > 0 {
         let what = p.first_negative.map(|q| {
