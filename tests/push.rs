@@ -134,3 +134,41 @@ fn md_push_agrees_with_the_linear_solve_on_the_bundled_response_piles() {
         );
     }
 }
+
+/// The tradeoff table: CG converges to the direct answer as its tolerance
+/// shrinks, MD rows appear, and the plot is a PNG.
+#[test]
+fn tradeoff_table_and_plot() {
+    let d = Dir::new("tradeoff");
+    let o = d.run(&[
+        "settle", "--n", "60", "--width", "8", "--kn", "1e3", "--seed", "2", "-o", "p.json",
+        "--quiet",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let o = d.run(&["tradeoff", "p.json", "--plot", "t.png"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let out = stdout(&o);
+    let err_of = |knob: &str| -> f64 {
+        let line = out
+            .lines()
+            .find(|l| l.contains(knob))
+            .unwrap_or_else(|| panic!("no row {knob}: {out}"));
+        line.split_whitespace()
+            .rev()
+            .nth(2)
+            .unwrap()
+            .parse()
+            .unwrap()
+    };
+    assert!(err_of("tol 1e-4") > err_of("tol 1e-12"));
+    assert!(err_of("tol 1e-12") < 1e-9, "{out}");
+    assert!(err_of("no refinement") < 1e-10, "{out}");
+    assert!(out.contains("stop_ke 1e-15"), "{out}");
+    let png = std::fs::read(d.join("t.png")).unwrap();
+    assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");
+    assert!(
+        !d.files().iter().any(|f| f.contains("tmp")),
+        "{:?}",
+        d.files()
+    );
+}

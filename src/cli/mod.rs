@@ -13,6 +13,7 @@ mod info;
 mod push;
 mod respond;
 mod settle;
+mod tradeoff;
 mod util;
 
 /// isopile: granular piles, their isostaticity and their response.
@@ -37,6 +38,8 @@ enum Command {
     Push(push::Args),
     /// Export a pile, its stiffness system (Matrix Market) or its response (VTK).
     Export(export::Args),
+    /// What accuracy costs in time: direct, CG and MD solves of one response.
+    Tradeoff(tradeoff::Args),
     /// Isostaticity counting report: contacts, rattlers, rank, floppy modes, self-stress.
     Count(count::Args),
 }
@@ -51,6 +54,7 @@ pub fn run() -> i32 {
         Command::Respond(a) => respond::run(a),
         Command::Push(a) => push::run(a),
         Command::Export(a) => export::run(a),
+        Command::Tradeoff(a) => tradeoff::run(a),
         Command::Count(a) => count::run(a),
     };
     match result {

@@ -21,6 +21,9 @@
 //! factorization's error: it reads the pivots, and [`solve_refined`] checks
 //! the residual.
 
+mod cg;
+pub use cg::{CgOutcome, conjugate_gradient};
+
 use std::time::{Duration, Instant};
 
 use faer::dyn_stack::{MemBuffer, MemStack};

@@ -1,0 +1,315 @@
+//! `isopile tradeoff`: what accuracy costs in time, for every way isopile
+//! has to get the response of a pile.
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use anyhow::{Context, Result, bail};
+use plotters::prelude::*;
+
+use isopile::dem::{PushParams, slow_push};
+use isopile::network::{ContactNetwork, RattlerRule};
+use isopile::response::{ResponseParams, Site, push_floor_disk, sites};
+use isopile::solve::{SolveParams, conjugate_gradient};
+use isopile::stiffness::{Component, StiffnessParams, assemble};
+
+use super::import::ImportArgs;
+use super::respond::parse_site;
+use super::util::{data_dir, load_pile_with, write_atomic};
+
+/// Error against wall time of the direct solve (with and without
+/// refinement), conjugate gradients at tolerances 1e-4 to 1e-12, and the MD
+/// push at stop thresholds 1e-9 to 1e-21; errors against the refined direct
+/// solution.
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    /// Pile file [default: the bundled frictionless k_n = 1e6 response pile].
+    pile: Option<PathBuf>,
+    /// Push site.
+    #[arg(long, default_value = "center", value_parser = parse_site)]
+    site: Site,
+    /// Draw the table as a log-log PNG.
+    #[arg(long)]
+    plot: Option<PathBuf>,
+    /// Skip the MD rows (minutes on stiff piles).
+    #[arg(long)]
+    no_md: bool,
+    /// MD push, in units of m0/k_n (the paper's push is 1).
+    #[arg(long, default_value_t = 1.0)]
+    push: f64,
+    /// Also re-settle the pile's scene at stop thresholds 1e-9 .. 1e-15 and
+    /// report z and time (settling from scratch: minutes).
+    #[arg(long)]
+    settle: bool,
+    #[command(flatten)]
+    import: ImportArgs,
+}
+
+struct Row {
+    method: &'static str,
+    knob: String,
+    error_d: f64,
+    error_dy: f64,
+    seconds: f64,
+}
+
+fn errors(d: &[[f64; 2]], reference: &[[f64; 2]]) -> (f64, f64) {
+    let (mut num, mut den) = (0.0, 0.0);
+    for (a, b) in d.iter().zip(reference) {
+        num += (a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2);
+        den += b[0] * b[0] + b[1] * b[1];
+    }
+    let dy = |v: &[[f64; 2]]| v.iter().map(|x| x[1].abs()).sum::<f64>();
+    (
+        (num / den).sqrt(),
+        (dy(d) - dy(reference)).abs() / dy(reference),
+    )
+}
+
+pub fn run(args: Args) -> Result<()> {
+    let path = args
+        .pile
+        .clone()
+        .unwrap_or_else(|| data_dir().join("piles/response-frictionless-kn1e6.json"));
+    let pile = load_pile_with(&path, &args.import)?;
+    if args.site == Site::All {
+        bail!("--site all is not available for tradeoff: name one site");
+    }
+    let site = sites(&pile, args.site).with_context(|| format!("pile {}", path.display()))?[0];
+    let mut rows = Vec::new();
+    let translational = |d: &[[f64; 3]]| d.iter().map(|v| [v[0], v[1]]).collect::<Vec<_>>();
+
+    // the reference: refined direct solve
+    let params = ResponseParams {
+        site: Site::Index(site),
+        ..Default::default()
+    };
+    let t = Instant::now();
+    let reference = push_floor_disk(&pile, &params)
+        .with_context(|| format!("response of {}", path.display()))?;
+    let ref_seconds = t.elapsed().as_secs_f64();
+    let d_ref = translational(&reference.d[0]);
+    let method = if reference.diagnostics.symmetric {
+        "direct LDL^T"
+    } else {
+        "direct LU"
+    };
+    rows.push(Row {
+        method,
+        knob: format!("refined ({} steps)", reference.diagnostics.refinement_steps),
+        error_d: 0.0,
+        error_dy: 0.0,
+        seconds: ref_seconds,
+    });
+    let unrefined = ResponseParams {
+        solve: SolveParams {
+            max_refinement: 0,
+            ..Default::default()
+        },
+        ..params
+    };
+    let t = Instant::now();
+    let r = push_floor_disk(&pile, &unrefined)?;
+    let s = t.elapsed().as_secs_f64();
+    let (e, edy) = errors(&translational(&r.d[0]), &d_ref);
+    rows.push(Row {
+        method,
+        knob: "no refinement".into(),
+        error_d: e,
+        error_dy: edy,
+        seconds: s,
+    });
+
+    // conjugate gradients on the same K (symmetric case)
+    if reference.diagnostics.symmetric {
+        let rule = if reference.diagnostics.frictional {
+            RattlerRule::Frictional
+        } else {
+            RattlerRule::Frictionless
+        };
+        for tol in [1e-4, 1e-6, 1e-8, 1e-10, 1e-12] {
+            let t = Instant::now();
+            let network = ContactNetwork::from_pile(&pile, rule)?;
+            let k = assemble(
+                &network,
+                &pile.law,
+                pile.scene.friction,
+                &StiffnessParams::default(),
+            )?;
+            let b = k.push_rhs(site);
+            let out = conjugate_gradient(&k.ff, &b, tol, 20 * b.len());
+            let s = t.elapsed().as_secs_f64();
+            let d: Vec<[f64; 2]> = (0..pile.mobile.len() as u32)
+                .map(
+                    |i| match (k.dofs.dof(i, Component::Ux), k.dofs.dof(i, Component::Uy)) {
+                        (Some(a), Some(b)) => [out.x[a], out.x[b]],
+                        _ => [0.0, 0.0],
+                    },
+                )
+                .collect();
+            let (e, edy) = errors(&d, &d_ref);
+            let knob = format!(
+                "tol {tol:.0e}: {} iterations{}",
+                out.iterations,
+                if out.converged { "" } else { ", NOT converged" }
+            );
+            rows.push(Row {
+                method: "CG (Jacobi)",
+                knob,
+                error_d: e,
+                error_dy: edy,
+                seconds: s,
+            });
+        }
+    }
+
+    // the MD push
+    if !args.no_md {
+        for stop in [1e-9, 1e-12, 1e-15, 1e-18, 1e-21] {
+            let mut p = PushParams::for_pile(&pile, site as usize);
+            p.push = args.push / pile.law.k_n;
+            p.stop_ke = stop;
+            let t = Instant::now();
+            let md =
+                slow_push(&pile, &p).with_context(|| format!("MD push at stop_ke {stop:e}"))?;
+            let s = t.elapsed().as_secs_f64();
+            let d: Vec<[f64; 2]> = md.d.iter().map(|v| [v.x, v.y]).collect();
+            let (e, edy) = errors(&d, &d_ref);
+            let changed = md.opened.len() + md.closed.len();
+            let knob = format!(
+                "stop_ke {stop:.0e}{}",
+                if changed > 0 {
+                    format!(", {changed} contacts changed")
+                } else {
+                    String::new()
+                }
+            );
+            rows.push(Row {
+                method: "MD push",
+                knob,
+                error_d: e,
+                error_dy: edy,
+                seconds: s,
+            });
+        }
+    }
+
+    println!(
+        "pile    {}  (site {site}, errors against the refined direct solve)",
+        path.display()
+    );
+    println!(
+        "{:<14} {:<42} {:>12} {:>12} {:>12}",
+        "method", "knob", "error d", "error D_y", "seconds"
+    );
+    for r in &rows {
+        println!(
+            "{:<14} {:<42} {:>12.2e} {:>12.2e} {:>12.4}",
+            r.method, r.knob, r.error_d, r.error_dy, r.seconds
+        );
+    }
+    if args.settle {
+        println!(
+            "\nsettling {} from scratch (seed {}):",
+            pile.scene.procedure(),
+            pile.scene.seed
+        );
+        println!(
+            "{:<10} {:>8} {:>12} {:>10}",
+            "stop_ke", "z", "sim. time", "seconds"
+        );
+        for stop in [1e-9, 1e-11, 1e-13, 1e-15] {
+            let scene = isopile::pile::Scene {
+                stop_ke: stop,
+                ..pile.scene.clone()
+            };
+            let t = Instant::now();
+            let s = isopile::dem::settle(&scene, &isopile::dem::StopRule::default(), &mut |_| {})?;
+            println!(
+                "{:<10.0e} {:>8.4} {:>12.1} {:>10.2}",
+                stop,
+                s.pile.coordination(),
+                s.pile.run.time,
+                t.elapsed().as_secs_f64()
+            );
+        }
+    }
+    if let Some(png) = &args.plot {
+        plot(png, &path, &rows)?;
+        println!("plot    {}", png.display());
+    }
+    Ok(())
+}
+
+fn plot(png: &Path, pile: &Path, rows: &[Row]) -> Result<()> {
+    plotters::style::register_font(
+        "sans-serif",
+        FontStyle::Normal,
+        include_bytes!("../../assets/DejaVuSans.ttf"),
+    )
+    .map_err(|_| anyhow::anyhow!("the embedded font is not a valid TrueType font"))?;
+    let floor = 1e-16;
+    let pts: Vec<(&str, f64, f64)> = rows
+        .iter()
+        .map(|r| (r.method, r.seconds.max(1e-6), r.error_d.max(floor)))
+        .collect();
+    let (t0, t1) = pts
+        .iter()
+        .fold((f64::MAX, f64::MIN), |(a, b), p| (a.min(p.1), b.max(p.1)));
+    let tmp = png.with_extension("tmp.png");
+    {
+        let root = BitMapBackend::new(&tmp, (900, 600)).into_drawing_area();
+        root.fill(&WHITE)?;
+        let name = pile
+            .file_name()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_default();
+        let mut chart = ChartBuilder::on(&root)
+            .caption(format!("accuracy against time: {name}"), ("sans-serif", 22))
+            .margin(15)
+            .x_label_area_size(45)
+            .y_label_area_size(70)
+            .build_cartesian_2d(
+                (t0 / 3.0..t1 * 3.0).log_scale(),
+                (floor / 2.0..2.0).log_scale(),
+            )?;
+        chart
+            .configure_mesh()
+            .x_desc("wall time (s)")
+            .y_desc("relative L2 error of d (1e-16: exact)")
+            .label_style(("sans-serif", 15))
+            .x_label_formatter(&|v| format!("{v:.0e}"))
+            .y_label_formatter(&|v| format!("{v:.0e}"))
+            .draw()?;
+        let colors = [("direct", BLUE), ("CG", RED), ("MD", GREEN)];
+        for (prefix, color) in colors {
+            let series: Vec<(f64, f64)> = pts
+                .iter()
+                .filter(|p| p.0.contains(prefix))
+                .map(|p| (p.1, p.2))
+                .collect();
+            if series.is_empty() {
+                continue;
+            }
+            chart
+                .draw_series(
+                    series
+                        .iter()
+                        .map(|&(x, y)| Circle::new((x, y), 6, color.filled())),
+                )?
+                .label(prefix)
+                .legend(move |(x, y)| Circle::new((x, y), 6, color.filled()));
+            chart.draw_series(LineSeries::new(series, color))?;
+        }
+        chart
+            .configure_series_labels()
+            .background_style(WHITE)
+            .border_style(BLACK)
+            .label_font(("sans-serif", 15))
+            .draw()?;
+        root.present()?;
+    }
+    let bytes = std::fs::read(&tmp)?;
+    let _ = std::fs::remove_file(&tmp);
+    write_atomic(png, |w| Ok(w.write_all(&bytes)?))
+}
