@@ -23,7 +23,7 @@ fn lattice_pile(columns: usize, rows: usize, width: u32, shrink: f64, friction: 
     for r in 0..rows {
         for c in 0..columns {
             let x = (c as f64 + if r % 2 == 1 { 0.5 } else { 0.0 }) * width as f64 / columns as f64;
-            let y = 0.95 + r as f64 * a * 0.866;
+            let y = 0.85 + r as f64 * a * 0.866;
             let radius = rng.random_range(0.45..0.5);
             let jx = rng.random_range(-0.02..0.02);
             let jy = rng.random_range(-0.02..0.02);

@@ -1,6 +1,8 @@
 //! Coordination numbers: N, N_mm, N_mf, z, z' and z in the bulk.
 
-use crate::math::{Real, min_image, wrap_x};
+use std::collections::BTreeMap;
+
+use crate::math::{Real, wrap_x};
 use crate::network::{Body, ContactNetwork};
 use crate::pile::Pile;
 
@@ -48,60 +50,78 @@ pub struct Coordination {
 /// shifting the pile in x changes no depth.
 pub fn surface_depths(pile: &Pile) -> Vec<Real> {
     let width = pile.width;
-    let columns = (width.floor() as usize).max(1);
-    let col_width = width / columns as Real;
-    let col = |x: Real| ((wrap_x(x, width) / col_width) as usize).min(columns - 1);
-    let mut in_col: Vec<Vec<usize>> = vec![Vec::new(); columns];
-    for (j, d) in pile.mobile.iter().enumerate() {
-        in_col[col(d.x)].push(j);
+    // Disk tops, with periodic copies covering [-2, L + 2).
+    let mut tops: Vec<(Real, Real)> = Vec::with_capacity(pile.mobile.len() + 16);
+    for d in &pile.mobile {
+        let x = wrap_x(d.x, width);
+        for shift in [-width, 0.0, width] {
+            let xs = x + shift;
+            if (-2.0..width + 2.0).contains(&xs) {
+                tops.push((xs, d.y + d.radius));
+            }
+        }
     }
-    // columns within 1.5 sigma0 of a disk: |dk| <= ceil(1.5 / col_width) + 1
-    let reach = ((1.5 / col_width).ceil() as isize + 1).min(columns as isize / 2);
-    let mut near: Vec<(Real, Real)> = Vec::new();
-    let mut breaks: Vec<Real> = Vec::new();
+    // h is piecewise constant between the breakpoints x_j -+ 1/2; sweep
+    // them in order with a multiset of the tops in the window.
+    let mut events: Vec<(Real, bool, Real)> = Vec::with_capacity(2 * tops.len());
+    for &(x, top) in &tops {
+        events.push((x - 0.5, true, top));
+        events.push((x + 0.5, false, top));
+    }
+    events.sort_by(|a, b| a.0.total_cmp(&b.0).then(b.1.cmp(&a.1)));
+    let mut active: BTreeMap<u64, usize> = BTreeMap::new(); // top bits -> count (tops > 0)
+    let mut seg_start = vec![Real::NEG_INFINITY];
+    let mut seg_h = vec![0.0];
+    for &(x, enter, top) in &events {
+        let key = top.max(0.0).to_bits();
+        if enter {
+            *active.entry(key).or_default() += 1;
+        } else if let Some(c) = active.get_mut(&key) {
+            *c -= 1;
+            if *c == 0 {
+                active.remove(&key);
+            }
+        }
+        let h = active
+            .keys()
+            .next_back()
+            .map_or(0.0, |&k| Real::from_bits(k));
+        if x == *seg_start.last().expect("non-empty") {
+            *seg_h.last_mut().expect("non-empty") = h;
+        } else {
+            seg_start.push(x);
+            seg_h.push(h);
+        }
+    }
+    // Range minimum over the segments meeting (x_i - 1, x_i + 1): sparse table.
+    let m = seg_h.len();
+    let mut table = vec![seg_h.clone()];
+    let mut span = 1;
+    while 2 * span <= m {
+        let prev = table.last().expect("non-empty");
+        let next: Vec<Real> = (0..=m - 2 * span)
+            .map(|k| prev[k].min(prev[k + span]))
+            .collect();
+        table.push(next);
+        span *= 2;
+    }
+    let range_min = |lo: usize, hi: usize| -> Real {
+        let level = (usize::BITS - 1 - (hi - lo + 1).leading_zeros()) as usize;
+        table[level][lo].min(table[level][hi + 1 - (1 << level)])
+    };
+    // segment k covers [seg_start[k], seg_start[k + 1])
+    let segment_of = |x: Real| seg_start.partition_point(|&s| s <= x).saturating_sub(1);
     pile.mobile
         .iter()
         .map(|d| {
-            near.clear();
-            let k = col(d.x) as isize;
-            let mut ks: Vec<usize> = (-reach..=reach)
-                .map(|dk| (k + dk).rem_euclid(columns as isize) as usize)
-                .collect();
-            ks.sort_unstable();
-            ks.dedup();
-            for kk in ks {
-                for &j in &in_col[kk] {
-                    let o = &pile.mobile[j];
-                    let (dx, _) = min_image(o.x - d.x, width);
-                    if dx.abs() <= 1.5 {
-                        near.push((dx, o.y + o.radius));
-                    }
-                }
-            }
-            breaks.clear();
-            breaks.extend([-1.0, 1.0]);
-            for &(dx, _) in &near {
-                for b in [dx - 0.5, dx + 0.5] {
-                    if b > -1.0 && b < 1.0 {
-                        breaks.push(b);
-                    }
-                }
-            }
-            breaks.sort_by(Real::total_cmp);
-            let h = |x: Real| {
-                near.iter()
-                    .filter(|(dx, _)| (dx - x).abs() <= 0.5)
-                    .map(|&(_, top)| top)
-                    .fold(0.0, Real::max)
-            };
-            let mut lowest = Real::INFINITY;
-            for w in breaks.windows(2) {
-                lowest = lowest.min(h(0.5 * (w[0] + w[1])));
-            }
-            for &b in &breaks {
-                lowest = lowest.min(h(b));
-            }
-            lowest - d.y
+            let x = wrap_x(d.x, width);
+            let lo = segment_of(x - 1.0);
+            // the last segment starting strictly before x + 1
+            let hi = seg_start
+                .partition_point(|&s| s < x + 1.0)
+                .saturating_sub(1)
+                .max(lo);
+            range_min(lo, hi) - d.y
         })
         .collect()
 }
