@@ -1,12 +1,17 @@
 //! The counting report on a pile of about 1e5 disks (issue 4: "the pebble
 //! game on a 1e5-disk pile runs in seconds").
 //!
-//! The pile is built, not settled: a jittered triangular packing of 316
-//! rows of 316 polydisperse disks (radii uniform in [0.45, 0.5] sigma0) on
-//! the floor of a strip of width 300, contacts from the overlaps. The
-//! lattice constant sets the coordination: 0.95 gives z near 3 (close to
-//! the rigidity transition, many clusters), 0.92 gives z near 5 (mostly
-//! redundant contacts). The numerical rank is off (`NumericPolicy::Never`).
+//! The pile is built, not settled: a jittered, vertically squeezed
+//! triangular packing of 316 rows of 316 disks on the floor of a strip of
+//! width 316. Horizontal spacing 1, row spacing 0.724, so every disk
+//! overlaps its two lower and two upper neighbours (centre distance 0.88)
+//! and rests on them, the first row on two floor disks each; the radius
+//! range then sets how many horizontal neighbours touch: radii in
+//! [0.45, 0.5] give none (z close to 4, frictionless near isostatic), radii
+//! in [0.47, 0.52] give about a third (z near 4.6, hyperstatic). Positions
+//! are jittered by 0.01 so the geometry is generic. The numerical rank is
+//! off (`NumericPolicy::Never`): this times the network, the rattlers, the
+//! pebble game and the rigid-cluster decomposition.
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use rand::{Rng, SeedableRng};
@@ -16,17 +21,17 @@ use isopile::count::{CountParams, NumericPolicy, Tangential, count};
 use isopile::law::{ContactLaw, Friction};
 use isopile::pile::{Disk, Pile, RunInfo, Scene};
 
-fn lattice_pile(columns: usize, rows: usize, width: u32, shrink: f64, friction: Friction) -> Pile {
+fn lattice_pile(side: usize, radii: (f64, f64), friction: Friction) -> Pile {
     let mut rng = ChaCha8Rng::seed_from_u64(7);
-    let a = width as f64 / columns as f64 * shrink;
-    let mut mobile = Vec::with_capacity(columns * rows);
-    for r in 0..rows {
-        for c in 0..columns {
-            let x = (c as f64 + if r % 2 == 1 { 0.5 } else { 0.0 }) * width as f64 / columns as f64;
-            let y = 0.85 + r as f64 * a * 0.866;
-            let radius = rng.random_range(0.45..0.5);
-            let jx = rng.random_range(-0.02..0.02);
-            let jy = rng.random_range(-0.02..0.02);
+    let width = side as u32;
+    let mut mobile = Vec::with_capacity(side * side);
+    for r in 0..side {
+        for c in 0..side {
+            let x = c as f64 + if r % 2 == 1 { 0.5 } else { 0.0 };
+            let y = 0.78 + r as f64 * 0.724;
+            let radius = rng.random_range(radii.0..radii.1);
+            let jx = rng.random_range(-0.01..0.01);
+            let jy = rng.random_range(-0.01..0.01);
             let x = (x + jx).rem_euclid(width as f64);
             mobile.push(Disk {
                 x,
@@ -79,14 +84,29 @@ fn bench(c: &mut Criterion) {
         numeric: NumericPolicy::Never,
         tangential: Tangential::Auto,
         remove_rattlers: true,
+        clusters: true,
     };
-    for (name, shrink, friction) in [
-        ("frictionless_z_low", 1.0, Friction::Frictionless),
-        ("frictionless_z_high", 0.97, Friction::Frictionless),
-        ("frictional_z_low", 1.0, Friction::Frictional),
+    for (name, radii, friction) in [
+        ("frictionless_z4", (0.45, 0.5), Friction::Frictionless),
+        ("frictionless_z4.6", (0.47, 0.52), Friction::Frictionless),
+        ("frictional_z4", (0.45, 0.5), Friction::Frictional),
     ] {
-        let pile = lattice_pile(316, 316, 300, shrink, friction);
+        let pile = lattice_pile(316, radii, friction);
+        let t = std::time::Instant::now();
+        let _ = count(
+            &pile,
+            &CountParams {
+                clusters: false,
+                ..params
+            },
+        );
+        eprintln!("{name}: rank only: {:.2} s", t.elapsed().as_secs_f64());
+        let t = std::time::Instant::now();
         let r = count(&pile, &params).unwrap();
+        eprintln!(
+            "{name}: first count with clusters {:.2} s",
+            t.elapsed().as_secs_f64()
+        );
         eprintln!(
             "{name}: N = {}, z = {:.3}, rattlers = {}, N_dof = {}, N_con = {}, pebble rank = {}, N_f = {}, N_s = {}, clusters = {}, largest = {}",
             r.coordination.n,
@@ -100,7 +120,21 @@ fn bench(c: &mut Criterion) {
             r.clusters.count(),
             r.clusters.largest()
         );
-        g.bench_function(name, |b| b.iter(|| count(&pile, &params).unwrap()));
+        g.bench_function(format!("{name}_rank"), |b| {
+            b.iter(|| {
+                count(
+                    &pile,
+                    &CountParams {
+                        clusters: false,
+                        ..params
+                    },
+                )
+                .unwrap()
+            })
+        });
+        g.bench_function(format!("{name}_rank_and_clusters"), |b| {
+            b.iter(|| count(&pile, &params).unwrap())
+        });
     }
     g.finish();
 }

@@ -106,6 +106,7 @@ pub fn run(args: Args) -> Result<()> {
             NumericArg::Never => NumericPolicy::Never,
         },
         remove_rattlers: true,
+        clusters: true,
     };
     // One pile per thread; each SVD runs on one core.
     faer::set_global_parallelism(faer::Par::Seq);

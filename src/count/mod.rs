@@ -34,7 +34,7 @@ pub use zeta::{ZETA_BINS_PER_DECADE, ZETA_MAX, ZETA_MIN, ZetaHistogram, zeta_his
 use std::collections::HashMap;
 
 use crate::law::Friction;
-use crate::math::Real;
+use crate::math::{Real, wrap_x};
 use crate::network::{Body, ContactNetwork, NetContact, NetworkError, RattlerRule};
 use crate::pile::Pile;
 
@@ -77,6 +77,9 @@ pub struct CountParams {
     /// Remove rattlers (the count of the report); `false` counts every
     /// mobile disk, for hand-built networks.
     pub remove_rattlers: bool,
+    /// Decompose into rigid clusters (`false`: [`CountReport::clusters`] is
+    /// empty; the rank is unaffected).
+    pub clusters: bool,
 }
 
 impl Default for CountParams {
@@ -85,6 +88,7 @@ impl Default for CountParams {
             tangential: Tangential::Auto,
             numeric: NumericPolicy::UpTo(NUMERIC_MAX_DOF),
             remove_rattlers: true,
+            clusters: true,
         }
     }
 }
@@ -244,7 +248,7 @@ pub fn count(pile: &Pile, params: &CountParams) -> Result<CountReport, CountErro
         net.rattler.iter_mut().for_each(|r| *r = false);
     }
     let coordination = coordination(pile, &net);
-    let (rigidity, clusters) = rigidity(pile, &net, dofs, params.numeric)?;
+    let (rigidity, clusters) = rigidity(pile, &net, dofs, params.numeric, params.clusters)?;
     let zeta = (pile.law.k_t > 0.0 && pile.scene.friction == Friction::Frictional)
         .then(|| zeta_histogram(net.contacts.iter(), &pile.law));
     Ok(CountReport {
@@ -261,6 +265,7 @@ fn rigidity(
     net: &ContactNetwork,
     dofs: Dofs,
     numeric: NumericPolicy,
+    with_clusters: bool,
 ) -> Result<(Rigidity, Clusters), CountError> {
     let n = net.n_mobile;
     let mut column_of = vec![None; n];
@@ -271,27 +276,30 @@ fn rigidity(
             n_free += 1;
         }
     }
-    // Bottom-up order keeps the pebble searches short (see `pebble`).
-    let height = |c: &NetContact| {
+    // Bottom-up order keeps the pebble searches short (see `pebble`): in
+    // bands of one sigma0 of height, each swept in x, so that consecutive
+    // contacts are neighbours and the few free pebbles stay at the front.
+    let key = |c: &NetContact| {
         let yi = pile.mobile[c.i as usize].y;
-        match c.j {
+        let top = match c.j {
             Body::Mobile(j) => yi.max(pile.mobile[j as usize].y),
             Body::Floor(_) => yi,
-        }
+        };
+        (
+            top.floor() as i64,
+            wrap_x(pile.mobile[c.i as usize].x, pile.width),
+        )
     };
     let mut active: Vec<&NetContact> = net.active_contacts().collect();
     active.sort_by(|a, b| {
-        height(a).total_cmp(&height(b)).then(
-            pile.mobile[a.i as usize]
-                .x
-                .total_cmp(&pile.mobile[b.i as usize].x),
-        )
+        let (ka, kb) = (key(a), key(b));
+        ka.0.cmp(&kb.0).then(ka.1.total_cmp(&kb.1))
     });
     let n_dof = n_free * dofs.per_disk();
     let n_con = active.len() * dofs.per_contact();
 
     let (pebble_rank, clusters) =
-        pebble_rank_and_clusters(n, net.n_floor, &column_of, &active, dofs);
+        pebble_rank_and_clusters(n, net.n_floor, &column_of, &active, dofs, with_clusters);
 
     let do_numeric = match numeric {
         NumericPolicy::Always => true,
@@ -335,6 +343,7 @@ pub fn pebble_rank_and_clusters(
     column_of: &[Option<usize>],
     active: &[&NetContact],
     dofs: Dofs,
+    with_clusters: bool,
 ) -> (usize, Clusters) {
     let floor_vertex = |f: u32| -> u32 {
         match dofs {
@@ -391,6 +400,15 @@ pub fn pebble_rank_and_clusters(
         }
     }
     let rank = game.accepted() - floor_bars;
+    if !with_clusters {
+        let none = Clusters {
+            members: Vec::new(),
+            grounded: Vec::new(),
+            wraps: Vec::new(),
+            cluster_of: vec![None; n_mobile],
+        };
+        return (rank, none);
+    }
     let raw = game.rigid_clusters(&edges);
     let is_floor = |v: u32| v as usize >= n_mobile;
     let mut clusters: Vec<(Vec<u32>, bool)> = raw

@@ -300,12 +300,17 @@ impl PebbleGame {
         self.seen[w as usize] = stamp;
         self.queue.clear();
         self.queue.push(w);
+        self.parent[w as usize] = NONE;
         while let Some(x) = self.queue.pop() {
             self.visited.push(x);
             if self.free[x as usize] > 0 || floppy[x as usize] == id {
+                // every vertex on the path back to w reaches that pebble
                 self.visited.clear();
-                self.visited.push(x);
-                self.visited.push(w);
+                let mut c = x;
+                while c != NONE {
+                    self.visited.push(c);
+                    c = self.parent[c as usize];
+                }
                 return Ok(());
             }
             for idx in 0..self.out[x as usize].len() {
@@ -314,6 +319,7 @@ impl PebbleGame {
                     continue;
                 }
                 self.seen[y as usize] = stamp;
+                self.parent[y as usize] = x;
                 self.queue.push(y);
             }
         }
