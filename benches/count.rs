@@ -89,12 +89,28 @@ fn bench(c: &mut Criterion) {
     for (name, radii, friction) in [
         ("frictionless_z4", (0.45, 0.5), Friction::Frictionless),
         ("frictionless_z4.6", (0.47, 0.52), Friction::Frictionless),
-        ("frictional_z4", (0.45, 0.5), Friction::Frictional),
+        // NOTE: the frictional body-bar game on this pile (N_s ~ N) takes
+        // minutes, not seconds: see the report of issue 4. It is timed on a
+        // 1e4-disk pile instead.
     ] {
         let pile = lattice_pile(316, radii, friction);
+        run_case(&mut g, name, &pile, params);
+    }
+    let pile = lattice_pile(100, (0.45, 0.5), Friction::Frictional);
+    run_case(&mut g, "frictional_z4_1e4", &pile, params);
+    g.finish();
+}
+
+fn run_case(
+    g: &mut criterion::BenchmarkGroup<'_, criterion::measurement::WallTime>,
+    name: &str,
+    pile: &Pile,
+    params: CountParams,
+) {
+    {
         let t = std::time::Instant::now();
         let _ = count(
-            &pile,
+            pile,
             &CountParams {
                 clusters: false,
                 ..params
@@ -102,7 +118,7 @@ fn bench(c: &mut Criterion) {
         );
         eprintln!("{name}: rank only: {:.2} s", t.elapsed().as_secs_f64());
         let t = std::time::Instant::now();
-        let r = count(&pile, &params).unwrap();
+        let r = count(pile, &params).unwrap();
         eprintln!(
             "{name}: first count with clusters {:.2} s",
             t.elapsed().as_secs_f64()
@@ -123,7 +139,7 @@ fn bench(c: &mut Criterion) {
         g.bench_function(format!("{name}_rank"), |b| {
             b.iter(|| {
                 count(
-                    &pile,
+                    pile,
                     &CountParams {
                         clusters: false,
                         ..params
@@ -133,10 +149,9 @@ fn bench(c: &mut Criterion) {
             })
         });
         g.bench_function(format!("{name}_rank_and_clusters"), |b| {
-            b.iter(|| count(&pile, &params).unwrap())
+            b.iter(|| count(pile, &params).unwrap())
         });
     }
-    g.finish();
 }
 
 criterion_group!(benches, bench);

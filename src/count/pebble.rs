@@ -17,14 +17,20 @@
 //!   same three the $(3, 3)$ count discounts, so the accepted bars are the
 //!   rank with the floor pinned.
 //!
-//! Two speed-ups keep a pile of $10^5$ disks in seconds. A failed search
-//! visits a set with $k|R| - l$ edges: a rigid region, tagged so that later
-//! edges inside it are rejected at once (rigidity only grows as edges are
-//! added, so the tag never goes stale). A vertex that gets $k$ accepted
+//! Three speed-ups keep a frictionless pile of $10^5$ disks in seconds. A
+//! failed search visits a set with $k|R| - l$ edges: a rigid region, tagged
+//! so that later edges inside it are rejected at once (rigidity only grows
+//! as edges are added, so the tag never goes stale); regions sharing two
+//! joints (or one body) merge (union-find). A vertex that gets $k$ accepted
 //! edges into a tagged region joins it (Henneberg: a joint on two bars, a
 //! body on three, attached to a rigid body is rigid with it). Edges are best
-//! inserted bottom-up ([`crate::count`] sorts them by height), so the free
-//! pebbles stay near the front.
+//! inserted bottom-up ([`crate::count`] sorts them in bands of height, each
+//! swept in x), so the free pebbles stay near the front.
+//!
+//! NOTE: the body-bar game on large frictional piles is much slower than
+//! the joint game (a 1e5-disk pile with $N_s \sim N$ takes minutes; the
+//! searches for the region's three free pebbles are long). Contracting
+//! rigid regions into single bodies would fix it; not done yet.
 //!
 //! NOTE: the game sees the graph only, so it is the rank for generic
 //! positions of the same graph. It can differ from the rank of the pile's own
@@ -54,7 +60,9 @@ pub struct PebbleGame {
     /// Undirected neighbours through accepted edges.
     accepted_nbrs: Vec<Vec<u32>>,
     region: Vec<u32>,
-    next_region: u32,
+    /// Union-find over region tags: two rigid regions that share two
+    /// joints (or one body) form one rigid region.
+    region_parent: Vec<u32>,
     seen: Vec<u32>,
     stamp: u32,
     parent: Vec<u32>,
@@ -75,7 +83,7 @@ impl PebbleGame {
             out: vec![Vec::new(); n],
             accepted_nbrs: vec![Vec::new(); n],
             region: vec![NONE; n],
-            next_region: 0,
+            region_parent: Vec::new(),
             seen: vec![0; n],
             stamp: 0,
             parent: vec![NONE; n],
@@ -91,12 +99,47 @@ impl PebbleGame {
     }
 
     /// Tag `vertices` as one rigid region (the caller knows it is rigid).
+    /// A tagged region that shares two joints ($k = 2$) or one body
+    /// ($k = 3$) with it is rigidly joined to it, and the two merge.
     pub fn mark_rigid(&mut self, vertices: &[u32]) {
-        let id = self.next_region;
-        self.next_region += 1;
+        let id = self.region_parent.len() as u32;
+        self.region_parent.push(id);
+        let need = if self.k == 2 { 2 } else { 1 };
+        let mut shared: Vec<(u32, usize)> = Vec::new();
+        for &v in vertices {
+            let r = self.region_of(v);
+            if r == NONE {
+                continue;
+            }
+            match shared.iter_mut().find(|(q, _)| *q == r) {
+                Some(e) => e.1 += 1,
+                None => shared.push((r, 1)),
+            }
+        }
+        for (q, count) in shared {
+            if count >= need {
+                let root = self.find(q);
+                self.region_parent[root as usize] = id;
+            }
+        }
         for &v in vertices {
             self.region[v as usize] = id;
         }
+    }
+
+    fn find(&mut self, mut r: u32) -> u32 {
+        while self.region_parent[r as usize] != r {
+            let up = self.region_parent[self.region_parent[r as usize] as usize];
+            self.region_parent[r as usize] = up;
+            r = up;
+        }
+        r
+    }
+
+    /// The rigid region of vertex v (root tag), or `NONE`.
+    fn region_of(&mut self, v: u32) -> u32 {
+        let r = self.region[v as usize];
+        if r == NONE { NONE } else { self.find(r) }
     }
 
     fn new_stamp(&mut self) -> u32 {
@@ -180,7 +223,8 @@ impl PebbleGame {
     pub fn insert(&mut self, a: u32, b: u32) -> bool {
         let (ai, bi) = (a as usize, b as usize);
         debug_assert_ne!(a, b);
-        if self.region[ai] != NONE && self.region[ai] == self.region[bi] {
+        let ra = self.region_of(a);
+        if ra != NONE && ra == self.region_of(b) {
             return false;
         }
         if !self.gather(a, b, self.l + 1) {
@@ -207,16 +251,25 @@ impl PebbleGame {
     /// If `a` now has k accepted edges into the region of `b`, it is rigid
     /// with that region.
     fn absorb(&mut self, a: u32, b: u32) {
-        let r = self.region[b as usize];
-        if r == NONE || self.region[a as usize] == r {
+        let r = self.region_of(b);
+        if r == NONE || self.region_of(a) == r {
             return;
         }
-        let into = self.accepted_nbrs[a as usize]
-            .iter()
-            .filter(|&&c| self.region[c as usize] == r)
-            .count();
+        let mut into = 0;
+        for idx in 0..self.accepted_nbrs[a as usize].len() {
+            let c = self.accepted_nbrs[a as usize][idx];
+            if self.region_of(c) == r {
+                into += 1;
+            }
+        }
         if into >= self.k as usize {
+            // a joins r; if a was in another region, that one shares only a
+            // with r, which for bodies (k = 3) is enough to merge them
+            let old = self.region_of(a);
             self.region[a as usize] = r;
+            if old != NONE && self.k == 3 {
+                self.region_parent[old as usize] = r;
+            }
         }
     }
 
