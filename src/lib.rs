@@ -11,6 +11,8 @@
 //! Module map: [`math`] (aliases, minimum image), [`geometry`] (contact
 //! frames, cell list), [`law`] (the contact law, shared by the DEM and the
 //! stiffness), [`pile`] (data model and file format), [`dem`] (settling).
+//! [`count`] (the isostaticity counting report: coordination, rattlers,
+//! Maxwell-Calladine count with the exact rank, pebble game, rigid clusters).
 #![warn(missing_docs)]
 
 pub mod dem;
