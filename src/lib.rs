@@ -16,7 +16,9 @@
 //! The response: [`stiffness`] (sparse $K_{ff}$, $K_{fb}$ from per-contact
 //! blocks, [`stiffness::assemble`]), [`solve`] (faer $LDL^\top$ / $LU$ with
 //! iterative refinement and pivot checks), [`response`] (the floor push,
-//! [`response::push_floor_disk`], and the maps).
+//! [`response::push_floor_disk`], and the maps). [`count`]: the isostaticity
+//! counting report (coordination, rattlers, Maxwell-Calladine count with the
+//! exact rank, pebble game, rigid clusters). [`report`]: VTK and Matrix Market.
 //!
 //! The whole pipeline on 12 disks:
 //!

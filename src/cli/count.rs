@@ -14,7 +14,8 @@ use isopile::count::{
 };
 use isopile::pile::Pile;
 
-use super::util::{data_dir, load_pile, write_atomic};
+use super::import::ImportArgs;
+use super::util::{data_dir, load_pile_with, write_atomic};
 
 #[derive(Clone, Copy, Debug, ValueEnum)]
 enum Format {
@@ -58,6 +59,8 @@ pub struct Args {
     /// histograms, summary.csv and groups.csv into this directory.
     #[arg(long)]
     out: Option<PathBuf>,
+    #[command(flatten)]
+    import: ImportArgs,
 }
 
 struct Counted {
@@ -106,13 +109,14 @@ pub fn run(args: Args) -> Result<()> {
             NumericArg::Never => NumericPolicy::Never,
         },
         remove_rattlers: true,
+        clusters: true,
     };
     // One pile per thread; each SVD runs on one core.
     faer::set_global_parallelism(faer::Par::Seq);
     let counted: Vec<Counted> = paths
         .par_iter()
         .map(|path| -> Result<Counted> {
-            let pile = load_pile(path)?;
+            let pile = load_pile_with(path, &args.import)?;
             let report = count(&pile, &params)
                 .with_context(|| format!("counting pile file {}", path.display()))?;
             Ok(Counted {

@@ -43,12 +43,7 @@ pub fn write_atomic(path: &Path, body: impl FnOnce(&mut dyn Write) -> Result<()>
 
 /// Read and validate a pile file, with the path in every error. Files that
 /// are not pile files (LAMMPS dumps and data files, CSV) are imported with
-/// the default [`ImportArgs`](super::import::ImportArgs).
-pub fn load_pile(path: &Path) -> Result<Pile> {
-    load_pile_with(path, &super::import::ImportArgs::default())
-}
-
-/// [`load_pile`] with the import flags of a command.
+/// the command's import flags.
 pub fn load_pile_with(path: &Path, import: &super::import::ImportArgs) -> Result<Pile> {
     let mut f =
         File::open(path).with_context(|| format!("reading pile file {}", path.display()))?;
