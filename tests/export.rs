@@ -59,9 +59,22 @@ fn matrix_market_export_solved_by_a_dense_lu_gives_our_d_y() {
         assert_eq!(rl.next().unwrap(), format!("{n} 1"));
         let b: Vec<f64> = rl.map(|l| l.parse().unwrap()).collect();
         let mut a = nalgebra::DMatrix::<f64>::zeros(n, n);
-        for (i, j, v) in k {
+        for &(i, j, v) in &k {
             a[(i, j)] += v;
         }
+        // read back, the matrix is exactly the one isopile assembles
+        let pile =
+            isopile::pile::read_pile(std::fs::File::open(d.join("p.json")).unwrap()).unwrap();
+        let rule = if friction == "none" {
+            isopile::network::RattlerRule::Frictionless
+        } else {
+            isopile::network::RattlerRule::Frictional
+        };
+        let net = isopile::network::ContactNetwork::from_pile(&pile, rule).unwrap();
+        let ours =
+            isopile::stiffness::assemble(&net, &pile.law, pile.scene.friction, &Default::default())
+                .unwrap();
+        assert_eq!(ours.ff_dense(), a, "{friction}: K_ff read back differs");
         let x = a
             .clone()
             .lu()

@@ -301,7 +301,11 @@ fn print_table(w: &mut impl Write, counted: &[Counted], groups: &[Group]) -> Res
             writeln!(w, "{} k_n = {:e} ({} piles)", g.procedure, g.k_n, g.piles)?;
             for (k, s) in &g.stats {
                 // one pile in the group: no standard error
-                let se = if s.stderr.is_finite() { format!("{:.4}", s.stderr) } else { "n/a (1 pile)".into() };
+                let se = if s.stderr.is_finite() {
+                    format!("{:.4}", s.stderr)
+                } else {
+                    "n/a (1 pile)".into()
+                };
                 writeln!(w, "  {:<20} {:>12.4} +- {se}", k, s.mean)?;
             }
         }
@@ -457,7 +461,11 @@ fn write_out_dir(dir: &Path, counted: &[Counted], groups: &[Group]) -> Result<()
                     g.piles.to_string(),
                     (*k).to_string(),
                     s.mean.to_string(),
-                    if s.stderr.is_finite() { s.stderr.to_string() } else { String::new() },
+                    if s.stderr.is_finite() {
+                        s.stderr.to_string()
+                    } else {
+                        String::new()
+                    },
                 ])?;
             }
         }
