@@ -10,11 +10,11 @@ use isopile::network::{ContactNetwork, RattlerRule};
 use isopile::pile::write_csv;
 use isopile::report::{VtkField, write_mtx, write_mtx_vector, write_vtp};
 use isopile::response::{ResponseParams, Site, push_floor_disk, sites};
-use isopile::stiffness::{Prestress, StiffnessParams, Tangential, assemble};
+use isopile::stiffness::assemble;
 
 use super::import::ImportArgs;
-use super::respond::{OnOff, TangentialArg, parse_site};
-use super::util::{data_dir, load_pile_with, write_atomic};
+use super::respond::{ModelArgs, parse_site};
+use super::util::{load_pile_with, pile_or_default, write_atomic};
 
 #[derive(Clone, Copy, Debug, ValueEnum, PartialEq, Eq)]
 enum To {
@@ -40,33 +40,16 @@ pub struct Args {
     /// Push site for the right-hand side (mtx) and the response (vtk).
     #[arg(long, default_value = "center", value_parser = parse_site)]
     site: Site,
-    /// Tangential springs (as in respond).
-    #[arg(long, value_enum, default_value = "auto")]
-    tangential: TangentialArg,
-    /// Geometric (prestress) part of K.
-    #[arg(long, value_enum, default_value = "on")]
-    prestress: OnOff,
+    #[command(flatten)]
+    model: ModelArgs,
     #[command(flatten)]
     import: ImportArgs,
 }
 
 pub fn run(args: Args) -> Result<()> {
-    let path = args
-        .pile
-        .clone()
-        .unwrap_or_else(|| data_dir().join("piles/response-frictionless-kn1e6.json"));
+    let path = pile_or_default(&args.pile);
     let pile = load_pile_with(&path, &args.import)?;
-    let stiffness = StiffnessParams {
-        tangential: match args.tangential {
-            TangentialArg::Auto => Tangential::Auto,
-            TangentialArg::On => Tangential::On,
-            TangentialArg::Off => Tangential::Off,
-        },
-        prestress: match args.prestress {
-            OnOff::On => Prestress::On,
-            OnOff::Off => Prestress::Off,
-        },
-    };
+    let stiffness = args.model.stiffness();
     let site = match args.site {
         Site::All => anyhow::bail!("--site all is not available for export: name one site"),
         s => sites(&pile, s).with_context(|| format!("pile {}", path.display()))?[0],

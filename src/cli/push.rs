@@ -10,11 +10,11 @@ use clap::ValueEnum;
 use isopile::dem::{PushParams, slow_push};
 use isopile::law::{ContactLaw, Friction};
 use isopile::response::{ResponseParams, Site, push_floor_disk, sites};
-use isopile::stiffness::{Prestress, StiffnessParams, Tangential};
+use isopile::stiffness::Prestress;
 
 use super::import::ImportArgs;
-use super::respond::{OnOff, TangentialArg, parse_site};
-use super::util::{data_dir, load_pile_with};
+use super::respond::{ModelArgs, parse_site};
+use super::util::{load_pile_with, pile_or_default};
 
 #[derive(Clone, Copy, Debug, ValueEnum, PartialEq, Eq)]
 enum Format {
@@ -43,12 +43,8 @@ pub struct Args {
     /// Guard on each relaxation's simulated time.
     #[arg(long, default_value_t = 5000.0)]
     max_time: f64,
-    /// Tangential springs in both MD and the linear solve (as in respond).
-    #[arg(long, value_enum, default_value = "auto")]
-    tangential: TangentialArg,
-    /// Geometric (prestress) part of K in the linear solve.
-    #[arg(long, value_enum, default_value = "on")]
-    prestress: OnOff,
+    #[command(flatten)]
+    model: ModelArgs,
     /// Output format.
     #[arg(long, value_enum, default_value = "table")]
     format: Format,
@@ -57,26 +53,13 @@ pub struct Args {
 }
 
 pub fn run(args: Args) -> Result<()> {
-    let path = args
-        .pile
-        .clone()
-        .unwrap_or_else(|| data_dir().join("piles/response-frictionless-kn1e6.json"));
+    let path = pile_or_default(&args.pile);
     let pile = load_pile_with(&path, &args.import)?;
     if args.site == Site::All {
         bail!("--site all is not available for the MD push: push one site at a time");
     }
     let site = sites(&pile, args.site).with_context(|| format!("pile {}", path.display()))?[0];
-    let stiffness = StiffnessParams {
-        tangential: match args.tangential {
-            TangentialArg::Auto => Tangential::Auto,
-            TangentialArg::On => Tangential::On,
-            TangentialArg::Off => Tangential::Off,
-        },
-        prestress: match args.prestress {
-            OnOff::On => Prestress::On,
-            OnOff::Off => Prestress::Off,
-        },
-    };
+    let stiffness = args.model.stiffness();
     let t = Instant::now();
     let lin = push_floor_disk(
         &pile,

@@ -13,13 +13,10 @@ use isopile::solve::Method;
 use isopile::stiffness::{Prestress, StiffnessParams, Tangential};
 
 use super::import::ImportArgs;
-use super::util::{data_dir, load_pile_with, write_atomic};
-
-/// The pile used when none is given.
-const DEFAULT_PILE: &str = "piles/response-frictionless-kn1e6.json";
+use super::util::{load_pile_with, pile_or_default, write_atomic};
 
 #[derive(Clone, Copy, Debug, ValueEnum)]
-pub(super) enum TangentialArg {
+enum TangentialArg {
     /// As the pile was made.
     Auto,
     /// Tangential springs everywhere (s = 0 on a frictionless pile).
@@ -29,9 +26,38 @@ pub(super) enum TangentialArg {
 }
 
 #[derive(Clone, Copy, Debug, ValueEnum)]
-pub(super) enum OnOff {
+enum OnOff {
     On,
     Off,
+}
+
+/// The mechanical model of a response: which parts of K are on.
+#[derive(clap::Args, Debug, Clone, Copy)]
+pub(super) struct ModelArgs {
+    /// Tangential springs: as the pile was made, on (s = 0 and k_t = 0.2 k_n
+    /// on a frictionless pile), or off.
+    #[arg(long, value_enum, default_value = "auto")]
+    tangential: TangentialArg,
+    /// Geometric (prestress) part of K.
+    #[arg(long, value_enum, default_value = "on")]
+    prestress: OnOff,
+}
+
+impl ModelArgs {
+    /// The library's stiffness parameters for these flags.
+    pub(super) fn stiffness(&self) -> StiffnessParams {
+        StiffnessParams {
+            tangential: match self.tangential {
+                TangentialArg::Auto => Tangential::Auto,
+                TangentialArg::On => Tangential::On,
+                TangentialArg::Off => Tangential::Off,
+            },
+            prestress: match self.prestress {
+                OnOff::On => Prestress::On,
+                OnOff::Off => Prestress::Off,
+            },
+        }
+    }
 }
 
 #[derive(Clone, Copy, Debug, ValueEnum, PartialEq, Eq)]
@@ -49,13 +75,8 @@ pub struct Args {
     /// k), a floor disk index k, or `all` (every floor disk, one factorization).
     #[arg(long, default_value = "center", value_parser = parse_site)]
     site: Site,
-    /// Tangential springs: as the pile was made, on (s = 0 and k_t = 0.2 k_n
-    /// on a frictionless pile), or off.
-    #[arg(long, value_enum, default_value = "auto")]
-    tangential: TangentialArg,
-    /// Geometric (prestress) part of K.
-    #[arg(long, value_enum, default_value = "on")]
-    prestress: OnOff,
+    #[command(flatten)]
+    model: ModelArgs,
     /// Output format on stdout.
     #[arg(long, value_enum, default_value = "table")]
     format: Format,
@@ -79,10 +100,7 @@ pub(super) fn parse_site(s: &str) -> Result<Site, String> {
 }
 
 pub fn run(args: Args) -> Result<()> {
-    let path = args
-        .pile
-        .clone()
-        .unwrap_or_else(|| data_dir().join(DEFAULT_PILE));
+    let path = pile_or_default(&args.pile);
     let pile = load_pile_with(&path, &args.import).with_context(|| {
         if args.pile.is_none() {
             "the bundled response pile is missing; pass a pile file".to_string()
@@ -91,17 +109,7 @@ pub fn run(args: Args) -> Result<()> {
         }
     })?;
     let params = ResponseParams {
-        stiffness: StiffnessParams {
-            tangential: match args.tangential {
-                TangentialArg::Auto => Tangential::Auto,
-                TangentialArg::On => Tangential::On,
-                TangentialArg::Off => Tangential::Off,
-            },
-            prestress: match args.prestress {
-                OnOff::On => Prestress::On,
-                OnOff::Off => Prestress::Off,
-            },
-        },
+        stiffness: args.model.stiffness(),
         site: args.site,
         ..Default::default()
     };

@@ -15,7 +15,7 @@ use isopile::stiffness::{Component, StiffnessParams, assemble};
 
 use super::import::ImportArgs;
 use super::respond::parse_site;
-use super::util::{data_dir, load_pile_with, write_atomic};
+use super::util::{load_pile_with, pile_or_default, write_atomic};
 
 /// Error against wall time of the direct solve (with and without
 /// refinement), conjugate gradients at tolerances 1e-4 to 1e-12, and the MD
@@ -67,10 +67,7 @@ fn errors(d: &[[f64; 2]], reference: &[[f64; 2]]) -> (f64, f64) {
 }
 
 pub fn run(args: Args) -> Result<()> {
-    let path = args
-        .pile
-        .clone()
-        .unwrap_or_else(|| data_dir().join("piles/response-frictionless-kn1e6.json"));
+    let path = pile_or_default(&args.pile);
     let pile = load_pile_with(&path, &args.import)?;
     if args.site == Site::All {
         bail!("--site all is not available for tradeoff: name one site");

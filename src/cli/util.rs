@@ -63,6 +63,13 @@ pub fn data_dir() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("data")
 }
 
+/// The pile a command uses when none is given: the bundled frictionless
+/// k_n = 1e6 response pile.
+pub fn pile_or_default(pile: &Option<PathBuf>) -> PathBuf {
+    pile.clone()
+        .unwrap_or_else(|| data_dir().join("piles/response-frictionless-kn1e6.json"))
+}
+
 /// The bundled piles, `data/piles/*.json`, sorted by name.
 pub fn bundled_piles() -> Result<Vec<PathBuf>> {
     let dir = data_dir().join("piles");
