@@ -115,7 +115,10 @@ fn md_push_agrees_with_the_linear_solve_on_the_bundled_response_piles() {
         let pile = data(&format!("piles/response-{name}.json"));
         let k_n: f64 = if name.ends_with("1e3") { 1e3 } else { 1e6 };
         let push = format!("{:e}", 1e-3 / k_n);
-        let stop = if k_n > 1e4 { "1e-27" } else { "1e-24" };
+        // NOTE: the per-disk KE cannot fall below the round-off floor of the
+        // positions (about 2.5e-24 at k_n = 1e3, ~1e-21 at k_n = 1e6 on these
+        // piles), so the thresholds sit just above it.
+        let stop = if k_n > 1e4 { "1e-20" } else { "1e-22" };
         let v = json(&d.run(&[
             "push",
             pile.to_str().unwrap(),
