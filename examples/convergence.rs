@@ -15,7 +15,9 @@ use isopile::response::{ResponseParams, Site, center_site, push_floor_disk};
 use isopile::stiffness::{Prestress, StiffnessParams};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
-    let path = std::env::args().nth(1).unwrap_or_else(|| "data/piles/response-frictionless-kn1e3.json".into());
+    let path = std::env::args()
+        .nth(1)
+        .unwrap_or_else(|| "data/piles/response-frictionless-kn1e3.json".into());
     let pushes: Vec<f64> = std::env::args()
         .nth(2)
         .map(|s| s.split(',').map(|v| v.parse().unwrap()).collect())
@@ -28,7 +30,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let site = center_site(&pile);
     let linear = |prestress| -> Result<Vec<[f64; 3]>, Box<dyn std::error::Error>> {
         let p = ResponseParams {
-            stiffness: StiffnessParams { prestress, ..Default::default() },
+            stiffness: StiffnessParams {
+                prestress,
+                ..Default::default()
+            },
             site: Site::Index(site),
             ..Default::default()
         };
@@ -37,8 +42,14 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let on = linear(Prestress::On)?;
     let off = linear(Prestress::Off)?;
     let dy = |d: &[[f64; 3]]| d.iter().map(|v| v[1].abs()).sum::<f64>();
-    println!("pile `{path}`, site {site}; D_y linear: prestress on {:.6}, off {:.6}\n", dy(&on), dy(&off));
-    println!("| push (m0/k_n) | stop_ke | D_y MD | error D_y (on) | error d (on) | error D_y (off) | contacts changed | MD s |");
+    println!(
+        "pile `{path}`, site {site}; D_y linear: prestress on {:.6}, off {:.6}\n",
+        dy(&on),
+        dy(&off)
+    );
+    println!(
+        "| push (m0/k_n) | stop_ke | D_y MD | error D_y (on) | error d (on) | error D_y (off) | contacts changed | MD s |"
+    );
     println!("|---|---|---|---|---|---|---|---|");
     for &push in &pushes {
         for &stop in &stops {
@@ -66,7 +77,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                         t.elapsed().as_secs_f64()
                     )
                 }
-                Err(e) => format!("| {push:.0e} | {stop:.0e} | failed: {e} | | | | | {:.1} |", t.elapsed().as_secs_f64()),
+                Err(e) => format!(
+                    "| {push:.0e} | {stop:.0e} | failed: {e} | | | | | {:.1} |",
+                    t.elapsed().as_secs_f64()
+                ),
             };
             println!("{row}");
         }

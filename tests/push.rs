@@ -126,6 +126,8 @@ fn md_push_agrees_with_the_linear_solve_on_the_bundled_response_piles() {
             &push,
             "--stop-ke",
             stop,
+            "--max-time",
+            "20000",
             "--format",
             "json",
         ]));

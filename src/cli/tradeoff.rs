@@ -167,8 +167,22 @@ pub fn run(args: Args) -> Result<()> {
             p.push = args.push / pile.law.k_n;
             p.stop_ke = stop;
             let t = Instant::now();
-            let md =
-                slow_push(&pile, &p).with_context(|| format!("MD push at stop_ke {stop:e}"))?;
+            let md = match slow_push(&pile, &p) {
+                Ok(md) => md,
+                Err(e) => {
+                    // NOTE: a threshold below the pile's round-off floor never
+                    // holds; report the row instead of failing the table.
+                    eprintln!("note: MD push at stop_ke {stop:.0e}: {e}");
+                    rows.push(Row {
+                        method: "MD push",
+                        knob: format!("stop_ke {stop:.0e}: did not settle"),
+                        error_d: f64::NAN,
+                        error_dy: f64::NAN,
+                        seconds: t.elapsed().as_secs_f64(),
+                    });
+                    continue;
+                }
+            };
             let s = t.elapsed().as_secs_f64();
             let d: Vec<[f64; 2]> = md.d.iter().map(|v| [v.x, v.y]).collect();
             let (e, edy) = errors(&d, &d_ref);
@@ -199,10 +213,21 @@ pub fn run(args: Args) -> Result<()> {
         "{:<14} {:<42} {:>12} {:>12} {:>12}",
         "method", "knob", "error d", "error D_y", "seconds"
     );
+    let sci = |v: f64| {
+        if v.is_finite() {
+            format!("{v:.2e}")
+        } else {
+            "n/a".to_string()
+        }
+    };
     for r in &rows {
         println!(
-            "{:<14} {:<42} {:>12.2e} {:>12.2e} {:>12.4}",
-            r.method, r.knob, r.error_d, r.error_dy, r.seconds
+            "{:<14} {:<42} {:>12} {:>12} {:>12.4}",
+            r.method,
+            r.knob,
+            sci(r.error_d),
+            sci(r.error_dy),
+            r.seconds
         );
     }
     if args.settle {
@@ -248,6 +273,7 @@ fn plot(png: &Path, pile: &Path, rows: &[Row]) -> Result<()> {
     let floor = 1e-16;
     let pts: Vec<(&str, f64, f64)> = rows
         .iter()
+        .filter(|r| r.error_d.is_finite())
         .map(|r| (r.method, r.seconds.max(1e-6), r.error_d.max(floor)))
         .collect();
     let (t0, t1) = pts
