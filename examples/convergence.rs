@@ -2,7 +2,8 @@
 //! of D_y and d against push size and stop threshold, with prestress on and
 //! off, for one pile. Prints a markdown table.
 //!
-//!     cargo run --release --example convergence -- data/piles/response-frictionless-kn1e3.json
+//!     cargo run --release --example convergence -- PILE [PUSHES] [THRESHOLDS] [SITE]
+//!     cargo run --release --example convergence -- data/piles/response-frictionless-kn1e3.json 1,1e-3 1e-15,1e-21 29
 //!
 //! Each MD run relaxes the unpushed pile and then the pushed one to the
 //! threshold; on N = 1200 piles a run takes seconds to minutes.
@@ -27,7 +28,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         .map(|s| s.split(',').map(|v| v.parse().unwrap()).collect())
         .unwrap_or_else(|| vec![1e-15, 1e-18, 1e-21]);
     let pile = read_pile(std::fs::File::open(&path)?)?;
-    let site = center_site(&pile);
+    // optional 4th argument: the site (default the centre one)
+    let site = std::env::args()
+        .nth(4)
+        .map(|s| s.parse().unwrap())
+        .unwrap_or_else(|| center_site(&pile));
     let linear = |prestress| -> Result<Vec<[f64; 3]>, Box<dyn std::error::Error>> {
         let p = ResponseParams {
             stiffness: StiffnessParams {
