@@ -536,3 +536,51 @@ fn linear_response_matches_a_slow_md_push_frictional() {
     let rel = md_push_check::<isopile::law::Frictional>(&settled().1);
     assert!(rel <= 1e-3, "{rel:e}");
 }
+
+/// The residual bound on the bundled N = 1200 piles, every site at once, for
+/// every model. With the same forces, a pile at k_n = 1e9 has overlaps (and
+/// so a prestress part of K relative to the material part, f_n/(l k_n) =
+/// delta/l) 1000 times smaller than at k_n = 1e6: K(1e9) = 1000 K(1e6) with
+/// the geometric part scaled by 1e-3, which lies between prestress on and
+/// prestress off here. Both ends are checked.
+#[test]
+fn residual_bound_on_the_bundled_piles_and_their_stiff_limit() {
+    for name in [
+        "frictionless-kn1e3",
+        "frictionless-kn1e6",
+        "frictional-kn1e3",
+        "frictional-kn1e6",
+    ] {
+        let pile = isopile::pile::read_pile(
+            std::fs::File::open(data(&format!("piles/response-{name}.json"))).unwrap(),
+        )
+        .unwrap();
+        let mimic_1e9 = {
+            let mut p = pile.clone();
+            p.law = ContactLaw {
+                k_n: pile.law.k_n * 1e3,
+                k_t: pile.law.k_t * 1e3,
+                ..pile.law
+            };
+            p
+        };
+        for t in [Tangential::Auto, Tangential::On] {
+            for pre in [Prestress::On, Prestress::Off] {
+                if name.starts_with("frictional") && t == Tangential::On {
+                    continue; // the same as auto
+                }
+                for p in [&pile, &mimic_1e9] {
+                    let r = push_floor_disk(p, &params(t, pre, Site::All))
+                        .unwrap_or_else(|e| panic!("{name} {t:?} {pre:?}: {e}"));
+                    let res = r.diagnostics.relative_residual;
+                    assert!(
+                        res <= 1e-10,
+                        "{name} {t:?} {pre:?} k_n {}: residual {res}",
+                        p.law.k_n
+                    );
+                    assert!(r.d_y.iter().all(|v| v.is_finite()), "{name}");
+                }
+            }
+        }
+    }
+}
