@@ -109,9 +109,27 @@ pub fn run(args: Args) -> Result<()> {
             worst = (e, i);
         }
     }
-    let rel_d = (num / den).sqrt();
+    // NOTE: a push site that touches no mobile disk has d = 0 and D_y = 0 in
+    // the linear solve; the errors are then absolute, never 0/0.
+    let untouched = den == 0.0;
+    if untouched {
+        eprintln!(
+            "note: floor disk {site} touches no mobile disk: the linear response is zero, so the \
+             errors reported are absolute"
+        );
+    }
+    let rel_d = if untouched {
+        num.sqrt()
+    } else {
+        (num / den).sqrt()
+    };
     let (dy_md, dy_lin) = (md.d_y_sum(), lin.d_y[0]);
-    let rel_dy = (dy_md - dy_lin).abs() / dy_lin.abs();
+    let kind = if untouched { "absolute" } else { "relative" };
+    let rel_dy = if dy_lin == 0.0 {
+        (dy_md - dy_lin).abs()
+    } else {
+        (dy_md - dy_lin).abs() / dy_lin.abs()
+    };
     let changed = md.opened.len() + md.closed.len();
     match args.format {
         Format::Json => {
@@ -161,10 +179,10 @@ pub fn run(args: Args) -> Result<()> {
                 }
             );
             println!(
-                "D_y           MD {dy_md:.6}   linear {dy_lin:.6}   relative error {rel_dy:.2e}"
+                "D_y           MD {dy_md:.6}   linear {dy_lin:.6}   {kind} error {rel_dy:.2e}"
             );
             println!(
-                "d             relative L2 error {rel_d:.2e}, largest per-disk error {:.2e} (disk {})",
+                "d             {kind} L2 error {rel_d:.2e}, largest per-disk error {:.2e} (disk {})",
                 worst.0, worst.1
             );
             if changed == 0 {
