@@ -34,6 +34,17 @@ pub struct Args {
     /// Skip the MD rows (minutes on stiff piles).
     #[arg(long)]
     no_md: bool,
+    /// Stop thresholds of the MD rows (m0 g sigma0). A threshold below the
+    /// pile's round-off floor never holds and runs to --md-max-time.
+    #[arg(
+        long,
+        value_delimiter = ',',
+        default_value = "1e-9,1e-12,1e-15,1e-18,1e-21"
+    )]
+    md_stop_ke: Vec<f64>,
+    /// Guard on each MD relaxation's simulated time.
+    #[arg(long, default_value_t = 5000.0)]
+    md_max_time: f64,
     /// MD push, in units of m0/k_n (the paper's push is 1).
     #[arg(long, default_value_t = 1.0)]
     push: f64,
@@ -162,10 +173,11 @@ pub fn run(args: Args) -> Result<()> {
 
     // the MD push
     if !args.no_md {
-        for stop in [1e-9, 1e-12, 1e-15, 1e-18, 1e-21] {
+        for &stop in &args.md_stop_ke {
             let mut p = PushParams::for_pile(&pile, site as usize);
             p.push = args.push / pile.law.k_n;
             p.stop_ke = stop;
+            p.max_time = args.md_max_time;
             let t = Instant::now();
             let md = match slow_push(&pile, &p) {
                 Ok(md) => md,
