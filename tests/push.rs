@@ -106,11 +106,13 @@ fn push_rejects_bad_sites_and_parameters() {
 #[ignore]
 fn md_push_agrees_with_the_linear_solve_on_the_bundled_response_piles() {
     let d = Dir::new("push-bundled");
-    for name in [
-        "frictionless-kn1e3",
-        "frictional-kn1e3",
-        "frictionless-kn1e6",
-        "frictional-kn1e6",
+    // the centre site 29 of the frictional k_n = 1e3 pile touches no mobile
+    // disk (its response is zero); site 34 does
+    for (name, site) in [
+        ("frictionless-kn1e3", "center"),
+        ("frictional-kn1e3", "34"),
+        ("frictionless-kn1e6", "center"),
+        ("frictional-kn1e6", "center"),
     ] {
         let pile = data(&format!("piles/response-{name}.json"));
         let k_n: f64 = if name.ends_with("1e3") { 1e3 } else { 1e6 };
@@ -126,6 +128,8 @@ fn md_push_agrees_with_the_linear_solve_on_the_bundled_response_piles() {
             &push,
             "--stop-ke",
             stop,
+            "--site",
+            site,
             "--max-time",
             "20000",
             "--format",
