@@ -192,19 +192,20 @@ fn run<F: FrictionModel, I: Integrator>(
     let mut sys = System::<F>::from_pile(pile, p.law, 0.1);
     let n = sys.n_mobile;
     let dt = p.dt;
-    let pre = settle_system(
-        &mut sys,
-        &integrator,
-        dt,
-        p.stop_ke,
-        p.max_time,
-        &p.rule,
-        &mut |_| {},
-    )
-    .map_err(|source| PushError::Relax {
-        stage: "before",
-        source,
-    })?;
+    // both relaxations: the same integrator, threshold and rule
+    let relax = |sys: &mut System<F>, stage: &'static str| {
+        settle_system(
+            sys,
+            &integrator,
+            dt,
+            p.stop_ke,
+            p.max_time,
+            &p.rule,
+            &mut |_| {},
+        )
+        .map_err(|source| PushError::Relax { stage, source })
+    };
+    let pre = relax(&mut sys, "before")?;
     let reference: Vec<Vec2> = sys.pos[..n].to_vec();
     let before: Vec<(u32, u32)> = sys.touching().into_iter().map(|(i, j, _)| (i, j)).collect();
 
@@ -218,19 +219,7 @@ fn run<F: FrictionModel, I: Integrator>(
         integrator.step(&mut sys, dt);
     }
     sys.floor_vel[p.site] = Vec2::zeros();
-    let post = settle_system(
-        &mut sys,
-        &integrator,
-        dt,
-        p.stop_ke,
-        p.max_time,
-        &p.rule,
-        &mut |_| {},
-    )
-    .map_err(|source| PushError::Relax {
-        stage: "after",
-        source,
-    })?;
+    let post = relax(&mut sys, "after")?;
 
     let after: Vec<(u32, u32)> = sys.touching().into_iter().map(|(i, j, _)| (i, j)).collect();
     let opened = before
