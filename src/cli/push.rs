@@ -5,7 +5,6 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 use anyhow::{Context, Result, bail};
-use clap::ValueEnum;
 
 use isopile::dem::{PushParams, slow_push};
 use isopile::law::{ContactLaw, Friction};
@@ -13,14 +12,8 @@ use isopile::response::{ResponseParams, Site, push_floor_disk, sites};
 use isopile::stiffness::Prestress;
 
 use super::import::ImportArgs;
-use super::respond::{ModelArgs, parse_site};
+use super::respond::{Format, ModelArgs, parse_site};
 use super::util::{load_pile_with, pile_or_default};
-
-#[derive(Clone, Copy, Debug, ValueEnum, PartialEq, Eq)]
-enum Format {
-    Table,
-    Json,
-}
 
 /// Push a floor disk slowly in MD and compare with `isopile respond`.
 #[derive(clap::Args, Debug)]

@@ -60,8 +60,9 @@ impl ModelArgs {
     }
 }
 
+/// Output of respond and push: a table for people, json for scripts.
 #[derive(Clone, Copy, Debug, ValueEnum, PartialEq, Eq)]
-enum Format {
+pub(super) enum Format {
     Table,
     Json,
 }
