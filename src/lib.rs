@@ -50,3 +50,4 @@ pub mod report;
 pub mod response;
 pub mod solve;
 pub mod stiffness;
+pub mod study;

@@ -1,0 +1,20 @@
+//! Ensemble studies: the paper's Table 1 and Figs. 2-10 from one spec.
+//!
+//! A [`StudySpec`] (TOML, `data/studies/`) lists ensembles of realizations
+//! (procedure x k_n x seed). [`run`] settles and measures the pending ones
+//! in parallel and appends one [`Record`] per finished realization to
+//! `records.jsonl` in the results directory, so an interrupted study
+//! resumes where it stopped; `--shard i/n` runs every n-th realization and
+//! [`store::merge`] joins the shards. [`report`] turns the records into
+//! Table 1, the figures and the CSV behind them.
+
+pub mod record;
+pub mod report;
+pub mod spec;
+
+pub use record::{
+    CostRecord, CountRecord, MapsRecord, Record, ResponseRecord, SettleRecord, ZetaRecord,
+};
+pub use spec::{
+    EnsembleSpec, Measure, Procedure, Realization, ResponseModel, SiteSpec, SpecError, StudySpec,
+};

@@ -1,0 +1,363 @@
+//! Study specifications: which piles to make and what to measure on them.
+//!
+//! A study is a list of ensembles; an ensemble is a grid of procedures x
+//! k_n values x seeds at one size (N, L), with the measurements it asks for.
+//! Every point of the grid is a realization ([`Realization`]), enumerated in
+//! a fixed order so that shards, resumes and merges agree on its index.
+
+use std::collections::BTreeSet;
+
+use serde::{Deserialize, Serialize};
+
+use crate::law::Friction;
+use crate::math::Real;
+use crate::pile::{Dynamics, Init, Scene};
+
+/// What a study measures on each pile. Only what is asked is computed.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Measure {
+    /// Coordination, rattlers and the Maxwell-Calladine count (`isopile count`).
+    Count,
+    /// The $\zeta = |f_t|/f_n$ histogram (frictional piles only).
+    Zeta,
+    /// $D_y$ of the push of the floor disks in `sites`.
+    DY,
+    /// The maps $\hat d_y$, $\Delta_x$, $\Delta_y$ on the sigma0 grid,
+    /// averaged over the sites of the realization.
+    Maps,
+}
+
+/// Which floor disks of each pile are pushed.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SiteSpec {
+    /// The centre site only (the paper's push).
+    Center,
+    /// Every floor disk in turn (one factorization serves them all).
+    #[default]
+    All,
+}
+
+/// Which contact law the response uses on a pile.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ResponseModel {
+    /// The pile's own law: tangential springs if and only if it was settled
+    /// with friction.
+    Native,
+    /// Tangential springs at every contact (with $s = 0$ in frictionless
+    /// piles): the frictional response of frictionless piles, paper Fig. 6
+    /// open squares.
+    Frictional,
+}
+
+/// A pile-forming procedure (paper Table 1): equation of motion, initial
+/// configuration and friction.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub struct Procedure {
+    /// Equation of motion.
+    pub dynamics: Dynamics,
+    /// Initial configuration.
+    pub init: Init,
+    /// Frictionless or infinite friction.
+    pub friction: Friction,
+}
+
+impl Procedure {
+    /// All eight procedures of the paper, in Table 1's order (Newtonian
+    /// before viscous, lattice before random, frictionless before
+    /// frictional).
+    pub fn all() -> Vec<Procedure> {
+        let mut v = Vec::new();
+        for friction in [Friction::Frictionless, Friction::Frictional] {
+            for dynamics in [Dynamics::Newtonian, Dynamics::Viscous] {
+                for init in [Init::Lattice, Init::Random] {
+                    v.push(Procedure {
+                        dynamics,
+                        init,
+                        friction,
+                    });
+                }
+            }
+        }
+        v
+    }
+
+    /// The name `dynamics-init-friction`, as [`Scene::procedure`].
+    pub fn name(&self) -> String {
+        Scene {
+            dynamics: self.dynamics,
+            init: self.init,
+            friction: self.friction,
+            ..Scene::default()
+        }
+        .procedure()
+    }
+
+    /// Parse a name made by [`Procedure::name`].
+    pub fn parse(name: &str) -> Option<Procedure> {
+        Procedure::all().into_iter().find(|p| p.name() == name)
+    }
+}
+
+/// One ensemble of a study.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct EnsembleSpec {
+    /// Name, used in realization keys and reports (e.g. `structure`,
+    /// `response`).
+    pub name: String,
+    /// Procedure names (`newtonian-random-frictionless`, ...), or `["all"]`.
+    pub procedures: Vec<String>,
+    /// Normal stiffnesses $k_n$ in m0 g / sigma0.
+    pub k_n: Vec<Real>,
+    /// Seeds per (procedure, k_n): `first_seed .. first_seed + seeds`.
+    pub seeds: u32,
+    /// First seed (default 1).
+    #[serde(default = "one")]
+    pub first_seed: u64,
+    /// Mobile disks N.
+    pub n: usize,
+    /// Strip width L (sigma0).
+    pub width: u32,
+    /// Settling threshold (default the paper's 1e-15 m0 g sigma0).
+    #[serde(default)]
+    pub stop_ke: Option<Real>,
+    /// Give up on a pile after this simulated time (default 5000).
+    #[serde(default)]
+    pub max_time: Option<Real>,
+    /// What to measure.
+    pub measure: Vec<Measure>,
+    /// Push sites for `d_y` and `maps` (default all).
+    #[serde(default)]
+    pub sites: SiteSpec,
+    /// Response models for `d_y` and `maps` (default `["native"]`).
+    #[serde(default = "native")]
+    pub responses: Vec<ResponseModel>,
+    /// Keep every settled pile as `piles/<key>.json` in the results
+    /// directory (default false). The report draws paper Fig. 5 from a kept
+    /// pile.
+    #[serde(default)]
+    pub save_piles: bool,
+}
+
+fn one() -> u64 {
+    1
+}
+
+fn native() -> Vec<ResponseModel> {
+    vec![ResponseModel::Native]
+}
+
+/// A study: named ensembles.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StudySpec {
+    /// Name of the study (default results directory `results/<name>`).
+    pub name: String,
+    /// Free text.
+    #[serde(default)]
+    pub description: String,
+    /// The ensembles, `[[ensemble]]` tables in TOML.
+    #[serde(rename = "ensemble")]
+    pub ensembles: Vec<EnsembleSpec>,
+}
+
+/// A problem with a study spec.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum SpecError {
+    /// TOML syntax or an unknown key.
+    #[error("{0}")]
+    Toml(#[from] toml::de::Error),
+    /// A value outside its range.
+    #[error("ensemble `{ensemble}`: field `{field}` {reason}, got {value}")]
+    Invalid {
+        /// Ensemble name.
+        ensemble: String,
+        /// Field name.
+        field: &'static str,
+        /// Offending value.
+        value: String,
+        /// What it must be.
+        reason: String,
+    },
+}
+
+/// One pile of a study and what to measure on it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Realization {
+    /// Position in the study's enumeration (ensemble, procedure, k_n, seed).
+    pub index: usize,
+    /// Unique key `ensemble/procedure/kn=<k_n>/seed=<seed>`.
+    pub key: String,
+    /// Ensemble name.
+    pub ensemble: String,
+    /// The scene to settle.
+    pub scene: Scene,
+    /// Measurements.
+    pub measure: BTreeSet<Measure>,
+    /// Push sites.
+    pub sites: SiteSpec,
+    /// Response models.
+    pub responses: Vec<ResponseModel>,
+    /// Keep the pile file.
+    pub save_pile: bool,
+}
+
+impl Realization {
+    /// Rough relative cost, for scheduling the expensive ones first:
+    /// simulated steps per unit time times disks ($\propto N\sqrt{k_n}$
+    /// Newtonian, $N k_n$ viscous).
+    pub fn cost_estimate(&self) -> Real {
+        let n = self.scene.n as Real;
+        n / self.scene.time_step()
+    }
+}
+
+impl StudySpec {
+    /// Parse and validate a TOML spec.
+    pub fn from_toml(text: &str) -> Result<StudySpec, SpecError> {
+        let spec: StudySpec = toml::from_str(text)?;
+        spec.validate()?;
+        Ok(spec)
+    }
+
+    /// Check every ensemble and every scene it makes.
+    pub fn validate(&self) -> Result<(), SpecError> {
+        let mut names = BTreeSet::new();
+        for e in &self.ensembles {
+            let bad = |field: &'static str, value: String, reason: &str| SpecError::Invalid {
+                ensemble: e.name.clone(),
+                field,
+                value,
+                reason: reason.to_string(),
+            };
+            if e.name.is_empty() || e.name.contains('/') {
+                return Err(bad(
+                    "name",
+                    format!("{:?}", e.name),
+                    "must be non-empty without '/'",
+                ));
+            }
+            if !names.insert(e.name.clone()) {
+                return Err(bad("name", e.name.clone(), "must be unique in the study"));
+            }
+            if e.seeds == 0 {
+                return Err(bad("seeds", "0".into(), "must be at least 1"));
+            }
+            if e.k_n.is_empty() {
+                return Err(bad("k_n", "[]".into(), "must list at least one value"));
+            }
+            if e.measure.is_empty() {
+                return Err(bad(
+                    "measure",
+                    "[]".into(),
+                    "must list at least one measurement",
+                ));
+            }
+            if e.responses.is_empty() {
+                return Err(bad(
+                    "responses",
+                    "[]".into(),
+                    "must list at least one model",
+                ));
+            }
+            let procs = e.resolved_procedures().map_err(|p| {
+                bad(
+                    "procedures",
+                    format!("{p:?}"),
+                    "must be `all` or names like newtonian-random-frictionless",
+                )
+            })?;
+            if procs.is_empty() {
+                return Err(bad(
+                    "procedures",
+                    "[]".into(),
+                    "must list at least one procedure",
+                ));
+            }
+            for p in &procs {
+                for &k_n in &e.k_n {
+                    let scene = e.scene(*p, k_n, e.first_seed);
+                    scene.validate().map_err(|err| SpecError::Invalid {
+                        ensemble: e.name.clone(),
+                        field: "scene",
+                        value: format!("{} k_n = {k_n}", p.name()),
+                        reason: err.to_string(),
+                    })?;
+                }
+            }
+        }
+        if self.ensembles.is_empty() {
+            return Err(SpecError::Invalid {
+                ensemble: String::new(),
+                field: "ensemble",
+                value: "none".into(),
+                reason: "must have at least one [[ensemble]]".into(),
+            });
+        }
+        Ok(())
+    }
+
+    /// Every realization, in the fixed order ensemble, procedure (as
+    /// listed), k_n (as listed), seed.
+    pub fn realizations(&self) -> Vec<Realization> {
+        let mut out = Vec::new();
+        for e in &self.ensembles {
+            let procs = e.resolved_procedures().unwrap_or_default();
+            for p in procs {
+                for &k_n in &e.k_n {
+                    for s in 0..e.seeds as u64 {
+                        let seed = e.first_seed + s;
+                        let scene = e.scene(p, k_n, seed);
+                        out.push(Realization {
+                            index: out.len(),
+                            key: format!("{}/{}/kn={}/seed={}", e.name, p.name(), k_n, seed),
+                            ensemble: e.name.clone(),
+                            scene,
+                            measure: e.measure.iter().copied().collect(),
+                            sites: e.sites,
+                            responses: e.responses.clone(),
+                            save_pile: e.save_piles,
+                        });
+                    }
+                }
+            }
+        }
+        out
+    }
+}
+
+impl EnsembleSpec {
+    /// The procedures, `all` expanded; `Err(name)` for an unknown name.
+    pub fn resolved_procedures(&self) -> Result<Vec<Procedure>, String> {
+        let mut v = Vec::new();
+        for name in &self.procedures {
+            if name == "all" {
+                v.extend(Procedure::all());
+            } else {
+                v.push(Procedure::parse(name).ok_or_else(|| name.clone())?);
+            }
+        }
+        Ok(v)
+    }
+
+    /// The scene of one grid point.
+    pub fn scene(&self, p: Procedure, k_n: Real, seed: u64) -> Scene {
+        let d = Scene::default();
+        Scene {
+            n: self.n,
+            width: self.width,
+            k_n,
+            friction: p.friction,
+            dynamics: p.dynamics,
+            init: p.init,
+            seed,
+            stop_ke: self.stop_ke.unwrap_or(d.stop_ke),
+            max_time: self.max_time.unwrap_or(d.max_time),
+            ..d
+        }
+    }
+}
