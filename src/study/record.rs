@@ -161,3 +161,9 @@ pub struct CostRecord {
     /// Rayon threads the study ran with.
     pub threads: usize,
 }
+
+/// File name of a kept pile in the results directory's `piles/`:
+/// the key with `/` replaced by `__`, plus `.json`.
+pub fn pile_file_name(key: &str) -> String {
+    format!("{}.json", key.replace('/', "__"))
+}
