@@ -4,8 +4,10 @@
 //! optionally a displacement field, as VTK XML PolyData for ParaView;
 //! [`write_mtx`] writes sparse matrices as Matrix Market files.
 
+mod atomic;
 mod mtx;
 mod vtk;
 
+pub use atomic::write_atomic;
 pub use mtx::{write_mtx, write_mtx_vector};
 pub use vtk::{VtkField, write_vtp};
