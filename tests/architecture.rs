@@ -1,7 +1,7 @@
 //! The dependency rule of the crate: a module uses only the modules to its
 //! left in the pipeline, so the data flow stays one way.
 
-const ORDER: [&str; 11] = [
+const ORDER: [&str; 12] = [
     "math",
     "geometry",
     "law",
@@ -13,6 +13,7 @@ const ORDER: [&str; 11] = [
     "response",
     "count",
     "report",
+    "study",
 ];
 
 fn files(dir: &std::path::Path, out: &mut Vec<std::path::PathBuf>) {

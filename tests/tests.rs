@@ -12,3 +12,4 @@ mod pile;
 mod push;
 mod respond;
 mod settle;
+mod study;

@@ -13,6 +13,7 @@ mod info;
 mod push;
 mod respond;
 mod settle;
+mod study;
 mod tradeoff;
 mod util;
 
@@ -42,6 +43,8 @@ enum Command {
     Tradeoff(tradeoff::Args),
     /// Isostaticity counting report: contacts, rattlers, rank, floppy modes, self-stress.
     Count(count::Args),
+    /// Ensemble studies: the paper's Table 1 and figures, parallel and resumable.
+    Study(study::Args),
 }
 
 /// Parse the command line and run it; returns the process exit code.
@@ -56,6 +59,7 @@ pub fn run() -> i32 {
         Command::Export(a) => export::run(a),
         Command::Tradeoff(a) => tradeoff::run(a),
         Command::Count(a) => count::run(a),
+        Command::Study(a) => study::run_cli(a),
     };
     match result {
         Ok(()) => 0,

@@ -10,11 +10,16 @@
 
 pub mod record;
 pub mod report;
+pub mod run;
 pub mod spec;
+pub mod store;
 
 pub use record::{
     CostRecord, CountRecord, MapsRecord, Record, ResponseRecord, SettleRecord, ZetaRecord,
+    pile_file_name,
 };
+pub use run::{Event, RunOptions, RunSummary, run};
 pub use spec::{
     EnsembleSpec, Measure, Procedure, Realization, ResponseModel, SiteSpec, SpecError, StudySpec,
 };
+pub use store::{MergeSummary, Shard, merge};

@@ -117,8 +117,8 @@ pub struct ResponseRecord {
     pub sites: Vec<u32>,
     /// $D_y = \sum_i |d_{iy}|$ per site, in the order of `sites`.
     pub d_y: Vec<Real>,
-    /// Largest relative residual of the solves.
-    pub relative_residual: Real,
+    /// Largest relative residual of the solves (`None` if the solve failed).
+    pub relative_residual: Option<Real>,
     /// Maps averaged over `sites`, if asked.
     pub maps: Option<MapsRecord>,
     /// Why the response failed (e.g. a singular $K$); then `sites` and

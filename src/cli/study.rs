@@ -1,0 +1,217 @@
+//! `isopile study`: run a study spec, merge shards, write the report.
+
+use std::path::PathBuf;
+
+use anyhow::{Context, Result, bail};
+use clap::Subcommand;
+use indicatif::{ProgressBar, ProgressStyle};
+
+use isopile::study::report::write_report;
+use isopile::study::store::{load_records, load_spec};
+use isopile::study::{Event, RunOptions, Shard, StudySpec, merge, run};
+
+/// Run a study (`isopile study SPEC`), or merge or report one.
+#[derive(clap::Args, Debug)]
+#[command(args_conflicts_with_subcommands = true, subcommand_negates_reqs = true)]
+pub struct Args {
+    #[command(subcommand)]
+    command: Option<StudyCommand>,
+    #[command(flatten)]
+    run: RunArgs,
+}
+
+#[derive(Subcommand, Debug)]
+enum StudyCommand {
+    /// Merge the results directories of the shards of one study.
+    Merge(MergeArgs),
+    /// Table 1 and the paper's figures (PNG, SVG and CSV) from a results directory.
+    Report(ReportArgs),
+}
+
+#[derive(clap::Args, Debug)]
+struct RunArgs {
+    /// Study spec (TOML), e.g. data/studies/quick.toml.
+    #[arg(required = true)]
+    spec: Option<PathBuf>,
+    /// Results directory [default: results/<study name>].
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Realizations run in parallel [default: the number of cores].
+    #[arg(long)]
+    jobs: Option<usize>,
+    /// Continue a results directory that already holds records; nothing
+    /// finished is recomputed.
+    #[arg(long)]
+    resume: bool,
+    /// Run every n-th realization only, `i/n` with 1 <= i <= n (for a
+    /// cluster job array; join the shards with `isopile study merge`).
+    #[arg(long, value_parser = Shard::parse)]
+    shard: Option<Shard>,
+    /// Stop after this many realizations (the rest stays pending for
+    /// `--resume`): to measure what part of a study costs.
+    #[arg(long)]
+    limit: Option<usize>,
+    /// List the realizations and exit.
+    #[arg(long)]
+    dry_run: bool,
+    /// No progress bar.
+    #[arg(short, long)]
+    quiet: bool,
+}
+
+#[derive(clap::Args, Debug)]
+struct MergeArgs {
+    /// Results directories to merge (the shards).
+    #[arg(required = true)]
+    dirs: Vec<PathBuf>,
+    /// Merged results directory (may be one of the inputs).
+    #[arg(long, short)]
+    out: PathBuf,
+}
+
+#[derive(clap::Args, Debug)]
+struct ReportArgs {
+    /// Results directory of a study.
+    dir: PathBuf,
+    /// Where to write the report [default: DIR/report].
+    #[arg(long, short)]
+    out: Option<PathBuf>,
+}
+
+/// Run the subcommand.
+pub fn run_cli(a: Args) -> Result<()> {
+    match a.command {
+        Some(StudyCommand::Merge(m)) => {
+            let s = merge(&m.dirs, &m.out)?;
+            println!(
+                "merged {} realization(s) into {} ({} missing, {} kept piles)",
+                s.records,
+                m.out.display(),
+                s.missing,
+                s.piles
+            );
+            Ok(())
+        }
+        Some(StudyCommand::Report(r)) => {
+            let spec = load_spec(&r.dir)?;
+            let records = load_records(&r.dir)?;
+            if records.is_empty() {
+                bail!("{} holds no finished realizations", r.dir.display());
+            }
+            let out = r.out.unwrap_or_else(|| r.dir.join("report"));
+            std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
+            let s = write_report(&spec, &records, &r.dir, &out)?;
+            println!(
+                "report of {} realization(s): {} file(s) in {}",
+                records.len(),
+                s.files.len(),
+                out.display()
+            );
+            Ok(())
+        }
+        None => run_study(a.run),
+    }
+}
+
+fn run_study(a: RunArgs) -> Result<()> {
+    let Some(path) = a.spec else {
+        bail!("isopile study needs a spec file, e.g. data/studies/quick.toml");
+    };
+    let text =
+        std::fs::read_to_string(&path).with_context(|| format!("reading {}", path.display()))?;
+    let spec =
+        StudySpec::from_toml(&text).with_context(|| format!("in study spec {}", path.display()))?;
+    let dir = a
+        .out
+        .unwrap_or_else(|| PathBuf::from("results").join(&spec.name));
+    if a.dry_run {
+        let all = spec.realizations();
+        for e in &spec.ensembles {
+            let n = all.iter().filter(|r| r.ensemble == e.name).count();
+            println!(
+                "{:<12} {:>6} realizations (N = {}, L = {}, {} k_n value(s), {} seed(s))",
+                e.name,
+                n,
+                e.n,
+                e.width,
+                e.k_n.len(),
+                e.seeds
+            );
+        }
+        let mine = all
+            .iter()
+            .filter(|r| a.shard.is_none_or(|s| s.contains(r.index)))
+            .count();
+        println!(
+            "{mine} of {} realizations in this run, into {}",
+            all.len(),
+            dir.display()
+        );
+        return Ok(());
+    }
+    let jobs = a
+        .jobs
+        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+    if jobs == 0 {
+        bail!("--jobs must be at least 1");
+    }
+    let opts = RunOptions {
+        dir: dir.clone(),
+        jobs,
+        shard: a.shard,
+        resume: a.resume,
+        limit: a.limit,
+    };
+    let bar = if a.quiet {
+        ProgressBar::hidden()
+    } else {
+        let b = ProgressBar::new(0);
+        b.set_style(
+            ProgressStyle::with_template(
+                "{bar:30} {pos}/{len} realizations  {elapsed} elapsed, ETA {eta}  {msg}",
+            )
+            .expect("valid template"),
+        );
+        b
+    };
+    let summary = run(&spec, &text, &opts, &|e| match e {
+        Event::Start { pending, skipped } => {
+            bar.set_length(pending as u64);
+            if skipped > 0 {
+                bar.println(format!("{skipped} realization(s) already done"));
+            }
+        }
+        Event::Finished { record, cost } => {
+            bar.inc(1);
+            bar.set_message(format!("{} ({:.1} s)", record.key, cost.settle_seconds));
+            if let Some(err) = &record.error {
+                bar.println(format!("warning: {}: {err}", record.key));
+            }
+            for r in &record.responses {
+                if let Some(err) = &r.error {
+                    bar.println(format!("warning: {} response: {err}", record.key));
+                }
+            }
+        }
+    });
+    bar.finish_and_clear();
+    let s = summary?;
+    println!(
+        "{} realization(s) finished ({} with errors), {} already done, {} of {} pending; \
+         {:.1} s wall, {:.1} s summed over realizations on {} thread(s)",
+        s.finished,
+        s.failed,
+        s.skipped,
+        s.total - s.skipped - s.finished,
+        s.total,
+        s.wall_seconds,
+        s.cpu_seconds,
+        jobs
+    );
+    println!(
+        "results in {}; report: isopile study report {}",
+        dir.display(),
+        dir.display()
+    );
+    Ok(())
+}

@@ -1,0 +1,354 @@
+//! Running a study: settle and measure each pending realization, in
+//! parallel, appending every finished one to the results directory.
+
+use std::collections::BTreeSet;
+use std::path::{Path, PathBuf};
+use std::sync::Mutex;
+use std::time::Instant;
+
+use anyhow::{Context, Result};
+use rayon::prelude::*;
+
+use super::record::{
+    CostRecord, CountRecord, MapsRecord, Record, ResponseRecord, SettleRecord, ZetaRecord,
+    pile_file_name,
+};
+use super::spec::{Measure, Realization, ResponseModel, SiteSpec, StudySpec};
+use super::store::{self, Shard};
+use crate::count::{self, CountParams, RankMethod};
+use crate::dem::{StopRule, settle};
+use crate::law::Friction;
+use crate::pile::{Pile, write_pile};
+use crate::report::write_atomic;
+use crate::response::{self, ResponseParams, Site};
+use crate::stiffness::{Prestress, StiffnessParams, Tangential};
+
+/// How to run a study.
+#[derive(Clone, Debug)]
+pub struct RunOptions {
+    /// Results directory.
+    pub dir: PathBuf,
+    /// Worker threads (realizations in parallel).
+    pub jobs: usize,
+    /// Only this shard's realizations.
+    pub shard: Option<Shard>,
+    /// Continue a directory that already holds records.
+    pub resume: bool,
+    /// Stop after this many realizations have finished in this run (for
+    /// measuring the cost of a part of a study; the rest stays pending).
+    pub limit: Option<usize>,
+}
+
+/// What a run found and did.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RunSummary {
+    /// Realizations of this run's shard (or of the study).
+    pub total: usize,
+    /// Already done before this run.
+    pub skipped: usize,
+    /// Finished in this run.
+    pub finished: usize,
+    /// Realizations finished in this run whose record carries an error.
+    pub failed: usize,
+    /// Sum over finished realizations of their wall time, seconds (CPU
+    /// time of one thread each).
+    pub cpu_seconds: f64,
+    /// Wall time of the run, seconds.
+    pub wall_seconds: f64,
+}
+
+/// Reported to the caller as realizations start and finish.
+#[derive(Clone, Debug)]
+pub enum Event<'a> {
+    /// The run starts with this many pending realizations.
+    Start {
+        /// Pending in this run.
+        pending: usize,
+        /// Already done.
+        skipped: usize,
+    },
+    /// One realization finished.
+    Finished {
+        /// Its record.
+        record: &'a Record,
+        /// Its cost.
+        cost: &'a CostRecord,
+    },
+}
+
+/// The pending realizations of `spec` for a run, expensive ones first.
+pub fn pending(
+    spec: &StudySpec,
+    shard: Option<Shard>,
+    done: &BTreeSet<String>,
+) -> Vec<Realization> {
+    let mut v: Vec<Realization> = spec
+        .realizations()
+        .into_iter()
+        .filter(|r| shard.is_none_or(|s| s.contains(r.index)))
+        .filter(|r| !done.contains(&r.key))
+        .collect();
+    v.sort_by(|a, b| {
+        b.cost_estimate()
+            .total_cmp(&a.cost_estimate())
+            .then(a.index.cmp(&b.index))
+    });
+    v
+}
+
+/// Run (or resume) a study into `opts.dir`. `spec_text` is stored as
+/// `spec.toml`. `on_event` is called from worker threads.
+pub fn run(
+    spec: &StudySpec,
+    spec_text: &str,
+    opts: &RunOptions,
+    on_event: &(dyn Fn(Event<'_>) + Sync),
+) -> Result<RunSummary> {
+    let t0 = Instant::now();
+    let done = store::prepare(&opts.dir, spec, spec_text, opts.shard, opts.resume)?;
+    let total = spec
+        .realizations()
+        .iter()
+        .filter(|r| opts.shard.is_none_or(|s| s.contains(r.index)))
+        .count();
+    let mut todo = pending(spec, opts.shard, &done);
+    if let Some(limit) = opts.limit {
+        todo.truncate(limit);
+    }
+    let skipped = total - pending(spec, opts.shard, &done).len();
+    on_event(Event::Start {
+        pending: todo.len(),
+        skipped,
+    });
+    if todo.iter().any(|r| r.save_pile) {
+        let p = store::piles_dir(&opts.dir);
+        std::fs::create_dir_all(&p).with_context(|| format!("creating {}", p.display()))?;
+    }
+    let rec_path = store::records_path(&opts.dir, opts.shard);
+    let cost_path = store::costs_path(&opts.dir, opts.shard);
+    let files = Mutex::new((
+        store::open_append(&rec_path)?,
+        store::open_append(&cost_path)?,
+        0usize,
+        0usize,
+        0.0f64,
+    ));
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(opts.jobs.max(1))
+        .build()
+        .context("starting the worker threads")?;
+    let threads = pool.current_num_threads();
+    pool.install(|| {
+        todo.par_iter().try_for_each(|r| -> Result<()> {
+            let (record, cost) = measure(r, &opts.dir, threads)?;
+            let mut f = files.lock().unwrap_or_else(|e| e.into_inner());
+            store::append_jsonl(&mut f.0, &rec_path, &record)?;
+            store::append_jsonl(&mut f.1, &cost_path, &cost)?;
+            f.2 += 1;
+            f.3 += usize::from(has_error(&record));
+            f.4 += cost.settle_seconds + cost.count_seconds + cost.response_seconds;
+            drop(f);
+            on_event(Event::Finished {
+                record: &record,
+                cost: &cost,
+            });
+            Ok(())
+        })
+    })?;
+    let (_, _, finished, failed, cpu) = files.into_inner().unwrap_or_else(|e| e.into_inner());
+    store::finalize(&opts.dir, opts.shard)?;
+    Ok(RunSummary {
+        total,
+        skipped,
+        finished,
+        failed,
+        cpu_seconds: cpu,
+        wall_seconds: t0.elapsed().as_secs_f64(),
+    })
+}
+
+fn has_error(r: &Record) -> bool {
+    r.error.is_some() || r.responses.iter().any(|x| x.error.is_some())
+}
+
+/// Settle one realization and take its measurements. Failures of the
+/// physics (a pile that does not settle, a singular $K$) go into the
+/// record; only a failure to write a kept pile is an error.
+pub fn measure(r: &Realization, dir: &Path, threads: usize) -> Result<(Record, CostRecord)> {
+    let scene = &r.scene;
+    let mut record = Record {
+        index: r.index,
+        key: r.key.clone(),
+        ensemble: r.ensemble.clone(),
+        procedure: scene.procedure(),
+        k_n: scene.k_n,
+        seed: scene.seed,
+        scene: scene.clone(),
+        settle: None,
+        count: None,
+        zeta: None,
+        responses: Vec::new(),
+        error: None,
+    };
+    let mut cost = CostRecord {
+        key: r.key.clone(),
+        settle_seconds: 0.0,
+        count_seconds: 0.0,
+        response_seconds: 0.0,
+        threads,
+    };
+    let t = Instant::now();
+    let settled = settle(scene, &StopRule::default(), &mut |_| {});
+    cost.settle_seconds = t.elapsed().as_secs_f64();
+    let pile = match settled {
+        Ok(s) => s.pile,
+        Err(e) => {
+            record.error = Some(format!("settle: {e}"));
+            return Ok((record, cost));
+        }
+    };
+    record.settle = Some(SettleRecord {
+        steps: pile.run.steps,
+        time: pile.run.time,
+        max_kinetic_energy: pile.run.max_kinetic_energy,
+    });
+    if r.save_pile {
+        let path = store::piles_dir(dir).join(pile_file_name(&r.key));
+        write_atomic(&path, |w| Ok(write_pile(&pile, w)?))?;
+    }
+
+    let t = Instant::now();
+    if r.measure.contains(&Measure::Count) || r.measure.contains(&Measure::Zeta) {
+        let params = CountParams {
+            clusters: false,
+            ..CountParams::default()
+        };
+        match count::count(&pile, &params) {
+            Ok(c) => {
+                if r.measure.contains(&Measure::Count) {
+                    record.count = Some(count_record(&c));
+                }
+                if r.measure.contains(&Measure::Zeta) {
+                    record.zeta = c.zeta.map(|h| ZetaRecord {
+                        edges: h.edges,
+                        counts: h.counts,
+                        below: h.below,
+                        above: h.above,
+                        max: h.max,
+                    });
+                }
+            }
+            Err(e) => record.error = Some(format!("count: {e}")),
+        }
+    }
+    cost.count_seconds = t.elapsed().as_secs_f64();
+
+    let t = Instant::now();
+    if r.measure.contains(&Measure::DY) || r.measure.contains(&Measure::Maps) {
+        let mut seen = Vec::new();
+        for &model in &r.responses {
+            let tangential = match model {
+                ResponseModel::Native => scene.friction == Friction::Frictional,
+                ResponseModel::Frictional => true,
+            };
+            if seen.contains(&tangential) {
+                continue;
+            }
+            seen.push(tangential);
+            record.responses.push(respond(
+                &pile,
+                model,
+                tangential,
+                r.sites,
+                r.measure.contains(&Measure::Maps),
+            ));
+        }
+    }
+    cost.response_seconds = t.elapsed().as_secs_f64();
+    Ok((record, cost))
+}
+
+fn count_record(c: &count::CountReport) -> CountRecord {
+    let co = &c.coordination;
+    let ri = &c.rigidity;
+    CountRecord {
+        n: co.n,
+        n_mm: co.n_mm,
+        n_mf: co.n_mf,
+        z: co.z,
+        z_prime: co.z_prime,
+        z_bulk: co.z_bulk.is_finite().then_some(co.z_bulk),
+        z_active: co.z_active,
+        rattlers: co.rattlers.len(),
+        n_dof: ri.n_dof,
+        n_con: ri.n_con,
+        rank: ri.rank,
+        floppy_modes: ri.floppy_modes,
+        self_stress_states: ri.self_stress_states,
+        rank_method: match ri.method {
+            RankMethod::Numeric => "numeric",
+            RankMethod::Pebble => "pebble",
+        }
+        .to_string(),
+    }
+}
+
+/// The response of `pile` with or without tangential springs (prestress
+/// on), at the spec's sites, with maps if asked.
+fn respond(
+    pile: &Pile,
+    model: ResponseModel,
+    tangential: bool,
+    sites: SiteSpec,
+    with_maps: bool,
+) -> ResponseRecord {
+    let params = ResponseParams {
+        stiffness: StiffnessParams {
+            tangential: if tangential {
+                Tangential::On
+            } else {
+                Tangential::Off
+            },
+            prestress: Prestress::On,
+        },
+        site: match sites {
+            SiteSpec::Center => Site::Center,
+            SiteSpec::All => Site::All,
+        },
+        ..ResponseParams::default()
+    };
+    match response::push_floor_disk(pile, &params) {
+        Ok(resp) => {
+            let maps = with_maps.then(|| {
+                let m = response::maps(pile, &resp);
+                MapsRecord {
+                    nx: m.nx,
+                    ny: m.ny,
+                    x0: m.x0,
+                    d_y_hat: m.d_y_hat,
+                    delta_x: m.delta_x,
+                    delta_y: m.delta_y,
+                    count: m.count,
+                }
+            });
+            ResponseRecord {
+                model,
+                tangential,
+                sites: resp.sites.clone(),
+                d_y: resp.d_y.clone(),
+                relative_residual: Some(resp.diagnostics.relative_residual),
+                maps,
+                error: None,
+            }
+        }
+        Err(e) => ResponseRecord {
+            model,
+            tangential,
+            sites: Vec::new(),
+            d_y: Vec::new(),
+            relative_residual: None,
+            maps: None,
+            error: Some(e.to_string()),
+        },
+    }
+}

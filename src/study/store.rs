@@ -1,0 +1,370 @@
+//! The results directory of a study.
+//!
+//! ```text
+//! DIR/spec.toml                      the spec the records belong to
+//! DIR/records.jsonl                  one Record per line (unsharded run, or merged)
+//! DIR/records.shard-I-of-N.jsonl     the same for shard I of N
+//! DIR/costs.jsonl, costs.shard-...   wall times (CostRecord), not deterministic
+//! DIR/piles/<key>.json               kept piles (`save_piles = true`)
+//! ```
+//!
+//! A record is appended with one `write` of a whole line to a file opened
+//! for appending, then synced, so an interrupted study leaves complete lines
+//! and at most one torn last line; reading drops a torn last line (and
+//! [`prepare`] rewrites the file without it before appending again). A
+//! finished run rewrites its records file sorted by realization index, so
+//! the same study gives the same bytes however it was run.
+
+use std::collections::BTreeMap;
+use std::fs::{File, OpenOptions};
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, Result, bail};
+use serde::Serialize;
+use serde::de::DeserializeOwned;
+
+use super::record::{CostRecord, Record};
+use super::spec::StudySpec;
+use crate::report::write_atomic;
+
+/// Which part of a study a run computes: `index % count == number - 1`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Shard {
+    /// 1-based shard number.
+    pub number: usize,
+    /// Number of shards.
+    pub count: usize,
+}
+
+impl Shard {
+    /// Parse `i/n` with 1 <= i <= n.
+    pub fn parse(s: &str) -> Result<Shard, String> {
+        let (a, b) = s
+            .split_once('/')
+            .ok_or_else(|| format!("shard `{s}` must be i/n, e.g. 1/4"))?;
+        let number: usize = a
+            .trim()
+            .parse()
+            .map_err(|_| format!("shard `{s}`: `{a}` is not a whole number"))?;
+        let count: usize = b
+            .trim()
+            .parse()
+            .map_err(|_| format!("shard `{s}`: `{b}` is not a whole number"))?;
+        if count == 0 || number == 0 || number > count {
+            return Err(format!("shard `{s}` must have 1 <= i <= n"));
+        }
+        Ok(Shard { number, count })
+    }
+
+    /// Whether realization `index` belongs to this shard.
+    pub fn contains(&self, index: usize) -> bool {
+        index % self.count == self.number - 1
+    }
+
+    fn suffix(&self) -> String {
+        format!("shard-{}-of-{}", self.number, self.count)
+    }
+}
+
+/// Records file of a run (`records.jsonl`, or the shard's).
+pub fn records_path(dir: &Path, shard: Option<Shard>) -> PathBuf {
+    match shard {
+        None => dir.join("records.jsonl"),
+        Some(s) => dir.join(format!("records.{}.jsonl", s.suffix())),
+    }
+}
+
+/// Costs file of a run.
+pub fn costs_path(dir: &Path, shard: Option<Shard>) -> PathBuf {
+    match shard {
+        None => dir.join("costs.jsonl"),
+        Some(s) => dir.join(format!("costs.{}.jsonl", s.suffix())),
+    }
+}
+
+/// Directory of kept piles.
+pub fn piles_dir(dir: &Path) -> PathBuf {
+    dir.join("piles")
+}
+
+/// Lines of a JSON-lines file: the parsed values, and whether a torn last
+/// line (no newline, or not valid JSON) was dropped. A bad line anywhere
+/// else is an error naming the file and line.
+pub fn read_jsonl<T: DeserializeOwned>(path: &Path) -> Result<(Vec<T>, bool)> {
+    let text =
+        std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+    let complete = text.ends_with('\n') || text.is_empty();
+    let lines: Vec<&str> = text.lines().collect();
+    let mut out = Vec::with_capacity(lines.len());
+    let mut torn = false;
+    for (k, line) in lines.iter().enumerate() {
+        let last = k + 1 == lines.len();
+        if line.trim().is_empty() {
+            continue;
+        }
+        match serde_json::from_str::<T>(line) {
+            Ok(v) if !last || complete => out.push(v),
+            Ok(_) => torn = true,
+            Err(_) if last => torn = true,
+            Err(e) => bail!(
+                "{}: line {}: not a valid record: {e}",
+                path.display(),
+                k + 1
+            ),
+        }
+    }
+    Ok((out, torn))
+}
+
+/// Append one value as a JSON line with a single write, then sync.
+pub fn append_jsonl<T: Serialize>(file: &mut File, path: &Path, value: &T) -> Result<()> {
+    let mut line = serde_json::to_string(value)?;
+    line.push('\n');
+    file.write_all(line.as_bytes())
+        .and_then(|()| file.sync_data())
+        .with_context(|| format!("appending to {}", path.display()))
+}
+
+/// Rewrite a JSON-lines file atomically with `values`.
+pub fn write_jsonl<T: Serialize>(path: &Path, values: &[T]) -> Result<()> {
+    write_atomic(path, |w| {
+        for v in values {
+            serde_json::to_writer(&mut *w, v)?;
+            w.write_all(b"\n")?;
+        }
+        Ok(())
+    })
+}
+
+/// Open a JSON-lines file for appending (created if missing).
+pub fn open_append(path: &Path) -> Result<File> {
+    OpenOptions::new()
+        .create(true)
+        .append(true)
+        .open(path)
+        .with_context(|| format!("opening {} for appending", path.display()))
+}
+
+/// Every records file in `dir` (unsharded and shards), sorted by name.
+pub fn record_files(dir: &Path) -> Result<Vec<PathBuf>> {
+    files_like(dir, "records")
+}
+
+fn files_like(dir: &Path, stem: &str) -> Result<Vec<PathBuf>> {
+    let mut v = Vec::new();
+    let entries = match std::fs::read_dir(dir) {
+        Ok(e) => e,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(v),
+        Err(e) => return Err(e).with_context(|| format!("reading directory {}", dir.display())),
+    };
+    for e in entries {
+        let p = e?.path();
+        let name = p.file_name().and_then(|n| n.to_str()).unwrap_or("");
+        if name.starts_with(&format!("{stem}.")) && name.ends_with(".jsonl") {
+            v.push(p);
+        }
+    }
+    v.sort();
+    Ok(v)
+}
+
+/// Records of every records file in `dir`, one per key, sorted by index. A
+/// key found twice must hold the same record (else an error: the files
+/// come from different studies or isopile versions).
+pub fn load_records(dir: &Path) -> Result<Vec<Record>> {
+    let mut by_key: BTreeMap<String, (Record, PathBuf)> = BTreeMap::new();
+    for path in record_files(dir)? {
+        let (records, _torn) = read_jsonl::<Record>(&path)?;
+        insert_records(&mut by_key, records, &path)?;
+    }
+    Ok(sorted(by_key))
+}
+
+fn insert_records(
+    by_key: &mut BTreeMap<String, (Record, PathBuf)>,
+    records: Vec<Record>,
+    path: &Path,
+) -> Result<()> {
+    for r in records {
+        if let Some((old, old_path)) = by_key.get(&r.key) {
+            if *old != r {
+                bail!(
+                    "realization {} is in {} and in {} with different results; \
+                     were they made by different isopile versions?",
+                    r.key,
+                    old_path.display(),
+                    path.display()
+                );
+            }
+            continue;
+        }
+        by_key.insert(r.key.clone(), (r, path.to_path_buf()));
+    }
+    Ok(())
+}
+
+fn sorted(by_key: BTreeMap<String, (Record, PathBuf)>) -> Vec<Record> {
+    let mut v: Vec<Record> = by_key.into_values().map(|(r, _)| r).collect();
+    v.sort_by_key(|r| r.index);
+    v
+}
+
+/// Cost records of every costs file in `dir` (last one per key wins).
+pub fn load_costs(dir: &Path) -> Result<Vec<CostRecord>> {
+    let mut by_key = BTreeMap::new();
+    for path in files_like(dir, "costs")? {
+        let (costs, _) = read_jsonl::<CostRecord>(&path)?;
+        for c in costs {
+            by_key.insert(c.key.clone(), c);
+        }
+    }
+    Ok(by_key.into_values().collect())
+}
+
+/// The spec stored in a results directory.
+pub fn load_spec(dir: &Path) -> Result<StudySpec> {
+    let path = dir.join("spec.toml");
+    let text = std::fs::read_to_string(&path).with_context(|| {
+        format!(
+            "reading {} (is {} a study results directory?)",
+            path.display(),
+            dir.display()
+        )
+    })?;
+    StudySpec::from_toml(&text).with_context(|| format!("in {}", path.display()))
+}
+
+/// Make `dir` ready for a run of `spec` (text `spec_text`): create it, store
+/// the spec, or check that the stored one is the same study. Without
+/// `resume`, a directory that already holds records for this run is an
+/// error. Returns the keys already done (in any records file of `dir`).
+/// A torn last line of the run's records file is removed.
+pub fn prepare(
+    dir: &Path,
+    spec: &StudySpec,
+    spec_text: &str,
+    shard: Option<Shard>,
+    resume: bool,
+) -> Result<std::collections::BTreeSet<String>> {
+    std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    let spec_path = dir.join("spec.toml");
+    if spec_path.exists() {
+        let stored = load_spec(dir)?;
+        if stored != *spec {
+            bail!(
+                "{} holds a different study (its spec.toml differs from this spec); \
+                 choose another --out",
+                dir.display()
+            );
+        }
+    } else {
+        write_atomic(&spec_path, |w| Ok(w.write_all(spec_text.as_bytes())?))?;
+    }
+    let own = records_path(dir, shard);
+    if own.exists() {
+        let (records, torn) = read_jsonl::<Record>(&own)?;
+        if !resume && !records.is_empty() {
+            bail!(
+                "{} already holds {} finished realization(s); pass --resume to continue \
+                 the study, or choose another --out",
+                own.display(),
+                records.len()
+            );
+        }
+        if torn {
+            write_jsonl(&own, &records)?;
+        }
+    }
+    let mut done = std::collections::BTreeSet::new();
+    for r in load_records(dir)? {
+        done.insert(r.key);
+    }
+    Ok(done)
+}
+
+/// Rewrite the run's records file sorted by index (the canonical form).
+pub fn finalize(dir: &Path, shard: Option<Shard>) -> Result<usize> {
+    let path = records_path(dir, shard);
+    let (mut records, _) = read_jsonl::<Record>(&path)?;
+    records.sort_by_key(|r| r.index);
+    records.dedup_by(|a, b| a.key == b.key);
+    write_jsonl(&path, &records)?;
+    Ok(records.len())
+}
+
+/// What [`merge`] did.
+#[derive(Clone, Debug, PartialEq)]
+pub struct MergeSummary {
+    /// Records written.
+    pub records: usize,
+    /// Realizations of the spec still missing.
+    pub missing: usize,
+    /// Kept piles copied.
+    pub piles: usize,
+}
+
+/// Merge the results directories `inputs` (shards of one study, e.g. from
+/// different machines) into `out`: one `records.jsonl` sorted by index,
+/// `costs.jsonl`, the spec, and the kept piles. Every input must hold the
+/// same spec. `out` may be one of the inputs.
+pub fn merge(inputs: &[PathBuf], out: &Path) -> Result<MergeSummary> {
+    if inputs.is_empty() {
+        bail!("study merge needs at least one results directory");
+    }
+    let spec = load_spec(&inputs[0])?;
+    let spec_text = std::fs::read_to_string(inputs[0].join("spec.toml"))?;
+    let mut by_key = BTreeMap::new();
+    let mut costs = BTreeMap::new();
+    for dir in inputs {
+        let s = load_spec(dir)?;
+        if s != spec {
+            bail!(
+                "{} and {} hold different studies (their spec.toml differ)",
+                inputs[0].display(),
+                dir.display()
+            );
+        }
+        for path in record_files(dir)? {
+            let (records, _) = read_jsonl::<Record>(&path)?;
+            insert_records(&mut by_key, records, &path)?;
+        }
+        for c in load_costs(dir)? {
+            costs.insert(c.key.clone(), c);
+        }
+    }
+    std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
+    let mut piles = 0;
+    for dir in inputs {
+        let src = piles_dir(dir);
+        if !src.is_dir() {
+            continue;
+        }
+        let dst = piles_dir(out);
+        std::fs::create_dir_all(&dst)?;
+        for e in std::fs::read_dir(&src)? {
+            let p = e?.path();
+            let target = dst.join(p.file_name().unwrap_or_default());
+            if target != p && !target.exists() {
+                std::fs::copy(&p, &target)
+                    .with_context(|| format!("copying {} to {}", p.display(), target.display()))?;
+            }
+            piles += 1;
+        }
+    }
+    let records = sorted(by_key);
+    let total = spec.realizations().len();
+    if !out.join("spec.toml").exists() {
+        write_atomic(&out.join("spec.toml"), |w| {
+            Ok(w.write_all(spec_text.as_bytes())?)
+        })?;
+    }
+    write_jsonl(&records_path(out, None), &records)?;
+    let costs: Vec<CostRecord> = costs.into_values().collect();
+    write_jsonl(&costs_path(out, None), &costs)?;
+    Ok(MergeSummary {
+        records: records.len(),
+        missing: total.saturating_sub(records.len()),
+        piles,
+    })
+}

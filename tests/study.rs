@@ -1,0 +1,282 @@
+//! `isopile study`: a tiny study end to end, kill and resume, shards and
+//! merge, bad specs.
+
+use std::io::Write;
+use std::path::Path;
+use std::process::Command;
+use std::sync::OnceLock;
+use std::time::{Duration, Instant};
+
+use isopile::study::store::{load_records, read_jsonl};
+use isopile::study::{Record, StudySpec};
+
+use crate::util::{Dir, assert_error, stderr};
+
+/// Two k_n, two seeds, N = 60: a structure ensemble (count, zeta) and a
+/// response ensemble (count, D_y at every site, maps, both models).
+const TINY: &str = r#"
+name = "tiny"
+[[ensemble]]
+name = "structure"
+procedures = ["newtonian-lattice-frictionless", "viscous-lattice-frictional"]
+k_n = [1e2, 1e3]
+seeds = 2
+n = 60
+width = 6
+measure = ["count", "zeta"]
+
+[[ensemble]]
+name = "response"
+procedures = ["newtonian-random-frictionless", "newtonian-random-frictional"]
+k_n = [1e2, 1e3]
+seeds = 2
+n = 60
+width = 6
+measure = ["count", "d_y", "maps"]
+responses = ["native", "frictional"]
+save_piles = true
+"#;
+
+/// The uninterrupted run, computed once for every test of this module.
+fn baseline() -> &'static (Dir, Vec<u8>) {
+    static BASE: OnceLock<(Dir, Vec<u8>)> = OnceLock::new();
+    BASE.get_or_init(|| {
+        let d = Dir::new("study-base");
+        let spec = d.write("tiny.toml", TINY);
+        let o = d.run(&["study", spec.to_str().unwrap(), "--out", "out", "--quiet"]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        let bytes = std::fs::read(d.join("out/records.jsonl")).unwrap();
+        (d, bytes)
+    })
+}
+
+fn records(dir: &Path) -> Vec<Record> {
+    load_records(dir).unwrap()
+}
+
+#[test]
+fn a_tiny_study_runs_end_to_end_with_every_measurement() {
+    let (d, _) = baseline();
+    let out = d.join("out");
+    let spec = StudySpec::from_toml(TINY).unwrap();
+    let rs = records(&out);
+    assert_eq!(rs.len(), spec.realizations().len());
+    assert_eq!(rs.len(), 16);
+    for (k, r) in rs.iter().enumerate() {
+        assert_eq!(r.index, k, "records sorted by index");
+        assert!(r.error.is_none(), "{}: {:?}", r.key, r.error);
+        let c = r.count.as_ref().expect("count measured everywhere");
+        // z counts every contact of N disks: z = (2 N_mm + N_mf) / N.
+        assert_eq!(c.z, (2 * c.n_mm + c.n_mf) as f64 / c.n as f64);
+        // Maxwell-Calladine holds in every pile.
+        assert_eq!(
+            c.n_con as i64 - c.n_dof as i64,
+            c.self_stress_states as i64 - c.floppy_modes as i64
+        );
+        let frictional = r.procedure.ends_with("-frictional");
+        match r.ensemble.as_str() {
+            "structure" => {
+                assert!(r.responses.is_empty(), "no response was asked");
+                assert_eq!(r.zeta.is_some(), frictional, "{}", r.key);
+                if let Some(z) = &r.zeta {
+                    let n = z.counts.iter().sum::<u64>() + z.below + z.above;
+                    assert_eq!(
+                        n as usize,
+                        c.n_mm + c.n_mf,
+                        "every contact in the histogram"
+                    );
+                }
+            }
+            "response" => {
+                assert!(r.zeta.is_none(), "zeta was not asked");
+                // Both models on frictionless piles, one on frictional ones.
+                assert_eq!(r.responses.len(), if frictional { 1 } else { 2 });
+                for resp in &r.responses {
+                    assert!(resp.error.is_none(), "{}: {:?}", r.key, resp.error);
+                    assert_eq!(resp.sites, (0..6).collect::<Vec<u32>>());
+                    assert!(resp.relative_residual.unwrap() < 1e-10);
+                    // The maps integrate to the site-averaged D_y (paper:
+                    // D_y = integral of hat d_y).
+                    let m = resp.maps.as_ref().unwrap();
+                    let mean = resp.d_y.iter().sum::<f64>() / resp.d_y.len() as f64;
+                    let integral: f64 = m.d_y_hat.iter().sum();
+                    assert!(
+                        (integral - mean).abs() <= 1e-9 * mean,
+                        "{integral} vs {mean}"
+                    );
+                    let disks: f64 = m.count.iter().sum();
+                    assert!((disks - (c.n - c.rattlers) as f64).abs() < 1e-9);
+                }
+                assert!(
+                    out.join("piles")
+                        .join(isopile::study::pile_file_name(&r.key))
+                        .is_file()
+                );
+            }
+            e => panic!("unknown ensemble {e}"),
+        }
+    }
+    // The same pile under frictional springs moves less than frictionless
+    // (paper Fig. 6), in the mean over the ensemble.
+    let mean_of = |tangential: bool| {
+        let v: Vec<f64> = rs
+            .iter()
+            .filter(|r| r.procedure == "newtonian-random-frictionless")
+            .flat_map(|r| r.responses.iter().filter(|x| x.tangential == tangential))
+            .flat_map(|x| x.d_y.iter().copied())
+            .collect();
+        v.iter().sum::<f64>() / v.len() as f64
+    };
+    assert!(mean_of(true) < mean_of(false));
+}
+
+#[test]
+fn a_killed_study_resumes_to_the_same_results_file() {
+    let (_, expected) = baseline();
+    let d = Dir::new("study-kill");
+    let spec = d.write("tiny.toml", TINY);
+    let records_file = d.join("out/records.jsonl");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_isopile"))
+        .args([
+            "study",
+            spec.to_str().unwrap(),
+            "--out",
+            "out",
+            "--quiet",
+            "--jobs",
+            "2",
+        ])
+        .current_dir(&d.path)
+        .spawn()
+        .unwrap();
+    // Kill it (SIGKILL) once some, not all, realizations are written.
+    let t0 = Instant::now();
+    loop {
+        let lines = std::fs::read_to_string(&records_file)
+            .map(|s| s.lines().count())
+            .unwrap_or(0);
+        if lines >= 3 {
+            break;
+        }
+        assert!(
+            t0.elapsed() < Duration::from_secs(300),
+            "study wrote nothing"
+        );
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    child.kill().unwrap();
+    child.wait().unwrap();
+    let (partial, _) = read_jsonl::<Record>(&records_file).unwrap();
+    assert!(partial.len() < 16, "killed before the end");
+    // A torn line, as a kill in the middle of a write leaves.
+    std::fs::OpenOptions::new()
+        .append(true)
+        .open(&records_file)
+        .unwrap()
+        .write_all(b"{\"index\":3,\"key\":\"struc")
+        .unwrap();
+    // Without --resume the directory is refused, and nothing changes.
+    let o = d.run(&["study", spec.to_str().unwrap(), "--out", "out", "--quiet"]);
+    assert_error(&o, &["--resume", "records.jsonl"]);
+    let o = d.run(&[
+        "study",
+        spec.to_str().unwrap(),
+        "--out",
+        "out",
+        "--quiet",
+        "--resume",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(
+        crate::util::stdout(&o).contains(&format!("{} already done", partial.len())),
+        "nothing finished is recomputed"
+    );
+    assert_eq!(std::fs::read(&records_file).unwrap(), *expected);
+}
+
+#[test]
+fn two_shards_merged_equal_the_unsharded_run() {
+    let (_, expected) = baseline();
+    let d = Dir::new("study-shards");
+    let spec = d.write("tiny.toml", TINY);
+    for (i, out) in [(1, "a"), (2, "b")] {
+        let shard = format!("{i}/2");
+        let o = d.run(&[
+            "study",
+            spec.to_str().unwrap(),
+            "--out",
+            out,
+            "--shard",
+            &shard,
+            "--quiet",
+        ]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        let rs = records(&d.join(out));
+        assert_eq!(rs.len(), 8);
+        assert!(rs.iter().all(|r| r.index % 2 == i - 1));
+    }
+    let o = d.run(&["study", "merge", "a", "b", "--out", "m"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(std::fs::read(d.join("m/records.jsonl")).unwrap(), *expected);
+    assert_eq!(std::fs::read_dir(d.join("m/piles")).unwrap().count(), 8);
+    // Shards of a different study do not merge.
+    let other = d.write(
+        "other.toml",
+        &TINY.replace(
+            "seeds = 2\nn = 60\nwidth = 6\nmeasure = [\"count\", \"zeta\"]",
+            "seeds = 1\nn = 60\nwidth = 6\nmeasure = [\"count\", \"zeta\"]",
+        ),
+    );
+    let o = d.run(&[
+        "study",
+        other.to_str().unwrap(),
+        "--out",
+        "c",
+        "--shard",
+        "1/9",
+        "--quiet",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let o = d.run(&["study", "merge", "a", "c", "--out", "m2"]);
+    assert_error(&o, &["different studies"]);
+}
+
+#[test]
+fn bad_specs_and_options_name_the_field() {
+    let d = Dir::new("study-bad");
+    let cases: [(&str, &[&str]); 5] = [
+        (
+            "name = \"x\"\n[[ensemble]]\nname = \"s\"\nprocedures = [\"all\"]\nk_n = [1e3]\nseeds = 0\nn = 10\nwidth = 4\nmeasure = [\"count\"]\n",
+            &["seeds", "at least 1"],
+        ),
+        (
+            "name = \"x\"\n[[ensemble]]\nname = \"s\"\nprocedures = [\"newtonian-sideways-frictionless\"]\nk_n = [1e3]\nseeds = 1\nn = 10\nwidth = 4\nmeasure = [\"count\"]\n",
+            &["procedures", "newtonian-sideways-frictionless"],
+        ),
+        (
+            "name = \"x\"\n[[ensemble]]\nname = \"s\"\nprocedures = [\"all\"]\nk_n = [-1e3]\nseeds = 1\nn = 10\nwidth = 4\nmeasure = [\"count\"]\n",
+            &["k_n", "-1000"],
+        ),
+        (
+            "name = \"x\"\n[[ensemble]]\nname = \"s\"\nprocedures = [\"all\"]\nk_n = [1e3]\nseeds = 1\nn = 10\nwidth = 4\nmeasure = [\"volume\"]\n",
+            &["measure", "volume"],
+        ),
+        ("name = \"x\"\ncolour = 3\n", &["colour"]),
+    ];
+    for (k, (text, needles)) in cases.iter().enumerate() {
+        let spec = d.write(&format!("bad{k}.toml"), text);
+        let o = d.run(&["study", spec.to_str().unwrap(), "--out", "o", "--quiet"]);
+        let mut all = vec![spec.file_name().unwrap().to_str().unwrap()];
+        all.extend_from_slice(needles);
+        assert_error(&o, &all);
+        assert!(!d.join("o").exists(), "no results directory for a bad spec");
+    }
+    let spec = d.write("tiny.toml", TINY);
+    for shard in ["0/2", "3/2", "a/b", "1"] {
+        let o = d.run(&["study", spec.to_str().unwrap(), "--shard", shard]);
+        assert_eq!(o.status.code(), Some(2), "clap rejects --shard {shard}");
+        assert!(stderr(&o).contains("shard"));
+    }
+    let o = d.run(&["study", "report", "nowhere"]);
+    assert_error(&o, &["nowhere", "spec.toml"]);
+}
