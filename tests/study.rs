@@ -34,7 +34,7 @@ n = 60
 width = 6
 measure = ["count", "d_y", "maps"]
 responses = ["native", "frictional"]
-save_piles = true
+save_piles = "all"
 "#;
 
 /// The uninterrupted run, computed once for every test of this module.

@@ -20,6 +20,7 @@ pub use record::{
 };
 pub use run::{Event, RunOptions, RunSummary, run};
 pub use spec::{
-    EnsembleSpec, Measure, Procedure, Realization, ResponseModel, SiteSpec, SpecError, StudySpec,
+    EnsembleSpec, Measure, Procedure, Realization, ResponseModel, SavePiles, SiteSpec, SpecError,
+    StudySpec,
 };
 pub use store::{MergeSummary, Shard, merge};

@@ -158,6 +158,11 @@ pub struct CostRecord {
     pub count_seconds: Real,
     /// Responses and maps, seconds.
     pub response_seconds: Real,
+    /// CPU time of the realization's thread, seconds (`None` where the
+    /// platform has no per-thread clock): unlike the wall times it does not
+    /// grow when other jobs share the machine.
+    #[serde(default)]
+    pub cpu_seconds: Option<Real>,
     /// Rayon threads the study ran with.
     pub threads: usize,
 }

@@ -50,8 +50,8 @@ pub struct RunSummary {
     pub finished: usize,
     /// Realizations finished in this run whose record carries an error.
     pub failed: usize,
-    /// Sum over finished realizations of their wall time, seconds (CPU
-    /// time of one thread each).
+    /// Sum over finished realizations of their CPU time (wall time where
+    /// the platform has no per-thread clock), seconds.
     pub cpu_seconds: f64,
     /// Wall time of the run, seconds.
     pub wall_seconds: f64,
@@ -146,7 +146,9 @@ pub fn run(
             store::append_jsonl(&mut f.1, &cost_path, &cost)?;
             f.2 += 1;
             f.3 += usize::from(has_error(&record));
-            f.4 += cost.settle_seconds + cost.count_seconds + cost.response_seconds;
+            f.4 += cost
+                .cpu_seconds
+                .unwrap_or(cost.settle_seconds + cost.count_seconds + cost.response_seconds);
             drop(f);
             on_event(Event::Finished {
                 record: &record,
@@ -195,8 +197,10 @@ pub fn measure(r: &Realization, dir: &Path, threads: usize) -> Result<(Record, C
         settle_seconds: 0.0,
         count_seconds: 0.0,
         response_seconds: 0.0,
+        cpu_seconds: None,
         threads,
     };
+    let cpu0 = thread_cpu_seconds();
     let t = Instant::now();
     let settled = settle(scene, &StopRule::default(), &mut |_| {});
     cost.settle_seconds = t.elapsed().as_secs_f64();
@@ -204,6 +208,7 @@ pub fn measure(r: &Realization, dir: &Path, threads: usize) -> Result<(Record, C
         Ok(s) => s.pile,
         Err(e) => {
             record.error = Some(format!("settle: {e}"));
+            cost.cpu_seconds = thread_cpu_seconds().zip(cpu0).map(|(b, a)| b - a);
             return Ok((record, cost));
         }
     };
@@ -265,7 +270,25 @@ pub fn measure(r: &Realization, dir: &Path, threads: usize) -> Result<(Record, C
         }
     }
     cost.response_seconds = t.elapsed().as_secs_f64();
+    cost.cpu_seconds = thread_cpu_seconds().zip(cpu0).map(|(b, a)| b - a);
     Ok((record, cost))
+}
+
+/// CPU time consumed by the calling thread, seconds.
+#[cfg(unix)]
+fn thread_cpu_seconds() -> Option<f64> {
+    let mut ts = libc::timespec {
+        tv_sec: 0,
+        tv_nsec: 0,
+    };
+    // SAFETY: `ts` is a valid, writable timespec; the clock id is a constant.
+    let rc = unsafe { libc::clock_gettime(libc::CLOCK_THREAD_CPUTIME_ID, &mut ts) };
+    (rc == 0).then(|| ts.tv_sec as f64 + ts.tv_nsec as f64 * 1e-9)
+}
+
+#[cfg(not(unix))]
+fn thread_cpu_seconds() -> Option<f64> {
+    None
 }
 
 fn count_record(c: &count::CountReport) -> CountRecord {

@@ -52,6 +52,19 @@ pub enum ResponseModel {
     Frictional,
 }
 
+/// Which settled piles a study keeps.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SavePiles {
+    /// None.
+    #[default]
+    None,
+    /// The first seed of every (procedure, k_n).
+    First,
+    /// Every one.
+    All,
+}
+
 /// A pile-forming procedure (paper Table 1): equation of motion, initial
 /// configuration and friction.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
@@ -135,11 +148,12 @@ pub struct EnsembleSpec {
     /// Response models for `d_y` and `maps` (default `["native"]`).
     #[serde(default = "native")]
     pub responses: Vec<ResponseModel>,
-    /// Keep every settled pile as `piles/<key>.json` in the results
-    /// directory (default false). The report draws paper Fig. 5 from a kept
-    /// pile.
+    /// Which settled piles to keep as `piles/<key>.json` in the results
+    /// directory: `"none"` (default), `"first"` (the first seed of every
+    /// procedure and k_n) or `"all"`. The report draws paper Fig. 5 from a
+    /// kept pile.
     #[serde(default)]
-    pub save_piles: bool,
+    pub save_piles: SavePiles,
 }
 
 fn one() -> u64 {
@@ -320,7 +334,11 @@ impl StudySpec {
                             measure: e.measure.iter().copied().collect(),
                             sites: e.sites,
                             responses: e.responses.clone(),
-                            save_pile: e.save_piles,
+                            save_pile: match e.save_piles {
+                                SavePiles::None => false,
+                                SavePiles::First => s == 0,
+                                SavePiles::All => true,
+                            },
                         });
                     }
                 }
