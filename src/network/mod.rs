@@ -60,10 +60,10 @@ impl From<Friction> for RattlerRule {
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
 pub enum NetworkError {
-    /// Two disks overlap by more than half the smaller radius: not a pile
-    /// of elastic disks in the linear regime.
+    /// Two disks overlap by more than the smaller radius
+    /// ([`MAX_OVERLAP_FRACTION`]): not a pile of elastic disks.
     #[error(
-        "impossible overlap between mobile disk {i} and {j:?}: delta = {delta} is more than half \
+        "impossible overlap between mobile disk {i} and {j:?}: delta = {delta} is more than \
          the smaller radius; the pile is not a settled pile of these disks"
     )]
     ImpossibleOverlap {
@@ -101,8 +101,12 @@ pub struct ContactNetwork {
     pub rule: RattlerRule,
 }
 
-/// Largest overlap accepted, as a fraction of the smaller radius.
-pub const MAX_OVERLAP_FRACTION: Real = 0.5;
+/// Largest overlap accepted, as a fraction of the smaller radius. Beyond
+/// it the smaller disk's centre lies inside the other disk. Soft piles
+/// are legitimately far into this range: at $k_n = 10^2$ the bottom of a
+/// 20-layer pile carries about 20 m0 g per contact, an overlap near
+/// $0.25\,\sigma_0$, half the radius.
+pub const MAX_OVERLAP_FRACTION: Real = 1.0;
 
 impl ContactNetwork {
     /// Contacts of `pile` recomputed from its geometry (overlap > 0), springs
