@@ -13,3 +13,4 @@ mod push;
 mod respond;
 mod settle;
 mod study;
+mod study_report;

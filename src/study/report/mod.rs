@@ -1,25 +1,627 @@
 //! Reports of a study: Table 1 (fits with bootstrap errors), Figs. 2-10 as
-//! PNG and SVG, each with the CSV behind it.
+//! PNG and SVG, each with the CSV behind it, and `report.md` indexing them.
+//!
+//! Reads the [`Record`]s of a results directory (and its kept piles and
+//! `costs.jsonl`); produces files only. Entry point: [`write_report`] (or
+//! [`write_report_with`] for the knobs of [`ReportOptions`]).
+//!
+//! | output | paper | data |
+//! |---|---|---|
+//! | `table1.md`, `table1.csv` | Table 1 | $z$ of the structure ensembles, [`fit`] |
+//! | `fig2` | Fig. 2 | mean $z$ against $k_n$ |
+//! | `fig3` | Fig. 3 | $z - z_\infty$ against $k_n$, log-log, with the fits |
+//! | `fig4` | Fig. 4 | $\zeta$ histograms at the largest $k_n$ |
+//! | `fig5` | Fig. 5 | arrows of one kept pile, solved again |
+//! | `fig6` | Fig. 6 | $D_y$ against $k_n$ and $z$ |
+//! | `fig7` .. `fig10` | Figs. 7-10 | maps $\hat d_y$, $\Delta$, contours of $\Delta_y$ ([`maps`]) |
+//!
+//! Structure ensembles (Table 1, Figs. 2-4) are those that count and push
+//! nothing, or every counting ensemble if none is pure. A figure whose data
+//! the spec did not measure is not drawn; `report.md` lists it as not
+//! measured.
 
+pub mod arrows;
+pub mod data;
+pub mod figures;
+pub mod fit;
+pub mod io;
+pub mod maps;
+pub mod plot;
+pub mod table;
+
+use std::fmt::Write as _;
 use std::path::Path;
 
-use super::{Record, StudySpec};
+use anyhow::{Context, Result};
+
+use self::data::{Group, ResponseSeries, groups, is_structure, response_series, same_k_n};
+use self::fit::{mean, standard_error};
+use self::io::{Csv, register_font, save_figure};
+use super::record::pile_file_name;
+use super::store::{load_costs, piles_dir};
+use super::{CostRecord, Record, StudySpec};
+use crate::law::Friction;
+use crate::math::Real;
 
 /// What [`write_report`] wrote.
 #[derive(Clone, Debug, Default)]
 pub struct ReportSummary {
     /// Files written, relative to the output directory.
     pub files: Vec<String>,
+    /// Figures and tables not drawn because the spec did not measure (or
+    /// keep) their data, with the reason.
+    pub not_measured: Vec<String>,
+    /// Problems met on the way (failed realizations, fits at a bound, a
+    /// pile that could not be solved again).
+    pub notes: Vec<String>,
+}
+
+/// Knobs of the report.
+#[derive(Clone, Debug)]
+pub struct ReportOptions {
+    /// Bootstrap replicates per Table 1 row (default 400).
+    pub bootstrap_replicates: usize,
+    /// Seed of the bootstrap generators (row r uses `seed + r`).
+    pub seed: u64,
+    /// Wall times; `None` reads `costs.jsonl` of the results directory if
+    /// there is one.
+    pub costs: Option<Vec<CostRecord>>,
+}
+
+impl Default for ReportOptions {
+    fn default() -> Self {
+        ReportOptions {
+            bootstrap_replicates: 400,
+            seed: 2006,
+            costs: None,
+        }
+    }
 }
 
 /// Write the report of `records` (of the study `spec`, whose results
-/// directory is `results_dir`, for kept piles) into `out_dir`.
+/// directory is `results_dir`, for kept piles and costs) into `out_dir`,
+/// with the default [`ReportOptions`].
 pub fn write_report(
     spec: &StudySpec,
     records: &[Record],
     results_dir: &Path,
     out_dir: &Path,
-) -> anyhow::Result<ReportSummary> {
-    let _ = (spec, records, results_dir, out_dir);
-    anyhow::bail!("study report is not implemented yet")
+) -> Result<ReportSummary> {
+    write_report_with(
+        spec,
+        records,
+        results_dir,
+        out_dir,
+        &ReportOptions::default(),
+    )
+}
+
+/// [`write_report`] with options.
+pub fn write_report_with(
+    spec: &StudySpec,
+    records: &[Record],
+    results_dir: &Path,
+    out_dir: &Path,
+    opts: &ReportOptions,
+) -> Result<ReportSummary> {
+    register_font()?;
+    std::fs::create_dir_all(out_dir).with_context(|| format!("creating {}", out_dir.display()))?;
+    let mut sum = ReportSummary::default();
+    let (all, unmatched) = groups(spec, records);
+    if unmatched > 0 {
+        sum.notes.push(format!(
+            "{unmatched} record(s) match no point of the spec and are left out"
+        ));
+    }
+    let mut md = String::new();
+    writeln!(md, "# Study `{}`\n", spec.name)?;
+    if !spec.description.is_empty() {
+        writeln!(md, "{}\n", spec.description)?;
+    }
+    writeln!(
+        md,
+        "{} record(s), {} failed realization(s). Paper: Kasahara & Nakanishi, \
+         \"Isostaticity and Mechanical Response of Two-Dimensional Granular Piles\".\n",
+        records.len(),
+        records.iter().filter(|r| r.error.is_some()).count()
+    )?;
+
+    // ---- Table 1, Figs. 2-4: the structure ensembles
+    let structure: Vec<&Group> = all
+        .iter()
+        .filter(|g| is_structure(g.ensemble, spec) && g.points.iter().any(|p| !p.z().is_empty()))
+        .collect();
+    let mut figs = String::new();
+    writeln!(md, "## Table 1\n")?;
+    let rows = table::rows(&structure, opts.bootstrap_replicates, opts.seed);
+    if rows.is_empty() {
+        sum.not_measured.push(
+            "Table 1, Figs. 2 and 3: not measured by this spec (no ensemble counts z)".into(),
+        );
+        writeln!(md, "Not measured by this spec (no ensemble counts z).\n")?;
+    } else {
+        let t = table::markdown(&rows, opts.bootstrap_replicates);
+        sum.files
+            .push(table::csv(&rows).write(out_dir, "table1.csv")?);
+        crate::report::write_atomic(&out_dir.join("table1.md"), |w| {
+            w.write_all(format!("# Table 1: z - z_inf = A k_n^-alpha\n\n{t}").as_bytes())?;
+            Ok(())
+        })?;
+        sum.files.push("table1.md".into());
+        writeln!(
+            md,
+            "{t}\n[table1.csv](table1.csv), [table1.md](table1.md)\n"
+        )?;
+        writeln!(md, "### Differences from the paper\n")?;
+        for r in &rows {
+            if !r.note.is_empty() {
+                sum.notes.push(format!(
+                    "Table 1, {} {}: {}",
+                    r.ensemble, r.procedure, r.note
+                ));
+            }
+            let (Some(f), Some(b), Some(p)) = (r.fit, r.bootstrap, r.paper) else {
+                continue;
+            };
+            let sig = |d: Real, s: Real| {
+                if s > 0.0 {
+                    format!(", {:.1} σ", d.abs() / s)
+                } else {
+                    String::new()
+                }
+            };
+            writeln!(
+                md,
+                "- {} ({}): z_inf {:.3} vs {:.2} ({:+.3}, {:+.1} %{}); alpha {:.3} vs {:.2} ({:+.3}{})",
+                r.procedure,
+                r.ensemble,
+                f.z_inf,
+                p.0,
+                f.z_inf - p.0,
+                100.0 * (f.z_inf - p.0) / p.0,
+                sig(f.z_inf - p.0, b.z_inf_sd),
+                f.alpha,
+                p.1,
+                f.alpha - p.1,
+                sig(f.alpha - p.1, b.alpha_sd),
+            )?;
+        }
+        writeln!(md)?;
+        let ensembles: Vec<&str> = dedup(structure.iter().map(|g| g.ensemble.name.as_str()));
+        for e in &ensembles {
+            let suffix = if ensembles.len() > 1 {
+                format!("_{e}")
+            } else {
+                String::new()
+            };
+            let gs: Vec<&Group> = structure
+                .iter()
+                .copied()
+                .filter(|g| g.ensemble.name == *e)
+                .collect();
+            let (fig, csv) = figures::fig2(&gs);
+            let name = format!("fig2{suffix}");
+            figure(
+                &mut sum,
+                &mut figs,
+                out_dir,
+                &name,
+                &fig,
+                &csv,
+                &format!(
+                    "Fig. 2 ({e}): mean z against k_n, frictionless (a) and frictional (b); \
+                 marks + Newtonian lattice, × Newtonian random, * viscous lattice, □ viscous random; \
+                 error bars one standard error over seeds"
+                ),
+            )?;
+            let rs: Vec<&table::Row> = rows
+                .iter()
+                .filter(|r| r.ensemble == *e && r.fit.is_some())
+                .collect();
+            if rs.is_empty() {
+                sum.not_measured.push(format!(
+                    "Fig. 3 ({e}): no procedure has a fit (3 k_n values needed)"
+                ));
+            } else {
+                let (fig, csv) = figures::fig3(&rs);
+                let name = format!("fig3{suffix}");
+                figure(
+                    &mut sum,
+                    &mut figs,
+                    out_dir,
+                    &name,
+                    &fig,
+                    &csv,
+                    &format!(
+                        "Fig. 3 ({e}): z − z_inf against k_n in log-log with each procedure's fitted \
+                     z_inf, and the fit A k_n^−alpha as a line (points with z ≤ z_inf are only in the CSV)"
+                    ),
+                )?;
+            }
+        }
+    }
+    // Fig. 4
+    let zeta_groups: Vec<&Group> = {
+        let has = |g: &&Group| g.points.iter().any(|p| p.ok().any(|r| r.zeta.is_some()));
+        let s: Vec<&Group> = structure.iter().copied().filter(has).collect();
+        if s.is_empty() {
+            all.iter().filter(has).collect()
+        } else {
+            s
+        }
+    };
+    let (fig, csv) = figures::fig4(&zeta_groups);
+    if fig.panels.is_empty() {
+        sum.not_measured.push(
+            "Fig. 4: not measured by this spec (no zeta histograms of frictional piles)".into(),
+        );
+    } else {
+        figure(
+            &mut sum,
+            &mut figs,
+            out_dir,
+            "fig4",
+            &fig,
+            &csv,
+            "Fig. 4: distribution of zeta = |f_t|/f_n at the largest k_n with zeta data, per frictional \
+             procedure: fraction of contacts per bin (4 per decade), averaged over piles; \
+             + viscous random, □ Newtonian random (the paper's pair), * viscous lattice, × Newtonian lattice",
+        )?;
+    }
+
+    // ---- Figs. 5-10: the responses
+    let series = response_series(&all);
+    let (fig, csv) = figures::fig6(&series.iter().collect::<Vec<_>>());
+    if series
+        .iter()
+        .all(|s| s.points.iter().all(|p| p.d_y().is_empty()))
+    {
+        sum.not_measured
+            .push("Fig. 6: not measured by this spec (no responses)".into());
+    } else {
+        figure(
+            &mut sum,
+            &mut figs,
+            out_dir,
+            "fig6",
+            &fig,
+            &csv,
+            "Fig. 6: D_y (mean over the push sites of a pile, then over piles; error bars one standard \
+             error over piles) against k_n (a) and against the piles' mean z (b): ⊙ frictionless piles, \
+             ■ frictional piles, □ frictional response of frictionless piles",
+        )?;
+    }
+    fig5(&mut sum, &mut figs, out_dir, results_dir, &all)?;
+    let sm = maps::series_maps(&series);
+    if sm.is_empty() {
+        sum.not_measured
+            .push("Figs. 7, 8, 9, 10: not measured by this spec (no maps)".into());
+    } else {
+        let every: Vec<&maps::SeriesMaps> = sm.iter().collect();
+        let fig = maps::fig7(&every);
+        let csv = maps::maps_csv(&every, maps::Fields::DyHat);
+        figure(
+            &mut sum,
+            &mut figs,
+            out_dir,
+            "fig7",
+            &fig,
+            &csv,
+            "Fig. 7: hat d_y(r) averaged over piles (and push sites), x relative to the push site, \
+             y from the floor, σ0 bins; one log colour scale (3 decades) for the whole figure; \
+             white bins hold no disk",
+        )?;
+        let native = |frictional: bool| -> Vec<&maps::SeriesMaps> {
+            sm.iter()
+                .filter(|s| s.series.native() && s.series.group.frictional() == frictional)
+                .collect()
+        };
+        for (name, frictional, what) in [
+            ("fig8", false, "frictionless"),
+            ("fig9", true, "frictional"),
+        ] {
+            let s = native(frictional);
+            if s.is_empty() {
+                sum.not_measured.push(format!(
+                    "Fig. {}: not measured by this spec (no maps of {what} piles)",
+                    &name[3..]
+                ));
+                continue;
+            }
+            let fig = maps::fig_delta(&s);
+            let csv = maps::maps_csv(&s, maps::Fields::Delta);
+            figure(
+                &mut sum,
+                &mut figs,
+                out_dir,
+                name,
+                &fig,
+                &csv,
+                &format!(
+                    "Fig. {}: Delta(r) in {what} piles as two heat maps per k_n, Delta_x (upper row) and \
+                 Delta_y (lower row), on diverging signed-log colour scales (red positive, blue negative, \
+                 3 decades)",
+                    &name[3..]
+                ),
+            )?;
+        }
+        let s: Vec<&maps::SeriesMaps> = sm.iter().filter(|s| s.series.native()).collect();
+        if s.is_empty() {
+            sum.not_measured
+                .push("Fig. 10: not measured by this spec (no native maps)".into());
+        } else {
+            let fig = maps::fig10(&s);
+            let csv = maps::maps_csv(&s, maps::Fields::DeltaY);
+            figure(
+                &mut sum,
+                &mut figs,
+                out_dir,
+                "fig10",
+                &fig,
+                &csv,
+                &format!(
+                    "Fig. 10: contour lines of Delta_y at {:?} (marching squares on the bin centres), \
+                 frictionless (upper) and frictional (lower) piles; grey: bins that hold disks",
+                    maps::CONTOUR_LEVELS
+                ),
+            )?;
+        }
+    }
+    response_z(&mut md, &series)?;
+    writeln!(md, "## Figures\n\n{figs}")?;
+    if !sum.not_measured.is_empty() {
+        writeln!(md, "## Not drawn\n")?;
+        for n in &sum.not_measured {
+            writeln!(md, "- {n}")?;
+        }
+        writeln!(md)?;
+    }
+    if !sum.notes.is_empty() {
+        writeln!(md, "## Notes\n")?;
+        for n in &sum.notes {
+            writeln!(md, "- {n}")?;
+        }
+        writeln!(md)?;
+    }
+    realizations(&mut md, &all, &series)?;
+    let costs = match &opts.costs {
+        Some(c) => c.clone(),
+        None => load_costs(results_dir).unwrap_or_default(),
+    };
+    cost(&mut md, &costs)?;
+    crate::report::write_atomic(&out_dir.join("report.md"), |w| {
+        w.write_all(md.as_bytes())?;
+        Ok(())
+    })?;
+    sum.files.push("report.md".into());
+    Ok(sum)
+}
+
+fn dedup<'a>(it: impl Iterator<Item = &'a str>) -> Vec<&'a str> {
+    let mut v: Vec<&str> = Vec::new();
+    for s in it {
+        if !v.contains(&s) {
+            v.push(s);
+        }
+    }
+    v
+}
+
+/// Save a figure (PNG, SVG) and its CSV, and index them.
+#[allow(clippy::too_many_arguments)]
+fn figure(
+    sum: &mut ReportSummary,
+    figs: &mut String,
+    out: &Path,
+    name: &str,
+    fig: &impl io::Figure,
+    csv: &Csv,
+    caption: &str,
+) -> Result<()> {
+    sum.files.extend(save_figure(fig, out, name)?);
+    sum.files.push(csv.write(out, &format!("{name}.csv"))?);
+    writeln!(
+        figs,
+        "### {name}\n\n![{name}]({name}.png)\n\n{caption}. [PNG]({name}.png) · [SVG]({name}.svg) · [CSV]({name}.csv)\n"
+    )?;
+    Ok(())
+}
+
+/// Fig. 5 from the kept piles: per friction, the native series of a
+/// keeping ensemble (Newtonian random first), its largest $k_n$ with a
+/// pile file, lowest seed.
+fn fig5(
+    sum: &mut ReportSummary,
+    figs: &mut String,
+    out: &Path,
+    results: &Path,
+    all: &[Group],
+) -> Result<()> {
+    let mut panels = Vec::new();
+    let mut csv = arrows::csv();
+    for friction in [Friction::Frictionless, Friction::Frictional] {
+        let mut gs: Vec<&Group> = all
+            .iter()
+            .filter(|g| g.ensemble.save_piles && g.procedure.friction == friction)
+            .collect();
+        gs.sort_by_key(|g| g.preparation() != "newtonian-random");
+        let found = gs.iter().find_map(|g| {
+            g.points.iter().rev().find_map(|p| {
+                p.ok().find_map(|r| {
+                    let path = piles_dir(results).join(pile_file_name(&r.key));
+                    path.is_file().then_some((g, p.k_n, r, path))
+                })
+            })
+        });
+        let what = match friction {
+            Friction::Frictionless => "frictionless",
+            Friction::Frictional => "frictional",
+        };
+        let Some((g, k_n, r, path)) = found else {
+            sum.not_measured
+                .push(format!("Fig. 5 ({what}): no kept {what} pile (save_piles)"));
+            continue;
+        };
+        let title = format!(
+            "{} pile ({}), k_n = {}, seed {}, z = {}",
+            what,
+            g.preparation(),
+            figures::k_label(k_n),
+            r.seed,
+            r.count
+                .as_ref()
+                .map(|c| format!("{:.2}", c.z))
+                .unwrap_or("?".into())
+        );
+        match arrows::ArrowPanel::from_file(&path, title) {
+            Ok(p) => {
+                p.csv_rows(what, &mut csv);
+                panels.push(p);
+            }
+            Err(e) => sum.notes.push(format!("Fig. 5 ({what}): {e:#}")),
+        }
+    }
+    if !panels.is_empty() {
+        let fig = arrows::ArrowFigure { panels };
+        figure(
+            sum,
+            figs,
+            out,
+            "fig5",
+            &fig,
+            &csv,
+            "Fig. 5: response of one kept pile per friction (largest k_n kept) to the push of the centre \
+             floor disk (or the nearest one a mobile disk touches; red circle and arrow); fixed-length \
+             arrows along d_i, red |d_i| ≥ 1, green 0.5-1, black 0.1-0.5; disks below 0.1 unmarked",
+        )?;
+    }
+    Ok(())
+}
+
+/// The response piles' $z$ against the paper's (Sec. 4: Newtonian random,
+/// $z = 4.86$ and 3.98 frictionless, 3.75 and 3.12 frictional at
+/// $k_n = 10^3$ and $10^6$).
+fn response_z(md: &mut String, series: &[ResponseSeries]) -> Result<()> {
+    let paper = [
+        ("newtonian-random-frictionless", 1e3, 4.86),
+        ("newtonian-random-frictionless", 1e6, 3.98),
+        ("newtonian-random-frictional", 1e3, 3.75),
+        ("newtonian-random-frictional", 1e6, 3.12),
+    ];
+    let mut lines = Vec::new();
+    for s in series.iter().filter(|s| s.native()) {
+        for p in &s.points {
+            if p.z.is_empty() {
+                continue;
+            }
+            let e = s.group.ensemble;
+            let cmp = paper
+                .iter()
+                .find(|(n, k, _)| *n == s.group.name && same_k_n(*k, p.k_n))
+                .map(|(_, _, z)| {
+                    format!(
+                        "{z:.2} | {:+.3} ({:+.1} %)",
+                        mean(&p.z) - z,
+                        100.0 * (mean(&p.z) - z) / z
+                    )
+                })
+                .unwrap_or_else(|| "— | —".into());
+            lines.push(format!(
+                "| {} | {} | {} | {}/{} | {} | {:.3} ± {:.3} | {cmp} |",
+                e.name,
+                s.group.name,
+                figures::k_label(p.k_n),
+                e.n,
+                e.width,
+                p.z.len(),
+                mean(&p.z),
+                standard_error(&p.z)
+            ));
+        }
+    }
+    if lines.is_empty() {
+        return Ok(());
+    }
+    writeln!(
+        md,
+        "## z of the response piles\n\nThe paper's response piles are N = 1200, L = 60, Newtonian from a \
+         random start; it gives z at k_n = 1e3 and 1e6 only.\n\n\
+         | ensemble | procedure | k_n | N/L | piles | z | paper | diff |\n|---|---|---|---|---|---|---|---|"
+    )?;
+    for l in lines {
+        writeln!(md, "{l}")?;
+    }
+    writeln!(md)?;
+    Ok(())
+}
+
+/// Realization counts and failures per grid point.
+fn realizations(md: &mut String, all: &[Group], series: &[ResponseSeries]) -> Result<()> {
+    writeln!(
+        md,
+        "## Realizations\n\n| ensemble | procedure | k_n | seeds | records | failed | failed responses | first error |\n\
+         |---|---|---|---|---|---|---|---|"
+    )?;
+    for g in all {
+        for (i, p) in g.points.iter().enumerate() {
+            let failed_resp: usize = series
+                .iter()
+                .filter(|s| std::ptr::eq(s.group, g))
+                .map(|s| s.points[i].failed)
+                .sum();
+            let first = p
+                .records
+                .iter()
+                .filter_map(|r| r.error.clone())
+                .chain(
+                    p.ok()
+                        .flat_map(|r| r.responses.iter().filter_map(|x| x.error.clone())),
+                )
+                .next()
+                .unwrap_or_default();
+            let first: String = first.chars().take(120).collect();
+            writeln!(
+                md,
+                "| {} | {} | {} | {} | {} | {} | {} | {} |",
+                g.ensemble.name,
+                g.name,
+                figures::k_label(p.k_n),
+                g.ensemble.seeds,
+                p.records.len(),
+                p.failed(),
+                failed_resp,
+                first.replace('|', "/")
+            )?;
+        }
+    }
+    writeln!(md)?;
+    Ok(())
+}
+
+/// Total wall time from the cost records.
+fn cost(md: &mut String, costs: &[CostRecord]) -> Result<()> {
+    writeln!(md, "## Cost\n")?;
+    if costs.is_empty() {
+        writeln!(md, "No cost records (costs.jsonl) were found.")?;
+        return Ok(());
+    }
+    let (s, c, r) = costs.iter().fold((0.0, 0.0, 0.0), |a, x| {
+        (
+            a.0 + x.settle_seconds,
+            a.1 + x.count_seconds,
+            a.2 + x.response_seconds,
+        )
+    });
+    let threads = costs.iter().map(|c| c.threads).max().unwrap_or(1);
+    writeln!(
+        md,
+        "{} realization(s): {:.1} s settling, {:.1} s counting, {:.1} s responses, \
+         {:.1} s in all (CPU-seconds of the workers, up to {threads} thread(s)).",
+        costs.len(),
+        s,
+        c,
+        r,
+        s + c + r
+    )?;
+    Ok(())
 }

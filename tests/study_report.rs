@@ -1,0 +1,394 @@
+//! `isopile::study::report`: the Table 1 fit and its bootstrap on synthetic
+//! data with known parameters, and the report on synthetic records.
+
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+use isopile::dem::{StopRule, settle};
+use isopile::pile::write_pile;
+use isopile::study::record::pile_file_name;
+use isopile::study::report::fit::{Sample, bootstrap_fit, fit_power_law, fit_samples};
+use isopile::study::report::{ReportOptions, write_report_with};
+use isopile::study::{
+    CountRecord, MapsRecord, Realization, Record, ResponseModel, ResponseRecord, StudySpec,
+    ZetaRecord,
+};
+
+use crate::util::Dir;
+
+const K_N: [f64; 5] = [1e2, 1e3, 1e4, 1e5, 1e6];
+
+/// z = z_inf + a k^-alpha plus Gaussian noise of `sd` (Box-Muller), `seeds`
+/// per k_n.
+fn synthetic(
+    z_inf: f64,
+    a: f64,
+    alpha: f64,
+    sd: f64,
+    seeds: usize,
+    rng: &mut ChaCha8Rng,
+) -> Vec<Sample> {
+    K_N.iter()
+        .map(|&k| Sample {
+            k_n: k,
+            values: (0..seeds)
+                .map(|_| {
+                    let (u, v): (f64, f64) = (rng.random(), rng.random());
+                    let g = (-2.0 * (1.0 - u).ln()).sqrt() * (std::f64::consts::TAU * v).cos();
+                    z_inf + a * k.powf(-alpha) + sd * g
+                })
+                .collect(),
+        })
+        .collect()
+}
+
+#[test]
+fn study_report_fit_recovers_exact_power_law() {
+    let z: Vec<f64> = K_N.iter().map(|k| 3.09 + 1.7 * k.powf(-0.47)).collect();
+    let f = fit_power_law(&K_N, &z, &[1.0, 4.0, 2.0, 1.0, 3.0]).unwrap();
+    assert!((f.z_inf - 3.09).abs() < 1e-7, "{f:?}");
+    assert!((f.alpha - 0.47).abs() < 1e-6, "{f:?}");
+    assert!((f.a - 1.7).abs() < 1e-5, "{f:?}");
+    assert!(f.chi2 < 1e-16 && !f.at_bound);
+}
+
+#[test]
+fn study_report_fit_recovers_noisy_data_within_its_bootstrap_error() {
+    // the bootstrap error must also be the right size: compare it with the
+    // spread of the fit over independent data sets
+    let mut rng = ChaCha8Rng::seed_from_u64(7);
+    let (mut z_fits, mut alpha_fits, mut z_sds, mut alpha_sds) = (vec![], vec![], vec![], vec![]);
+    for _ in 0..30 {
+        let s = synthetic(3.97, 3.0, 0.65, 0.01, 10, &mut rng);
+        let f = fit_samples(&s).unwrap();
+        let b = bootstrap_fit(&s, 200, 1);
+        assert!((f.z_inf - 3.97).abs() < 4.0 * b.z_inf_sd, "{f:?} {b:?}");
+        assert!((f.alpha - 0.65).abs() < 4.0 * b.alpha_sd, "{f:?} {b:?}");
+        z_fits.push(f.z_inf);
+        alpha_fits.push(f.alpha);
+        z_sds.push(b.z_inf_sd);
+        alpha_sds.push(b.alpha_sd);
+    }
+    let sd = |v: &[f64]| {
+        let m = v.iter().sum::<f64>() / v.len() as f64;
+        (v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (v.len() - 1) as f64).sqrt()
+    };
+    let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
+    for (what, truth, boot) in [
+        ("z_inf", sd(&z_fits), mean(&z_sds)),
+        ("alpha", sd(&alpha_fits), mean(&alpha_sds)),
+    ] {
+        assert!(
+            boot > 0.5 * truth && boot < 2.0 * truth,
+            "{what}: bootstrap sd {boot} against the spread over data sets {truth}"
+        );
+    }
+}
+
+#[test]
+fn study_report_bootstrap_is_deterministic_and_shrinks_with_seeds() {
+    let mut rng = ChaCha8Rng::seed_from_u64(3);
+    let few = synthetic(3.1, 1.5, 0.5, 0.02, 4, &mut rng);
+    let a = bootstrap_fit(&few, 300, 11);
+    assert_eq!(a, bootstrap_fit(&few, 300, 11));
+    assert_ne!(a, bootstrap_fit(&few, 300, 12));
+    // one small data set's spread is itself noisy: average over ten
+    let spread = |seeds: usize, rng: &mut ChaCha8Rng| {
+        (0..10).fold((0.0, 0.0), |acc, _| {
+            let b = bootstrap_fit(&synthetic(3.1, 1.5, 0.5, 0.02, seeds, rng), 200, 5);
+            (acc.0 + b.z_inf_sd / 10.0, acc.1 + b.alpha_sd / 10.0)
+        })
+    };
+    let (z4, a4) = spread(4, &mut rng);
+    let (z36, a36) = spread(36, &mut rng);
+    // sqrt(36 / 4) = 3 times smaller in expectation
+    assert!(z36 < 0.6 * z4, "z_inf sd {z4} with 4 seeds, {z36} with 36");
+    assert!(a36 < 0.6 * a4, "alpha sd {a4} with 4 seeds, {a36} with 36");
+}
+
+const SPEC: &str = r#"
+name = "synthetic"
+[[ensemble]]
+name = "structure"
+procedures = ["newtonian-random-frictionless", "viscous-random-frictional", "viscous-lattice-frictional"]
+k_n = [1e2, 1e3, 1e4, 1e5]
+seeds = 3
+n = 12
+width = 4
+measure = ["count", "zeta"]
+
+[[ensemble]]
+name = "response"
+procedures = ["newtonian-random-frictionless", "newtonian-random-frictional"]
+k_n = [1e3, 1e4]
+seeds = 2
+n = 12
+width = 4
+measure = ["count", "d_y", "maps"]
+responses = ["native", "frictional"]
+save_piles = true
+"#;
+
+/// The paper's-style truth of the synthetic structure piles.
+fn truth(procedure: &str) -> (f64, f64, f64) {
+    match procedure {
+        "newtonian-random-frictionless" => (3.98, 4.0, 0.65),
+        _ => (3.04, 2.0, 0.46),
+    }
+}
+
+fn count(z: f64) -> CountRecord {
+    CountRecord {
+        n: 12,
+        n_mm: 0,
+        n_mf: 0,
+        z,
+        z_prime: z,
+        z_bulk: None,
+        z_active: z,
+        rattlers: 0,
+        n_dof: 24,
+        n_con: 24,
+        rank: 24,
+        floppy_modes: 0,
+        self_stress_states: 0,
+        rank_method: "numeric".into(),
+    }
+}
+
+fn maps(scale: f64, ny: usize) -> MapsRecord {
+    let nx = 4;
+    let v: Vec<f64> = (0..nx * ny).map(|b| scale / (1.0 + b as f64)).collect();
+    MapsRecord {
+        nx,
+        ny,
+        x0: -2.0,
+        d_y_hat: v.clone(),
+        delta_x: v
+            .iter()
+            .enumerate()
+            .map(|(b, x)| if b % nx < 2 { -x } else { *x })
+            .collect(),
+        delta_y: v,
+        count: vec![1.0; nx * ny],
+    }
+}
+
+/// One record per realization: structure z exactly on the truth's power
+/// law (seed scatter symmetric about it: -0.01, 0, +0.01), except the
+/// viscous-lattice k_n = 1e5 piles, which fail, leaving 3 k_n.
+fn records(spec: &StudySpec, with_maps: bool) -> Vec<Record> {
+    spec.realizations()
+        .into_iter()
+        .map(|r: Realization| {
+            let procedure = r.scene.procedure();
+            let k = r.scene.k_n;
+            let frictional = procedure.ends_with("frictional");
+            let mut rec = Record {
+                index: r.index,
+                key: r.key.clone(),
+                ensemble: r.ensemble.clone(),
+                procedure: procedure.clone(),
+                k_n: k,
+                seed: r.scene.seed,
+                scene: r.scene.clone(),
+                settle: None,
+                count: None,
+                zeta: None,
+                responses: vec![],
+                error: None,
+            };
+            if procedure == "viscous-lattice-frictional" && k == 1e5 {
+                rec.error = Some("pile did not settle within max_time".into());
+                return rec;
+            }
+            let scatter = 0.01 * (r.scene.seed as f64 - 2.0);
+            if r.ensemble == "structure" {
+                let (z_inf, a, alpha) = truth(&procedure);
+                rec.count = Some(count(z_inf + a * k.powf(-alpha) + scatter));
+                if frictional {
+                    let edges: Vec<f64> = (0..=8).map(|e| 10f64.powi(e - 4)).collect();
+                    rec.zeta = Some(ZetaRecord {
+                        edges,
+                        counts: vec![1, 2, 5, 9, 20, 9, 3, 1],
+                        below: 2,
+                        above: 0,
+                        max: 900.0,
+                    });
+                }
+            } else {
+                rec.count = Some(count(if frictional { 3.3 } else { 4.1 }));
+                let models: &[(ResponseModel, bool)] = if frictional {
+                    &[(ResponseModel::Native, true)]
+                } else {
+                    &[
+                        (ResponseModel::Native, false),
+                        (ResponseModel::Frictional, true),
+                    ]
+                };
+                rec.responses = models
+                    .iter()
+                    .map(|&(model, tangential)| ResponseRecord {
+                        model,
+                        tangential,
+                        sites: vec![0, 1, 2, 3],
+                        d_y: vec![10.0, 12.0, 11.0, 13.0 + r.scene.seed as f64],
+                        relative_residual: Some(1e-15),
+                        maps: with_maps.then(|| maps(1.0 + k.log10(), 3 + r.scene.seed as usize)),
+                        error: None,
+                    })
+                    .collect();
+            }
+            rec
+        })
+        .collect()
+}
+
+fn opts() -> ReportOptions {
+    ReportOptions {
+        bootstrap_replicates: 50,
+        costs: Some(vec![]),
+        ..Default::default()
+    }
+}
+
+#[test]
+fn study_report_writes_every_file_and_recovers_table1() {
+    let spec = StudySpec::from_toml(SPEC).unwrap();
+    let recs = records(&spec, true);
+    let dir = Dir::new("study-report");
+    // keep one pile of each friction (a real, settled one) for Fig. 5
+    std::fs::create_dir_all(dir.join("results/piles")).unwrap();
+    for r in &recs {
+        if r.ensemble == "response" && r.k_n == 1e4 && r.seed == 1 {
+            let pile = settle(&r.scene, &StopRule::default(), &mut |_| {})
+                .unwrap()
+                .pile;
+            let f = std::fs::File::create(dir.join("results/piles").join(pile_file_name(&r.key)))
+                .unwrap();
+            write_pile(&pile, f).unwrap();
+        }
+    }
+    let out = dir.join("report");
+    let s = write_report_with(&spec, &recs, &dir.join("results"), &out, &opts()).unwrap();
+    let mut expected = vec![
+        "table1.md".to_string(),
+        "table1.csv".into(),
+        "report.md".into(),
+    ];
+    for f in [
+        "fig2", "fig3", "fig4", "fig5", "fig6", "fig7", "fig8", "fig9", "fig10",
+    ] {
+        for ext in ["png", "svg", "csv"] {
+            expected.push(format!("{f}.{ext}"));
+        }
+    }
+    for e in &expected {
+        assert!(s.files.contains(e), "{e} not in {:?}", s.files);
+        let bytes = std::fs::read(out.join(e)).unwrap();
+        assert!(bytes.len() > 100, "{e} is nearly empty");
+        if e.ends_with(".png") {
+            assert_eq!(&bytes[1..4], b"PNG", "{e}");
+        }
+        if e.ends_with(".svg") {
+            assert!(String::from_utf8_lossy(&bytes).contains("<svg"), "{e}");
+        }
+    }
+    assert!(s.not_measured.is_empty(), "{:?}", s.not_measured);
+    // no temporary files left behind
+    for f in std::fs::read_dir(&out).unwrap() {
+        let name = f.unwrap().file_name().to_string_lossy().into_owned();
+        assert!(!name.starts_with('.'), "{name}");
+    }
+
+    // Table 1: the means lie exactly on the power law, so the fit returns it
+    let mut table = csv::Reader::from_path(out.join("table1.csv")).unwrap();
+    let head = table.headers().unwrap().clone();
+    let col = |name: &str| head.iter().position(|h| h == name).unwrap();
+    let rows: Vec<csv::StringRecord> = table.records().map(|r| r.unwrap()).collect();
+    assert_eq!(rows.len(), 3);
+    for row in &rows {
+        let procedure = &row[col("procedure")];
+        let (z_inf, _, alpha) = truth(procedure);
+        let failed: usize = row[col("failed")].parse().unwrap();
+        if procedure == "viscous-lattice-frictional" {
+            assert_eq!(failed, 3);
+            assert!(
+                row[col("note")].contains("3 failed"),
+                "{:?}",
+                &row[col("note")]
+            );
+        } else {
+            assert_eq!(failed, 0);
+        }
+        let got: f64 = row[col("z_inf")].parse().unwrap();
+        let got_alpha: f64 = row[col("alpha")].parse().unwrap();
+        assert!((got - z_inf).abs() < 1e-6, "{procedure}: z_inf {got}");
+        assert!(
+            (got_alpha - alpha).abs() < 1e-5,
+            "{procedure}: alpha {got_alpha}"
+        );
+        let paper: f64 = row[col("paper_z_inf")].parse().unwrap();
+        let diff: f64 = row[col("diff_z_inf")].parse().unwrap();
+        assert!((diff - (got - paper)).abs() < 1e-12);
+    }
+    let md = std::fs::read_to_string(out.join("report.md")).unwrap();
+    for needle in [
+        "| structure | viscous-lattice-frictional | 1e5 | 3 | 3 | 3 |",
+        "fig10.png",
+        "## Realizations",
+    ] {
+        assert!(md.contains(needle), "report.md lacks {needle:?}:\n{md}");
+    }
+    // Fig. 6's data: D_y per pile is the mean over its sites
+    let fig6 = std::fs::read_to_string(out.join("fig6.csv")).unwrap();
+    // seeds 1 and 2: (10 + 12 + 11 + 14) / 4 and (10 + 12 + 11 + 15) / 4
+    assert!(
+        fig6.contains(&format!(",{},", (47.0 / 4.0 + 48.0 / 4.0) / 2.0)),
+        "{fig6}"
+    );
+}
+
+#[test]
+fn study_report_without_maps_lists_them_as_not_measured() {
+    let text = SPEC.replace(
+        r#"measure = ["count", "d_y", "maps"]"#,
+        r#"measure = ["count", "d_y"]"#,
+    );
+    let text = text.replace("save_piles = true", "");
+    let spec = StudySpec::from_toml(&text).unwrap();
+    let recs = records(&spec, false);
+    let dir = Dir::new("study-report-no-maps");
+    let s = write_report_with(&spec, &recs, &dir.path, &dir.join("report"), &opts()).unwrap();
+    for f in ["fig5.png", "fig7.png", "fig8.png", "fig9.png", "fig10.png"] {
+        assert!(!s.files.iter().any(|x| x == f), "{f} drawn");
+        assert!(!dir.join("report").join(f).exists(), "{f} written");
+    }
+    assert!(s.files.iter().any(|x| x == "fig6.png"));
+    let md = std::fs::read_to_string(dir.join("report/report.md")).unwrap();
+    assert!(
+        md.contains("Figs. 7, 8, 9, 10: not measured by this spec"),
+        "{md}"
+    );
+    assert!(
+        md.contains("Fig. 5 (frictionless): no kept frictionless pile"),
+        "{md}"
+    );
+}
+
+#[test]
+fn study_report_with_two_k_n_says_there_is_no_fit() {
+    let text = SPEC.replace("k_n = [1e2, 1e3, 1e4, 1e5]", "k_n = [1e2, 1e3]");
+    let spec = StudySpec::from_toml(&text).unwrap();
+    let recs = records(&spec, false);
+    let dir = Dir::new("study-report-two-kn");
+    let s = write_report_with(&spec, &recs, &dir.path, &dir.join("report"), &opts()).unwrap();
+    let t = std::fs::read_to_string(dir.join("report/table1.md")).unwrap();
+    assert!(
+        t.contains("no fit: 2 k_n value(s) with counted piles, 3 needed"),
+        "{t}"
+    );
+    // no procedure has a fit: Fig. 3 is not drawn, Fig. 2 is
+    assert!(s.files.iter().any(|x| x == "fig2.png"));
+    assert!(!s.files.iter().any(|x| x == "fig3.png"));
+}
