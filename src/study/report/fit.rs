@@ -188,8 +188,13 @@ pub fn standard_error(v: &[Real]) -> Real {
     (s2 / n as Real).sqrt()
 }
 
+/// Standard errors below this count as zero in [`weights`]: identical
+/// values over seeds leave a round-off spread of ~1e-16.
+pub const SE_ZERO: Real = 1e-9;
+
 /// Fit weights $w_k = 1/\mathrm{se}_k^2$ from the per-$k_n$ standard
-/// errors. A zero standard error (a single seed, or identical values) is
+/// errors. A zero standard error (below [`SE_ZERO`]: a single seed, or
+/// identical values, common since $z$ comes in steps of $1/N$) is
 /// replaced by the median of the positive ones; with none positive, every
 /// weight is 1. The second value tells whether the weights are from the
 /// data (`true`) or uniform.
@@ -197,7 +202,7 @@ pub fn weights(samples: &[Sample]) -> (Vec<Real>, bool) {
     let mut pos: Vec<Real> = samples
         .iter()
         .map(Sample::standard_error)
-        .filter(|s| *s > 0.0)
+        .filter(|s| *s > SE_ZERO)
         .collect();
     if pos.is_empty() {
         return (vec![1.0; samples.len()], false);
@@ -208,7 +213,7 @@ pub fn weights(samples: &[Sample]) -> (Vec<Real>, bool) {
         .iter()
         .map(|s| {
             let se = s.standard_error();
-            let se = if se > 0.0 { se } else { median };
+            let se = if se > SE_ZERO { se } else { median };
             1.0 / (se * se)
         })
         .collect();

@@ -164,7 +164,7 @@ pub fn write_report_with(
                 continue;
             };
             let sig = |d: Real, s: Real| {
-                if s > 0.0 {
+                if s > 1e-6 {
                     format!(", {:.1} σ", d.abs() / s)
                 } else {
                     String::new()

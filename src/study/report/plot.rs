@@ -235,7 +235,16 @@ impl Panel {
             .chain(lines.map(|p| p.1))
             .filter_map(|v| tr(v, ly))
             .collect();
-        let (y0, y1) = range(ys.into_iter(), ly);
+        let (y0, mut y1) = range(ys.into_iter(), ly);
+        // headroom for a legend in an upper corner, one line per series
+        if matches!(
+            self.legend,
+            SeriesLabelPosition::UpperLeft
+                | SeriesLabelPosition::UpperRight
+                | SeriesLabelPosition::UpperMiddle
+        ) {
+            y1 += (y1 - y0) * 0.07 * self.series.len() as f64;
+        }
         // label a log axis at whole decades only when it spans more than one
         let (dx, dy) = (x1 - x0, y1 - y0);
         let digits = |span: f64| ((1.0 - span.log10().floor()).max(0.0) as usize).min(4);
