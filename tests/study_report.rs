@@ -126,7 +126,7 @@ n = 12
 width = 4
 measure = ["count", "d_y", "maps"]
 responses = ["native", "frictional"]
-save_piles = true
+save_piles = "first"
 "#;
 
 /// The paper's-style truth of the synthetic structure piles.
@@ -355,7 +355,7 @@ fn study_report_without_maps_lists_them_as_not_measured() {
         r#"measure = ["count", "d_y", "maps"]"#,
         r#"measure = ["count", "d_y"]"#,
     );
-    let text = text.replace("save_piles = true", "");
+    let text = text.replace(r#"save_piles = "first""#, "");
     let spec = StudySpec::from_toml(&text).unwrap();
     let recs = records(&spec, false);
     let dir = Dir::new("study-report-no-maps");

@@ -343,6 +343,27 @@ mod tests {
     }
 
     #[test]
+    fn round_off_spread_gets_the_median_weight() {
+        let s = |k: Real, v: &[Real]| Sample {
+            k_n: k,
+            values: v.to_vec(),
+        };
+        // three spread k_n and one whose values agree up to round-off
+        let samples = [
+            s(1e2, &[4.0, 4.0 + 0.2 * 3f64.sqrt()]),
+            s(1e3, &[4.0, 4.0 + 0.4 * 3f64.sqrt()]),
+            s(1e4, &[4.0, 4.0 + 0.6 * 3f64.sqrt()]),
+            s(1e5, &[3.8, 3.8 + 1e-15, 3.8]),
+        ];
+        let (w, weighted) = weights(&samples);
+        assert!(weighted);
+        // the median of the three positive ones is the second
+        let se: Vec<Real> = w.iter().map(|w| 1.0 / w.sqrt()).collect();
+        assert!((se[1] - se[3]).abs() < 1e-12, "{se:?}");
+        assert!((se[0] - samples[0].standard_error()).abs() < 1e-12);
+    }
+
+    #[test]
     fn standard_error_of_known_values() {
         // 1, 2, 3, 4: s^2 = 5/3, se = sqrt(5/12)
         assert!((standard_error(&[1.0, 2.0, 3.0, 4.0]) - (5.0f64 / 12.0).sqrt()).abs() < 1e-15);

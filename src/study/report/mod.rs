@@ -39,7 +39,7 @@ use self::fit::{mean, standard_error};
 use self::io::{Csv, register_font, save_figure};
 use super::record::pile_file_name;
 use super::store::{load_costs, piles_dir};
-use super::{CostRecord, Record, StudySpec};
+use super::{CostRecord, Record, SavePiles, StudySpec};
 use crate::law::Friction;
 use crate::math::Real;
 
@@ -442,7 +442,9 @@ fn fig5(
     for friction in [Friction::Frictionless, Friction::Frictional] {
         let mut gs: Vec<&Group> = all
             .iter()
-            .filter(|g| g.ensemble.save_piles && g.procedure.friction == friction)
+            .filter(|g| {
+                g.ensemble.save_piles != SavePiles::None && g.procedure.friction == friction
+            })
             .collect();
         gs.sort_by_key(|g| g.preparation() != "newtonian-random");
         let found = gs.iter().find_map(|g| {
@@ -613,15 +615,25 @@ fn cost(md: &mut String, costs: &[CostRecord]) -> Result<()> {
         )
     });
     let threads = costs.iter().map(|c| c.threads).max().unwrap_or(1);
+    let cpu: Vec<Real> = costs.iter().filter_map(|c| c.cpu_seconds).collect();
     writeln!(
         md,
-        "{} realization(s): {:.1} s settling, {:.1} s counting, {:.1} s responses, \
-         {:.1} s in all (CPU-seconds of the workers, up to {threads} thread(s)).",
+        "{} realization(s), summed over realizations: {:.1} s settling, {:.1} s counting, \
+         {:.1} s responses, {:.1} s wall time in all (rayon threads: {threads}; realizations \
+         run in parallel, so the study took less).",
         costs.len(),
         s,
         c,
         r,
         s + c + r
     )?;
+    if !cpu.is_empty() {
+        writeln!(
+            md,
+            "Thread CPU time of {} realization(s): {:.1} s (does not grow when other jobs share the machine).",
+            cpu.len(),
+            cpu.iter().sum::<Real>()
+        )?;
+    }
     Ok(())
 }
