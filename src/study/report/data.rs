@@ -29,10 +29,48 @@ impl<'a> Point<'a> {
 
     /// $z$ of every counted pile.
     pub fn z(&self) -> Vec<Real> {
+        self.coordination(Coordination::Z)
+    }
+
+    /// $z$ or $z'$ of every counted pile.
+    pub fn coordination(&self, which: Coordination) -> Vec<Real> {
         self.ok()
             .filter_map(|r| r.count.as_ref())
-            .map(|c| c.z)
+            .map(|c| which.of(c))
             .collect()
+    }
+
+    /// Mean $N_{mf}/N$ of the counted piles (`None` if none): the floor's
+    /// share, which puts the isostatic $z$ at $4 - N_{mf}/N$ (frictionless)
+    /// or $3 - N_{mf}/N$ (frictional) while $z'$ stays at 4 or 3.
+    pub fn floor_share(&self) -> Option<Real> {
+        let v: Vec<Real> = self
+            .ok()
+            .filter_map(|r| r.count.as_ref())
+            .map(|c| c.n_mf as Real / c.n as Real)
+            .collect();
+        (!v.is_empty()).then(|| v.iter().sum::<Real>() / v.len() as Real)
+    }
+}
+
+/// Which coordination number a table fits.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Coordination {
+    /// $z = (2N_{mm} + N_{mf})/N$: a floor contact counts once (the
+    /// paper's definition, PHYSICS.md).
+    Z,
+    /// $z' = 2(N_{mm} + N_{mf})/N$: a floor contact counts twice, as a
+    /// constraint on one disk; isostatic at exactly 4 (3 frictional).
+    ZPrime,
+}
+
+impl Coordination {
+    /// The value of one pile.
+    pub fn of(self, c: &crate::study::CountRecord) -> Real {
+        match self {
+            Coordination::Z => c.z,
+            Coordination::ZPrime => c.z_prime,
+        }
     }
 }
 

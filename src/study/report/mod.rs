@@ -34,7 +34,9 @@ use std::path::Path;
 
 use anyhow::{Context, Result};
 
-use self::data::{Group, ResponseSeries, groups, is_structure, response_series, same_k_n};
+use self::data::{
+    Coordination, Group, ResponseSeries, groups, is_structure, response_series, same_k_n,
+};
 use self::fit::{mean, standard_error};
 use self::io::{Csv, register_font, save_figure};
 use super::record::pile_file_name;
@@ -187,6 +189,35 @@ pub fn write_report_with(
             )?;
         }
         writeln!(md)?;
+        write_isostatic_reference(&mut md, &structure, &rows)?;
+        let rows_p = table::rows_of(
+            &structure,
+            Coordination::ZPrime,
+            opts.bootstrap_replicates,
+            opts.seed,
+        );
+        let tp = table::markdown(&rows_p, opts.bootstrap_replicates);
+        sum.files
+            .push(table::csv(&rows_p).write(out_dir, "table1_zprime.csv")?);
+        crate::report::write_atomic(&out_dir.join("table1_zprime.md"), |w| {
+            w.write_all(
+                format!(
+                    "# Table 1 with z' = 2 (N_mm + N_mf) / N: z' - z'_inf = A k_n^-alpha\n\n{tp}"
+                )
+                .as_bytes(),
+            )?;
+            Ok(())
+        })?;
+        sum.files.push("table1_zprime.md".into());
+        writeln!(
+            md,
+            "### Table 1 with z' = 2 (N_mm + N_mf) / N\n\n\
+             The same fit for z', which counts a floor contact twice (as a constraint on one \
+             disk), so that an isostatic pile has z' = 4 (frictionless) or 3 (frictional) \
+             whatever its floor; the z_inf column is z'_inf here. The paper's values are \
+             repeated for reference; which count the paper used is not stated.\n\n{tp}\n\
+             [table1_zprime.csv](table1_zprime.csv), [table1_zprime.md](table1_zprime.md)\n"
+        )?;
         let ensembles: Vec<&str> = dedup(structure.iter().map(|g| g.ensemble.name.as_str()));
         for e in &ensembles {
             let suffix = if ensembles.len() > 1 {
@@ -635,5 +666,42 @@ fn cost(md: &mut String, costs: &[CostRecord]) -> Result<()> {
             cpu.iter().sum::<Real>()
         )?;
     }
+    Ok(())
+}
+
+/// The isostatic $z$ of each structure group: with $N_{mf}$ floor contacts
+/// among $N$ disks, $N_{con} = N_{dof}$ means $z = 4 - N_{mf}/N$
+/// (frictionless) or $3 - N_{mf}/N$ (frictional), below the bulk values 4
+/// and 3 by the floor's share, taken at the group's largest $k_n$.
+fn write_isostatic_reference(
+    md: &mut String,
+    groups: &[&Group],
+    rows: &[table::Row],
+) -> anyhow::Result<()> {
+    writeln!(
+        md,
+        "### Isostatic reference\n\n\
+         A floor contact is one constraint on one disk, so an isostatic pile with N_mf floor \
+         contacts has z = 4 - N_mf/N (frictionless) or 3 - N_mf/N (frictional), not 4 or 3. \
+         The floor's share N_mf/N at the largest k_n, and the fitted z_inf against that value:\n\n\
+         | ensemble | procedure | N_mf/N | isostatic z | fitted z_inf | z_inf - isostatic |\n\
+         |---|---|---|---|---|---|"
+    )?;
+    for (g, r) in groups.iter().zip(rows) {
+        let Some(share) = g.points.last().and_then(|p| p.floor_share()) else {
+            continue;
+        };
+        let iso = if g.frictional() { 3.0 } else { 4.0 } - share;
+        let (fit, diff) = match r.fit {
+            Some(f) => (format!("{:.3}", f.z_inf), format!("{:+.3}", f.z_inf - iso)),
+            None => ("—".into(), "—".into()),
+        };
+        writeln!(
+            md,
+            "| {} | {} | {:.3} | {:.3} | {} | {} |",
+            g.ensemble.name, g.name, share, iso, fit, diff
+        )?;
+    }
+    writeln!(md)?;
     Ok(())
 }

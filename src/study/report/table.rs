@@ -1,7 +1,7 @@
 //! Table 1: $z_\infty$ and $\alpha$ of $z - z_\infty = A k_n^{-\alpha}$
 //! per procedure, with bootstrap errors, beside the paper's values.
 
-use super::data::Group;
+use super::data::{Coordination, Group};
 use super::fit::{Bootstrap, PowerLawFit, Sample, bootstrap_fit, fit_samples, weights};
 use super::io::{Csv, num};
 use crate::math::Real;
@@ -50,6 +50,11 @@ pub struct Row {
 /// Fit every group; `replicates` bootstrap replicates, the generator of
 /// row r seeded with `seed + r`.
 pub fn rows(groups: &[&Group], replicates: usize, seed: u64) -> Vec<Row> {
+    rows_of(groups, Coordination::Z, replicates, seed)
+}
+
+/// [`rows`] for $z$ or $z'$.
+pub fn rows_of(groups: &[&Group], which: Coordination, replicates: usize, seed: u64) -> Vec<Row> {
     groups
         .iter()
         .enumerate()
@@ -59,7 +64,7 @@ pub fn rows(groups: &[&Group], replicates: usize, seed: u64) -> Vec<Row> {
                 .iter()
                 .map(|p| Sample {
                     k_n: p.k_n,
-                    values: p.z(),
+                    values: p.coordination(which),
                 })
                 .filter(|s| !s.values.is_empty())
                 .collect();
