@@ -15,7 +15,7 @@ use super::record::{
 };
 use super::spec::{Measure, Realization, ResponseModel, SiteSpec, StudySpec};
 use super::store::{self, Shard};
-use crate::count::{self, CountParams, RankMethod};
+use crate::count::{self, CountParams, NumericPolicy, RankMethod};
 use crate::dem::{StopRule, settle};
 use crate::law::Friction;
 use crate::pile::{Pile, write_pile};
@@ -173,6 +173,14 @@ fn has_error(r: &Record) -> bool {
     r.error.is_some() || r.responses.iter().any(|x| x.error.is_some())
 }
 
+/// Largest count (degrees of freedom) whose rank a study takes from the
+/// singular values; above it the pebble game's rank is used (it agrees
+/// with the SVD on every frictionless pile we checked). The dense SVD of
+/// the 2400-dof frictionless N = 1200 response piles costs 10-56 s of CPU
+/// each, more than settling most of them; the N = 400 structure piles
+/// (800 dofs) take under a second.
+pub const STUDY_NUMERIC_MAX_DOF: usize = 1000;
+
 /// Settle one realization and take its measurements. Failures of the
 /// physics (a pile that does not settle, a singular $K$) go into the
 /// record; only a failure to write a kept pile is an error.
@@ -226,6 +234,7 @@ pub fn measure(r: &Realization, dir: &Path, threads: usize) -> Result<(Record, C
     if r.measure.contains(&Measure::Count) || r.measure.contains(&Measure::Zeta) {
         let params = CountParams {
             clusters: false,
+            numeric: NumericPolicy::UpTo(STUDY_NUMERIC_MAX_DOF),
             ..CountParams::default()
         };
         match count::count(&pile, &params) {
