@@ -106,6 +106,17 @@ fn a_tiny_study_runs_end_to_end_with_every_measurement() {
                     );
                     let disks: f64 = m.count.iter().sum();
                     assert!((disks - (c.n - c.rattlers) as f64).abs() < 1e-9);
+                    // Sum rule: pushing every floor disk at once lifts the
+                    // whole pile rigidly, so by linearity the sum over the
+                    // sites of d_i is (0, 1) for every disk, and the
+                    // site-averaged Delta integrates to (0, N / L).
+                    let dx: f64 = m.delta_x.iter().sum();
+                    let dy: f64 = m.delta_y.iter().sum();
+                    assert!(dx.abs() < 1e-8 * disks, "{}: sum Delta_x = {dx}", r.key);
+                    let per_site = disks / 6.0;
+                    assert!((dy - per_site).abs() < 1e-8 * per_site, "{}: {dy}", r.key);
+                    // ... and D_y = sum |d_iy| >= sum d_iy on average.
+                    assert!(mean >= per_site * (1.0 - 1e-12));
                 }
                 assert!(
                     out.join("piles")

@@ -669,6 +669,10 @@ fn cost(md: &mut String, costs: &[CostRecord]) -> Result<()> {
     Ok(())
 }
 
+/// How far below the isostatic $z$ a fitted $z_\infty$ may fall before the
+/// report calls the fit unphysical.
+const HYPOSTATIC_MARGIN: Real = 0.05;
+
 /// The isostatic $z$ of each structure group: with $N_{mf}$ floor contacts
 /// among $N$ disks, $N_{con} = N_{dof}$ means $z = 4 - N_{mf}/N$
 /// (frictionless) or $3 - N_{mf}/N$ (frictional), below the bulk values 4
@@ -684,22 +688,32 @@ fn write_isostatic_reference(
          A floor contact is one constraint on one disk, so an isostatic pile with N_mf floor \
          contacts has z = 4 - N_mf/N (frictionless) or 3 - N_mf/N (frictional), not 4 or 3. \
          The floor's share N_mf/N at the largest k_n, and the fitted z_inf against that value:\n\n\
-         | ensemble | procedure | N_mf/N | isostatic z | fitted z_inf | z_inf - isostatic |\n\
-         |---|---|---|---|---|---|"
+         | ensemble | procedure | N_mf/N | isostatic z | fitted z_inf | z_inf - isostatic | note |\n\
+         |---|---|---|---|---|---|---|"
     )?;
     for (g, r) in groups.iter().zip(rows) {
         let Some(share) = g.points.last().and_then(|p| p.floor_share()) else {
             continue;
         };
         let iso = if g.frictional() { 3.0 } else { 4.0 } - share;
-        let (fit, diff) = match r.fit {
-            Some(f) => (format!("{:.3}", f.z_inf), format!("{:+.3}", f.z_inf - iso)),
-            None => ("—".into(), "—".into()),
+        let (fit, diff, note) = match r.fit {
+            Some(f) => (
+                format!("{:.3}", f.z_inf),
+                format!("{:+.3}", f.z_inf - iso),
+                if f.z_inf < iso - HYPOSTATIC_MARGIN {
+                    "below isostatic: a rigid pile has at least as many constraints as degrees \
+                     of freedom, so the power law does not describe these points (z levels off \
+                     or too few k_n)"
+                } else {
+                    ""
+                },
+            ),
+            None => ("—".into(), "—".into(), ""),
         };
         writeln!(
             md,
-            "| {} | {} | {:.3} | {:.3} | {} | {} |",
-            g.ensemble.name, g.name, share, iso, fit, diff
+            "| {} | {} | {:.3} | {:.3} | {} | {} | {} |",
+            g.ensemble.name, g.name, share, iso, fit, diff, note
         )?;
     }
     writeln!(md)?;
