@@ -19,6 +19,8 @@
 //! [`response::push_floor_disk`], and the maps). [`count`]: the isostaticity
 //! counting report (coordination, rattlers, Maxwell-Calladine count with the
 //! exact rank, pebble game, rigid clusters). [`report`]: VTK and Matrix Market.
+//! [`study`]: ensembles of realizations from a TOML spec, run in parallel,
+//! resumable and sharded, and their report (Table 1, Figs. 2-10).
 //!
 //! The whole pipeline on 12 disks:
 //!
