@@ -145,6 +145,56 @@ fn disk_on_two_floor_disks_has_the_static_overlap_of_force_balance() {
     );
 }
 
+/// The same disk far from the origin (x = 60, where a coordinate carries
+/// 7e-15 sigma0 of round-off): in absolute coordinates at k_n = 1e6 the
+/// velocity cannot move the disk by less than half a unit in the last place
+/// per step, so the disk sticks with the velocity that balances the
+/// rounded force, about $k_n\,7\cdot10^{-15}/\gamma_n$, a kinetic
+/// energy of about 1e-24; anchored, it keeps relaxing far below that and
+/// comes to the force balance of the bisection.
+#[test]
+fn anchored_disk_relaxes_below_the_round_off_floor_of_absolute_coordinates() {
+    let (r, k_n) = (0.45, 1e6);
+    let m = 4.0 * r * r;
+    let law = ContactLaw::frictionless(k_n);
+    let mobile = [disk(60.0, 0.9, r)];
+    let dt = 0.05 * (0.81 / k_n).sqrt();
+    let rule = StopRule::default();
+    let mut sys = System::<Frictionless>::new(64.0, &mobile, &floor_disks(64), law, 0.1);
+    settle_system(&mut sys, &Newtonian, dt, 1e-18, 50.0, &rule, &mut |_| {}).unwrap();
+    let mut absolute = sys.clone();
+    let stuck = settle_system(
+        &mut absolute,
+        &Newtonian,
+        dt,
+        1e-32,
+        10.0,
+        &rule,
+        &mut |_| {},
+    );
+    assert!(stuck.is_err(), "absolute coordinates relaxed below 1e-32");
+    sys.anchor();
+    settle_system(&mut sys, &Newtonian, dt, 1e-32, 10.0, &rule, &mut |_| {}).unwrap();
+    // force balance 2 k_n delta y / l = m g, with y from the displacement
+    let y = |y: f64| {
+        let l = (0.25 + y * y).sqrt();
+        2.0 * k_n * (r + 0.5 - l) * y / l - m
+    };
+    let (mut lo, mut hi) = (0.5, 0.95);
+    for _ in 0..200 {
+        let mid = 0.5 * (lo + hi);
+        if y(mid) > 0.0 { lo = mid } else { hi = mid }
+    }
+    let y_exact = 0.5 * (lo + hi);
+    assert!(
+        (sys.pos[0].y - y_exact).abs() < 1e-14,
+        "{} vs {y_exact}",
+        sys.pos[0].y
+    );
+    let u = sys.displacements().unwrap()[0];
+    assert!(u.norm() > 0.0 && u.norm() < 1e-6, "{u}");
+}
+
 /// A frictional disk rolling over the top of a floor disk without slipping
 /// (contact point at rest: $v\cdot t = a_i\omega_i$): the slip rate stays
 /// zero, so the damper takes no energy, the spring holds exactly the

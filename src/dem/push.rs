@@ -54,6 +54,13 @@ pub struct PushParams {
     pub gamma: Real,
     /// Time step (the pile's by default).
     pub dt: Real,
+    /// Integrate displacements from the pile's positions
+    /// ([`System::anchor`]) rather than absolute coordinates (default
+    /// `true`). Absolute coordinates of order L carry ~1e-15 sigma0 of
+    /// round-off, which the contacts turn into force noise that keeps the
+    /// soft modes wandering: it limits pushes far below $m_0/k_n$ at large
+    /// $k_n$ (docs/convergence.md).
+    pub anchored: bool,
 }
 
 impl PushParams {
@@ -72,6 +79,7 @@ impl PushParams {
             dynamics: pile.scene.dynamics,
             gamma: pile.scene.drag(),
             dt: pile.run.dt,
+            anchored: true,
         }
     }
 }
@@ -205,17 +213,28 @@ fn run<F: FrictionModel, I: Integrator>(
         )
         .map_err(|source| PushError::Relax { stage, source })
     };
+    if p.anchored {
+        sys.anchor();
+    }
+    // positions relative to the origin of the frame (or absolute ones)
+    let here = |sys: &System<F>, k: usize| match sys.displacements() {
+        Some(u) => u[k],
+        None => sys.pos[k],
+    };
     let pre = relax(&mut sys, "before")?;
-    let reference: Vec<Vec2> = sys.pos[..n].to_vec();
+    let reference: Vec<Vec2> = (0..n).map(|i| here(&sys, i)).collect();
     let before: Vec<(u32, u32)> = sys.touching().into_iter().map(|(i, j, _)| (i, j)).collect();
 
     let k = n + p.site;
-    let y0 = sys.pos[k].y;
+    let start = here(&sys, k);
     let ramp_steps = ((p.ramp / dt).ceil() as u64).max(1);
     let v = p.push / (ramp_steps as Real * dt);
     sys.floor_vel[p.site] = Vec2::new(0.0, v);
     for step in 1..=ramp_steps {
-        sys.pos[k].y = y0 + p.push * (step as Real / ramp_steps as Real);
+        let at = start + Vec2::new(0.0, p.push * (step as Real / ramp_steps as Real));
+        if !sys.set_displacement(k, at) {
+            sys.pos[k] = at;
+        }
         integrator.step(&mut sys, dt);
     }
     sys.floor_vel[p.site] = Vec2::zeros();
@@ -233,7 +252,7 @@ fn run<F: FrictionModel, I: Integrator>(
         .copied()
         .collect();
     let d = (0..n)
-        .map(|i| (sys.pos[i] - reference[i]) / p.push)
+        .map(|i| (here(&sys, i) - reference[i]) / p.push)
         .collect();
     Ok(PushOutcome {
         d,

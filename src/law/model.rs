@@ -40,11 +40,18 @@ pub trait FrictionModel: Copy + Default + Send + Sync + 'static {
 
     /// Advance the spring by $ds = v_t\,dt$ and return the contact force on i
     /// and the torques on i and j (the law of [`pair_force`]).
+    ///
+    /// The spring is `s0 + s` (sigma0) and only `s` advances: a caller that
+    /// keeps a large stored spring in `s0` accumulates small increments in
+    /// `s` without losing them to the round-off of `s0`. Pass
+    /// `Default::default()` as `s0` for a spring held whole in `s`.
+    #[allow(clippy::too_many_arguments)]
     fn contact(
         g: &ContactGeometry,
         dv: Vec2,
         w_i: Self::Spin,
         w_j: Self::Spin,
+        s0: Self::Spring,
         s: &mut Self::Spring,
         dt: Real,
         law: &ContactLaw,
@@ -79,6 +86,7 @@ impl FrictionModel for Frictionless {
         dv: Vec2,
         _: (),
         _: (),
+        _: (),
         _: &mut (),
         _: Real,
         law: &ContactLaw,
@@ -110,13 +118,14 @@ impl FrictionModel for Frictional {
         dv: Vec2,
         w_i: Real,
         w_j: Real,
+        s0: Real,
         s: &mut Real,
         dt: Real,
         law: &ContactLaw,
     ) -> (Vec2, Real, Real) {
         let rel = RelativeMotion { dv, w_i, w_j };
         *s += super::force::slip_rate(g, &rel) * dt;
-        let p = pair_force(g, &rel, *s, law);
+        let p = pair_force(g, &rel, s0 + *s, law);
         (p.force_i, p.torque_i, p.torque_j)
     }
     #[inline(always)]

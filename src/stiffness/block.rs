@@ -116,9 +116,9 @@ pub(crate) mod tests {
         let law = law.undamped();
         let (f, ti, tj) = if frictional {
             let mut s = c.s0;
-            Frictional::contact(&g, dv, dq[2], dq[5], &mut s, 1.0, &law)
+            Frictional::contact(&g, dv, dq[2], dq[5], 0.0, &mut s, 1.0, &law)
         } else {
-            let (f, (), ()) = Frictionless::contact(&g, dv, (), (), &mut (), 1.0, &law);
+            let (f, (), ()) = Frictionless::contact(&g, dv, (), (), (), &mut (), 1.0, &law);
             (f, 0.0, 0.0)
         };
         [f.x, f.y, ti, -f.x, -f.y, tj]
