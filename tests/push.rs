@@ -65,6 +65,32 @@ fn md_push_agrees_with_the_linear_solve_on_a_small_pile() {
             "prestress off should not match: {v}"
         );
     }
+    // an unpushed twin as the reference, a smooth ramp and the displacement
+    // rule: the same answer, and the report says which rule stopped it
+    for friction in ["none", "infinite"] {
+        let v = json(&d.run(&[
+            "push",
+            &format!("{friction}.json"),
+            "--push",
+            "1e-6",
+            "--reference",
+            "twin",
+            "--ramp-shape",
+            "smooth",
+            "--ramp",
+            "10",
+            "--stop-dx",
+            "1e-7",
+            "--format",
+            "json",
+        ]));
+        assert_eq!(v["stop_rule"], "displacement", "{v}");
+        assert_eq!(v["reference"], "twin", "{v}");
+        assert_eq!(v["contacts_changed"], 0);
+        let e = v["relative_error_D_y"].as_f64().unwrap();
+        assert!(e < 1e-4, "{friction} twin: D_y error {e}");
+        assert!(v["last_change_d"].as_f64().unwrap() < 1e-7, "{v}");
+    }
     // the frictional response of the frictionless pile
     let v = json(&d.run(&[
         "push",
@@ -97,44 +123,79 @@ fn push_rejects_bad_sites_and_parameters() {
         &["one site at a time"],
     );
     assert_error(&d.run(&["push", "p.json", "--push=-1"]), &["push", "-1"]);
+    assert_error(
+        &d.run(&["push", "p.json", "--stop-dx=0"]),
+        &["stop_dx", "positive"],
+    );
+    assert_error(
+        &d.run(&["push", "p.json", "--max-time=-5"]),
+        &["max_time", "positive"],
+    );
+    // unknown choices: clap's usage error (exit 2) lists the valid ones
+    for (flag, bad, valid) in [
+        ("--ramp-shape", "cubic", ["linear", "smooth"]),
+        ("--reference", "old", ["relaxed", "twin"]),
+    ] {
+        let o = d.run(&["push", "p.json", flag, bad]);
+        let err = stderr(&o);
+        assert_eq!(o.status.code(), Some(2), "{err}");
+        assert!(!err.contains("panicked"), "{err}");
+        for v in [bad, valid[0], valid[1]] {
+            assert!(err.contains(v), "{v} not in: {err}");
+        }
+    }
     assert_error(&d.run(&["push", "missing.json"]), &["missing.json"]);
 }
 
-/// The bundled N = 1200 response piles (slow: minutes each; run with
-/// `cargo test --release -- --ignored`).
+/// The bundled N = 1200 response piles at push 1e-3 m0/k_n (slow: about 4
+/// CPU-minutes in all; run with `cargo test --release -- --ignored`).
+///
+/// Anchored (the default) the KE has no round-off floor, so three piles
+/// relax to KE < 1e-22 or 1e-24 after a linear push. The frictionless
+/// k_n = 1e6 pile still rings in a soft mode of period ~60 time units
+/// from settling, far larger than this push: it needs an unpushed twin as
+/// the reference, a smooth ramp long against that period, and the
+/// displacement rule (docs/convergence.md).
 #[test]
 #[ignore]
 fn md_push_agrees_with_the_linear_solve_on_the_bundled_response_piles() {
     let d = Dir::new("push-bundled");
     // the centre site 29 of the frictional k_n = 1e3 pile touches no mobile
     // disk (its response is zero); site 34 does
-    for (name, site) in [
-        ("frictionless-kn1e3", "center"),
-        ("frictional-kn1e3", "34"),
-        ("frictionless-kn1e6", "center"),
-        ("frictional-kn1e6", "center"),
+    let relaxed = |stop: &'static str| vec!["--stop-ke", stop];
+    let twin = vec![
+        "--reference",
+        "twin",
+        "--ramp-shape",
+        "smooth",
+        "--ramp",
+        "50",
+        "--stop-dx",
+        "1e-6",
+    ];
+    for (name, site, how) in [
+        ("frictionless-kn1e3", "center", relaxed("1e-22")),
+        ("frictional-kn1e3", "34", relaxed("1e-22")),
+        ("frictional-kn1e6", "center", relaxed("1e-24")),
+        ("frictionless-kn1e6", "center", twin),
     ] {
         let pile = data(&format!("piles/response-{name}.json"));
         let k_n: f64 = if name.ends_with("1e3") { 1e3 } else { 1e6 };
         let push = format!("{:e}", 1e-3 / k_n);
-        // NOTE: the per-disk KE cannot fall below the round-off floor of the
-        // positions (about 2.5e-24 at k_n = 1e3, ~1e-21 at k_n = 1e6 on these
-        // piles), so the thresholds sit just above it.
-        let stop = if k_n > 1e4 { "1e-20" } else { "1e-22" };
-        let v = json(&d.run(&[
+        let mut args = vec![
             "push",
             pile.to_str().unwrap(),
             "--push",
             &push,
-            "--stop-ke",
-            stop,
             "--site",
             site,
             "--max-time",
             "20000",
             "--format",
             "json",
-        ]));
+        ];
+        args.extend(how);
+        let v = json(&d.run(&args));
         eprintln!("{name}: {v}");
         assert_eq!(v["contacts_changed"], 0, "{name}");
         assert!(

@@ -6,7 +6,7 @@ use std::time::Instant;
 
 use anyhow::{Context, Result, bail};
 
-use isopile::dem::{PushParams, slow_push};
+use isopile::dem::{PushParams, RampShape, Reference, slow_push};
 use isopile::law::{ContactLaw, Friction};
 use isopile::response::{ResponseParams, Site, push_floor_disk, sites};
 use isopile::stiffness::Prestress;
@@ -26,13 +26,33 @@ pub struct Args {
     /// Push |delta r0| in sigma0 [default: m0/k_n, the paper's choice].
     #[arg(long)]
     push: Option<f64>,
-    /// Duration of the push at constant velocity, sqrt(sigma0/g).
+    /// Duration of the push, sqrt(sigma0/g).
     #[arg(long, default_value_t = 5.0)]
     ramp: f64,
+    /// Velocity profile of the push: `linear` (constant velocity) or
+    /// `smooth` ((1 - cos 2 pi t/T) / T: starts and stops at rest; with a
+    /// ramp much longer than the softest mode's period it leaves it
+    /// unexcited).
+    #[arg(long, value_enum, default_value = "linear")]
+    ramp_shape: ShapeArg,
     /// Relax before and after the push until every disk's kinetic energy
     /// stays below this (m0 g sigma0). Must shrink with the push.
     #[arg(long, default_value_t = 1e-15)]
     stop_ke: f64,
+    /// Stop the relaxation after the push instead when the largest change
+    /// of any d_i = delta r_i / push over one check interval (0.5 time
+    /// units) stays below this, 8 checks in a row.
+    #[arg(long)]
+    stop_dx: Option<f64>,
+    /// Measure d from the unpushed pile `relaxed` to --stop-ke before the
+    /// push, or from an unpushed `twin` integrated alongside (cancels the
+    /// pile's own slow leftover motion; twice the MD after the push).
+    #[arg(long, value_enum, default_value = "relaxed")]
+    reference: ReferenceArg,
+    /// Integrate absolute coordinates instead of displacements from the
+    /// pile's positions (shows the round-off floor; for comparison only).
+    #[arg(long)]
+    absolute: bool,
     /// Guard on each relaxation's simulated time.
     #[arg(long, default_value_t = 5000.0)]
     max_time: f64,
@@ -43,6 +63,20 @@ pub struct Args {
     format: Format,
     #[command(flatten)]
     import: ImportArgs,
+}
+
+/// `--ramp-shape`.
+#[derive(clap::ValueEnum, Clone, Copy, Debug)]
+enum ShapeArg {
+    Linear,
+    Smooth,
+}
+
+/// `--reference`.
+#[derive(clap::ValueEnum, Clone, Copy, Debug)]
+enum ReferenceArg {
+    Relaxed,
+    Twin,
 }
 
 pub fn run(args: Args) -> Result<()> {
@@ -68,7 +102,17 @@ pub fn run(args: Args) -> Result<()> {
     let mut p = PushParams::for_pile(&pile, site as usize);
     p.push = args.push.unwrap_or(1.0 / pile.law.k_n);
     p.ramp = args.ramp;
+    p.ramp_shape = match args.ramp_shape {
+        ShapeArg::Linear => RampShape::Linear,
+        ShapeArg::Smooth => RampShape::Smooth,
+    };
     p.stop_ke = args.stop_ke;
+    p.stop_dx = args.stop_dx;
+    p.reference = match args.reference {
+        ReferenceArg::Relaxed => Reference::Relaxed,
+        ReferenceArg::Twin => Reference::Twin,
+    };
+    p.anchored = !args.absolute;
     p.max_time = args.max_time;
     let frictional = stiffness.frictional(pile.scene.friction);
     p.friction = if frictional {
@@ -131,7 +175,15 @@ pub fn run(args: Args) -> Result<()> {
                 "site": site,
                 "push": p.push,
                 "ramp": p.ramp,
+                "ramp_shape": p.ramp_shape.as_str(),
                 "stop_ke": p.stop_ke,
+                "stop_dx": p.stop_dx,
+                "stop_rule": md.stopped_by.as_str(),
+                "reference": p.reference.as_str(),
+                "anchored": p.anchored,
+                "last_change_d": md.last_change,
+                "remaining_change_d_estimate": md.remaining_estimate,
+                "max_kinetic_energy": md.max_kinetic_energy,
                 "tangential": frictional,
                 "prestress": stiffness.prestress == Prestress::On,
                 "D_y_md": dy_md,
@@ -144,6 +196,7 @@ pub fn run(args: Args) -> Result<()> {
                 "contacts_opened": md.opened.len(),
                 "contacts_closed": md.closed.len(),
                 "md_steps": md.pre_relax.0 + md.push_relax.0,
+                "md_time": [md.pre_relax.1, md.push_relax.1],
                 "md_seconds": md_seconds,
                 "linear_seconds": linear_seconds,
             });
@@ -155,12 +208,42 @@ pub fn run(args: Args) -> Result<()> {
                 "site          {site} (floor disk at x = {:.1})",
                 pile.floor[site as usize].x
             );
+            let after = match p.stop_dx {
+                Some(tol) => format!("largest change of d per check < {tol:.0e}"),
+                None => format!("KE < {:.0e}", p.stop_ke),
+            };
             println!(
-                "push          {:.3e} sigma0 = {:.3e} m0/k_n over {} time units, relaxed to KE < {:.0e}",
+                "push          {:.3e} sigma0 = {:.3e} m0/k_n, {} ramp over {} time units; relaxed to KE < {:.0e} before, {after} after",
                 p.push,
                 p.push * pile.law.k_n,
+                p.ramp_shape.as_str(),
                 p.ramp,
-                p.stop_ke
+                p.stop_ke,
+            );
+            println!(
+                "reference     {}{}",
+                match p.reference {
+                    Reference::Relaxed => "the unpushed pile, relaxed",
+                    Reference::Twin => "an unpushed twin integrated alongside",
+                },
+                if p.anchored {
+                    ""
+                } else {
+                    " (absolute coordinates)"
+                }
+            );
+            println!(
+                "relaxation   stopped by the {} rule after {:.1} + {:.1} time units: last change of d {:.1e} per check, remaining ~{}",
+                match md.stopped_by {
+                    isopile::dem::StopReason::KineticEnergy => "kinetic-energy",
+                    isopile::dem::StopReason::Displacement => "displacement",
+                },
+                md.pre_relax.1,
+                md.push_relax.1,
+                md.last_change,
+                md.remaining_estimate
+                    .map(|e| format!("{e:.1e}"))
+                    .unwrap_or_else(|| "? (changes not decaying)".into())
             );
             println!(
                 "model         tangential {}, prestress {}",

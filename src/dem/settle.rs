@@ -197,6 +197,39 @@ fn run<F: FrictionModel, I: Integrator>(
     })
 }
 
+/// Largest per-disk kinetic energy of `sys` (m0 g sigma0), or the first
+/// disk with a non-finite state or below the floor line.
+pub(crate) fn checked_max_kinetic_energy<F: FrictionModel, I: Integrator>(
+    sys: &System<F>,
+    integrator: &I,
+    time: Real,
+    dt: Real,
+) -> Result<Real, SettleError> {
+    let mut max_ke: Real = 0.0;
+    for i in 0..sys.n_mobile {
+        let ke = integrator.kinetic_energy(sys, i);
+        let y = sys.pos[i].y;
+        if !ke.is_finite() || !y.is_finite() {
+            return Err(SettleError::Unstable {
+                time,
+                disk: i,
+                what: "non-finite velocity or position",
+                dt,
+            });
+        }
+        if y < 0.0 {
+            return Err(SettleError::Unstable {
+                time,
+                disk: i,
+                what: "fell through the floor",
+                dt,
+            });
+        }
+        max_ke = max_ke.max(ke);
+    }
+    Ok(max_ke)
+}
+
 /// Integrate `sys` until the stop rule holds (or `max_time` passes).
 pub fn settle_system<F: FrictionModel, I: Integrator>(
     sys: &mut System<F>,
@@ -216,28 +249,7 @@ pub fn settle_system<F: FrictionModel, I: Integrator>(
         }
         steps += check_steps;
         let time = steps as Real * dt;
-        let mut max_ke: Real = 0.0;
-        for i in 0..sys.n_mobile {
-            let ke = integrator.kinetic_energy(sys, i);
-            let y = sys.pos[i].y;
-            if !ke.is_finite() || !y.is_finite() {
-                return Err(SettleError::Unstable {
-                    time,
-                    disk: i,
-                    what: "non-finite velocity or position",
-                    dt,
-                });
-            }
-            if y < 0.0 {
-                return Err(SettleError::Unstable {
-                    time,
-                    disk: i,
-                    what: "fell through the floor",
-                    dt,
-                });
-            }
-            max_ke = max_ke.max(ke);
-        }
+        let max_ke = checked_max_kinetic_energy(sys, integrator, time, dt)?;
         passed = if max_ke < stop_ke { passed + 1 } else { 0 };
         progress(&Progress {
             time,
