@@ -149,9 +149,9 @@ fn disk_on_two_floor_disks_has_the_static_overlap_of_force_balance() {
 /// 7e-15 sigma0 of round-off): in absolute coordinates at k_n = 1e6 the
 /// velocity cannot move the disk by less than half a unit in the last place
 /// per step, so the disk sticks with the velocity that balances the
-/// rounded force, about $k_n\,7\cdot10^{-15}/\gamma_n$, a kinetic
-/// energy of about 1e-24; anchored, it keeps relaxing far below that and
-/// comes to the force balance of the bisection.
+/// rounded force, about $k_n\,7\cdot10^{-15}/\gamma_n$ (by that estimate
+/// a kinetic energy of order 1e-24, far above 1e-32); anchored, it keeps
+/// relaxing below 1e-32 and comes to the force balance of the bisection.
 #[test]
 fn anchored_disk_relaxes_below_the_round_off_floor_of_absolute_coordinates() {
     let (r, k_n) = (0.45, 1e6);
