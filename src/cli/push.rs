@@ -1,6 +1,7 @@
 //! `isopile push`: slow-push MD of a floor disk, checked against the linear
 //! solve on the same pile.
 
+use std::io::Write;
 use std::path::PathBuf;
 use std::time::Instant;
 
@@ -168,6 +169,7 @@ pub fn run(args: Args) -> Result<()> {
         (dy_md - dy_lin).abs() / dy_lin.abs()
     };
     let changed = md.opened.len() + md.closed.len();
+    let mut w = std::io::stdout().lock();
     match args.format {
         Format::Json => {
             let v = serde_json::json!({
@@ -200,27 +202,30 @@ pub fn run(args: Args) -> Result<()> {
                 "md_seconds": md_seconds,
                 "linear_seconds": linear_seconds,
             });
-            println!("{}", serde_json::to_string_pretty(&v)?);
+            writeln!(w, "{}", serde_json::to_string_pretty(&v)?)?;
         }
         Format::Table => {
-            println!("pile          {}", path.display());
-            println!(
+            writeln!(w, "pile          {}", path.display())?;
+            writeln!(
+                w,
                 "site          {site} (floor disk at x = {:.1})",
                 pile.floor[site as usize].x
-            );
+            )?;
             let after = match p.stop_dx {
                 Some(tol) => format!("largest change of d per check < {tol:.0e}"),
                 None => format!("KE < {:.0e}", p.stop_ke),
             };
-            println!(
+            writeln!(
+                w,
                 "push          {:.3e} sigma0 = {:.3e} m0/k_n, {} ramp over {} time units; relaxed to KE < {:.0e} before, {after} after",
                 p.push,
                 p.push * pile.law.k_n,
                 p.ramp_shape.as_str(),
                 p.ramp,
                 p.stop_ke,
-            );
-            println!(
+            )?;
+            writeln!(
+                w,
                 "reference     {}{}",
                 match p.reference {
                     Reference::Relaxed => "the unpushed pile, relaxed",
@@ -231,9 +236,10 @@ pub fn run(args: Args) -> Result<()> {
                 } else {
                     " (absolute coordinates)"
                 }
-            );
-            println!(
-                "relaxation   stopped by the {} rule after {:.1} + {:.1} time units: last change of d {:.1e} per check, remaining ~{}",
+            )?;
+            writeln!(
+                w,
+                "relaxation    stopped by the {} rule after {:.1} + {:.1} time units: last change of d {:.1e} per check, remaining ~{}",
                 match md.stopped_by {
                     isopile::dem::StopReason::KineticEnergy => "kinetic-energy",
                     isopile::dem::StopReason::Displacement => "displacement",
@@ -244,8 +250,9 @@ pub fn run(args: Args) -> Result<()> {
                 md.remaining_estimate
                     .map(|e| format!("{e:.1e}"))
                     .unwrap_or_else(|| "? (changes not decaying)".into())
-            );
-            println!(
+            )?;
+            writeln!(
+                w,
                 "model         tangential {}, prestress {}",
                 if frictional { "on" } else { "off" },
                 if stiffness.prestress == Prestress::On {
@@ -253,29 +260,36 @@ pub fn run(args: Args) -> Result<()> {
                 } else {
                     "off"
                 }
-            );
-            println!(
+            )?;
+            writeln!(
+                w,
                 "D_y           MD {dy_md:.6}   linear {dy_lin:.6}   {kind} error {rel_dy:.2e}"
-            );
-            println!(
+            )?;
+            writeln!(
+                w,
                 "d             {kind} L2 error {rel_d:.2e}, largest per-disk error {:.2e} (disk {})",
                 worst.0, worst.1
-            );
+            )?;
             if changed == 0 {
-                println!("contacts      none opened or closed: the linear answer applies");
+                writeln!(
+                    w,
+                    "contacts      none opened or closed: the linear answer applies"
+                )?;
             } else {
-                println!(
+                writeln!(
+                    w,
                     "contacts      {} opened, {} closed during the push: the network changed, so the linear answer is not expected to match (use a smaller --push)",
                     md.opened.len(),
                     md.closed.len()
-                );
+                )?;
             }
-            println!(
+            writeln!(
+                w,
                 "time          MD {md_seconds:.2} s ({} + {} steps), linear {linear_seconds:.4} s ({:.0}x)",
                 md.pre_relax.0,
                 md.push_relax.0,
                 md_seconds / linear_seconds.max(1e-9)
-            );
+            )?;
         }
     }
     Ok(())
