@@ -1,12 +1,13 @@
 //! `isopile push`: slow-push MD of a floor disk, checked against the linear
 //! solve on the same pile.
 
+use std::io::Write;
 use std::path::PathBuf;
 use std::time::Instant;
 
 use anyhow::{Context, Result, bail};
 
-use isopile::dem::{PushParams, slow_push};
+use isopile::dem::{PushParams, RampShape, Reference, slow_push};
 use isopile::law::{ContactLaw, Friction};
 use isopile::response::{ResponseParams, Site, push_floor_disk, sites};
 use isopile::stiffness::Prestress;
@@ -26,13 +27,33 @@ pub struct Args {
     /// Push |delta r0| in sigma0 [default: m0/k_n, the paper's choice].
     #[arg(long)]
     push: Option<f64>,
-    /// Duration of the push at constant velocity, sqrt(sigma0/g).
+    /// Duration of the push, sqrt(sigma0/g).
     #[arg(long, default_value_t = 5.0)]
     ramp: f64,
+    /// Velocity profile of the push: `linear` (constant velocity) or
+    /// `smooth` ((1 - cos 2 pi t/T) / T: starts and stops at rest; with a
+    /// ramp much longer than the softest mode's period it leaves it
+    /// unexcited).
+    #[arg(long, value_enum, default_value = "linear")]
+    ramp_shape: ShapeArg,
     /// Relax before and after the push until every disk's kinetic energy
     /// stays below this (m0 g sigma0). Must shrink with the push.
     #[arg(long, default_value_t = 1e-15)]
     stop_ke: f64,
+    /// Stop the relaxation after the push instead when the largest change
+    /// of any d_i = delta r_i / push over one check interval (0.5 time
+    /// units) stays below this, 8 checks in a row.
+    #[arg(long)]
+    stop_dx: Option<f64>,
+    /// Measure d from the unpushed pile `relaxed` to --stop-ke before the
+    /// push, or from an unpushed `twin` integrated alongside (cancels the
+    /// pile's own slow leftover motion; twice the MD after the push).
+    #[arg(long, value_enum, default_value = "relaxed")]
+    reference: ReferenceArg,
+    /// Integrate absolute coordinates instead of displacements from the
+    /// pile's positions (shows the round-off floor; for comparison only).
+    #[arg(long)]
+    absolute: bool,
     /// Guard on each relaxation's simulated time.
     #[arg(long, default_value_t = 5000.0)]
     max_time: f64,
@@ -43,6 +64,20 @@ pub struct Args {
     format: Format,
     #[command(flatten)]
     import: ImportArgs,
+}
+
+/// `--ramp-shape`.
+#[derive(clap::ValueEnum, Clone, Copy, Debug)]
+enum ShapeArg {
+    Linear,
+    Smooth,
+}
+
+/// `--reference`.
+#[derive(clap::ValueEnum, Clone, Copy, Debug)]
+enum ReferenceArg {
+    Relaxed,
+    Twin,
 }
 
 pub fn run(args: Args) -> Result<()> {
@@ -68,7 +103,17 @@ pub fn run(args: Args) -> Result<()> {
     let mut p = PushParams::for_pile(&pile, site as usize);
     p.push = args.push.unwrap_or(1.0 / pile.law.k_n);
     p.ramp = args.ramp;
+    p.ramp_shape = match args.ramp_shape {
+        ShapeArg::Linear => RampShape::Linear,
+        ShapeArg::Smooth => RampShape::Smooth,
+    };
     p.stop_ke = args.stop_ke;
+    p.stop_dx = args.stop_dx;
+    p.reference = match args.reference {
+        ReferenceArg::Relaxed => Reference::Relaxed,
+        ReferenceArg::Twin => Reference::Twin,
+    };
+    p.anchored = !args.absolute;
     p.max_time = args.max_time;
     let frictional = stiffness.frictional(pile.scene.friction);
     p.friction = if frictional {
@@ -124,6 +169,7 @@ pub fn run(args: Args) -> Result<()> {
         (dy_md - dy_lin).abs() / dy_lin.abs()
     };
     let changed = md.opened.len() + md.closed.len();
+    let mut w = std::io::stdout().lock();
     match args.format {
         Format::Json => {
             let v = serde_json::json!({
@@ -131,7 +177,15 @@ pub fn run(args: Args) -> Result<()> {
                 "site": site,
                 "push": p.push,
                 "ramp": p.ramp,
+                "ramp_shape": p.ramp_shape.as_str(),
                 "stop_ke": p.stop_ke,
+                "stop_dx": p.stop_dx,
+                "stop_rule": md.stopped_by.as_str(),
+                "reference": p.reference.as_str(),
+                "anchored": p.anchored,
+                "last_change_d": md.last_change,
+                "remaining_change_d_estimate": md.remaining_estimate,
+                "max_kinetic_energy": md.max_kinetic_energy,
                 "tangential": frictional,
                 "prestress": stiffness.prestress == Prestress::On,
                 "D_y_md": dy_md,
@@ -144,25 +198,61 @@ pub fn run(args: Args) -> Result<()> {
                 "contacts_opened": md.opened.len(),
                 "contacts_closed": md.closed.len(),
                 "md_steps": md.pre_relax.0 + md.push_relax.0,
+                "md_time": [md.pre_relax.1, md.push_relax.1],
                 "md_seconds": md_seconds,
                 "linear_seconds": linear_seconds,
             });
-            println!("{}", serde_json::to_string_pretty(&v)?);
+            writeln!(w, "{}", serde_json::to_string_pretty(&v)?)?;
         }
         Format::Table => {
-            println!("pile          {}", path.display());
-            println!(
+            writeln!(w, "pile          {}", path.display())?;
+            writeln!(
+                w,
                 "site          {site} (floor disk at x = {:.1})",
                 pile.floor[site as usize].x
-            );
-            println!(
-                "push          {:.3e} sigma0 = {:.3e} m0/k_n over {} time units, relaxed to KE < {:.0e}",
+            )?;
+            let after = match p.stop_dx {
+                Some(tol) => format!("largest change of d per check < {tol:.0e}"),
+                None => format!("KE < {:.0e}", p.stop_ke),
+            };
+            writeln!(
+                w,
+                "push          {:.3e} sigma0 = {:.3e} m0/k_n, {} ramp over {} time units; relaxed to KE < {:.0e} before, {after} after",
                 p.push,
                 p.push * pile.law.k_n,
+                p.ramp_shape.as_str(),
                 p.ramp,
-                p.stop_ke
-            );
-            println!(
+                p.stop_ke,
+            )?;
+            writeln!(
+                w,
+                "reference     {}{}",
+                match p.reference {
+                    Reference::Relaxed => "the unpushed pile, relaxed",
+                    Reference::Twin => "an unpushed twin integrated alongside",
+                },
+                if p.anchored {
+                    ""
+                } else {
+                    " (absolute coordinates)"
+                }
+            )?;
+            writeln!(
+                w,
+                "relaxation    stopped by the {} rule after {:.1} + {:.1} time units: last change of d {:.1e} per check, remaining ~{}",
+                match md.stopped_by {
+                    isopile::dem::StopReason::KineticEnergy => "kinetic-energy",
+                    isopile::dem::StopReason::Displacement => "displacement",
+                },
+                md.pre_relax.1,
+                md.push_relax.1,
+                md.last_change,
+                md.remaining_estimate
+                    .map(|e| format!("{e:.1e}"))
+                    .unwrap_or_else(|| "? (changes not decaying)".into())
+            )?;
+            writeln!(
+                w,
                 "model         tangential {}, prestress {}",
                 if frictional { "on" } else { "off" },
                 if stiffness.prestress == Prestress::On {
@@ -170,29 +260,36 @@ pub fn run(args: Args) -> Result<()> {
                 } else {
                     "off"
                 }
-            );
-            println!(
+            )?;
+            writeln!(
+                w,
                 "D_y           MD {dy_md:.6}   linear {dy_lin:.6}   {kind} error {rel_dy:.2e}"
-            );
-            println!(
+            )?;
+            writeln!(
+                w,
                 "d             {kind} L2 error {rel_d:.2e}, largest per-disk error {:.2e} (disk {})",
                 worst.0, worst.1
-            );
+            )?;
             if changed == 0 {
-                println!("contacts      none opened or closed: the linear answer applies");
+                writeln!(
+                    w,
+                    "contacts      none opened or closed: the linear answer applies"
+                )?;
             } else {
-                println!(
+                writeln!(
+                    w,
                     "contacts      {} opened, {} closed during the push: the network changed, so the linear answer is not expected to match (use a smaller --push)",
                     md.opened.len(),
                     md.closed.len()
-                );
+                )?;
             }
-            println!(
+            writeln!(
+                w,
                 "time          MD {md_seconds:.2} s ({} + {} steps), linear {linear_seconds:.4} s ({:.0}x)",
                 md.pre_relax.0,
                 md.push_relax.0,
                 md_seconds / linear_seconds.max(1e-9)
-            );
+            )?;
         }
     }
     Ok(())
