@@ -396,7 +396,9 @@ pub fn push_floor_disk(pile: &Pile, params: &ResponseParams) -> Result<Response,
 /// $\hat d_y(r)$ and $\Delta(r)$ on a sigma0 x sigma0 grid, relative to the
 /// push site: x wrapped to $[-L/2, L/2)$, y from the floor line
 /// (PHYSICS.md § Reports), averaged over the sites of the response.
-#[derive(Clone, Debug, PartialEq)]
+/// Serialized as is in a study's records.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Maps {
     /// Bins in x; bin ix covers $[-L/2 + ix, -L/2 + ix + 1)$.
     pub nx: usize,

@@ -127,25 +127,9 @@ pub struct ResponseRecord {
 }
 
 /// $\hat d_y$, $\Delta_x$, $\Delta_y$ and disk counts on the sigma0 grid
-/// relative to the push site, averaged over the sites ([`crate::response::Maps`]).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct MapsRecord {
-    /// Bins in x, covering $[x_0, x_0 + n_x)$.
-    pub nx: usize,
-    /// Bins in y, covering $[0, n_y)$ from the floor line.
-    pub ny: usize,
-    /// Left edge $-L/2$.
-    pub x0: Real,
-    /// $\hat d_y$ per bin, row-major `iy * nx + ix`.
-    pub d_y_hat: Vec<Real>,
-    /// $\Delta_x$ per bin.
-    pub delta_x: Vec<Real>,
-    /// $\Delta_y$ per bin.
-    pub delta_y: Vec<Real>,
-    /// Mean number of disks per bin.
-    pub count: Vec<Real>,
-}
+/// relative to the push site, averaged over the sites: the response's own
+/// [`crate::response::Maps`].
+pub type MapsRecord = crate::response::Maps;
 
 /// Wall times of one realization (`costs.jsonl`; not deterministic).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]

@@ -10,8 +10,7 @@ use anyhow::{Context, Result};
 use rayon::prelude::*;
 
 use super::record::{
-    CostRecord, CountRecord, MapsRecord, Record, ResponseRecord, SettleRecord, ZetaRecord,
-    pile_file_name,
+    CostRecord, CountRecord, Record, ResponseRecord, SettleRecord, ZetaRecord, pile_file_name,
 };
 use super::spec::{Measure, Realization, ResponseModel, SiteSpec, StudySpec};
 use super::store::{self, Shard};
@@ -351,18 +350,7 @@ fn respond(
     };
     match response::push_floor_disk(pile, &params) {
         Ok(resp) => {
-            let maps = with_maps.then(|| {
-                let m = response::maps(pile, &resp);
-                MapsRecord {
-                    nx: m.nx,
-                    ny: m.ny,
-                    x0: m.x0,
-                    d_y_hat: m.d_y_hat,
-                    delta_x: m.delta_x,
-                    delta_y: m.delta_y,
-                    count: m.count,
-                }
-            });
+            let maps = with_maps.then(|| response::maps(pile, &resp));
             ResponseRecord {
                 model,
                 tangential,
