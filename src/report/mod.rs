@@ -8,6 +8,6 @@ mod atomic;
 mod mtx;
 mod vtk;
 
-pub use atomic::write_atomic;
+pub use atomic::{write_atomic, write_atomic_path};
 pub use mtx::{write_mtx, write_mtx_vector};
 pub use vtk::{VtkField, write_vtp};

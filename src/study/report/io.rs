@@ -1,40 +1,14 @@
 //! Atomic output: every file of a report is written beside its final name
 //! and renamed, so an interrupted report never leaves a half-written file.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
-use anyhow::{Context, Result};
+use anyhow::Result;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
 pub use crate::report::write_atomic;
-
-/// `.<name>.tmp-<pid><suffix>` beside `path`.
-fn temp_path(path: &Path, suffix: &str) -> Result<PathBuf> {
-    let dir = path
-        .parent()
-        .filter(|p| !p.as_os_str().is_empty())
-        .unwrap_or(Path::new("."));
-    let name = path
-        .file_name()
-        .with_context(|| format!("output path {} has no file name", path.display()))?;
-    Ok(dir.join(format!(
-        ".{}.tmp-{}{suffix}",
-        name.to_string_lossy(),
-        std::process::id()
-    )))
-}
-
-fn finish(result: Result<()>, tmp: &Path, path: &Path) -> Result<()> {
-    match result {
-        Ok(()) => std::fs::rename(tmp, path)
-            .with_context(|| format!("renaming {} to {}", tmp.display(), path.display())),
-        Err(e) => {
-            let _ = std::fs::remove_file(tmp);
-            Err(e).with_context(|| format!("writing {}", path.display()))
-        }
-    }
-}
+use crate::report::write_atomic_path;
 
 /// A CSV table: a header and rows of already formatted fields.
 #[derive(Clone, Debug, Default)]
@@ -101,15 +75,13 @@ pub trait Figure {
 pub fn save_figure(fig: &impl Figure, dir: &Path, name: &str) -> Result<Vec<String>> {
     let png = dir.join(format!("{name}.png"));
     // the bitmap backend picks its encoder by extension
-    let tmp = temp_path(&png, ".png")?;
-    let result = (|| -> Result<()> {
-        let root = BitMapBackend::new(&tmp, fig.size()).into_drawing_area();
+    write_atomic_path(&png, ".png", |tmp| {
+        let root = BitMapBackend::new(tmp, fig.size()).into_drawing_area();
         root.fill(&WHITE)?;
         fig.draw(&root)?;
         root.present()?;
         Ok(())
-    })();
-    finish(result, &tmp, &png)?;
+    })?;
     let mut svg = String::new();
     {
         let root = SVGBackend::with_string(&mut svg, fig.size()).into_drawing_area();
