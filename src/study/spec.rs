@@ -183,7 +183,7 @@ pub struct StudySpec {
 #[non_exhaustive]
 pub enum SpecError {
     /// TOML syntax or an unknown key.
-    #[error("{0}")]
+    #[error(transparent)]
     Toml(#[from] toml::de::Error),
     /// A value outside its range.
     #[error("ensemble `{ensemble}`: field `{field}` {reason}, got {value}")]
