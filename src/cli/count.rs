@@ -3,7 +3,7 @@
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
-use anyhow::{Context, Result, bail};
+use anyhow::{Context, Result};
 use clap::ValueEnum;
 use rayon::prelude::*;
 use serde_json::{Value, json};
@@ -12,10 +12,10 @@ use isopile::count::{
     CountParams, CountReport, Group, NUMERIC_MAX_DOF, NumericPolicy, RankMethod, Tangential, count,
     summarize,
 };
-use isopile::pile::Pile;
+use isopile::pile::Loaded;
 
 use super::import::ImportArgs;
-use super::util::{data_dir, load_pile_with, write_atomic};
+use super::util::{OutputSet, bundled_piles, load_pile_with, stdout, warn_if_not_static};
 
 #[derive(Clone, Copy, Debug, ValueEnum)]
 enum Format {
@@ -65,30 +65,8 @@ pub struct Args {
 
 struct Counted {
     path: PathBuf,
-    pile: Pile,
+    loaded: Loaded,
     report: CountReport,
-}
-
-fn bundled_piles() -> Result<Vec<PathBuf>> {
-    let dir = data_dir().join("piles");
-    let mut v: Vec<PathBuf> = std::fs::read_dir(&dir)
-        .with_context(|| {
-            format!(
-                "no pile files given, and reading the bundled piles in {} failed",
-                dir.display()
-            )
-        })?
-        .filter_map(|e| e.ok().map(|e| e.path()))
-        .filter(|p| p.extension().is_some_and(|x| x == "json"))
-        .collect();
-    v.sort();
-    if v.is_empty() {
-        bail!(
-            "no pile files given, and there are no bundled piles in {}",
-            dir.display()
-        );
-    }
-    Ok(v)
 }
 
 pub fn run(args: Args) -> Result<()> {
@@ -116,19 +94,19 @@ pub fn run(args: Args) -> Result<()> {
     let counted: Vec<Counted> = paths
         .par_iter()
         .map(|path| -> Result<Counted> {
-            let pile = load_pile_with(path, &args.import)?;
-            let report = count(&pile, &params)
+            let loaded = load_pile_with(path, &args.import)?;
+            warn_if_not_static(path, &loaded);
+            let report = count(&loaded.pile, &params)
                 .with_context(|| format!("counting pile file {}", path.display()))?;
             Ok(Counted {
                 path: path.clone(),
-                pile,
+                loaded,
                 report,
             })
         })
         .collect::<Result<_>>()?;
-    let groups = summarize(counted.iter().map(|c| (&c.pile, &c.report)));
-    let stdout = std::io::stdout();
-    let mut w = stdout.lock();
+    let groups = summarize(counted.iter().map(|c| (&c.loaded.pile, &c.report)));
+    let mut w = stdout();
     match args.format {
         Format::Table => print_table(&mut w, &counted, &groups)?,
         Format::Json => {
@@ -165,11 +143,11 @@ fn pile_json(c: &Counted) -> Value {
         &c.report.clusters,
     );
     let nr = g.numeric;
-    json!({
+    let mut v = json!({
         "file": c.path.display().to_string(),
-        "procedure": c.pile.scene.procedure(),
-        "k_n": c.pile.scene.k_n,
-        "seed": c.pile.scene.seed,
+        "procedure": c.loaded.pile.scene.procedure(),
+        "k_n": c.loaded.pile.scene.k_n,
+        "seed": c.loaded.pile.scene.seed,
         "n": co.n,
         "n_mm": co.n_mm,
         "n_mf": co.n_mf,
@@ -202,7 +180,11 @@ fn pile_json(c: &Counted) -> Value {
         "zeta": c.report.zeta.as_ref().map(|z| json!({
             "edges": z.edges, "counts": z.counts, "below": z.below, "above": z.above, "max": z.max,
         })),
-    })
+    });
+    let eq = &c.loaded.report.equilibrium;
+    v["max_force_imbalance"] = json!(eq.max_force);
+    v["max_torque_imbalance"] = json!(eq.max_torque);
+    v
 }
 
 fn group_json(g: &Group) -> Value {
@@ -349,9 +331,9 @@ fn write_summary_csv(w: &mut dyn Write, counted: &[Counted]) -> Result<()> {
         );
         cw.write_record([
             c.path.display().to_string(),
-            c.pile.scene.procedure(),
-            c.pile.scene.k_n.to_string(),
-            c.pile.scene.seed.to_string(),
+            c.loaded.pile.scene.procedure(),
+            c.loaded.pile.scene.k_n.to_string(),
+            c.loaded.pile.scene.seed.to_string(),
             co.n.to_string(),
             co.n_mm.to_string(),
             co.n_mf.to_string(),
@@ -376,16 +358,49 @@ fn write_summary_csv(w: &mut dyn Write, counted: &[Counted]) -> Result<()> {
     Ok(())
 }
 
+/// File prefixes of the piles' per-disk files: the file stem, or, for
+/// stems shared by several piles, the stem numbered in the order given
+/// (`pile.1`, `pile.2`), so no pile's files overwrite another's.
+fn prefixes(counted: &[Counted]) -> Vec<String> {
+    let stems: Vec<String> = counted
+        .iter()
+        .map(|c| {
+            c.path
+                .file_stem()
+                .map_or_else(|| "pile".into(), |s| s.to_string_lossy().into_owned())
+        })
+        .collect();
+    let mut seen: std::collections::HashMap<&str, usize> = std::collections::HashMap::new();
+    stems
+        .iter()
+        .map(|s| {
+            let total = stems.iter().filter(|t| *t == s).count();
+            if total == 1 {
+                return s.clone();
+            }
+            let k = seen.entry(s.as_str()).or_insert(0);
+            *k += 1;
+            format!("{s}.{k}")
+        })
+        .collect()
+}
+
+/// Every file of `--out`, or none.
 fn write_out_dir(dir: &Path, counted: &[Counted], groups: &[Group]) -> Result<()> {
-    std::fs::create_dir_all(dir)
-        .with_context(|| format!("creating output directory {}", dir.display()))?;
-    for c in counted {
-        let stem = c
-            .path
-            .file_stem()
-            .map_or_else(|| "pile".into(), |s| s.to_string_lossy().into_owned());
+    let mut set = OutputSet::new();
+    set.dir(dir)?;
+    let prefixes = prefixes(counted);
+    for (c, stem) in counted.iter().zip(&prefixes) {
+        let own = c.path.file_stem().map(|s| s.to_string_lossy().into_owned());
+        if own.as_deref() != Some(stem.as_str()) {
+            eprintln!(
+                "note: {} shares its file stem with another pile: its files in {} start with {stem}-",
+                c.path.display(),
+                dir.display()
+            );
+        }
         let (co, cl) = (&c.report.coordination, &c.report.clusters);
-        write_atomic(&dir.join(format!("{stem}-disks.csv")), |w| {
+        set.file(&dir.join(format!("{stem}-disks.csv")), |w| {
             let mut cw = csv::Writer::from_writer(w);
             cw.write_record([
                 "i",
@@ -399,22 +414,15 @@ fn write_out_dir(dir: &Path, counted: &[Counted], groups: &[Group]) -> Result<()
                 "cluster_size",
                 "grounded",
             ])?;
-            let mut degree = vec![0usize; co.n];
-            for ct in &c.pile.contacts {
-                degree[ct.i as usize] += 1;
-                if !ct.floor {
-                    degree[ct.j as usize] += 1;
-                }
-            }
             let rattler: std::collections::HashSet<u32> = co.rattlers.iter().copied().collect();
-            for (i, d) in c.pile.mobile.iter().enumerate() {
+            for (i, d) in c.loaded.pile.mobile.iter().enumerate() {
                 let cid = cl.cluster_of[i];
                 cw.write_record([
                     i.to_string(),
                     d.x.to_string(),
                     d.y.to_string(),
                     d.radius.to_string(),
-                    degree[i].to_string(),
+                    co.degree[i].to_string(),
                     (rattler.contains(&(i as u32)) as u8).to_string(),
                     (co.bulk[i] as u8).to_string(),
                     cid.map_or(String::new(), |k| k.to_string()),
@@ -428,7 +436,7 @@ fn write_out_dir(dir: &Path, counted: &[Counted], groups: &[Group]) -> Result<()
             Ok(())
         })?;
         if let Some(z) = &c.report.zeta {
-            write_atomic(&dir.join(format!("{stem}-zeta.csv")), |w| {
+            set.file(&dir.join(format!("{stem}-zeta.csv")), |w| {
                 let mut cw = csv::Writer::from_writer(w);
                 cw.write_record(["zeta_lo", "zeta_hi", "contacts"])?;
                 cw.write_record(["0".to_string(), z.edges[0].to_string(), z.below.to_string()])?;
@@ -449,8 +457,8 @@ fn write_out_dir(dir: &Path, counted: &[Counted], groups: &[Group]) -> Result<()
             })?;
         }
     }
-    write_atomic(&dir.join("summary.csv"), |w| write_summary_csv(w, counted))?;
-    write_atomic(&dir.join("groups.csv"), |w| {
+    set.file(&dir.join("summary.csv"), |w| write_summary_csv(w, counted))?;
+    set.file(&dir.join("groups.csv"), |w| {
         let mut cw = csv::Writer::from_writer(w);
         cw.write_record(["procedure", "k_n", "piles", "figure", "mean", "stderr"])?;
         for g in groups {
@@ -472,5 +480,6 @@ fn write_out_dir(dir: &Path, counted: &[Counted], groups: &[Group]) -> Result<()
         cw.flush()?;
         Ok(())
     })?;
+    set.commit()?;
     Ok(())
 }

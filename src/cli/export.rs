@@ -1,6 +1,7 @@
 //! `isopile export`: hand piles, stiffness matrices and responses to the
 //! tools users already have (scipy/Julia/MATLAB, ParaView, pandas).
 
+use std::io::Write;
 use std::path::PathBuf;
 
 use anyhow::{Context, Result};
@@ -14,7 +15,7 @@ use isopile::stiffness::assemble;
 
 use super::import::ImportArgs;
 use super::respond::{ModelArgs, parse_site};
-use super::util::{load_pile_with, pile_or_default, write_atomic};
+use super::util::{OutputSet, load_pile_with, pile_or_default, stdout};
 
 #[derive(Clone, Copy, Debug, ValueEnum, PartialEq, Eq)]
 enum To {
@@ -48,15 +49,20 @@ pub struct Args {
 
 pub fn run(args: Args) -> Result<()> {
     let path = pile_or_default(&args.pile);
-    let pile = load_pile_with(&path, &args.import)?;
+    let loaded = load_pile_with(&path, &args.import)?;
+    let pile = &loaded.pile;
     let stiffness = args.model.stiffness();
     let site = match args.site {
         Site::All => anyhow::bail!("--site all is not available for export: name one site"),
-        s => sites(&pile, s).with_context(|| format!("pile {}", path.display()))?[0],
+        s => sites(pile, s)
+            .with_context(|| format!("pile {}", path.display()))?
+            .first()
+            .copied()
+            .context("no push site")?,
     };
-    std::fs::create_dir_all(&args.out)
-        .with_context(|| format!("creating output directory {}", args.out.display()))?;
-    let mut written = Vec::new();
+    // every file of the export, or none
+    let mut set = OutputSet::new();
+    set.dir(&args.out)?;
     match args.to {
         To::Mtx => {
             let frictional = stiffness.frictional(pile.scene.friction);
@@ -65,7 +71,7 @@ pub fn run(args: Args) -> Result<()> {
             } else {
                 RattlerRule::Frictionless
             };
-            let network = ContactNetwork::from_pile(&pile, rule)
+            let network = ContactNetwork::from_pile(pile, rule)
                 .with_context(|| format!("contact network of {}", path.display()))?;
             let k = assemble(&network, &pile.law, pile.scene.friction, &stiffness)
                 .with_context(|| format!("stiffness of {}", path.display()))?;
@@ -81,8 +87,7 @@ pub fn run(args: Args) -> Result<()> {
             let rhs = k.push_rhs(site);
             let files = [("K_ff.mtx", 0), ("K_fb.mtx", 1), ("rhs.mtx", 2)];
             for (name, what) in files {
-                let p = args.out.join(name);
-                write_atomic(&p, |w| {
+                set.file(&args.out.join(name), |w| {
                     match what {
                         0 => write_mtx(&k.ff, &note, w)?,
                         1 => write_mtx(&k.fb, &note, w)?,
@@ -90,10 +95,8 @@ pub fn run(args: Args) -> Result<()> {
                     }
                     Ok(())
                 })?;
-                written.push(p);
             }
-            let p = args.out.join("dofs.csv");
-            write_atomic(&p, |w| {
+            set.file(&args.out.join("dofs.csv"), |w| {
                 writeln!(w, "dof,disk,component")?;
                 for q in 0..k.dofs.n_dof() {
                     let (i, c) = k.dofs.owner(q);
@@ -101,11 +104,10 @@ pub fn run(args: Args) -> Result<()> {
                 }
                 Ok(())
             })?;
-            written.push(p);
         }
         To::Vtk => {
             let r = push_floor_disk(
-                &pile,
+                pile,
                 &ResponseParams {
                     stiffness,
                     site: Site::Index(site),
@@ -114,10 +116,9 @@ pub fn run(args: Args) -> Result<()> {
             )
             .with_context(|| format!("response of pile {}", path.display()))?;
             let d: Vec<[f64; 2]> = r.d[0].iter().map(|v| [v[0], v[1]]).collect();
-            let p = args.out.join("pile.vtp");
-            write_atomic(&p, |w| {
+            set.file(&args.out.join("pile.vtp"), |w| {
                 Ok(write_vtp(
-                    &pile,
+                    pile,
                     &[VtkField {
                         name: "d",
                         values: &d,
@@ -125,18 +126,22 @@ pub fn run(args: Args) -> Result<()> {
                     w,
                 )?)
             })?;
-            written.push(p);
         }
         To::Csv => {
-            let (dp, cp) = (args.out.join("disks.csv"), args.out.join("contacts.csv"));
             let mut contacts = Vec::new();
-            write_atomic(&dp, |w| Ok(write_csv(&pile, w, &mut contacts)?))?;
-            write_atomic(&cp, |w| Ok(w.write_all(&contacts)?))?;
-            written.extend([dp, cp]);
+            set.file(&args.out.join("disks.csv"), |w| {
+                Ok(write_csv(pile, w, &mut contacts)?)
+            })?;
+            set.file(&args.out.join("contacts.csv"), |w| {
+                Ok(w.write_all(&contacts)?)
+            })?;
         }
     }
+    let written = set.commit()?;
+    let mut out = stdout();
     for p in written {
-        println!("wrote {}", p.display());
+        writeln!(out, "wrote {}", p.display())?;
     }
+    out.flush()?;
     Ok(())
 }

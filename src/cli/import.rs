@@ -1,14 +1,15 @@
 //! `isopile import`: piles made elsewhere (LAMMPS dump/data, CSV) to pile files.
 
-use std::path::{Path, PathBuf};
+use std::io::Write;
+use std::path::PathBuf;
 
-use anyhow::{Context, Result};
+use anyhow::Result;
 use clap::ValueEnum;
 
 use isopile::law::Friction;
-use isopile::pile::{FloorSelect, ImportFormat, ImportOptions, Pile, import_pile, write_pile};
+use isopile::pile::{FloorSelect, Frame, ImportFormat, ImportOptions, load_as, write_pile};
 
-use super::util::write_atomic;
+use super::util::{say_loaded, stdout, write_atomic};
 
 #[derive(Clone, Copy, Debug, ValueEnum)]
 enum FormatArg {
@@ -22,11 +23,11 @@ enum FormatArg {
 /// takes these flags.
 #[derive(clap::Args, Debug, Clone, Default)]
 pub struct ImportArgs {
-    /// LAMMPS files: atoms of this type are the fixed floor.
+    /// LAMMPS files (or a CSV type column): atoms of this type are the fixed floor.
     #[arg(long)]
     pub floor_type: Option<i64>,
     /// Disks whose centre lies below this height are the fixed floor.
-    #[arg(long)]
+    #[arg(long, conflicts_with = "floor_type")]
     pub floor_below: Option<f64>,
     /// CSV files: width of the periodic strip (or a `# width=W` line).
     #[arg(long = "import-width")]
@@ -37,16 +38,21 @@ pub struct ImportArgs {
     /// Friction of an imported pile's contacts [default: none].
     #[arg(long = "import-friction", value_parser = ["none", "infinite"])]
     pub friction: Option<String>,
-    /// Largest overlap accepted in an imported pile, as a fraction of the smaller radius [default: 0.1].
+    /// Largest overlap accepted, as a fraction of the smaller radius, for
+    /// every reader (pile files too) [default: 1, the most any command accepts].
     #[arg(long)]
     pub max_overlap: Option<f64>,
+    /// LAMMPS dumps with several frames: `first`, `last` or a frame number
+    /// counted from 1 [default: last].
+    #[arg(long, value_parser = Frame::parse)]
+    pub frame: Option<Frame>,
 }
 
 impl ImportArgs {
-    /// The library options these flags give.
-    pub fn options(&self) -> ImportOptions {
+    /// The library options these flags give, checked.
+    pub fn options(&self) -> Result<ImportOptions> {
         let d = ImportOptions::default();
-        ImportOptions {
+        let o = ImportOptions {
             floor: match (self.floor_type, self.floor_below) {
                 (Some(t), _) => Some(FloorSelect::Type(t)),
                 (None, Some(y)) => Some(FloorSelect::Below(y)),
@@ -59,7 +65,10 @@ impl ImportArgs {
                 _ => Friction::Frictionless,
             },
             max_overlap: self.max_overlap.unwrap_or(d.max_overlap),
-        }
+            frame: self.frame.unwrap_or(d.frame),
+        };
+        o.validate()?;
+        Ok(o)
     }
 }
 
@@ -78,31 +87,6 @@ pub struct Args {
     import: ImportArgs,
 }
 
-/// Read a foreign pile file with the given options.
-pub fn import_file(
-    path: &Path,
-    format: Option<ImportFormat>,
-    opts: &ImportOptions,
-) -> Result<Pile> {
-    let text =
-        std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
-    let format = match format.or_else(|| ImportFormat::detect(&text)) {
-        Some(f) => f,
-        None => anyhow::bail!(
-            "reading {}: not a pile file, LAMMPS dump, LAMMPS data file or CSV with a header naming x, y, radius",
-            path.display()
-        ),
-    };
-    let pile = import_pile(&text, format, opts)
-        .with_context(|| format!("importing {} as {format:?}", path.display()))?;
-    if let Some(k) = pile.run.stop_rule.find("WARNING: ") {
-        let w = &pile.run.stop_rule[k + 9..];
-        let w = w.split(')').next().unwrap_or(w);
-        eprintln!("warning: {}: {w}", path.display());
-    }
-    Ok(pile)
-}
-
 pub fn run(args: Args) -> Result<()> {
     let format = match args.format {
         FormatArg::Auto => None,
@@ -110,22 +94,36 @@ pub fn run(args: Args) -> Result<()> {
         FormatArg::LammpsData => Some(ImportFormat::LammpsData),
         FormatArg::Csv => Some(ImportFormat::Csv),
     };
-    let pile = import_file(&args.file, format, &args.import.options())?;
-    write_atomic(&args.output, |w| Ok(write_pile(&pile, w)?))?;
-    let n_mf = pile.contacts.iter().filter(|c| c.floor).count();
-    println!("pile        {}", args.output.display());
-    println!("from        {}", args.file.display());
-    println!(
+    let loaded = load_as(&args.file, format, &args.import.options()?)?;
+    say_loaded(&args.file, &loaded);
+    let pile = &loaded.pile;
+    write_atomic(&args.output, |w| Ok(write_pile(pile, w)?))?;
+    let r = &loaded.report;
+    let mut out = stdout();
+    writeln!(out, "pile        {}", args.output.display())?;
+    writeln!(out, "from        {}", args.file.display())?;
+    writeln!(
+        out,
         "N           {} mobile, {} floor disks, width {}",
         pile.mobile.len(),
         pile.floor.len(),
         pile.width
-    );
-    println!(
-        "contacts    N_mm = {}, N_mf = {n_mf} (recomputed from geometry)",
-        pile.contacts.len() - n_mf
-    );
-    println!("z           {:.4}", pile.coordination());
-    println!("note        tangential springs start at zero: the file carries no contact history");
+    )?;
+    writeln!(
+        out,
+        "contacts    N_mm = {}, N_mf = {} (recomputed from geometry)",
+        r.n_mm, r.n_mf
+    )?;
+    writeln!(out, "z           {:.4}", r.z)?;
+    writeln!(
+        out,
+        "balance     largest force imbalance {:.2e} m0 g, torque {:.2e} m0 g sigma0",
+        r.equilibrium.max_force, r.equilibrium.max_torque
+    )?;
+    writeln!(
+        out,
+        "note        tangential springs start at zero: the file carries no contact history"
+    )?;
+    out.flush()?;
     Ok(())
 }

@@ -14,7 +14,7 @@ use isopile::stiffness::Prestress;
 
 use super::import::ImportArgs;
 use super::respond::{Format, ModelArgs, parse_site};
-use super::util::{load_pile_with, pile_or_default};
+use super::util::{load_pile_with, pile_or_default, stdout};
 
 /// Push a floor disk slowly in MD and compare with `isopile respond`.
 #[derive(clap::Args, Debug)]
@@ -82,15 +82,21 @@ enum ReferenceArg {
 
 pub fn run(args: Args) -> Result<()> {
     let path = pile_or_default(&args.pile);
-    let pile = load_pile_with(&path, &args.import)?;
+    let loaded = load_pile_with(&path, &args.import)?;
+    let pile = &loaded.pile;
+    let eq = loaded.report.equilibrium;
     if args.site == Site::All {
         bail!("--site all is not available for the MD push: push one site at a time");
     }
-    let site = sites(&pile, args.site).with_context(|| format!("pile {}", path.display()))?[0];
+    let site = sites(pile, args.site)
+        .with_context(|| format!("pile {}", path.display()))?
+        .first()
+        .copied()
+        .context("no push site")?;
     let stiffness = args.model.stiffness();
     let t = Instant::now();
     let lin = push_floor_disk(
-        &pile,
+        pile,
         &ResponseParams {
             stiffness,
             site: Site::Index(site),
@@ -100,7 +106,7 @@ pub fn run(args: Args) -> Result<()> {
     .with_context(|| format!("linear response of pile {}", path.display()))?;
     let linear_seconds = t.elapsed().as_secs_f64();
 
-    let mut p = PushParams::for_pile(&pile, site as usize);
+    let mut p = PushParams::for_pile(pile, site as usize);
     p.push = args.push.unwrap_or(1.0 / pile.law.k_n);
     p.ramp = args.ramp;
     p.ramp_shape = match args.ramp_shape {
@@ -134,10 +140,10 @@ pub fn run(args: Args) -> Result<()> {
         ContactLaw { k_t, ..pile.law }
     };
     let t = Instant::now();
-    let md = slow_push(&pile, &p).with_context(|| format!("MD push of pile {}", path.display()))?;
+    let md = slow_push(pile, &p).with_context(|| format!("MD push of pile {}", path.display()))?;
     let md_seconds = t.elapsed().as_secs_f64();
 
-    let d_lin = &lin.d[0];
+    let d_lin = lin.d.first().context("no response")?;
     let (mut num, mut den, mut worst) = (0.0f64, 0.0f64, (0.0f64, 0usize));
     for (i, (a, b)) in md.d.iter().zip(d_lin).enumerate() {
         let e = ((a.x - b[0]).powi(2) + (a.y - b[1]).powi(2)).sqrt();
@@ -161,7 +167,7 @@ pub fn run(args: Args) -> Result<()> {
     } else {
         (num / den).sqrt()
     };
-    let (dy_md, dy_lin) = (md.d_y_sum(), lin.d_y[0]);
+    let (dy_md, dy_lin) = (md.d_y_sum(), lin.d_y_sum());
     let kind = if untouched { "absolute" } else { "relative" };
     let rel_dy = if dy_lin == 0.0 {
         (dy_md - dy_lin).abs()
@@ -169,7 +175,7 @@ pub fn run(args: Args) -> Result<()> {
         (dy_md - dy_lin).abs() / dy_lin.abs()
     };
     let changed = md.opened.len() + md.closed.len();
-    let mut w = std::io::stdout().lock();
+    let mut w = stdout();
     match args.format {
         Format::Json => {
             let v = serde_json::json!({
@@ -186,6 +192,8 @@ pub fn run(args: Args) -> Result<()> {
                 "last_change_d": md.last_change,
                 "remaining_change_d_estimate": md.remaining_estimate,
                 "max_kinetic_energy": md.max_kinetic_energy,
+                "max_force_imbalance": eq.max_force,
+                "max_torque_imbalance": eq.max_torque,
                 "tangential": frictional,
                 "prestress": stiffness.prestress == Prestress::On,
                 "D_y_md": dy_md,
@@ -209,7 +217,12 @@ pub fn run(args: Args) -> Result<()> {
             writeln!(
                 w,
                 "site          {site} (floor disk at x = {:.1})",
-                pile.floor[site as usize].x
+                pile.floor.get(site as usize).map_or(f64::NAN, |f| f.x)
+            )?;
+            writeln!(
+                w,
+                "balance       largest force imbalance of the pile {:.2e} m0 g, torque {:.2e} m0 g sigma0",
+                eq.max_force, eq.max_torque
             )?;
             let after = match p.stop_dx {
                 Some(tol) => format!("largest change of d per check < {tol:.0e}"),

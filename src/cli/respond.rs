@@ -7,13 +7,13 @@ use anyhow::{Context, Result, bail};
 use clap::ValueEnum;
 
 use isopile::network::Body;
-use isopile::pile::Pile;
+use isopile::pile::{Loaded, Pile};
 use isopile::response::{Maps, Response, ResponseParams, Site, maps, push_floor_disk};
 use isopile::solve::Method;
 use isopile::stiffness::{Prestress, StiffnessParams, Tangential};
 
 use super::import::ImportArgs;
-use super::util::{load_pile_with, pile_or_default, write_atomic};
+use super::util::{OutputSet, load_pile_with, pile_or_default, stdout, warn_if_not_static};
 
 #[derive(Clone, Copy, Debug, ValueEnum)]
 enum TangentialArg {
@@ -102,19 +102,21 @@ pub(super) fn parse_site(s: &str) -> Result<Site, String> {
 
 pub fn run(args: Args) -> Result<()> {
     let path = pile_or_default(&args.pile);
-    let pile = load_pile_with(&path, &args.import).with_context(|| {
+    let loaded = load_pile_with(&path, &args.import).with_context(|| {
         if args.pile.is_none() {
             "the bundled response pile is missing; pass a pile file".to_string()
         } else {
             "loading the pile".to_string()
         }
     })?;
+    warn_if_not_static(&path, &loaded);
+    let pile = &loaded.pile;
     let params = ResponseParams {
         stiffness: args.model.stiffness(),
         site: args.site,
         ..Default::default()
     };
-    let r = push_floor_disk(&pile, &params)
+    let r = push_floor_disk(pile, &params)
         .with_context(|| format!("response of pile {}", path.display()))?;
     if !r.d_y.iter().all(|v| v.is_finite()) {
         bail!("response of pile {}: D_y is not finite", path.display());
@@ -142,22 +144,24 @@ pub fn run(args: Args) -> Result<()> {
         );
     }
     if let Some(dir) = &args.out {
-        let m = maps(&pile, &r);
-        write_outputs(dir, &pile, &r, &m)?;
+        let m = maps(pile, &r);
+        write_outputs(dir, pile, &r, &m)?;
     }
-    let mut out = std::io::stdout().lock();
+    let mut out = stdout();
     match args.format {
-        Format::Table => print_table(&mut out, &path, &pile, &r)?,
-        Format::Json => print_json(&mut out, &path, &pile, &r)?,
+        Format::Table => print_table(&mut out, &path, &loaded, &r)?,
+        Format::Json => print_json(&mut out, &path, &loaded, &r)?,
     }
+    out.flush()?;
     Ok(())
 }
 
+/// `d.csv` and `maps.csv`, both or neither.
 fn write_outputs(dir: &Path, pile: &Pile, r: &Response, m: &Maps) -> Result<()> {
-    std::fs::create_dir_all(dir)
-        .with_context(|| format!("creating output directory {}", dir.display()))?;
+    let mut set = OutputSet::new();
+    set.dir(dir)?;
     let all = r.sites.len() > 1;
-    write_atomic(&dir.join("d.csv"), |w| {
+    set.file(&dir.join("d.csv"), |w| {
         let mut c = csv::Writer::from_writer(w);
         if all {
             c.write_record(["site", "id", "x", "y", "d_x", "d_y", "d_theta"])?;
@@ -179,7 +183,7 @@ fn write_outputs(dir: &Path, pile: &Pile, r: &Response, m: &Maps) -> Result<()> 
         c.flush()?;
         Ok(())
     })?;
-    write_atomic(&dir.join("maps.csv"), |w| {
+    set.file(&dir.join("maps.csv"), |w| {
         let mut c = csv::Writer::from_writer(w);
         c.write_record(["x", "y", "d_y_hat", "delta_x", "delta_y", "disks"])?;
         for iy in 0..m.ny {
@@ -198,6 +202,7 @@ fn write_outputs(dir: &Path, pile: &Pile, r: &Response, m: &Maps) -> Result<()> 
         c.flush()?;
         Ok(())
     })?;
+    set.commit()?;
     Ok(())
 }
 
@@ -212,7 +217,9 @@ fn body(b: Body) -> String {
     }
 }
 
-fn print_table(w: &mut impl Write, path: &Path, pile: &Pile, r: &Response) -> Result<()> {
+fn print_table(w: &mut impl Write, path: &Path, loaded: &Loaded, r: &Response) -> Result<()> {
+    let pile = &loaded.pile;
+    let eq = &loaded.report.equilibrium;
     let dg = &r.diagnostics;
     let k_n = pile.law.k_n;
     writeln!(w, "pile          {}", path.display())?;
@@ -253,6 +260,14 @@ fn print_table(w: &mut impl Write, path: &Path, pile: &Pile, r: &Response) -> Re
     }
     writeln!(
         w,
+        "balance       largest force imbalance {:.2e} m0 g (disk {}), torque {:.2e} m0 g sigma0{}",
+        eq.max_force,
+        eq.force_disk,
+        eq.max_torque,
+        if eq.is_static() { "" } else { "  NOT STATIC" }
+    )?;
+    writeln!(
+        w,
         "residual      {:.2e}  relative, after {} refinement step(s) ({:.2e} before)",
         dg.relative_residual, dg.refinement_steps, dg.initial_residual
     )?;
@@ -262,13 +277,12 @@ fn print_table(w: &mut impl Write, path: &Path, pile: &Pile, r: &Response) -> Re
         .flatten()
         .cloned()
         .fold(f64::INFINITY, f64::min);
-    if lim.is_finite() {
-        let s = r
-            .linear_limit
-            .iter()
-            .position(|v| *v == Some(lim))
-            .unwrap_or(0);
-        let (i, j) = r.first_opening[s].expect("a limit has a contact");
+    let first = r
+        .linear_limit
+        .iter()
+        .position(|v| *v == Some(lim))
+        .and_then(|s| r.first_opening.get(s).copied().flatten());
+    if let (true, Some((i, j))) = (lim.is_finite(), first) {
         writeln!(
             w,
             "linear limit  push < {lim:.3e} sigma0 = {:.3e} m0/k_n (contact mobile {i} - {} opens first)",
@@ -343,8 +357,10 @@ fn print_table(w: &mut impl Write, path: &Path, pile: &Pile, r: &Response) -> Re
     Ok(())
 }
 
-fn print_json(w: &mut impl Write, path: &Path, pile: &Pile, r: &Response) -> Result<()> {
+fn print_json(w: &mut impl Write, path: &Path, loaded: &Loaded, r: &Response) -> Result<()> {
     use serde_json::json;
+    let pile = &loaded.pile;
+    let eq = &loaded.report.equilibrium;
     let dg = &r.diagnostics;
     let t = &dg.timings;
     let site = if r.sites.len() == 1 {
@@ -382,6 +398,9 @@ fn print_json(w: &mut impl Write, path: &Path, pile: &Pile, r: &Response) -> Res
         "prestress": dg.prestress,
         "k_t": dg.k_t,
         "rattlers": r.rattlers,
+        "max_force_imbalance": eq.max_force,
+        "max_torque_imbalance": eq.max_torque,
+        "static": eq.is_static(),
         "negative_pivots": dg.pivots.n_negative,
         "indefinite": dg.pivots.n_negative > 0,
         "min_pivot_ratio": dg.pivots.min_ratio,

@@ -1,6 +1,7 @@
 //! `isopile settle`: make a pile from a scene.
 
-use std::path::PathBuf;
+use std::io::Write;
+use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result};
@@ -11,7 +12,7 @@ use isopile::dem::{Progress, StopRule, settle};
 use isopile::law::Friction;
 use isopile::pile::{Dynamics, Init, Scene, write_csv, write_pile};
 
-use super::util::write_atomic;
+use super::util::{OutputSet, stdout};
 
 #[derive(Clone, Copy, Debug, ValueEnum)]
 enum FrictionArg {
@@ -137,8 +138,36 @@ impl Args {
     }
 }
 
+/// Before minutes of settling: refuse outputs that cannot be written.
+fn preflight(output: &Path, csv: Option<&Path>) -> Result<()> {
+    let parent = output
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
+    if !parent.is_dir() {
+        anyhow::bail!(
+            "output {}: the directory {} does not exist",
+            output.display(),
+            parent.display()
+        );
+    }
+    if output.is_dir() {
+        anyhow::bail!(
+            "output {} is a directory; give a file name",
+            output.display()
+        );
+    }
+    if let Some(dir) = csv {
+        if dir.exists() && !dir.is_dir() {
+            anyhow::bail!("--csv {}: is a file, not a directory", dir.display());
+        }
+    }
+    Ok(())
+}
+
 pub fn run(args: Args) -> Result<()> {
     let scene = args.scene()?;
+    preflight(&args.output, args.csv.as_deref())?;
     let bar = if args.quiet {
         ProgressBar::hidden()
     } else {
@@ -165,38 +194,52 @@ pub fn run(args: Args) -> Result<()> {
         settled.with_context(|| format!("settling {} (seed {})", scene.procedure(), scene.seed))?;
     let wall = start.elapsed().as_secs_f64();
     let pile = &settled.pile;
-    write_atomic(&args.output, |w| Ok(write_pile(pile, w)?))?;
+    // the pile file and its CSV tables, all or none
+    let mut set = OutputSet::new();
+    set.file(&args.output, |w| Ok(write_pile(pile, w)?))?;
     if let Some(dir) = &args.csv {
-        std::fs::create_dir_all(dir)
-            .with_context(|| format!("creating csv directory {}", dir.display()))?;
-        let (dpath, cpath) = (dir.join("disks.csv"), dir.join("contacts.csv"));
+        set.dir(dir)?;
         let mut contacts = Vec::new();
-        write_atomic(&dpath, |w| Ok(write_csv(pile, w, &mut contacts)?))?;
-        write_atomic(&cpath, |w| Ok(w.write_all(&contacts)?))?;
+        set.file(&dir.join("disks.csv"), |w| {
+            Ok(write_csv(pile, w, &mut contacts)?)
+        })?;
+        set.file(&dir.join("contacts.csv"), |w| Ok(w.write_all(&contacts)?))?;
     }
+    set.commit()?;
+    let mut out = stdout();
     let n_mf = pile.contacts.iter().filter(|c| c.floor).count();
     let n_mm = pile.contacts.len() - n_mf;
-    println!("pile        {}", args.output.display());
-    println!(
+    writeln!(out, "pile        {}", args.output.display())?;
+    writeln!(
+        out,
         "procedure   {} (seed {}, k_n = {:e})",
         scene.procedure(),
         scene.seed,
         scene.k_n
-    );
-    println!("N           {}  (L = {})", pile.mobile.len(), scene.width);
-    println!("contacts    N_mm = {n_mm}, N_mf = {n_mf}");
-    println!(
+    )?;
+    writeln!(
+        out,
+        "N           {}  (L = {})",
+        pile.mobile.len(),
+        scene.width
+    )?;
+    writeln!(out, "contacts    N_mm = {n_mm}, N_mf = {n_mf}")?;
+    writeln!(
+        out,
         "z           {:.4}  = (2 N_mm + N_mf) / N",
         pile.coordination()
-    );
-    println!(
+    )?;
+    writeln!(
+        out,
         "settled     t = {:.2} in {} steps (dt = {:.3e}), max KE = {:.2e}",
         pile.run.time, pile.run.steps, pile.run.dt, pile.run.max_kinetic_energy
-    );
-    println!(
+    )?;
+    writeln!(
+        out,
         "wall time   {:.2} s  ({:.3e} particle-steps/s)",
         wall,
         pile.run.steps as f64 * n / wall
-    );
+    )?;
+    out.flush()?;
     Ok(())
 }

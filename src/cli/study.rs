@@ -1,5 +1,6 @@
 //! `isopile study`: run a study spec, merge shards, write the report.
 
+use std::io::Write;
 use std::path::PathBuf;
 
 use anyhow::{Context, Result, bail};
@@ -9,6 +10,8 @@ use indicatif::{ProgressBar, ProgressStyle};
 use isopile::study::report::write_report;
 use isopile::study::store::{load_records, load_spec};
 use isopile::study::{Event, RunOptions, Shard, StudySpec, merge, run};
+
+use super::util::stdout;
 
 /// Run a study (`isopile study SPEC`), or merge or report one.
 #[derive(clap::Args, Debug)]
@@ -80,16 +83,18 @@ struct ReportArgs {
 
 /// Run the subcommand.
 pub fn run_cli(a: Args) -> Result<()> {
+    let mut out = stdout();
     match a.command {
         Some(StudyCommand::Merge(m)) => {
             let s = merge(&m.dirs, &m.out)?;
-            println!(
+            writeln!(
+                out,
                 "merged {} realization(s) into {} ({} missing, {} kept piles)",
                 s.records,
                 m.out.display(),
                 s.missing,
                 s.piles
-            );
+            )?;
             Ok(())
         }
         Some(StudyCommand::Report(r)) => {
@@ -98,22 +103,25 @@ pub fn run_cli(a: Args) -> Result<()> {
             if records.is_empty() {
                 bail!("{} holds no finished realizations", r.dir.display());
             }
-            let out = r.out.unwrap_or_else(|| r.dir.join("report"));
-            std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
-            let s = write_report(&spec, &records, &r.dir, &out)?;
-            println!(
+            let dir = r.out.unwrap_or_else(|| r.dir.join("report"));
+            std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
+            let s = write_report(&spec, &records, &r.dir, &dir)?;
+            writeln!(
+                out,
                 "report of {} realization(s): {} file(s) in {}",
                 records.len(),
                 s.files.len(),
-                out.display()
-            );
+                dir.display()
+            )?;
             Ok(())
         }
-        None => run_study(a.run),
-    }
+        None => run_study(a.run, &mut out),
+    }?;
+    out.flush()?;
+    Ok(())
 }
 
-fn run_study(a: RunArgs) -> Result<()> {
+fn run_study(a: RunArgs, out: &mut impl Write) -> Result<()> {
     let Some(path) = a.spec else {
         bail!("isopile study needs a spec file, e.g. data/studies/quick.toml");
     };
@@ -128,7 +136,8 @@ fn run_study(a: RunArgs) -> Result<()> {
         let all = spec.realizations();
         for e in &spec.ensembles {
             let n = all.iter().filter(|r| r.ensemble == e.name).count();
-            println!(
+            writeln!(
+                out,
                 "{:<12} {:>6} realizations (N = {}, L = {}, {} k_n value(s), {} seed(s))",
                 e.name,
                 n,
@@ -136,17 +145,18 @@ fn run_study(a: RunArgs) -> Result<()> {
                 e.width,
                 e.k_n.len(),
                 e.seeds
-            );
+            )?;
         }
         let mine = all
             .iter()
             .filter(|r| a.shard.is_none_or(|s| s.contains(r.index)))
             .count();
-        println!(
+        writeln!(
+            out,
             "{mine} of {} realizations in this run, into {}",
             all.len(),
             dir.display()
-        );
+        )?;
         return Ok(());
     }
     let jobs = a
@@ -196,7 +206,8 @@ fn run_study(a: RunArgs) -> Result<()> {
     });
     bar.finish_and_clear();
     let s = summary?;
-    println!(
+    writeln!(
+        out,
         "{} realization(s) finished ({} with errors), {} already done, {} of {} pending; \
          {:.1} s wall, {:.1} s summed over realizations on {} thread(s)",
         s.finished,
@@ -207,11 +218,12 @@ fn run_study(a: RunArgs) -> Result<()> {
         s.wall_seconds,
         s.cpu_seconds,
         jobs
-    );
-    println!(
+    )?;
+    writeln!(
+        out,
         "results in {}; report: isopile study report {}",
         dir.display(),
         dir.display()
-    );
+    )?;
     Ok(())
 }

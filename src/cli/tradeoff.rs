@@ -1,6 +1,7 @@
 //! `isopile tradeoff`: what accuracy costs in time, for every way isopile
 //! has to get the response of a pile.
 
+use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -15,7 +16,7 @@ use isopile::stiffness::{Component, StiffnessParams, assemble};
 
 use super::import::ImportArgs;
 use super::respond::parse_site;
-use super::util::{load_pile_with, pile_or_default, write_atomic};
+use super::util::{load_pile_with, pile_or_default, stdout, write_atomic};
 
 /// Error against wall time of the direct solve (with and without
 /// refinement), conjugate gradients at tolerances 1e-4 to 1e-12, and the MD
@@ -79,11 +80,16 @@ fn errors(d: &[[f64; 2]], reference: &[[f64; 2]]) -> (f64, f64) {
 
 pub fn run(args: Args) -> Result<()> {
     let path = pile_or_default(&args.pile);
-    let pile = load_pile_with(&path, &args.import)?;
+    let loaded = load_pile_with(&path, &args.import)?;
+    let pile = &loaded.pile;
     if args.site == Site::All {
         bail!("--site all is not available for tradeoff: name one site");
     }
-    let site = sites(&pile, args.site).with_context(|| format!("pile {}", path.display()))?[0];
+    let site = sites(pile, args.site)
+        .with_context(|| format!("pile {}", path.display()))?
+        .first()
+        .copied()
+        .context("no push site")?;
     let mut rows = Vec::new();
     let translational = |d: &[[f64; 3]]| d.iter().map(|v| [v[0], v[1]]).collect::<Vec<_>>();
 
@@ -93,7 +99,7 @@ pub fn run(args: Args) -> Result<()> {
         ..Default::default()
     };
     let t = Instant::now();
-    let reference = push_floor_disk(&pile, &params)
+    let reference = push_floor_disk(pile, &params)
         .with_context(|| format!("response of {}", path.display()))?;
     let ref_seconds = t.elapsed().as_secs_f64();
     let d_ref = translational(&reference.d[0]);
@@ -117,7 +123,7 @@ pub fn run(args: Args) -> Result<()> {
         ..params
     };
     let t = Instant::now();
-    let r = push_floor_disk(&pile, &unrefined)?;
+    let r = push_floor_disk(pile, &unrefined)?;
     let s = t.elapsed().as_secs_f64();
     let (e, edy) = errors(&translational(&r.d[0]), &d_ref);
     rows.push(Row {
@@ -137,7 +143,7 @@ pub fn run(args: Args) -> Result<()> {
         };
         for tol in [1e-4, 1e-6, 1e-8, 1e-10, 1e-12] {
             let t = Instant::now();
-            let network = ContactNetwork::from_pile(&pile, rule)?;
+            let network = ContactNetwork::from_pile(pile, rule)?;
             let k = assemble(
                 &network,
                 &pile.law,
@@ -174,12 +180,12 @@ pub fn run(args: Args) -> Result<()> {
     // the MD push
     if !args.no_md {
         for &stop in &args.md_stop_ke {
-            let mut p = PushParams::for_pile(&pile, site as usize);
+            let mut p = PushParams::for_pile(pile, site as usize);
             p.push = args.push / pile.law.k_n;
             p.stop_ke = stop;
             p.max_time = args.md_max_time;
             let t = Instant::now();
-            let md = match slow_push(&pile, &p) {
+            let md = match slow_push(pile, &p) {
                 Ok(md) => md,
                 Err(e) => {
                     // NOTE: a threshold below the pile's round-off floor never
@@ -217,14 +223,17 @@ pub fn run(args: Args) -> Result<()> {
         }
     }
 
-    println!(
+    let mut out = stdout();
+    writeln!(
+        out,
         "pile    {}  (site {site}, errors against the refined direct solve)",
         path.display()
-    );
-    println!(
+    )?;
+    writeln!(
+        out,
         "{:<14} {:<42} {:>12} {:>12} {:>12}",
         "method", "knob", "error d", "error D_y", "seconds"
-    );
+    )?;
     let sci = |v: f64| {
         if v.is_finite() {
             format!("{v:.2e}")
@@ -233,25 +242,28 @@ pub fn run(args: Args) -> Result<()> {
         }
     };
     for r in &rows {
-        println!(
+        writeln!(
+            out,
             "{:<14} {:<42} {:>12} {:>12} {:>12.4}",
             r.method,
             r.knob,
             sci(r.error_d),
             sci(r.error_dy),
             r.seconds
-        );
+        )?;
     }
     if args.settle {
-        println!(
+        writeln!(
+            out,
             "\nsettling {} from scratch (seed {}):",
             pile.scene.procedure(),
             pile.scene.seed
-        );
-        println!(
+        )?;
+        writeln!(
+            out,
             "{:<10} {:>8} {:>12} {:>10}",
             "stop_ke", "z", "sim. time", "seconds"
-        );
+        )?;
         for stop in [1e-9, 1e-11, 1e-13, 1e-15] {
             let scene = isopile::pile::Scene {
                 stop_ke: stop,
@@ -259,19 +271,21 @@ pub fn run(args: Args) -> Result<()> {
             };
             let t = Instant::now();
             let s = isopile::dem::settle(&scene, &isopile::dem::StopRule::default(), &mut |_| {})?;
-            println!(
+            writeln!(
+                out,
                 "{:<10.0e} {:>8.4} {:>12.1} {:>10.2}",
                 stop,
                 s.pile.coordination(),
                 s.pile.run.time,
                 t.elapsed().as_secs_f64()
-            );
+            )?;
         }
     }
     if let Some(png) = &args.plot {
         plot(png, &path, &rows)?;
-        println!("plot    {}", png.display());
+        writeln!(out, "plot    {}", png.display())?;
     }
+    out.flush()?;
     Ok(())
 }
 

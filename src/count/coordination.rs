@@ -30,6 +30,8 @@ pub struct Coordination {
     pub z_bulk: Real,
     /// Bulk disks.
     pub n_bulk: usize,
+    /// Contacts of each mobile disk (from the geometry, rattlers included).
+    pub degree: Vec<usize>,
     /// `bulk[i]`: disk i is in the bulk.
     pub bulk: Vec<bool>,
     /// Rattlers, ascending.
@@ -172,6 +174,7 @@ pub fn coordination(pile: &Pile, net: &ContactNetwork) -> Coordination {
             Real::NAN
         },
         n_bulk,
+        degree,
         bulk,
         rattlers,
         z_active: if n_active > 0 {

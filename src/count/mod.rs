@@ -103,6 +103,19 @@ pub enum CountError {
     /// The SVD failed.
     #[error(transparent)]
     Rank(#[from] RankError),
+    /// No mobile disk is held: nothing to count. A verdict (isostatic,
+    /// with $N_f = N_s = 0$) would be empty and misleading.
+    #[error(
+        "no mobile degree of freedom: all {n} mobile disk(s) are rattlers (no disk is held by its \
+         contacts{}); there is no contact network to count",
+        if *contacts == 0 { ", and no disk touches anything: the disks are in the air" } else { "" }
+    )]
+    NoDegreesOfFreedom {
+        /// Mobile disks.
+        n: usize,
+        /// Contacts of the pile.
+        contacts: usize,
+    },
 }
 
 /// The isostaticity verdict.
@@ -246,6 +259,12 @@ pub fn count(pile: &Pile, params: &CountParams) -> Result<CountReport, CountErro
     let mut net = ContactNetwork::from_pile(pile, rule)?;
     if !params.remove_rattlers {
         net.rattler.iter_mut().for_each(|r| *r = false);
+    }
+    if net.rattler.iter().all(|&r| r) {
+        return Err(CountError::NoDegreesOfFreedom {
+            n: net.n_mobile,
+            contacts: net.contacts.len(),
+        });
     }
     let coordination = coordination(pile, &net);
     let (rigidity, clusters) = rigidity(pile, &net, dofs, params.numeric, params.clusters)?;

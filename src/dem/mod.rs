@@ -22,7 +22,9 @@ mod settle;
 mod system;
 
 pub use init::{floor_disks, initial_disks};
-pub use push::{PushError, PushOutcome, PushParams, RampShape, Reference, StopReason, slow_push};
+pub use push::{
+    MAX_PUSH, PushError, PushOutcome, PushParams, RampShape, Reference, StopReason, slow_push,
+};
 pub use settle::{
     Progress, RunSummary, SettleError, Settled, StopRule, freeze, settle, settle_system,
 };

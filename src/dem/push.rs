@@ -242,6 +242,16 @@ pub enum PushError {
         /// Its value.
         value: Real,
     },
+    /// A parameter beyond its limit.
+    #[error("push parameter `{field}` = {value} {reason}")]
+    Limit {
+        /// Name of the parameter.
+        field: &'static str,
+        /// Its value.
+        value: Real,
+        /// The limit, in words.
+        reason: &'static str,
+    },
     /// A relaxation did not finish.
     #[error("relaxing the pile {stage} the push")]
     Relax {
@@ -266,6 +276,9 @@ pub enum PushError {
         stop_dx: Real,
     },
 }
+
+/// Largest push [`slow_push`] accepts, sigma0: half a diameter.
+pub const MAX_PUSH: Real = 0.5;
 
 /// Push floor disk `params.site` up by `params.push` over `params.ramp`,
 /// in MD with the same contact law and integrator as settling, and measure
@@ -296,6 +309,23 @@ pub fn slow_push(pile: &Pile, params: &PushParams) -> Result<PushOutcome, PushEr
     ] {
         if !(value.is_finite() && value > 0.0) {
             return Err(PushError::Invalid { field, value });
+        }
+    }
+    if params.push > MAX_PUSH {
+        return Err(PushError::Limit {
+            field: "push",
+            value: params.push,
+            reason: "is more than half a diameter (0.5 sigma0): not a small push; the linear \
+                     response it checks is per unit push",
+        });
+    }
+    for (field, t) in [("ramp", params.ramp), ("max_time", params.max_time)] {
+        if (t / params.dt).is_nan() || t / params.dt > crate::pile::MAX_STEPS {
+            return Err(PushError::Limit {
+                field,
+                value: t,
+                reason: "over dt asks for more than 1e11 integration steps; shorten it or raise dt",
+            });
         }
     }
     match (params.friction, params.dynamics) {

@@ -41,8 +41,12 @@ impl CellList {
         }
         let r_max = radius.iter().cloned().fold(0.0, Real::max);
         let reach = 2.0 * r_max + skin;
-        let nx = ((width / reach).floor() as usize).max(1);
-        if nx < 3 {
+        // NOTE: at most about n columns and 2n + 2 rows, whatever the
+        // coordinates: a sparse or huge configuration gets larger cells
+        // (still at least `reach`, so the 3x3 stencil stays complete)
+        // rather than an allocation in proportion to its extent.
+        let nx = ((width / reach).floor().min((n + 3) as Real) as usize).max(1);
+        if nx < 3 || !(reach > 0.0 && reach.is_finite() && width.is_finite()) {
             // NOTE: with fewer than 3 columns the 3x3 stencil would visit a
             // column twice; such narrow strips are cheap to do by brute force.
             brute_force_into(pos, radius, width, skin, first_fixed, out);
@@ -51,16 +55,25 @@ impl CellList {
         let cell_w = width / nx as Real;
         let (y_min, y_max) = pos
             .iter()
+            .filter(|p| p.y.is_finite())
             .fold((Real::INFINITY, Real::NEG_INFINITY), |(a, b), p| {
                 (a.min(p.y), b.max(p.y))
             });
-        let ny = (((y_max - y_min) / reach).floor() as usize) + 1;
+        let (y_min, span) = if y_min <= y_max {
+            (y_min, y_max - y_min)
+        } else {
+            (0.0, 0.0)
+        };
+        let max_rows = 2 * n + 2;
+        let row_h = reach.max(span / (max_rows - 1) as Real);
+        let ny = ((span / row_h).floor() as usize).min(max_rows - 1) + 1;
         let n_cells = nx * ny;
         let column = |x: Real| -> usize {
             let c = ((x / cell_w).floor() as isize).rem_euclid(nx as isize);
             c as usize
         };
-        let row = |y: Real| -> usize { (((y - y_min) / reach).floor() as usize).min(ny - 1) };
+        // (a non-finite y falls in row 0; `within` rejects its pairs)
+        let row = |y: Real| -> usize { (((y - y_min) / row_h).floor() as usize).min(ny - 1) };
 
         // counting sort of disks into cells
         self.cell_start.clear();

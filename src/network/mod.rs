@@ -10,19 +10,13 @@
 
 use std::collections::HashMap;
 
-use crate::geometry::{CellList, ContactGeometry, contact_geometry};
+use crate::geometry::ContactGeometry;
 use crate::law::Friction;
 use crate::math::{Real, Vec2};
-use crate::pile::Pile;
+use crate::pile::{Pile, touching_pairs};
 
 /// The other end of a contact: a mobile disk or a floor disk, by index.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
-pub enum Body {
-    /// Index into `pile.mobile`.
-    Mobile(u32),
-    /// Index into `pile.floor`.
-    Floor(u32),
-}
+pub use crate::pile::Body;
 
 /// One contact of the network: mobile disk `i` touches `j`.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -101,32 +95,19 @@ pub struct ContactNetwork {
     pub rule: RattlerRule,
 }
 
-/// Largest overlap accepted, as a fraction of the smaller radius. Beyond
-/// it the smaller disk's centre lies inside the other disk. Soft piles
-/// are legitimately far into this range: at $k_n = 10^2$ the bottom of a
-/// 20-layer pile carries about 20 m0 g per contact, an overlap near
-/// $0.25\,\sigma_0$, half the radius.
-pub const MAX_OVERLAP_FRACTION: Real = 1.0;
+/// Largest overlap accepted, as a fraction of the smaller radius: the
+/// limit of every pile reader ([`crate::pile::MAX_OVERLAP_FRACTION`]).
+pub use crate::pile::MAX_OVERLAP_FRACTION;
 
 impl ContactNetwork {
     /// Contacts of `pile` recomputed from its geometry (overlap > 0), springs
     /// from the file, rattlers found with `rule` (see [`find_rattlers`]).
     pub fn from_pile(pile: &Pile, rule: RattlerRule) -> Result<Self, NetworkError> {
         let n = pile.mobile.len();
-        let pos: Vec<Vec2> = pile
-            .mobile
-            .iter()
-            .chain(&pile.floor)
-            .map(|d| d.center())
-            .collect();
-        let radius: Vec<Real> = pile
-            .mobile
-            .iter()
-            .chain(&pile.floor)
-            .map(|d| d.radius)
-            .collect();
-        let mut pairs = Vec::new();
-        CellList::new().pairs(&pos, &radius, pile.width, 0.0, n, &mut pairs);
+        let touching = touching_pairs(pile).map_err(|(a, j)| match a {
+            Body::Mobile(i) => NetworkError::Coincident { i, j },
+            Body::Floor(_) => NetworkError::Coincident { i: 0, j },
+        })?;
         // Springs keyed by (i, j) with i < j for mobile pairs. A pair stored
         // the other way round has the opposite spring: t flips with n, so s
         // (measured along t) flips too.
@@ -139,28 +120,24 @@ impl ContactNetwork {
                 (false, false) => ((c.j, Body::Mobile(c.i)), -c.s),
             })
             .collect();
-        let mut contacts = Vec::with_capacity(pairs.len());
-        for &(a, b) in &pairs {
-            let (ai, bi) = (a as usize, b as usize);
-            let j = if bi < n {
-                Body::Mobile(b)
-            } else {
-                Body::Floor(b - n as u32)
-            };
-            let geom = contact_geometry(pos[ai], radius[ai], pos[bi], radius[bi], pile.width)
-                .ok_or(NetworkError::Coincident { i: a, j })?;
-            if geom.delta <= 0.0 {
-                continue;
-            }
-            if geom.delta > MAX_OVERLAP_FRACTION * radius[ai].min(radius[bi]) {
+        let mut contacts = Vec::with_capacity(touching.len());
+        for t in touching {
+            let ri = pile.mobile[t.i as usize].radius;
+            let rj = pile.disk(t.j).radius;
+            if t.geom.delta > MAX_OVERLAP_FRACTION * ri.min(rj) {
                 return Err(NetworkError::ImpossibleOverlap {
-                    i: a,
-                    j,
-                    delta: geom.delta,
+                    i: t.i,
+                    j: t.j,
+                    delta: t.geom.delta,
                 });
             }
-            let s = springs.get(&(a, j)).copied().unwrap_or(0.0);
-            contacts.push(NetContact { i: a, j, geom, s });
+            let s = springs.get(&(t.i, t.j)).copied().unwrap_or(0.0);
+            contacts.push(NetContact {
+                i: t.i,
+                j: t.j,
+                geom: t.geom,
+                s,
+            });
         }
         let rattler = find_rattlers(n, &contacts, rule);
         Ok(Self {

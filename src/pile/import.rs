@@ -2,14 +2,26 @@
 //! sphere) and plain CSV, turned into a [`Pile`].
 //!
 //! Contacts are recomputed from the geometry (overlap > 0) and tangential
-//! springs start at zero, since none of these formats carries them.
+//! springs start at zero, since none of these formats carries them. Every
+//! imported pile then passes the same [`check`] as a pile file, with its
+//! messages naming the lines of the file.
+//!
+//! What is refused, with the line and the value: a row count that differs
+//! from the declared atom count (before anything is allocated for it),
+//! duplicate atom ids, non-integer types, z coordinates that vary (a 2D
+//! pile has one z), a box that is not periodic in x, atom styles other
+//! than sphere, and everything [`check`] refuses. A dump with several
+//! frames is read at the last frame by default ([`Frame`]), and the
+//! importer says so.
 
-use super::io::validate;
+use super::check::{
+    CheckOptions, DiskNames, K_N_RANGE, MAX_COORDINATE, MAX_DISKS, PileReport, RADIUS_RANGE, check,
+    touching_pairs,
+};
 use super::scene::Scene;
-use super::types::{Contact, Disk, Pile, RunInfo};
-use crate::geometry::{CellList, contact_geometry};
+use super::types::{Body, Contact, Disk, Pile, RunInfo};
 use crate::law::Friction;
-use crate::math::{Real, Vec2, wrap_x};
+use crate::math::{Real, wrap_x};
 
 /// A file format [`import_pile`] reads.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -26,6 +38,7 @@ impl ImportFormat {
     /// Guess the format from the first lines of a file: `ITEM:` is a dump,
     /// an `atoms` count line is a data file, a header with `x` is CSV.
     pub fn detect(text: &str) -> Option<Self> {
+        let text = text.strip_prefix('\u{feff}').unwrap_or(text);
         let first = text
             .lines()
             .map(str::trim)
@@ -36,7 +49,7 @@ impl ImportFormat {
         if text
             .lines()
             .take(40)
-            .any(|l| l.split_whitespace().collect::<Vec<_>>().get(1) == Some(&"atoms"))
+            .any(|l| l.split_whitespace().nth(1) == Some("atoms"))
         {
             return Some(Self::LammpsData);
         }
@@ -45,17 +58,55 @@ impl ImportFormat {
         }
         None
     }
+
+    /// Name for messages.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Self::LammpsDump => "LAMMPS dump",
+            Self::LammpsData => "LAMMPS data file",
+            Self::Csv => "CSV",
+        }
+    }
 }
 
 /// Which disks are the fixed floor.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum FloorSelect {
-    /// Atoms of this LAMMPS type.
+    /// Atoms of this LAMMPS type (or CSV rows of this `type`).
     Type(i64),
     /// Disks whose centre lies below this height.
     Below(Real),
     /// The CSV `fixed` column (1/0, true/false).
     FixedColumn,
+}
+
+/// Which frame of a LAMMPS dump to read.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Frame {
+    /// The first frame.
+    First,
+    /// The last frame (the default: a dump written during a run ends with
+    /// the settled state).
+    #[default]
+    Last,
+    /// Frame number k, counted from 1.
+    Index(usize),
+}
+
+impl Frame {
+    /// Parse `first`, `last` or a frame number counted from 1.
+    pub fn parse(s: &str) -> Result<Frame, String> {
+        match s {
+            "first" => Ok(Frame::First),
+            "last" => Ok(Frame::Last),
+            _ => match s.parse::<usize>() {
+                Ok(k) if k >= 1 => Ok(Frame::Index(k)),
+                _ => Err(format!(
+                    "expected `first`, `last` or a frame number counted from 1, got {s:?}"
+                )),
+            },
+        }
+    }
 }
 
 /// How to import.
@@ -71,8 +122,11 @@ pub struct ImportOptions {
     pub k_n: Real,
     /// Friction of the contacts.
     pub friction: Friction,
-    /// Largest overlap accepted, as a fraction of the smaller radius.
+    /// Largest overlap accepted, as a fraction of the smaller radius (the
+    /// same limit as for pile files, [`CheckOptions::max_overlap`]).
     pub max_overlap: Real,
+    /// Frame of a LAMMPS dump.
+    pub frame: Frame,
 }
 
 impl Default for ImportOptions {
@@ -82,7 +136,8 @@ impl Default for ImportOptions {
             width: None,
             k_n: 1e4,
             friction: Friction::Frictionless,
-            max_overlap: 0.1,
+            max_overlap: CheckOptions::default().max_overlap,
+            frame: Frame::Last,
         }
     }
 }
@@ -102,6 +157,29 @@ pub enum ImportError {
     /// Something the file lacks or the geometry gets wrong.
     #[error("{0}")]
     Content(String),
+    /// An import option out of range.
+    #[error("option {option} {reason}, got {value}")]
+    Option {
+        /// The flag, e.g. `--max-overlap`.
+        option: &'static str,
+        /// The offending value.
+        value: String,
+        /// What it must be.
+        reason: String,
+    },
+}
+
+/// An imported pile and what the importer has to say about it.
+#[derive(Clone, Debug)]
+pub struct Imported {
+    /// The pile.
+    pub pile: Pile,
+    /// What [`check`] measured.
+    pub report: PileReport,
+    /// Notes (which frame was read).
+    pub notes: Vec<String>,
+    /// Warnings (coarse positions, large overlaps, missing springs).
+    pub warnings: Vec<String>,
 }
 
 #[derive(Clone, Copy, Debug)]
@@ -135,20 +213,84 @@ fn number(line: usize, col: &str, s: &str) -> Result<Real, ImportError> {
     Ok(v)
 }
 
-/// Read a pile from `text` in `format`.
+fn integer(line: usize, col: &str, s: &str) -> Result<i64, ImportError> {
+    s.trim().parse::<i64>().map_err(|_| {
+        line_err(
+            line,
+            format!("column {col}: must be a whole number, got {s:?}"),
+        )
+    })
+}
+
+fn opt_err(option: &'static str, value: Real, reason: impl Into<String>) -> ImportError {
+    ImportError::Option {
+        option,
+        value: format!("{value:?}"),
+        reason: reason.into(),
+    }
+}
+
+impl ImportOptions {
+    /// Check the options themselves.
+    pub fn validate(&self) -> Result<(), ImportError> {
+        let m = self.max_overlap;
+        let lim = super::check::MAX_OVERLAP_FRACTION;
+        if !(m.is_finite() && m > 0.0 && m <= lim) {
+            return Err(opt_err(
+                "--max-overlap",
+                m,
+                format!(
+                    "must be a fraction of the smaller radius in (0, {lim}] (beyond one radius a \
+                     disk's centre lies inside its neighbour, which no command accepts)"
+                ),
+            ));
+        }
+        if let Some(w) = self.width {
+            if !(w.is_finite() && w > 0.0 && w <= MAX_COORDINATE) {
+                return Err(opt_err(
+                    "--import-width",
+                    w,
+                    format!("must be positive and at most {MAX_COORDINATE:e} sigma0"),
+                ));
+            }
+        }
+        let (lo, hi) = K_N_RANGE;
+        if !(self.k_n.is_finite() && (lo..=hi).contains(&self.k_n)) {
+            return Err(opt_err(
+                "--import-kn",
+                self.k_n,
+                format!("must lie in [{lo:e}, {hi:e}] m0 g/sigma0"),
+            ));
+        }
+        if let Some(FloorSelect::Below(y)) = self.floor {
+            if !y.is_finite() {
+                return Err(opt_err("--floor-below", y, "must be finite"));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Read a pile from `text` in `format`, then [`check`] it.
 pub fn import_pile(
     text: &str,
     format: ImportFormat,
     opts: &ImportOptions,
-) -> Result<Pile, ImportError> {
+) -> Result<Imported, ImportError> {
+    opts.validate()?;
+    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
+    let mut notes = Vec::new();
+    let mut warnings = Vec::new();
     let (raw, width, origin) = match format {
-        ImportFormat::LammpsDump => read_dump(text, opts)?,
+        ImportFormat::LammpsDump => read_dump(text, opts, &mut notes, &mut warnings)?,
         ImportFormat::LammpsData => read_data(text, opts)?,
         ImportFormat::Csv => read_csv(text, opts)?,
     };
-    build(raw, width, opts, origin)
+    build(raw, width, opts, origin, notes, warnings)
 }
 
+/// Mark the floor by type or height; `types` is empty for formats with no
+/// type column.
 fn mark_floor(
     raw: &mut [Raw],
     types: &[i64],
@@ -156,10 +298,27 @@ fn mark_floor(
     what: &str,
 ) -> Result<(), ImportError> {
     match opts.floor {
-        Some(FloorSelect::Type(t)) => raw
-            .iter_mut()
-            .zip(types)
-            .for_each(|(r, &ty)| r.fixed = ty == t),
+        Some(FloorSelect::Type(t)) => {
+            if types.is_empty() {
+                return Err(ImportError::Content(format!(
+                    "--floor-type needs a type column, and {what} has none: mark the floor with \
+                     --floor-below Y or a column fixed"
+                )));
+            }
+            raw.iter_mut()
+                .zip(types)
+                .for_each(|(r, &ty)| r.fixed = ty == t);
+            if !raw.iter().any(|r| r.fixed) {
+                let mut present: Vec<i64> = types.to_vec();
+                present.sort_unstable();
+                present.dedup();
+                let shown: Vec<String> = present.iter().take(10).map(|t| t.to_string()).collect();
+                return Err(ImportError::Content(format!(
+                    "--floor-type {t}: no atom of {what} has type {t} (types present: {})",
+                    shown.join(", ")
+                )));
+            }
+        }
         Some(FloorSelect::Below(y)) => raw.iter_mut().for_each(|r| r.fixed = r.y < y),
         Some(FloorSelect::FixedColumn) | None => {
             if types.is_empty() {
@@ -174,7 +333,7 @@ fn mark_floor(
 }
 
 /// Width and offset of a periodic x range `xlo xhi` with its flags.
-fn x_bounds(line: usize, lo: &str, hi: &str, periodic: bool) -> Result<(Real, Real), ImportError> {
+fn x_bounds(line: usize, lo: &str, hi: &str) -> Result<(Real, Real), ImportError> {
     let (lo, hi) = (number(line, "xlo", lo)?, number(line, "xhi", hi)?);
     if hi <= lo {
         return Err(line_err(
@@ -182,29 +341,167 @@ fn x_bounds(line: usize, lo: &str, hi: &str, periodic: bool) -> Result<(Real, Re
             format!("x bounds must have xhi > xlo, got {lo} {hi}"),
         ));
     }
-    if !periodic {
+    if hi - lo > MAX_COORDINATE || lo.abs() > MAX_COORDINATE {
         return Err(line_err(
             line,
-            "the box is not periodic in x; isopile needs a strip periodic in x (use a CSV file with --import-width for other geometries)",
+            format!(
+                "x bounds {lo} {hi}: the strip may be at most {MAX_COORDINATE:e} sigma0 wide \
+                 (isopile's unit of length is the largest diameter)"
+            ),
         ));
     }
     Ok((lo, hi - lo))
 }
 
-fn read_dump(text: &str, opts: &ImportOptions) -> Result<(Vec<Raw>, Real, String), ImportError> {
-    let lines: Vec<&str> = text.lines().collect();
-    let find = |tag: &str| lines.iter().position(|l| l.trim_start().starts_with(tag));
+/// A declared atom count, checked against the limit and the lines present
+/// before anything is allocated for it.
+fn atom_count(line: usize, s: &str, lines_left: usize) -> Result<usize, ImportError> {
+    let n: u64 = s.trim().parse().map_err(|_| {
+        line_err(
+            line,
+            format!("expected the number of atoms, got {:?}", s.trim()),
+        )
+    })?;
+    if n > MAX_DISKS as u64 {
+        return Err(line_err(
+            line,
+            format!("{n} atoms is more than isopile reads ({MAX_DISKS})"),
+        ));
+    }
+    if n as usize > lines_left {
+        return Err(line_err(
+            line,
+            format!(
+                "declares {n} atoms, but only {lines_left} lines follow: the file is truncated"
+            ),
+        ));
+    }
+    Ok(n as usize)
+}
+
+/// Per-row checks shared by dumps and data files: unique ids, one z.
+#[derive(Default)]
+struct RowChecks {
+    ids: std::collections::HashMap<i64, usize>,
+    z0: Option<(Real, usize)>,
+}
+
+impl RowChecks {
+    fn id(&mut self, line: usize, id: i64) -> Result<(), ImportError> {
+        if let Some(first) = self.ids.insert(id, line) {
+            return Err(line_err(
+                line,
+                format!("atom id {id} appears twice (lines {first} and {line})"),
+            ));
+        }
+        Ok(())
+    }
+
+    fn z(&mut self, line: usize, z: Real) -> Result<(), ImportError> {
+        match self.z0 {
+            None => self.z0 = Some((z, line)),
+            Some((z0, l0)) => {
+                if (z - z0).abs() > 1e-9 * (1.0 + z0.abs()) {
+                    return Err(line_err(
+                        line,
+                        format!(
+                            "column z: a 2D pile has one z, but z = {z} here and z = {z0} on line \
+                             {l0} (isopile reads 2D piles: run LAMMPS with `dimension 2`)"
+                        ),
+                    ));
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Lines of a dump frame: `[start, end)` of the frame and its timestep.
+struct DumpFrame {
+    start: usize,
+    end: usize,
+    timestep: String,
+}
+
+fn dump_frames(lines: &[&str]) -> Vec<DumpFrame> {
+    let starts: Vec<usize> = lines
+        .iter()
+        .enumerate()
+        .filter(|(_, l)| l.trim_start().starts_with("ITEM: TIMESTEP"))
+        .map(|(k, _)| k)
+        .collect();
+    if starts.is_empty() {
+        return vec![DumpFrame {
+            start: 0,
+            end: lines.len(),
+            timestep: "?".into(),
+        }];
+    }
+    starts
+        .iter()
+        .enumerate()
+        .map(|(f, &s)| DumpFrame {
+            start: s,
+            end: starts.get(f + 1).copied().unwrap_or(lines.len()),
+            timestep: lines.get(s + 1).map_or("?", |l| l.trim()).to_string(),
+        })
+        .collect()
+}
+
+fn read_dump(
+    text: &str,
+    opts: &ImportOptions,
+    notes: &mut Vec<String>,
+    warnings: &mut Vec<String>,
+) -> Result<(Vec<Raw>, Real, String), ImportError> {
+    let all: Vec<&str> = text.lines().collect();
+    let frames = dump_frames(&all);
+    let nf = frames.len();
+    let k = match opts.frame {
+        Frame::First => 0,
+        Frame::Last => nf - 1,
+        Frame::Index(k) if k <= nf => k - 1,
+        Frame::Index(k) => {
+            return Err(ImportError::Content(format!(
+                "--frame {k}: the dump has {nf} frame(s)"
+            )));
+        }
+    };
+    let fr = &frames[k];
+    if nf > 1 {
+        notes.push(format!(
+            "the dump holds {nf} frames; using {} (frame {} of {nf}, timestep {}, from line {}); \
+             choose another with --frame first|last|N",
+            match opts.frame {
+                Frame::First => "the first",
+                Frame::Last => "the last",
+                Frame::Index(_) => "frame",
+            },
+            k + 1,
+            fr.timestep,
+            fr.start + 1
+        ));
+    }
+    let lines = &all[..fr.end];
+    let find = |tag: &str| {
+        (fr.start..fr.end).find(|&i| {
+            lines
+                .get(i)
+                .is_some_and(|l| l.trim_start().starts_with(tag))
+        })
+    };
     let n_at = find("ITEM: NUMBER OF ATOMS").ok_or_else(|| {
         ImportError::Content("no `ITEM: NUMBER OF ATOMS` line: not a LAMMPS text dump".into())
     })?;
-    let n: usize = lines
-        .get(n_at + 1)
-        .and_then(|l| l.trim().parse().ok())
-        .ok_or_else(|| line_err(n_at + 2, "expected the number of atoms"))?;
+    let n = atom_count(
+        n_at + 2,
+        lines.get(n_at + 1).copied().unwrap_or(""),
+        fr.end.saturating_sub(n_at + 1),
+    )?;
     let b_at = find("ITEM: BOX BOUNDS")
         .ok_or_else(|| ImportError::Content("no `ITEM: BOX BOUNDS` line".into()))?;
     let flags: Vec<&str> = lines[b_at].split_whitespace().skip(3).collect();
-    if flags.contains(&"xy") {
+    if flags.iter().any(|f| *f == "xy" || *f == "xz" || *f == "yz") {
         return Err(line_err(b_at + 1, "triclinic boxes are not supported"));
     }
     let xb: Vec<&str> = lines
@@ -214,16 +511,23 @@ fn read_dump(text: &str, opts: &ImportOptions) -> Result<(Vec<Raw>, Real, String
     if xb.len() < 2 {
         return Err(line_err(b_at + 2, "expected `xlo xhi`"));
     }
-    if flags.first().is_some_and(|f| *f != "pp") {
+    if let Some(f) = flags.first().filter(|f| **f != "pp") {
         return Err(line_err(
             b_at + 1,
             format!(
-                "the box is {} in x, not periodic (pp); isopile needs a strip periodic in x (use a CSV file with --import-width for other geometries)",
-                flags[0]
+                "the box is {f} in x, not periodic (pp); isopile needs a strip periodic in x (use a CSV file with --import-width for other geometries)"
             ),
         ));
     }
-    let (xlo, width) = x_bounds(b_at + 2, xb[0], xb[1], true)?;
+    let (xlo, width) = x_bounds(b_at + 2, xb[0], xb[1])?;
+    let yb: Vec<Real> = lines
+        .get(b_at + 2)
+        .map(|l| {
+            l.split_whitespace()
+                .filter_map(|v| v.parse().ok())
+                .collect()
+        })
+        .unwrap_or_default();
     let a_at =
         find("ITEM: ATOMS").ok_or_else(|| ImportError::Content("no `ITEM: ATOMS` line".into()))?;
     let cols: Vec<&str> = lines[a_at].split_whitespace().skip(2).collect();
@@ -236,34 +540,57 @@ fn read_dump(text: &str, opts: &ImportOptions) -> Result<(Vec<Raw>, Real, String
             )
         })
     };
-    let (cx, cy) = (need(&["x", "xu", "xs"])?, need(&["y", "yu", "ys"])?);
-    let scaled = (cols[cx] == "xs", cols[cy] == "ys");
+    let (cx, cy) = (
+        need(&["x", "xu", "xs", "xsu"])?,
+        need(&["y", "yu", "ys", "ysu"])?,
+    );
+    let scaled = (cols[cx].starts_with("xs"), cols[cy].starts_with("ys"));
     let (cr, cd) = (col(&["radius"]), col(&["diameter"]));
-    if cr.is_none() && cd.is_none() {
+    let radius_col = match (cr, cd) {
+        (Some(c), _) => (c, "radius", 1.0),
+        (None, Some(c)) => (c, "diameter", 0.5),
+        (None, None) => {
+            return Err(line_err(
+                a_at + 1,
+                "the ATOMS header lacks a column radius or diameter",
+            ));
+        }
+    };
+    let (ct, cm, cid) = (col(&["type"]), col(&["mass"]), col(&["id"]));
+    let cz = col(&["z", "zu", "zs", "zsu"]);
+    // The rows of the frame: every non-blank line after the header.
+    let rows: Vec<usize> = (a_at + 1..fr.end)
+        .filter(|&i| !lines[i].trim().is_empty())
+        .collect();
+    if rows.len() > n {
+        let extra = rows[n] + 1;
         return Err(line_err(
-            a_at + 1,
-            "the ATOMS header lacks a column radius or diameter",
+            extra,
+            format!(
+                "the frame declares {n} atoms (line {}) but has more rows: this is row {}",
+                n_at + 2,
+                n + 1
+            ),
         ));
     }
-    let ct = col(&["type"]);
-    let cm = col(&["mass"]);
-    let yb: Vec<Real> = lines
-        .get(b_at + 2)
-        .map(|l| {
-            l.split_whitespace()
-                .filter_map(|v| v.parse().ok())
-                .collect()
-        })
-        .unwrap_or_default();
+    if rows.len() < n {
+        return Err(line_err(
+            fr.end.max(a_at + 1),
+            format!(
+                "the frame declares {n} atoms (line {}) but holds only {} rows: the file is \
+                 truncated",
+                n_at + 2,
+                rows.len()
+            ),
+        ));
+    }
     let mut raw = Vec::with_capacity(n);
-    let mut types = Vec::with_capacity(n);
-    for k in 0..n {
-        let ln = a_at + 2 + k;
-        let l = lines
-            .get(ln - 1)
-            .ok_or_else(|| line_err(ln, format!("file ends after {k} of {n} atoms")))?;
-        let f: Vec<&str> = l.split_whitespace().collect();
-        if f.len() < cols.len() {
+    let mut types = Vec::new();
+    let mut checks = RowChecks::default();
+    for &i in &rows {
+        let ln = i + 1;
+        let f: Vec<&str> = lines[i].split_whitespace().collect();
+        if f.len() != cols.len() {
             return Err(line_err(
                 ln,
                 format!(
@@ -273,6 +600,12 @@ fn read_dump(text: &str, opts: &ImportOptions) -> Result<(Vec<Raw>, Real, String
                     f.len()
                 ),
             ));
+        }
+        if let Some(c) = cid {
+            checks.id(ln, integer(ln, "id", f[c])?)?;
+        }
+        if let Some(c) = cz {
+            checks.z(ln, number(ln, cols[c], f[c])?)?;
         }
         let mut x = number(ln, cols[cx], f[cx])?;
         let mut y = number(ln, cols[cy], f[cy])?;
@@ -288,17 +621,12 @@ fn read_dump(text: &str, opts: &ImportOptions) -> Result<(Vec<Raw>, Real, String
             );
             y = lo + y * (hi - lo);
         }
-        let radius = match (cr, cd) {
-            (Some(c), _) => number(ln, "radius", f[c])?,
-            (None, Some(c)) => 0.5 * number(ln, "diameter", f[c])?,
-            _ => unreachable!(),
-        };
+        let (c, cname, factor) = radius_col;
+        let radius = factor * number(ln, cname, f[c])?;
         let mass = cm.map(|c| number(ln, "mass", f[c])).transpose()?;
-        types.push(
-            ct.map(|c| number(ln, "type", f[c]).map(|t| t as i64))
-                .transpose()?
-                .unwrap_or(1),
-        );
+        if let Some(c) = ct {
+            types.push(integer(ln, "type", f[c])?);
+        }
         raw.push(Raw {
             x,
             y,
@@ -308,19 +636,27 @@ fn read_dump(text: &str, opts: &ImportOptions) -> Result<(Vec<Raw>, Real, String
             line: ln,
         });
     }
-    mark_floor(&mut raw, &types, opts, "a LAMMPS dump")?;
-    let coarse = lines[a_at + 1..(a_at + 1 + n).min(lines.len())]
+    if ct.is_none() {
+        types = vec![1; raw.len()];
+    }
+    mark_floor(&mut raw, &types, opts, "the LAMMPS dump")?;
+    let coarse = rows
         .iter()
-        .filter_map(|l| l.split_whitespace().nth(cx))
+        .filter_map(|&i| lines[i].split_whitespace().nth(cx))
         .all(|v| significant_digits(v) <= 7);
-    let origin = if coarse {
-        "LAMMPS text dump (WARNING: positions carry at most 7 significant digits, LAMMPS's default %g: \
-         overlaps below ~1e-5 sigma0 are lost and contacts may be missed; write the dump with \
-         `dump_modify ID format float %.17g` or use `write_data`)"
-    } else {
-        "LAMMPS text dump"
-    };
-    Ok((raw, width, origin.into()))
+    if coarse {
+        warnings.push(
+            "positions carry at most 7 significant digits (LAMMPS's default %g): overlaps below \
+             ~1e-5 sigma0 are lost and contacts may be missed; write the dump with \
+             `dump_modify ID format float %.17g` or use `write_data`"
+                .into(),
+        );
+    }
+    Ok((
+        raw,
+        width,
+        format!("LAMMPS text dump (timestep {})", fr.timestep),
+    ))
 }
 
 /// Significant digits of a decimal number as written.
@@ -330,83 +666,121 @@ fn significant_digits(v: &str) -> usize {
     digits.trim_start_matches('0').trim_end_matches('0').len()
 }
 
+/// The fields of a data-file line, its `#` comment removed.
+fn strip(l: &str) -> Vec<&str> {
+    l.split('#')
+        .next()
+        .unwrap_or("")
+        .split_whitespace()
+        .collect()
+}
+
+/// Whether a data-file line opens a section (`Atoms`, `Velocities`, ...).
+fn is_section(l: &str) -> bool {
+    let w = l.split('#').next().unwrap_or("").trim();
+    w.chars().next().is_some_and(|c| c.is_ascii_uppercase())
+        && w.chars().all(|c| c.is_ascii_alphabetic() || c == ' ')
+}
+
 fn read_data(text: &str, opts: &ImportOptions) -> Result<(Vec<Raw>, Real, String), ImportError> {
     let lines: Vec<&str> = text.lines().collect();
-    let mut n = None;
+    let mut n_line = None;
     let mut xb = None;
-    for (k, l) in lines.iter().enumerate() {
-        let f: Vec<&str> = l
-            .split('#')
-            .next()
-            .unwrap_or("")
-            .split_whitespace()
-            .collect();
+    // The header ends at the first section; the first line is a title.
+    for (k, l) in lines.iter().enumerate().skip(1) {
+        if is_section(l) {
+            break;
+        }
+        let f = strip(l);
         if f.len() == 2 && f[1] == "atoms" {
-            n = Some(
-                f[0].parse::<usize>()
-                    .map_err(|_| line_err(k + 1, format!("bad atom count {:?}", f[0])))?,
-            );
+            n_line = Some((k + 1, f[0]));
         }
         if f.len() == 4 && f[2] == "xlo" && f[3] == "xhi" {
             xb = Some((k + 1, f[0], f[1]));
         }
-        if f.first() == Some(&"Atoms") {
-            break;
-        }
     }
-    let n =
-        n.ok_or_else(|| ImportError::Content("no `N atoms` line: not a LAMMPS data file".into()))?;
+    let (nl, ns) = n_line
+        .ok_or_else(|| ImportError::Content("no `N atoms` line: not a LAMMPS data file".into()))?;
     let (bl, lo, hi) = xb.ok_or_else(|| ImportError::Content("no `xlo xhi` line".into()))?;
     // NOTE: data files do not say which boundaries are periodic; the x
     // bounds are taken as the period, as the pile format needs.
-    let (xlo, width) = x_bounds(bl, lo, hi, true)?;
+    let (xlo, width) = x_bounds(bl, lo, hi)?;
     let a_at = lines
         .iter()
-        .position(|l| l.trim_start().starts_with("Atoms"))
+        .position(|l| {
+            let w = l.split('#').next().unwrap_or("").trim();
+            w == "Atoms"
+        })
         .ok_or_else(|| ImportError::Content("no `Atoms` section".into()))?;
-    let style = lines[a_at]
-        .split('#')
-        .nth(1)
-        .map(str::trim)
-        .unwrap_or("sphere");
-    if style != "sphere" {
+    let n = atom_count(nl, ns, lines.len() - a_at)?;
+    let style = lines[a_at].split('#').nth(1).map(str::trim);
+    if let Some(style) = style.filter(|s| *s != "sphere") {
         return Err(line_err(
             a_at + 1,
             format!(
-                "atom style {style:?} is not supported; write the data file with atom style sphere"
+                "atom style {style:?} is not supported: isopile reads atom style sphere \
+                 (id type diameter density x y z); write the data file with atom_style sphere"
+            ),
+        ));
+    }
+    let end = (a_at + 1..lines.len())
+        .find(|&i| is_section(lines[i]))
+        .unwrap_or(lines.len());
+    let rows: Vec<usize> = (a_at + 1..end)
+        .filter(|&i| !strip(lines[i]).is_empty())
+        .collect();
+    if rows.len() > n {
+        return Err(line_err(
+            rows[n] + 1,
+            format!(
+                "the file declares {n} atoms (line {nl}) but the Atoms section has more rows: \
+                 this is row {}",
+                n + 1
+            ),
+        ));
+    }
+    if rows.len() < n {
+        return Err(line_err(
+            end,
+            format!(
+                "the file declares {n} atoms (line {nl}) but the Atoms section holds only {} rows",
+                rows.len()
             ),
         ));
     }
     let mut raw = Vec::with_capacity(n);
     let mut types = Vec::with_capacity(n);
-    let mut k = a_at + 1;
-    while raw.len() < n {
-        let ln = k + 1;
-        let l = lines
-            .get(k)
-            .ok_or_else(|| line_err(ln, format!("file ends after {} of {n} atoms", raw.len())))?;
-        k += 1;
-        let l = l.split('#').next().unwrap_or("").trim();
-        if l.is_empty() {
-            continue;
-        }
+    let mut checks = RowChecks::default();
+    for &i in &rows {
+        let ln = i + 1;
         // atom style sphere: atom-ID atom-type diameter density x y z [ix iy iz]
-        let f: Vec<&str> = l.split_whitespace().collect();
-        if f.len() < 7 {
+        let f = strip(lines[i]);
+        if f.len() != 7 && f.len() != 10 {
             return Err(line_err(
                 ln,
                 format!(
-                    "expected `id type diameter density x y z`, got {} columns",
-                    f.len()
+                    "expected atom style sphere, `id type diameter density x y z` with optional \
+                     image flags `ix iy iz`, got {} columns{}",
+                    f.len(),
+                    if style.is_none() {
+                        " (the Atoms line names no style; isopile reads only sphere)"
+                    } else {
+                        ""
+                    }
                 ),
             ));
         }
+        checks.id(ln, integer(ln, "id", f[0])?)?;
+        types.push(integer(ln, "type", f[1])?);
         let d = number(ln, "diameter", f[2])?;
         let rho = number(ln, "density", f[3])?;
-        let x = number(ln, "x", f[4])? - xlo;
+        let mut x = number(ln, "x", f[4])? - xlo;
         let y = number(ln, "y", f[5])?;
+        checks.z(ln, number(ln, "z", f[6])?)?;
+        if f.len() == 10 {
+            x += integer(ln, "ix", f[7])? as Real * width;
+        }
         let radius = 0.5 * d;
-        types.push(number(ln, "type", f[1])? as i64);
         // NOTE: LAMMPS's read_data sets mass = density * (4/3) pi r^3 for atom
         // style sphere, in 2d too (unless `set density/disc` comes later).
         raw.push(Raw {
@@ -418,7 +792,7 @@ fn read_data(text: &str, opts: &ImportOptions) -> Result<(Vec<Raw>, Real, String
             line: ln,
         });
     }
-    mark_floor(&mut raw, &types, opts, "a LAMMPS data file")?;
+    mark_floor(&mut raw, &types, opts, "the LAMMPS data file")?;
     Ok((raw, width, "LAMMPS data file (atom style sphere)".into()))
 }
 
@@ -426,6 +800,7 @@ fn read_csv(text: &str, opts: &ImportOptions) -> Result<(Vec<Raw>, Real, String)
     let mut width = opts.width;
     let mut header: Option<(usize, Vec<String>)> = None;
     let mut raw = Vec::new();
+    let mut types = Vec::new();
     for (k, l) in text.lines().enumerate() {
         let ln = k + 1;
         let t = l.trim();
@@ -441,25 +816,25 @@ fn read_csv(text: &str, opts: &ImportOptions) -> Result<(Vec<Raw>, Real, String)
             continue;
         }
         let f: Vec<&str> = t.split(',').map(str::trim).collect();
-        let Some((_, cols)) = &header else {
+        let Some((hl, cols)) = &header else {
             header = Some((ln, f.iter().map(|c| c.to_ascii_lowercase()).collect()));
             continue;
         };
+        let hl = *hl;
         let col = |name: &str| cols.iter().position(|c| c == name);
-        let (cx, cy) = (col("x"), col("y"));
-        let (Some(cx), Some(cy)) = (cx, cy) else {
-            return Err(line_err(
-                header.as_ref().unwrap().0,
-                "the header must name columns x and y",
-            ));
+        let (Some(cx), Some(cy)) = (col("x"), col("y")) else {
+            return Err(line_err(hl, "the header must name columns x and y"));
         };
-        let (cr, cd) = (col("radius"), col("diameter"));
-        if cr.is_none() && cd.is_none() {
-            return Err(line_err(
-                header.as_ref().unwrap().0,
-                "the header must name a column radius or diameter",
-            ));
-        }
+        let radius_col = match (col("radius"), col("diameter")) {
+            (Some(c), _) => (c, "radius", 1.0),
+            (None, Some(c)) => (c, "diameter", 0.5),
+            (None, None) => {
+                return Err(line_err(
+                    hl,
+                    "the header must name a column radius or diameter",
+                ));
+            }
+        };
         if f.len() != cols.len() {
             return Err(line_err(
                 ln,
@@ -471,11 +846,8 @@ fn read_csv(text: &str, opts: &ImportOptions) -> Result<(Vec<Raw>, Real, String)
                 ),
             ));
         }
-        let radius = match (cr, cd) {
-            (Some(c), _) => number(ln, "radius", f[c])?,
-            (None, Some(c)) => 0.5 * number(ln, "diameter", f[c])?,
-            _ => unreachable!(),
-        };
+        let (c, cname, factor) = radius_col;
+        let radius = factor * number(ln, cname, f[c])?;
         let fixed = match col("fixed") {
             Some(c) => match f[c].to_ascii_lowercase().as_str() {
                 "1" | "true" | "yes" => true,
@@ -489,6 +861,9 @@ fn read_csv(text: &str, opts: &ImportOptions) -> Result<(Vec<Raw>, Real, String)
             },
             None => false,
         };
+        if let Some(c) = col("type") {
+            types.push(integer(ln, "type", f[c])?);
+        }
         let mass = col("mass").map(|c| number(ln, "mass", f[c])).transpose()?;
         raw.push(Raw {
             x: number(ln, "x", f[cx])?,
@@ -498,6 +873,12 @@ fn read_csv(text: &str, opts: &ImportOptions) -> Result<(Vec<Raw>, Real, String)
             fixed,
             line: ln,
         });
+        if raw.len() > MAX_DISKS {
+            return Err(line_err(
+                ln,
+                format!("more than {MAX_DISKS} disks, the most isopile reads"),
+            ));
+        }
     }
     if header.is_none() {
         return Err(ImportError::Content(
@@ -509,13 +890,15 @@ fn read_csv(text: &str, opts: &ImportOptions) -> Result<(Vec<Raw>, Real, String)
             "the CSV file gives no width: pass --import-width W or add a line `# width=W`".into(),
         )
     })?;
-    if let Some(FloorSelect::Below(y)) = opts.floor {
-        raw.iter_mut().for_each(|r| r.fixed = r.y < y);
-    }
-    if !(width.is_finite() && width > 0.0) {
+    if !(width.is_finite() && width > 0.0 && width <= MAX_COORDINATE) {
         return Err(ImportError::Content(format!(
-            "width must be positive, got {width}"
+            "width must be positive and at most {MAX_COORDINATE:e} sigma0, got {width}"
         )));
+    }
+    match opts.floor {
+        Some(FloorSelect::Below(y)) => raw.iter_mut().for_each(|r| r.fixed = r.y < y),
+        Some(FloorSelect::Type(_)) => mark_floor(&mut raw, &types, opts, "the CSV file")?,
+        Some(FloorSelect::FixedColumn) | None => {}
     }
     let tol = 1e-9 * width;
     if let Some(r) = raw.iter().find(|r| r.x < -tol || r.x > width + tol) {
@@ -530,23 +913,75 @@ fn read_csv(text: &str, opts: &ImportOptions) -> Result<(Vec<Raw>, Real, String)
     Ok((raw, width, "CSV".into()))
 }
 
+/// Names disks of an imported file by their line.
+struct LineNames<'a> {
+    mobile: &'a [usize],
+    floor: &'a [usize],
+}
+
+impl LineNames<'_> {
+    fn line(&self, b: Body) -> usize {
+        match b {
+            Body::Mobile(i) => self.mobile.get(i as usize).copied().unwrap_or(0),
+            Body::Floor(k) => self.floor.get(k as usize).copied().unwrap_or(0),
+        }
+    }
+}
+
+impl DiskNames for LineNames<'_> {
+    fn one(&self, b: Body) -> String {
+        let kind = match b {
+            Body::Mobile(_) => "disk",
+            Body::Floor(_) => "floor disk",
+        };
+        format!("the {kind} of line {}", self.line(b))
+    }
+
+    fn pair(&self, a: Body, b: Body) -> String {
+        let (la, lb) = (self.line(a), self.line(b));
+        format!("the disks of lines {} and {}", la.min(lb), la.max(lb))
+    }
+}
+
 fn build(
     raw: Vec<Raw>,
     width: Real,
     opts: &ImportOptions,
     origin: String,
-) -> Result<Pile, ImportError> {
-    if let Some(r) = raw.iter().find(|r| r.radius <= 0.0) {
-        return Err(line_err(
-            r.line,
-            format!("radius must be positive, got {}", r.radius),
-        ));
-    }
-    if let Some(r) = raw.iter().find(|r| r.mass.is_some_and(|m| m <= 0.0)) {
-        return Err(line_err(
-            r.line,
-            format!("mass must be positive, got {}", r.mass.unwrap()),
-        ));
+    notes: Vec<String>,
+    mut warnings: Vec<String>,
+) -> Result<Imported, ImportError> {
+    let (r_lo, r_hi) = RADIUS_RANGE;
+    for r in &raw {
+        if r.radius.is_nan() || r.radius <= 0.0 {
+            return Err(line_err(
+                r.line,
+                format!("radius must be positive, got {}", r.radius),
+            ));
+        }
+        if !(r_lo..=r_hi).contains(&r.radius) {
+            return Err(line_err(
+                r.line,
+                format!(
+                    "radius {} is outside [{r_lo:e}, {r_hi:e}] sigma0: isopile's unit of length \
+                     is the largest diameter (check the units, or radius against diameter)",
+                    r.radius
+                ),
+            ));
+        }
+        if let Some(m) = r.mass.filter(|&m| m <= 0.0) {
+            return Err(line_err(r.line, format!("mass must be positive, got {m}")));
+        }
+        if r.y.abs() > MAX_COORDINATE || r.x.abs() > MAX_COORDINATE {
+            return Err(line_err(
+                r.line,
+                format!(
+                    "position ({}, {}) is beyond {MAX_COORDINATE:e} sigma0 (isopile's unit of \
+                     length is the largest diameter)",
+                    r.x, r.y
+                ),
+            ));
+        }
     }
     let disk = |r: &Raw| Disk {
         x: wrap_x(r.x, width),
@@ -567,61 +1002,16 @@ fn build(
             "no mobile disks: every disk is in the floor".into(),
         ));
     }
-    let mobile: Vec<Disk> = mobile_raw.iter().map(|r| disk(r)).collect();
-    let floor: Vec<Disk> = floor_raw.iter().map(|r| disk(r)).collect();
-    let n = mobile.len();
-    let pos: Vec<Vec2> = mobile.iter().chain(&floor).map(|d| d.center()).collect();
-    let radius: Vec<Real> = mobile.iter().chain(&floor).map(|d| d.radius).collect();
-    let line_of = |k: usize| {
-        if k < n {
-            mobile_raw[k].line
-        } else {
-            floor_raw[k - n].line
-        }
+    let mobile_lines: Vec<usize> = mobile_raw.iter().map(|r| r.line).collect();
+    let floor_lines: Vec<usize> = floor_raw.iter().map(|r| r.line).collect();
+    let names = LineNames {
+        mobile: &mobile_lines,
+        floor: &floor_lines,
     };
-    let mut pairs = Vec::new();
-    CellList::new().pairs(&pos, &radius, width, 0.0, n, &mut pairs);
-    let mut contacts = Vec::new();
-    for (a, b) in pairs {
-        let (a, b) = (a as usize, b as usize);
-        let g = contact_geometry(pos[a], radius[a], pos[b], radius[b], width).ok_or_else(|| {
-            ImportError::Content(format!(
-                "the disks of lines {} and {} have the same centre",
-                line_of(a),
-                line_of(b)
-            ))
-        })?;
-        if g.delta <= 0.0 {
-            continue;
-        }
-        if g.delta > opts.max_overlap * radius[a].min(radius[b]) {
-            return Err(ImportError::Content(format!(
-                "the disks of lines {} and {} overlap by {:.4} ({:.1}% of the smaller radius, more than the {}% allowed): \
-                 check the units of radius/diameter and the box width, or raise --max-overlap",
-                line_of(a),
-                line_of(b),
-                g.delta,
-                100.0 * g.delta / radius[a].min(radius[b]),
-                100.0 * opts.max_overlap
-            )));
-        }
-        let (j, on_floor) = if b < n {
-            (b as u32, false)
-        } else {
-            ((b - n) as u32, true)
-        };
-        contacts.push(Contact {
-            i: a as u32,
-            j,
-            floor: on_floor,
-            image: g.image,
-            delta: g.delta,
-            s: 0.0,
-        });
-    }
+    let n = mobile_raw.len();
     let scene = Scene {
         n,
-        width: width.round().max(3.0) as u32,
+        width: width.round().clamp(3.0, MAX_COORDINATE) as u32,
         k_n: opts.k_n,
         friction: opts.friction,
         ..Scene::default()
@@ -636,18 +1026,64 @@ fn build(
             "imported from a {origin}: not settled by isopile; contacts recomputed from geometry, tangential springs start at 0"
         ),
     };
-    let pile = Pile {
+    let mut pile = Pile {
         width,
-        floor,
-        mobile,
-        contacts,
+        floor: floor_raw.iter().map(|r| disk(r)).collect(),
+        mobile: mobile_raw.iter().map(|r| disk(r)).collect(),
+        contacts: Vec::new(),
         scene,
         law,
         run,
         isopile_version: env!("CARGO_PKG_VERSION").to_string(),
     };
-    validate(&pile).map_err(|e| ImportError::Content(e.to_string()))?;
-    Ok(pile)
+    // The contacts from the geometry (coincident centres and overlaps are
+    // refused by `check` below, which names the lines).
+    if let Ok(touching) = touching_pairs(&pile) {
+        pile.contacts = touching
+            .iter()
+            .map(|t| {
+                let (j, floor) = match t.j {
+                    Body::Mobile(j) => (j, false),
+                    Body::Floor(k) => (k, true),
+                };
+                Contact {
+                    i: t.i,
+                    j,
+                    floor,
+                    image: t.geom.image,
+                    delta: t.geom.delta,
+                    s: 0.0,
+                }
+            })
+            .collect();
+    }
+    let check_opts = CheckOptions {
+        max_overlap: opts.max_overlap,
+    };
+    let report = check(&pile, &check_opts, &names).map_err(|e| match e {
+        super::check::PileError::Invalid {
+            field,
+            value,
+            reason,
+        } if field.starts_with("width") => {
+            ImportError::Content(format!("the width {value} {reason}"))
+        }
+        e => ImportError::Content(e.to_string()),
+    })?;
+    if report.max_overlap_fraction > 0.1 {
+        warnings.push(format!(
+            "the largest overlap is {:.0} % of the smaller radius of its pair: right for a very \
+             soft pile, but check the units of radius or diameter if this pile is not soft",
+            100.0 * report.max_overlap_fraction
+        ));
+    }
+    warnings.extend(report.warnings.iter().map(|w| w.describe(&names)));
+    Ok(Imported {
+        pile,
+        report,
+        notes,
+        warnings,
+    })
 }
 
 #[cfg(test)]
@@ -656,10 +1092,26 @@ mod tests {
 
     #[test]
     fn csv_pile_of_one_disk_on_two_floor_disks() {
-        let text = "# width=20\nx,y,radius,fixed\n0.5,0,0.5,1\n1.5,0,0.5,1\n1.0,0.8,0.45,0\n";
+        let text =
+            "# width=3\nx,y,radius,fixed\n0.5,0,0.5,1\n1.5,0,0.5,1\n2.5,0,0.5,1\n1.0,0.8,0.45,0\n";
         assert_eq!(ImportFormat::detect(text), Some(ImportFormat::Csv));
-        let p = import_pile(text, ImportFormat::Csv, &ImportOptions::default()).unwrap();
-        assert_eq!((p.mobile.len(), p.floor.len(), p.contacts.len()), (1, 2, 2));
+        let p = import_pile(text, ImportFormat::Csv, &ImportOptions::default())
+            .unwrap()
+            .pile;
+        assert_eq!((p.mobile.len(), p.floor.len(), p.contacts.len()), (1, 3, 2));
         assert!(p.contacts.iter().all(|c| c.floor && c.s == 0.0));
+    }
+
+    #[test]
+    fn a_byte_order_mark_is_not_part_of_the_header() {
+        let text =
+            "\u{feff}x,y,radius,fixed\n0.5,0,0.5,1\n1.5,0,0.5,1\n2.5,0,0.5,1\n1.0,0.8,0.45,0\n";
+        assert_eq!(ImportFormat::detect(text), Some(ImportFormat::Csv));
+        let opts = ImportOptions {
+            width: Some(3.0),
+            ..Default::default()
+        };
+        let p = import_pile(text, ImportFormat::Csv, &opts).unwrap().pile;
+        assert_eq!(p.mobile.len(), 1);
     }
 }

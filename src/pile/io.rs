@@ -2,6 +2,7 @@ use std::io::{Read, Write};
 
 use serde::{Deserialize, Serialize};
 
+use super::check::{CheckOptions, FieldNames, PileError, PileReport, check};
 use super::scene::Scene;
 use super::types::{Contact, Disk, Pile, RunInfo};
 use crate::law::ContactLaw;
@@ -11,40 +12,6 @@ use crate::math::Real;
 pub const FORMAT: &str = "isopile-pile";
 /// The pile-file version this build reads and writes.
 pub const VERSION: u32 = 1;
-
-/// Why a pile file could not be read.
-#[derive(Debug, thiserror::Error)]
-#[non_exhaustive]
-pub enum PileError {
-    /// I/O failure while reading or writing.
-    #[error(transparent)]
-    Io(#[from] std::io::Error),
-    /// Not JSON, truncated, or a field of the wrong type.
-    #[error("not a valid pile document")]
-    Parse(#[from] serde_json::Error),
-    /// The `format` tag is missing or different.
-    #[error("field `format` must be \"{FORMAT}\", got {found}")]
-    Format {
-        /// What the file holds.
-        found: String,
-    },
-    /// A version this build does not know.
-    #[error("field `version`: unknown pile version {found} (this isopile reads version {VERSION})")]
-    Version {
-        /// What the file holds.
-        found: String,
-    },
-    /// A field with an impossible value.
-    #[error("field `{field}` {reason}, got {value}")]
-    Invalid {
-        /// Path of the field, e.g. `mobile[17].radius`.
-        field: String,
-        /// The offending value.
-        value: String,
-        /// What it must be.
-        reason: &'static str,
-    },
-}
 
 #[derive(Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -123,14 +90,23 @@ mod erased {
     }
 }
 
-/// Read and validate a pile document.
+/// Read and validate a pile document with the default [`CheckOptions`].
 ///
 /// Checks, in order: that it is JSON with `"format": "isopile-pile"` and a
 /// known `version`; that every field has the right type (serde reports line
-/// and column); then that every number is finite, radii and masses are
-/// positive, contact indices are in range and the scene is valid. The first
-/// problem is returned, naming the field and its value.
-pub fn read_pile(mut r: impl Read) -> Result<Pile, PileError> {
+/// and column); then everything [`check`] checks (numbers, limits, the
+/// law against the scene, the floor, overlaps, the stored contacts against
+/// the geometry). The first problem is returned, naming the field and its
+/// value.
+pub fn read_pile(r: impl Read) -> Result<Pile, PileError> {
+    read_pile_with(r, &CheckOptions::default()).map(|(p, _)| p)
+}
+
+/// [`read_pile`] with options, returning what [`check`] measured too.
+pub fn read_pile_with(
+    mut r: impl Read,
+    opts: &CheckOptions,
+) -> Result<(Pile, PileReport), PileError> {
     let mut text = String::new();
     r.read_to_string(&mut text)?;
     let header: Header = serde_json::from_str(&text)?;
@@ -171,114 +147,8 @@ pub fn read_pile(mut r: impl Read) -> Result<Pile, PileError> {
         run: doc.run,
         isopile_version: doc.isopile_version,
     };
-    validate(&pile)?;
-    Ok(pile)
-}
-
-fn invalid(field: String, value: impl ToString, reason: &'static str) -> PileError {
-    PileError::Invalid {
-        field,
-        value: value.to_string(),
-        reason,
-    }
-}
-
-/// Validate a pile held in memory (the checks of [`read_pile`] after parsing).
-pub(crate) fn validate(p: &Pile) -> Result<(), PileError> {
-    if !(p.width.is_finite() && p.width > 0.0) {
-        return Err(invalid(
-            "width".into(),
-            p.width,
-            "must be positive and finite",
-        ));
-    }
-    if p.mobile.is_empty() {
-        return Err(invalid(
-            "mobile".into(),
-            "[]",
-            "must hold at least one disk (the pile is empty)",
-        ));
-    }
-    if p.floor.is_empty() {
-        return Err(invalid("floor".into(), "[]", "must hold at least one disk"));
-    }
-    for (name, disks) in [("floor", &p.floor), ("mobile", &p.mobile)] {
-        for (k, d) in disks.iter().enumerate() {
-            for (f, v) in [("x", d.x), ("y", d.y)] {
-                if !v.is_finite() {
-                    return Err(invalid(format!("{name}[{k}].{f}"), v, "must be finite"));
-                }
-            }
-            for (f, v) in [("radius", d.radius), ("mass", d.mass)] {
-                if !(v.is_finite() && v > 0.0) {
-                    return Err(invalid(
-                        format!("{name}[{k}].{f}"),
-                        v,
-                        "must be positive and finite",
-                    ));
-                }
-            }
-        }
-    }
-    let (nm, nf) = (p.mobile.len(), p.floor.len());
-    for (k, c) in p.contacts.iter().enumerate() {
-        if c.i as usize >= nm {
-            return Err(invalid(
-                format!("contacts[{k}].i"),
-                c.i,
-                "must index a mobile disk",
-            ));
-        }
-        let bound = if c.floor { nf } else { nm };
-        if c.j as usize >= bound {
-            return Err(invalid(
-                format!("contacts[{k}].j"),
-                c.j,
-                if c.floor {
-                    "must index a floor disk"
-                } else {
-                    "must index a mobile disk"
-                },
-            ));
-        }
-        if !c.floor && c.j == c.i {
-            return Err(invalid(
-                format!("contacts[{k}].j"),
-                c.j,
-                "must differ from i",
-            ));
-        }
-        for (f, v) in [("delta", c.delta), ("s", c.s)] {
-            if !v.is_finite() {
-                return Err(invalid(format!("contacts[{k}].{f}"), v, "must be finite"));
-            }
-        }
-    }
-    for (f, v) in [
-        ("k_n", p.law.k_n),
-        ("k_t", p.law.k_t),
-        ("gamma_n", p.law.gamma_n),
-        ("gamma_t", p.law.gamma_t),
-    ] {
-        if !(v.is_finite() && v >= 0.0) {
-            return Err(invalid(
-                format!("law.{f}"),
-                v,
-                "must be non-negative and finite",
-            ));
-        }
-    }
-    if p.law.k_n <= 0.0 {
-        return Err(invalid("law.k_n".into(), p.law.k_n, "must be positive"));
-    }
-    p.scene.validate().map_err(|e| match e {
-        super::SceneError::Invalid {
-            field,
-            value,
-            reason,
-        } => invalid(format!("scene.{field}"), value, reason),
-    })?;
-    Ok(())
+    let report = check(&pile, opts, &FieldNames)?;
+    Ok((pile, report))
 }
 
 #[derive(Serialize)]

@@ -1,19 +1,32 @@
-//! The data model of a pile and its file format.
+//! The data model of a pile, its file format, and the one validation every
+//! reader runs.
 //!
 //! [`Scene`] says how a pile is to be made (the paper's procedure and
 //! parameters); [`Pile`] is a frozen pile: floor, mobile disks, contacts with
 //! their tangential springs, and the scene and run that made it.
 //! [`read_pile`] / [`write_pile`] are the versioned JSON format
 //! (`"format": "isopile-pile"`, `"version": 1`); [`write_csv`] writes the same
-//! pile as two CSV tables. Produced by [`crate::dem::settle`]; read by
-//! [`crate::network`].
+//! pile as two CSV tables; [`import_pile`] reads LAMMPS dumps and data files
+//! and CSV; [`load`] reads any of them from a path. Every reader ends with
+//! [`check`], so a pile in memory that came from a file is one isopile can
+//! trust. Produced by [`crate::dem::settle`]; read by [`crate::network`].
 
+mod check;
 mod import;
 mod io;
+mod load;
 mod scene;
 mod types;
 
-pub use import::{FloorSelect, ImportError, ImportFormat, ImportOptions, import_pile};
-pub use io::{FORMAT, PileError, VERSION, read_pile, write_csv, write_pile};
-pub use scene::{Dynamics, Init, Scene, SceneError};
-pub use types::{Contact, Disk, Pile, RunInfo};
+pub use check::{
+    CheckOptions, DELTA_TOLERANCE, DiskNames, Equilibrium, FLOOR_TOLERANCE, FieldNames,
+    IMBALANCE_WARNING, K_N_RANGE, MAX_COORDINATE, MAX_DISKS, MAX_OVERLAP_FRACTION, PileError,
+    PileReport, PileWarning, RADIUS_RANGE, Touching, check, touching_pairs,
+};
+pub use import::{
+    FloorSelect, Frame, ImportError, ImportFormat, ImportOptions, Imported, import_pile,
+};
+pub use io::{FORMAT, VERSION, read_pile, read_pile_with, write_csv, write_pile};
+pub use load::{LoadError, Loaded, load, load_as};
+pub use scene::{Dynamics, Init, MAX_STEPS, Scene, SceneError};
+pub use types::{Body, Contact, Disk, Pile, RunInfo};

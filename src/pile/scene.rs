@@ -1,5 +1,6 @@
 use serde::{Deserialize, Serialize};
 
+use super::check::{K_N_RANGE, MAX_COORDINATE, MAX_DISKS};
 use crate::law::{ContactLaw, Friction};
 use crate::math::Real;
 
@@ -125,17 +126,25 @@ pub enum SceneError {
 /// Smallest mass of a mobile disk, $m_0 (0.9)^2$.
 pub(crate) const MIN_MASS: Real = 0.81;
 
+/// Most integration steps a scene may ask for, `max_time / dt`: $10^{11}$,
+/// about a week of one core for N = 400. The default guard of the paper's
+/// stiffest scene (viscous, $k_n = 10^6$: `max_time` 5000 at
+/// $dt = 4 \times 10^{-7}$) is $1.25 \times 10^{10}$; a step count beyond the
+/// limit is a mistake in `dt` or `max_time`, refused before any work starts.
+pub const MAX_STEPS: Real = 1e11;
+
 impl Scene {
     /// Check every parameter; the first problem is returned.
     pub fn validate(&self) -> Result<(), SceneError> {
         fn bad(
             field: &'static str,
-            value: impl ToString,
+            value: impl std::fmt::Debug,
             reason: &'static str,
         ) -> Result<(), SceneError> {
+            // Debug keeps floats short (1e-300, not 0.000...1)
             Err(SceneError::Invalid {
                 field,
-                value: value.to_string(),
+                value: format!("{value:?}"),
                 reason,
             })
         }
@@ -151,11 +160,31 @@ impl Scene {
         if self.width < 3 {
             return bad("width", self.width, "must be at least 3 sigma0");
         }
-        if !pos(self.k_n) {
-            return bad("k_n", self.k_n, "must be positive and finite");
+        if self.width as Real > MAX_COORDINATE {
+            return bad("width", self.width, "must be at most 1e6 sigma0");
         }
-        if !pos(self.stop_ke) {
-            return bad("stop_ke", self.stop_ke, "must be positive and finite");
+        if self.n.saturating_add(self.width as usize) > MAX_DISKS {
+            return bad(
+                "n",
+                self.n,
+                "must be at most 2e6 minus the width (the most disks isopile handles)",
+            );
+        }
+        let (k_lo, k_hi) = K_N_RANGE;
+        if !(self.k_n.is_finite() && (k_lo..=k_hi).contains(&self.k_n)) {
+            return bad(
+                "k_n",
+                self.k_n,
+                "must lie in [1e-2, 1e12] m0 g/sigma0 (softer piles overlap by more than a radius, \
+                 stiffer ones by less than the round-off of the coordinates)",
+            );
+        }
+        if !(pos(self.stop_ke) && self.stop_ke <= 1.0) {
+            return bad(
+                "stop_ke",
+                self.stop_ke,
+                "must be positive and at most 1 m0 g sigma0",
+            );
         }
         if !pos(self.max_time) {
             return bad("max_time", self.max_time, "must be positive and finite");
@@ -171,15 +200,23 @@ impl Scene {
             ("gamma_t", self.gamma_t),
         ] {
             if let Some(v) = v {
-                if !nonneg(v) {
-                    return bad(f, v, "must be non-negative and finite");
+                if !(nonneg(v) && v <= k_hi) {
+                    return bad(f, v, "must be non-negative and at most 1e12");
                 }
             }
         }
         if let Some(g) = self.gamma {
-            if !pos(g) {
-                return bad("gamma", g, "must be positive and finite");
+            if !(pos(g) && g <= k_hi) {
+                return bad("gamma", g, "must be positive and at most 1e12");
             }
+        }
+        let steps = self.max_time / self.time_step();
+        if steps.is_nan() || steps > MAX_STEPS {
+            return bad(
+                "max_time",
+                self.max_time,
+                "over dt asks for more than 1e11 integration steps; raise dt or lower max_time",
+            );
         }
         Ok(())
     }

@@ -5,6 +5,15 @@ use crate::geometry::{ContactGeometry, contact_geometry};
 use crate::law::ContactLaw;
 use crate::math::{Real, Vec2};
 
+/// A disk of a pile by index: a mobile disk or a floor disk.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum Body {
+    /// Index into `pile.mobile`.
+    Mobile(u32),
+    /// Index into `pile.floor`.
+    Floor(u32),
+}
+
 /// A disk: centre (sigma0), radius (sigma0) and mass (m0).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -85,6 +94,19 @@ pub struct Pile {
 }
 
 impl Pile {
+    /// The disk `b` names.
+    ///
+    /// # Panics
+    /// If the index is out of range (a programmer error: indices come from
+    /// the pile itself).
+    #[track_caller]
+    pub fn disk(&self, b: Body) -> &Disk {
+        match b {
+            Body::Mobile(i) => &self.mobile[i as usize],
+            Body::Floor(k) => &self.floor[k as usize],
+        }
+    }
+
     /// The other disk of a contact.
     pub fn other(&self, c: &Contact) -> &Disk {
         if c.floor {

@@ -2,12 +2,14 @@
 //!
 //! [`write_vtp`] writes a pile, its contact network with forces, and
 //! optionally a displacement field, as VTK XML PolyData for ParaView;
-//! [`write_mtx`] writes sparse matrices as Matrix Market files.
+//! [`write_mtx`] writes sparse matrices as Matrix Market files;
+//! [`write_atomic`] and [`OutputSet`] make every output land whole or not
+//! at all.
 
 mod atomic;
 mod mtx;
 mod vtk;
 
-pub use atomic::{write_atomic, write_atomic_path};
+pub use atomic::{OutputSet, write_atomic, write_atomic_path};
 pub use mtx::{write_mtx, write_mtx_vector};
 pub use vtk::{VtkField, write_vtp};

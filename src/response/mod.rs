@@ -50,7 +50,7 @@ use std::time::{Duration, Instant};
 use crate::math::{Real, min_image};
 use crate::network::{Body, ContactNetwork, NetworkError, RattlerRule};
 use crate::pile::Pile;
-use crate::solve::{self, Method, PivotReport, SolveError, SolveParams};
+use crate::solve::{self, Method, OnZeroPivot, PivotReport, SolveError, SolveParams};
 use crate::stiffness::{self, Component, DofMap, Prestress, StiffnessError, StiffnessParams};
 
 /// Which floor disks are pushed.
@@ -96,25 +96,43 @@ pub enum ResponseError {
     /// The stiffness could not be assembled.
     #[error(transparent)]
     Stiffness(#[from] StiffnessError),
-    /// Floppy modes: $K$ is singular.
+    /// Floppy modes: the material part of $K$ (the rigidity matrix) is
+    /// singular. The disk named carries the largest share of the zero mode.
     #[error(
-        "the stiffness matrix is singular: {count} zero pivot(s) among {n_dof} degrees of freedom; \
-         the first is {component} of mobile disk {disk} at (x, y) = ({x:.3}, {y:.3}); the network \
-         has floppy modes that the rattler rule does not remove (run `isopile count` on the pile)"
+        "the stiffness matrix is singular: its material part has {count} zero pivot(s) among \
+         {n_dof} degrees of freedom, a floppy mode that moves mobile disk {disk} at (x, y) = \
+         ({x:.3}, {y:.3}) most (its {component}){others}; the network has floppy modes that the \
+         rattler rule does not remove (run `isopile count` on the pile)"
     )]
     Singular {
         /// Number of zero pivots.
         count: usize,
         /// Number of dofs.
         n_dof: usize,
-        /// Mobile disk of the first zero pivot.
+        /// Mobile disk that moves most in the zero mode.
         disk: u32,
-        /// Its component.
+        /// Its component that moves most.
         component: &'static str,
         /// Position of that disk.
         x: Real,
         /// Position of that disk.
         y: Real,
+        /// The other disks the mode moves, in words (may be empty).
+        others: String,
+    },
+    /// The prestressed $K$ cannot be solved although its material part is
+    /// rigid: with prestress on, $K$ is indefinite or singular, the pile is
+    /// at a prestress (buckling) instability, not floppy.
+    #[error(
+        "the stiffness matrix with prestress is indefinite{negative} and cannot be solved \
+         (relative residual {residual:e}), although its material part is rigid: the pile is at a \
+         prestress instability, not floppy (compare with --prestress off)"
+    )]
+    Indefinite {
+        /// Negative pivots, in words (`, with 3 negative pivots (the first at u_x of disk 7)`).
+        negative: String,
+        /// Residual reached.
+        residual: Real,
     },
     /// Any other failure of the solve.
     #[error(transparent)]
@@ -262,56 +280,70 @@ pub fn push_floor_disk(pile: &Pile, params: &ResponseParams) -> Result<Response,
     let k = stiffness::assemble(&network, &pile.law, friction, &params.stiffness)?;
     timings.assembly = t.elapsed();
 
-    let singular = |count: usize, dof: usize, dofs: &DofMap| {
-        let (disk, c) = dofs.owner(dof);
-        let d = &pile.mobile[disk as usize];
-        ResponseError::Singular {
-            count,
-            n_dof: dofs.n_dof(),
-            disk,
-            component: c.as_str(),
-            x: d.x,
-            y: d.y,
-        }
-    };
-    let map_solve = |e: SolveError, dofs: &DofMap| match e {
-        SolveError::Singular { count, first, .. } => singular(count, first, dofs),
-        e => ResponseError::Solve(e),
-    };
-
     // Floppy modes are the null space of the material part (the rigidity
     // matrix), whatever the prestress does to them: a compressive prestress
     // turns a floppy mode into a negative pivot, and an unsymmetric K is
-    // solved by LU, whose pivots we do not read. So with prestress on, the
-    // material part is factorized by LDL^T too, and its zero pivots are the
-    // error; without prestress K is the material part.
-    let mut material_pivots = None;
-    if k.prestress {
+    // solved by LU, whose pivots we do not read. So the material part is
+    // factorized by LDL^T first (it is K itself without prestress), and
+    // its zero pivots are the error, naming the disk the zero mode moves
+    // most. The prestressed K may then be indefinite: its small or negative
+    // pivots are reported, and the refined residual decides.
+    let material = if k.prestress {
         let t = Instant::now();
         let sp = StiffnessParams {
             prestress: Prestress::Off,
             ..params.stiffness
         };
         let km = stiffness::assemble(&network, &pile.law, friction, &sp)?;
-        let a = solve::analyze(km.ff.as_ref(), true).map_err(|e| map_solve(e, &km.dofs))?;
-        let f = solve::factorize(&a, km.ff.as_ref(), &params.solve)
-            .map_err(|e| map_solve(e, &km.dofs))?;
-        material_pivots = Some(f.pivots.clone());
+        let pivots = material_pivots(pile, &km, &params.solve)?;
         timings.floppy_check = t.elapsed();
-    }
-
+        Some((km, pivots))
+    } else {
+        None
+    };
+    let prestressed = k.prestress;
+    let solve_params = SolveParams {
+        on_zero_pivot: if prestressed {
+            OnZeroPivot::Report
+        } else {
+            OnZeroPivot::Fail
+        },
+        ..params.solve
+    };
+    let indefinite = |e: SolveError, pivots: &PivotReport, dofs: &DofMap| match e {
+        SolveError::Inaccurate { residual, .. } if prestressed => ResponseError::Indefinite {
+            negative: negative_words(pivots, dofs),
+            residual,
+        },
+        SolveError::Singular { .. } if prestressed => ResponseError::Indefinite {
+            negative: negative_words(pivots, dofs),
+            residual: Real::INFINITY,
+        },
+        e => ResponseError::Solve(e),
+    };
     let analysis = solve::analyze_with(k.ff.as_ref(), k.symmetric, params.solve.supernodal)
-        .map_err(|e| map_solve(e, &k.dofs))?;
+        .map_err(ResponseError::Solve)?;
     timings.analysis = analysis.time;
-    let factor = solve::factorize(&analysis, k.ff.as_ref(), &params.solve)
-        .map_err(|e| map_solve(e, &k.dofs))?;
+    let factor = match solve::factorize(&analysis, k.ff.as_ref(), &solve_params) {
+        Ok(f) => f,
+        Err(SolveError::Singular { .. }) if !prestressed => {
+            return Err(floppy(pile, &k.ff, &k.dofs, &params.solve));
+        }
+        Err(e) => return Err(indefinite(e, &PivotReport::default(), &k.dofs)),
+    };
     timings.factorization = factor.time;
+    // LU reads no signs: the inertia of the symmetric part (K + K^T)/2,
+    // on the material part's pattern, says whether K is indefinite.
+    let sign_pivots = match analysis.method() {
+        Method::Ldlt => factor.pivots.clone(),
+        Method::Lu => symmetric_part_pivots(&k.ff, &params.solve).unwrap_or_default(),
+    };
 
     let n = k.dofs.n_dof();
     let rhs: Vec<Vec<Real>> = sites.iter().map(|&s| k.push_rhs(s)).collect();
     let b = solve::columns(n, &rhs);
     let sol = solve::solve_refined(&factor, k.ff.as_ref(), &b, &params.solve)
-        .map_err(|e| map_solve(e, &k.dofs))?;
+        .map_err(|e| indefinite(e, &sign_pivots, &k.dofs))?;
     timings.solve = sol.time;
 
     let nm = pile.mobile.len();
@@ -354,13 +386,15 @@ pub fn push_floor_disk(pile: &Pile, params: &ResponseParams) -> Result<Response,
         d_all.push(d);
     }
 
-    let pivots = match (analysis.method(), material_pivots) {
-        (Method::Lu, Some(m)) => PivotReport {
-            n_negative: 0,
-            first_negative: None,
-            ..m
+    // The pivot report: signs from K (or its symmetric part), the smallest
+    // ratio from the material part where it was checked apart.
+    let pivots = match &material {
+        Some((_, m)) if analysis.method() == Method::Lu => PivotReport {
+            n_negative: sign_pivots.n_negative,
+            first_negative: sign_pivots.first_negative,
+            ..m.clone()
         },
-        _ => factor.pivots.clone(),
+        _ => sign_pivots,
     };
     let diagnostics = Diagnostics {
         n_dof: n,
@@ -393,6 +427,144 @@ pub fn push_floor_disk(pile: &Pile, params: &ResponseParams) -> Result<Response,
     })
 }
 
+/// The pivots of the material part's $LDL^\top$; a zero pivot is the
+/// floppy-mode error.
+fn material_pivots(
+    pile: &Pile,
+    km: &stiffness::Stiffness,
+    params: &SolveParams,
+) -> Result<PivotReport, ResponseError> {
+    let strict = SolveParams {
+        on_zero_pivot: OnZeroPivot::Fail,
+        ..*params
+    };
+    let a = solve::analyze(km.ff.as_ref(), true).map_err(ResponseError::Solve)?;
+    match solve::factorize(&a, km.ff.as_ref(), &strict) {
+        Ok(f) => Ok(f.pivots),
+        Err(SolveError::Singular { .. }) => Err(floppy(pile, &km.ff, &km.dofs, params)),
+        Err(e) => Err(ResponseError::Solve(e)),
+    }
+}
+
+/// The floppy-mode error for a singular material part: the zero mode
+/// behind the first zero pivot ([`solve::null_vector`]), and the disk it
+/// moves most (rotations weighed by the radius, as a length).
+fn floppy(
+    pile: &Pile,
+    k: &faer::sparse::SparseColMat<usize, Real>,
+    dofs: &DofMap,
+    params: &SolveParams,
+) -> ResponseError {
+    let mut count = 0;
+    if let Ok(a) = solve::analyze(k.as_ref(), true) {
+        let report = SolveParams {
+            on_zero_pivot: OnZeroPivot::Report,
+            ..*params
+        };
+        if let Ok(f) = solve::factorize(&a, k.as_ref(), &report) {
+            count = f.pivots.n_zero;
+        }
+    }
+    let nv = solve::null_vector(k.as_ref(), params.pivot_tol);
+    let weight = |q: usize| -> Real {
+        let (i, c) = dofs.owner(q);
+        match c {
+            Component::Theta => pile.mobile.get(i as usize).map_or(1.0, |d| d.radius),
+            _ => 1.0,
+        }
+    };
+    let (dof, moving) = match &nv {
+        Some(nv) => {
+            let mut best = (0usize, 0.0);
+            for (q, &v) in nv.v.iter().enumerate() {
+                let a = (v * weight(q)).abs();
+                if a > best.1 {
+                    best = (q, a);
+                }
+            }
+            // the disks moving at least a tenth as much
+            let mut disks: Vec<u32> =
+                nv.v.iter()
+                    .enumerate()
+                    .filter(|&(q, &v)| (v * weight(q)).abs() >= 0.1 * best.1)
+                    .map(|(q, _)| dofs.owner(q).0)
+                    .collect();
+            disks.sort_unstable();
+            disks.dedup();
+            (best.0, disks)
+        }
+        None => (0, Vec::new()),
+    };
+    let (disk, c) = dofs.owner(dof);
+    let d = pile.mobile.get(disk as usize);
+    let others: Vec<String> = moving
+        .iter()
+        .filter(|&&i| i != disk)
+        .take(10)
+        .map(|i| i.to_string())
+        .collect();
+    ResponseError::Singular {
+        count: count.max(1),
+        n_dof: dofs.n_dof(),
+        disk,
+        component: c.as_str(),
+        x: d.map_or(Real::NAN, |d| d.x),
+        y: d.map_or(Real::NAN, |d| d.y),
+        others: if others.is_empty() {
+            " and no other disk".to_string()
+        } else {
+            format!(
+                ", with mobile disk(s) {}{}",
+                others.join(" "),
+                if moving.len() > 11 { " ..." } else { "" }
+            )
+        },
+    }
+}
+
+/// The negative pivots, in words, for the indefinite error.
+fn negative_words(p: &PivotReport, dofs: &DofMap) -> String {
+    if p.n_negative == 0 {
+        return String::new();
+    }
+    let first = p.first_negative.map(|q| {
+        let (i, c) = dofs.owner(q);
+        format!(" (the first at {} of mobile disk {i})", c.as_str())
+    });
+    format!(
+        ", with {} negative pivot(s){}",
+        p.n_negative,
+        first.unwrap_or_default()
+    )
+}
+
+/// Pivot signs of the symmetric part $(K + K^\top)/2$ of an unsymmetric
+/// $K$.
+fn symmetric_part_pivots(
+    k: &faer::sparse::SparseColMat<usize, Real>,
+    params: &SolveParams,
+) -> Option<PivotReport> {
+    use faer::sparse::Triplet;
+    let kr = k.as_ref();
+    let n = kr.nrows();
+    let mut t = Vec::with_capacity(2 * kr.compute_nnz());
+    for j in 0..kr.ncols() {
+        for (&i, &v) in kr.row_idx_of_col_raw(j).iter().zip(kr.val_of_col(j)) {
+            t.push(Triplet::new(i, j, 0.5 * v));
+            t.push(Triplet::new(j, i, 0.5 * v));
+        }
+    }
+    let s = faer::sparse::SparseColMat::try_new_from_triplets(n, n, &t).ok()?;
+    let a = solve::analyze(s.as_ref(), true).ok()?;
+    let report = SolveParams {
+        on_zero_pivot: OnZeroPivot::Report,
+        ..*params
+    };
+    solve::factorize(&a, s.as_ref(), &report)
+        .ok()
+        .map(|f| f.pivots)
+}
+
 /// $\hat d_y(r)$ and $\Delta(r)$ on a sigma0 x sigma0 grid, relative to the
 /// push site: x wrapped to $[-L/2, L/2)$, y from the floor line
 /// (PHYSICS.md § Reports), averaged over the sites of the response.
@@ -420,7 +592,14 @@ pub struct Maps {
 pub fn maps(pile: &Pile, r: &Response) -> Maps {
     let l = pile.width;
     let nx = l.ceil() as usize;
-    let y_max = pile.mobile.iter().map(|d| d.y).fold(0.0, Real::max);
+    // y from the floor line (the pushed floor disk's centre; y = 0 for the
+    // paper's floor)
+    let y0 = r
+        .sites
+        .first()
+        .and_then(|&s| pile.floor.get(s as usize))
+        .map_or(0.0, |f| f.y);
+    let y_max = pile.mobile.iter().map(|d| d.y - y0).fold(0.0, Real::max);
     let ny = y_max.floor().max(0.0) as usize + 1;
     let mut m = Maps {
         nx,
@@ -440,7 +619,7 @@ pub fn maps(pile: &Pile, r: &Response) -> Maps {
             }
             let dx = min_image(disk.x - xs, l).0;
             let ix = ((dx - m.x0).floor().max(0.0) as usize).min(nx - 1);
-            let iy = (disk.y.floor().max(0.0) as usize).min(ny - 1);
+            let iy = ((disk.y - y0).floor().max(0.0) as usize).min(ny - 1);
             let b = iy * nx + ix;
             let d = r.d[s][i];
             m.d_y_hat[b] += w * d[1].abs();

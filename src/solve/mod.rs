@@ -78,6 +78,21 @@ pub enum Supernodal {
     Never,
 }
 
+/// What [`factorize`] does when an $LDL^\top$ pivot is zero (within
+/// [`SolveParams::pivot_tol`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum OnZeroPivot {
+    /// Fail with [`SolveError::Singular`]: right for a positive
+    /// semi-definite $K$ (the material part), whose zero pivots are
+    /// floppy modes.
+    #[default]
+    Fail,
+    /// Report it in [`Factor::pivots`] and go on: right for an indefinite
+    /// $K$ (prestress on), whose elimination can pass near zero without $K$
+    /// being singular; the residual of the refined solve decides.
+    Report,
+}
+
 /// Knobs of the solve.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SolveParams {
@@ -93,6 +108,8 @@ pub struct SolveParams {
     pub max_residual: Real,
     /// Simplicial or supernodal $LDL^\top$ (default: always supernodal).
     pub supernodal: Supernodal,
+    /// Zero pivots fail the factorization (default) or are reported.
+    pub on_zero_pivot: OnZeroPivot,
 }
 
 impl Default for SolveParams {
@@ -102,6 +119,7 @@ impl Default for SolveParams {
             max_refinement: 10,
             max_residual: 1e-8,
             supernodal: Supernodal::Always,
+            on_zero_pivot: OnZeroPivot::Fail,
         }
     }
 }
@@ -309,7 +327,7 @@ pub fn factorize<'a>(
         }
         let time = start.elapsed();
         let pivots = pivot_report(sym, &l_values, k, params.pivot_tol);
-        if pivots.n_zero > 0 {
+        if pivots.n_zero > 0 && params.on_zero_pivot == OnZeroPivot::Fail {
             return Err(SolveError::Singular {
                 count: pivots.n_zero,
                 n,
@@ -343,6 +361,110 @@ pub fn factorize<'a>(
             time: start.elapsed(),
         })
     }
+}
+
+/// A zero mode of a symmetric $K$ found from its first zero pivot.
+#[derive(Clone, Debug, PartialEq)]
+pub struct NullVector {
+    /// $v$ with $K v \approx 0$, in the dof numbering of $K$, scaled to a
+    /// largest component of 1.
+    pub v: Vec<Real>,
+    /// The dof whose pivot was zero.
+    pub pivot_dof: usize,
+    /// $\|K v\|_2 / (\max_k |K_{kk}| \, \|v\|_2)$: small for a true zero mode.
+    pub relative_residual: Real,
+}
+
+/// The zero mode behind the first zero pivot of a symmetric $K$, for
+/// naming the disks that carry it.
+///
+/// With $K = P^\top L D L^\top P$ and a zero pivot $d_k$ at elimination
+/// step k, $v = P^\top L^{-\top} e_k$ gives $K v = P^\top L D e_k = d_k P^\top L
+/// e_k \approx 0$. The back substitution only reads the columns of L
+/// before step k, which the zero pivot has not yet spoiled. Uses a
+/// simplicial factorization (its L is one sparse matrix); meant for the
+/// error path. `None` if no pivot is zero.
+pub fn null_vector(k: SparseColMatRef<'_, usize, Real>, pivot_tol: Real) -> Option<NullVector> {
+    let a = analyze_with(k, true, Supernodal::Never).ok()?;
+    let sym = a.chol.as_ref()?;
+    let SymbolicCholeskyRaw::Simplicial(ss) = sym.raw() else {
+        return None;
+    };
+    let mut l_values = vec![0.0; sym.len_val()];
+    let par = Par::Seq;
+    let mut mem =
+        MemBuffer::new(sym.factorize_numeric_ldlt_scratch::<Real>(par, Default::default()));
+    let res = sym
+        .factorize_numeric_ldlt::<Real>(
+            &mut l_values,
+            k,
+            Side::Lower,
+            Default::default(),
+            par,
+            MemStack::new(&mut mem),
+            Default::default(),
+        )
+        .map(|_| ());
+    let n = a.n;
+    let fwd: Vec<usize> = match sym.perm() {
+        Some(p) => p.arrays().0.to_vec(),
+        None => (0..n).collect(),
+    };
+    let diag = diagonal(k);
+    let d = ldlt_pivots(sym, &l_values);
+    let step = match res {
+        // an exact zero (or NaN) pivot stops faer at that step
+        Err(faer::linalg::cholesky::ldlt::factor::LdltError::ZeroPivot { index }) => {
+            index.saturating_sub(1).min(n.saturating_sub(1))
+        }
+        Ok(_) => (0..n).find(|&s| {
+            let kk = diag[fwd[s]].abs();
+            !d[s].is_finite() || kk == 0.0 || d[s].abs() <= pivot_tol * kk
+        })?,
+    };
+    // L^T x = e_step by back substitution (unit lower L, CSC, diagonal
+    // slot holding D).
+    let (cp, ri) = (ss.col_ptr(), ss.row_idx());
+    let vals = SimplicialLdltRef::new(ss, &l_values).values();
+    let mut x = vec![0.0; n];
+    x[step] = 1.0;
+    for j in (0..step).rev() {
+        let mut acc = 0.0;
+        for p in cp[j]..cp[j + 1] {
+            let i = ri[p];
+            if i > j && i <= step {
+                acc += vals[p] * x[i];
+            }
+        }
+        x[j] = -acc;
+    }
+    let mut v = vec![0.0; n];
+    for (s, &xs) in x.iter().enumerate() {
+        v[fwd[s]] = xs;
+    }
+    let big = v.iter().fold(0.0, |m: Real, x| m.max(x.abs()));
+    if !(big.is_finite() && big > 0.0) {
+        return None;
+    }
+    v.iter_mut().for_each(|x| *x /= big);
+    let kv = mul_ref(k, &v);
+    let k_max = diag.iter().fold(0.0, |m: Real, x| m.max(x.abs()));
+    let norm = |u: &[Real]| u.iter().map(|x| x * x).sum::<Real>().sqrt();
+    Some(NullVector {
+        relative_residual: norm(&kv) / (k_max * norm(&v)).max(Real::MIN_POSITIVE),
+        v,
+        pivot_dof: fwd[step],
+    })
+}
+
+fn mul_ref(k: SparseColMatRef<'_, usize, Real>, x: &[Real]) -> Vec<Real> {
+    let mut y = vec![0.0; k.nrows()];
+    for (j, &xj) in x.iter().enumerate() {
+        for (&i, &v) in k.row_idx_of_col_raw(j).iter().zip(k.val_of_col(j)) {
+            y[i] += v * xj;
+        }
+    }
+    y
 }
 
 /// The pivots $d_k$ of an $LDL^\top$ factor, in elimination order.
@@ -651,14 +773,7 @@ pub fn columns(n: usize, cols: &[Vec<Real>]) -> Mat<Real> {
 
 /// Sparse product $K x$ (plain f64), for tests and diagnostics.
 pub fn mul(k: &SparseColMat<usize, Real>, x: &[Real]) -> Vec<Real> {
-    let kr = k.as_ref();
-    let mut y = vec![0.0; kr.nrows()];
-    for (j, &xj) in x.iter().enumerate() {
-        for (&i, &v) in kr.row_idx_of_col_raw(j).iter().zip(kr.val_of_col(j)) {
-            y[i] += v * xj;
-        }
-    }
-    y
+    mul_ref(k.as_ref(), x)
 }
 
 #[cfg(test)]

@@ -199,6 +199,10 @@ pub enum SpecError {
     },
 }
 
+/// Most realizations a study may have: a million (the paper's study has
+/// 3200). Checked before the realizations are enumerated.
+pub const MAX_REALIZATIONS: u64 = 1_000_000;
+
 /// One pile of a study and what to measure on it.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Realization {
@@ -240,7 +244,27 @@ impl StudySpec {
 
     /// Check every ensemble and every scene it makes.
     pub fn validate(&self) -> Result<(), SpecError> {
+        let study = |field: &'static str, value: String, reason: &str| SpecError::Invalid {
+            ensemble: String::new(),
+            field,
+            value,
+            reason: reason.to_string(),
+        };
+        if self.name.is_empty()
+            || self.name.contains(['/', '\\'])
+            || self.name == "."
+            || self.name == ".."
+            || self.name.chars().any(|c| c.is_control())
+        {
+            return Err(study(
+                "name",
+                format!("{:?}", self.name),
+                "must be a plain, non-empty name without a path separator (it names the \
+                 results directory results/<name>)",
+            ));
+        }
         let mut names = BTreeSet::new();
+        let mut total: u64 = 0;
         for e in &self.ensembles {
             let bad = |field: &'static str, value: String, reason: &str| SpecError::Invalid {
                 ensemble: e.name.clone(),
@@ -248,11 +272,11 @@ impl StudySpec {
                 value,
                 reason: reason.to_string(),
             };
-            if e.name.is_empty() || e.name.contains('/') {
+            if e.name.is_empty() || e.name.contains(['/', '\\']) || e.name == ".." {
                 return Err(bad(
                     "name",
                     format!("{:?}", e.name),
-                    "must be non-empty without '/'",
+                    "must be non-empty without a path separator",
                 ));
             }
             if !names.insert(e.name.clone()) {
@@ -263,6 +287,22 @@ impl StudySpec {
             }
             if e.k_n.is_empty() {
                 return Err(bad("k_n", "[]".into(), "must list at least one value"));
+            }
+            for (a, &k) in e.k_n.iter().enumerate() {
+                if e.k_n[..a].contains(&k) {
+                    return Err(bad(
+                        "k_n",
+                        format!("{k} (listed twice)"),
+                        "must list each value once",
+                    ));
+                }
+            }
+            if e.first_seed.checked_add(e.seeds as u64).is_none() {
+                return Err(bad(
+                    "seeds",
+                    format!("{} from first_seed {}", e.seeds, e.first_seed),
+                    "overflow: first_seed + seeds must fit in 64 bits",
+                ));
             }
             if e.measure.is_empty() {
                 return Err(bad(
@@ -290,6 +330,40 @@ impl StudySpec {
                     "procedures",
                     "[]".into(),
                     "must list at least one procedure",
+                ));
+            }
+            for (a, p) in procs.iter().enumerate() {
+                if procs[..a].contains(p) {
+                    return Err(bad(
+                        "procedures",
+                        format!("{} (listed twice, or in `all` too)", p.name()),
+                        "must list each procedure once",
+                    ));
+                }
+            }
+            let mut seen_models = BTreeSet::new();
+            for m in &e.responses {
+                if !seen_models.insert(*m) {
+                    return Err(bad(
+                        "responses",
+                        format!("{m:?} (listed twice)"),
+                        "must list each model once",
+                    ));
+                }
+            }
+            total = total.saturating_add(
+                (procs.len() as u64)
+                    .saturating_mul(e.k_n.len() as u64)
+                    .saturating_mul(e.seeds as u64),
+            );
+            if total > MAX_REALIZATIONS {
+                return Err(bad(
+                    "seeds",
+                    e.seeds.to_string(),
+                    &format!(
+                        "make the study more than {MAX_REALIZATIONS} realizations (procedures x \
+                         k_n x seeds, summed over the ensembles); split it into several studies"
+                    ),
                 ));
             }
             for p in &procs {

@@ -276,6 +276,15 @@ pub fn prepare(
             write_jsonl(&own, &records)?;
         }
     }
+    // The costs file is appended beside the records: a torn last line
+    // would glue itself to the next one, so it is repaired the same way.
+    let costs = costs_path(dir, shard);
+    if costs.exists() {
+        let (lines, torn) = read_jsonl::<CostRecord>(&costs)?;
+        if torn {
+            write_jsonl(&costs, &lines)?;
+        }
+    }
     let mut done = std::collections::BTreeSet::new();
     for r in load_records(dir)? {
         done.insert(r.key);
@@ -291,6 +300,60 @@ pub fn finalize(dir: &Path, shard: Option<Shard>) -> Result<usize> {
     records.dedup_by(|a, b| a.key == b.key);
     write_jsonl(&path, &records)?;
     Ok(records.len())
+}
+
+/// `study merge --out DIR` may write into DIR only if DIR is missing or
+/// empty, is one of the inputs, or holds an earlier merge of the same spec
+/// (its `spec.toml` equal, and nothing but a study's files): never one
+/// study's spec beside another's records, never over unrelated files.
+fn check_merge_target(out: &Path, inputs: &[PathBuf], spec: &StudySpec) -> Result<()> {
+    if out.exists() && !out.is_dir() {
+        bail!("merge target {} is a file, not a directory", out.display());
+    }
+    if !out.is_dir() {
+        return Ok(());
+    }
+    let same = |a: &Path, b: &Path| match (a.canonicalize(), b.canonicalize()) {
+        (Ok(x), Ok(y)) => x == y,
+        _ => false,
+    };
+    let names: Vec<String> = std::fs::read_dir(out)
+        .with_context(|| format!("reading directory {}", out.display()))?
+        .filter_map(|e| e.ok())
+        .map(|e| e.file_name().to_string_lossy().into_owned())
+        .collect();
+    if names.is_empty() || inputs.iter().any(|d| same(d, out)) {
+        return Ok(());
+    }
+    if !names.iter().any(|n| n == "spec.toml") {
+        bail!(
+            "merge target {} is not empty and holds no study (no spec.toml): refusing to merge \
+             into it; choose an empty or new --out",
+            out.display()
+        );
+    }
+    let stored = load_spec(out)?;
+    if stored != *spec {
+        bail!(
+            "merge target {} holds a different study (its spec.toml differs from the shards'): \
+             refusing to merge into it; choose an empty or new --out",
+            out.display()
+        );
+    }
+    let study_file = |n: &str| {
+        n == "spec.toml"
+            || n == "piles"
+            || n == "report"
+            || ((n.starts_with("records.") || n.starts_with("costs.")) && n.ends_with(".jsonl"))
+    };
+    if let Some(n) = names.iter().find(|n| !study_file(n)) {
+        bail!(
+            "merge target {} holds {n}, which is not part of a study results directory: refusing \
+             to merge into it; choose an empty or new --out",
+            out.display()
+        );
+    }
+    Ok(())
 }
 
 /// What [`merge`] did.
@@ -313,7 +376,9 @@ pub fn merge(inputs: &[PathBuf], out: &Path) -> Result<MergeSummary> {
         bail!("study merge needs at least one results directory");
     }
     let spec = load_spec(&inputs[0])?;
-    let spec_text = std::fs::read_to_string(inputs[0].join("spec.toml"))?;
+    let spec_path = inputs[0].join("spec.toml");
+    let spec_text = std::fs::read_to_string(&spec_path)
+        .with_context(|| format!("reading {}", spec_path.display()))?;
     let mut by_key = BTreeMap::new();
     let mut costs = BTreeMap::new();
     for dir in inputs {
@@ -333,6 +398,7 @@ pub fn merge(inputs: &[PathBuf], out: &Path) -> Result<MergeSummary> {
             costs.insert(c.key.clone(), c);
         }
     }
+    check_merge_target(out, inputs, &spec)?;
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
     let mut piles = 0;
     for dir in inputs {
@@ -354,11 +420,9 @@ pub fn merge(inputs: &[PathBuf], out: &Path) -> Result<MergeSummary> {
     }
     let records = sorted(by_key);
     let total = spec.realizations().len();
-    if !out.join("spec.toml").exists() {
-        write_atomic(&out.join("spec.toml"), |w| {
-            Ok(w.write_all(spec_text.as_bytes())?)
-        })?;
-    }
+    write_atomic(&out.join("spec.toml"), |w| {
+        Ok(w.write_all(spec_text.as_bytes())?)
+    })?;
     write_jsonl(&records_path(out, None), &records)?;
     let costs: Vec<CostRecord> = costs.into_values().collect();
     write_jsonl(&costs_path(out, None), &costs)?;
