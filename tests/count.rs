@@ -230,10 +230,84 @@ fn random_piles() -> &'static [Pile] {
     })
 }
 
+/// The compatibility matrix C (rows: constraints, columns: dofs) built here
+/// from the contact frames, independently of the library's: a normal row
+/// $(n, -n)$ on $(u_i, u_j)$, and with rotations a tangential row
+/// $(t, -t, -a_i, -a_j)$ on $(u_i, u_j, \theta_i, \theta_j)$; the floor is
+/// pinned.
+fn independent_compatibility(p: &Pile, frictional: bool) -> (nalgebra::DMatrix<f64>, usize) {
+    use isopile::network::{Body, ContactNetwork, RattlerRule};
+    let rule = if frictional {
+        RattlerRule::Frictional
+    } else {
+        RattlerRule::Frictionless
+    };
+    let net = ContactNetwork::from_pile(p, rule).unwrap();
+    let per = if frictional { 3 } else { 2 };
+    let mut col = vec![None; net.n_mobile];
+    let mut n = 0;
+    for (i, &r) in net.rattler.iter().enumerate() {
+        if !r {
+            col[i] = Some(n);
+            n += per;
+        }
+    }
+    let active: Vec<_> = net.active_contacts().collect();
+    let m = active.len() * if frictional { 2 } else { 1 };
+    let mut c = nalgebra::DMatrix::<f64>::zeros(m, n);
+    for (k, a) in active.iter().enumerate() {
+        let g = &a.geom;
+        let rows = if frictional { 2 * k } else { k };
+        let ci = col[a.i as usize].unwrap();
+        c[(rows, ci)] = g.n.x;
+        c[(rows, ci + 1)] = g.n.y;
+        if frictional {
+            c[(rows + 1, ci)] = g.t.x;
+            c[(rows + 1, ci + 1)] = g.t.y;
+            c[(rows + 1, ci + 2)] = -g.arm_i;
+        }
+        if let Body::Mobile(j) = a.j {
+            let cj = col[j as usize].unwrap();
+            c[(rows, cj)] = -g.n.x;
+            c[(rows, cj + 1)] = -g.n.y;
+            if frictional {
+                c[(rows + 1, cj)] = -g.t.x;
+                c[(rows + 1, cj + 1)] = -g.t.y;
+                c[(rows + 1, cj + 2)] = -g.arm_j;
+            }
+        }
+    }
+    (c, m)
+}
+
+/// Dimension of the null space of `a` (columns) from its own SVD: the
+/// singular values below 1e-9 of the largest, and the columns beyond the
+/// rows.
+fn nullity(a: &nalgebra::DMatrix<f64>) -> usize {
+    if a.ncols() == 0 {
+        return 0;
+    }
+    if a.nrows() == 0 {
+        return a.ncols();
+    }
+    let sv = a.clone().svd(false, false).singular_values;
+    let big = sv.max();
+    let rank = sv.iter().filter(|&&s| s > 1e-9 * big).count();
+    a.ncols() - rank
+}
+
+/// Maxwell-Calladine from three independent computations: the floppy
+/// modes N_f are the null space of C, the states of self-stress N_s the
+/// null space of C^T, each from a dense SVD of its own matrix built here;
+/// and N_f is again the null space of the material stiffness the library
+/// assembles (C^T k C, a different code path). The count must agree with
+/// all three, on settled piles of both frictions with both models.
 #[test]
-fn maxwell_calladine_and_pebble_equals_numeric_on_random_piles() {
+fn floppy_modes_and_self_stress_are_the_null_spaces_of_c_and_its_transpose() {
+    use isopile::network::{ContactNetwork, RattlerRule};
+    use isopile::stiffness::{Prestress, StiffnessParams, assemble};
     for p in random_piles() {
-        for tangential in [Tangential::Auto, Tangential::On, Tangential::Off] {
+        for (tangential, frictional) in [(Tangential::Off, false), (Tangential::On, true)] {
             let r = count(
                 p,
                 &CountParams {
@@ -249,28 +323,94 @@ fn maxwell_calladine_and_pebble_equals_numeric_on_random_piles() {
                 p.scene.procedure(),
                 p.scene.seed
             );
-            assert!(g.rank <= g.n_dof.min(g.n_con), "{what}");
-            assert_eq!(
-                g.n_con as i64 - g.n_dof as i64,
-                g.self_stress_states as i64 - g.floppy_modes as i64,
-                "{what}"
-            );
-            let nr = g.numeric.unwrap();
-            assert_eq!(nr.rank, g.pebble_rank, "{what}: numeric {nr:?}");
-            // a clear gap at the cut: the geometric rank is not a tolerance artefact
-            if let (Some(kept), Some(dropped)) = (nr.smallest_kept, nr.largest_dropped) {
-                assert!(
-                    kept > 1e3 * nr.tolerance && dropped < nr.tolerance,
-                    "{what}: {nr:?}"
-                );
-            }
-            let c = &r.coordination;
-            assert_eq!(c.n, p.mobile.len());
-            assert!((c.z - (2 * c.n_mm + c.n_mf) as f64 / c.n as f64).abs() < 1e-12);
-            let n_free = c.n - c.rattlers.len();
-            assert_eq!(g.n_dof, n_free * g.dofs.per_disk(), "{what}");
+            let (c, m) = independent_compatibility(p, frictional);
+            assert_eq!((g.n_con, g.n_dof), (m, c.ncols()), "{what}");
+            let n_f = nullity(&c);
+            let n_s = nullity(&c.transpose());
+            assert_eq!(g.floppy_modes, n_f, "{what}: N_f against null(C)");
+            assert_eq!(g.self_stress_states, n_s, "{what}: N_s against null(C^T)");
+            // the material stiffness of the library: its null space is N_f
+            let rule = if frictional {
+                RattlerRule::Frictional
+            } else {
+                RattlerRule::Frictionless
+            };
+            let net = ContactNetwork::from_pile(p, rule).unwrap();
+            let k = assemble(
+                &net,
+                &p.law,
+                p.scene.friction,
+                &StiffnessParams {
+                    tangential: if frictional {
+                        isopile::stiffness::Tangential::On
+                    } else {
+                        isopile::stiffness::Tangential::Off
+                    },
+                    prestress: Prestress::Off,
+                },
+            )
+            .unwrap();
+            let eig = k.ff_dense().symmetric_eigen().eigenvalues;
+            let top = eig.amax();
+            let zero = eig.iter().filter(|&&l| l.abs() < 1e-9 * top).count();
+            assert_eq!(zero, n_f, "{what}: null(K_material) against null(C)");
+            assert_eq!(g.pebble_rank, c.ncols() - n_f, "{what}: pebble game");
         }
     }
+}
+
+/// A special position the generic count gets wrong: a disk squeezed
+/// between two floor disks along the floor line, its two contact normals
+/// collinear. The pebble game sees two bars on a vertex with two dofs
+/// (rigid at generic positions); at this position both constraints are
+/// horizontal, so the disk slides up and down freely: the true rank is one
+/// less. The count must take the rank from the geometry, say that the
+/// pebble game disagrees, and report the floppy mode and the state of
+/// self-stress. (The floor here has a gap where the disk sits, which the
+/// pile readers refuse; `count` itself takes any network.)
+#[test]
+fn collinear_contacts_lose_rank_that_the_generic_count_keeps() {
+    let mut p = hand_pile(8, vec![disk(3.5, 0.0, 0.5 + 1e-4)], Friction::Frictionless);
+    p.floor.remove(3);
+    let r = count(
+        &p,
+        &CountParams {
+            numeric: NumericPolicy::Always,
+            remove_rattlers: false,
+            ..CountParams::default()
+        },
+    )
+    .unwrap();
+    let g = &r.rigidity;
+    assert_eq!((g.n_dof, g.n_con), (2, 2));
+    assert_eq!(g.pebble_rank, 2, "generic: both bars independent");
+    assert_eq!(g.rank, 1, "the geometry loses one: {g:?}");
+    assert_eq!(g.pebble_agrees(), Some(false));
+    assert_eq!((g.floppy_modes, g.self_stress_states), (1, 1));
+    // and independently
+    let (c, _) = independent_compatibility_all(&p);
+    assert_eq!(nullity(&c), 1);
+    assert_eq!(nullity(&c.transpose()), 1);
+}
+
+/// [`independent_compatibility`] for frictionless disks with no rattler
+/// removed (the hand-built case above).
+fn independent_compatibility_all(p: &Pile) -> (nalgebra::DMatrix<f64>, usize) {
+    use isopile::network::Body;
+    let t = isopile::pile::touching_pairs(p).unwrap();
+    let n = 2 * p.mobile.len();
+    let mut c = nalgebra::DMatrix::<f64>::zeros(t.len(), n);
+    for (k, a) in t.iter().enumerate() {
+        let ci = 2 * a.i as usize;
+        c[(k, ci)] = a.geom.n.x;
+        c[(k, ci + 1)] = a.geom.n.y;
+        if let Body::Mobile(j) = a.j {
+            c[(k, 2 * j as usize)] = -a.geom.n.x;
+            c[(k, 2 * j as usize + 1)] = -a.geom.n.y;
+        }
+    }
+    let m = t.len();
+    (c, m)
 }
 
 #[test]

@@ -198,8 +198,13 @@ fn md_push_agrees_with_the_linear_solve_on_the_bundled_response_piles() {
         let v = json(&d.run(&args));
         eprintln!("{name}: {v}");
         assert_eq!(v["contacts_changed"], 0, "{name}");
+        // README: errors of D_y 1e-7 to 3e-6 and of d 5e-7 to 3e-5
         assert!(
-            v["relative_error_D_y"].as_f64().unwrap() < 1e-3,
+            v["relative_error_D_y"].as_f64().unwrap() < 1e-5,
+            "{name}: {v}"
+        );
+        assert!(
+            v["relative_error_d"].as_f64().unwrap() < 1e-4,
             "{name}: {v}"
         );
     }

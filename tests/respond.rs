@@ -271,31 +271,6 @@ fn one_factorization_serves_every_site() {
 }
 
 #[test]
-fn residual_bound_holds_at_kn_1e9() {
-    // The settled piles with the springs made 1e6 times stiffer (forces
-    // scale with them, so K scales uniformly; a stress test of the
-    // residual's scaling, not of a new network).
-    let (fl, fr) = settled();
-    for pile in [fl, fr] {
-        let mut p = pile.clone();
-        p.law = ContactLaw {
-            k_n: 1e9,
-            k_t: if pile.law.k_t > 0.0 { 2e8 } else { 0.0 },
-            ..p.law
-        };
-        for t in [Tangential::Auto, Tangential::On] {
-            let r = push_floor_disk(&p, &params(t, Prestress::On, Site::All)).unwrap();
-            assert!(
-                r.diagnostics.relative_residual <= 1e-10,
-                "{}",
-                r.diagnostics.relative_residual
-            );
-            assert!(r.d_y.iter().all(|v| v.is_finite()));
-        }
-    }
-}
-
-#[test]
 fn frictional_prestress_makes_k_unsymmetric_and_lu_solves_it() {
     let (_, fr) = settled();
     let r = push_floor_disk(fr, &params(Tangential::Auto, Prestress::On, Site::Center)).unwrap();
@@ -538,13 +513,9 @@ fn linear_response_matches_a_slow_md_push_frictional() {
 }
 
 /// The residual bound on the bundled N = 1200 piles, every site at once, for
-/// every model. With the same forces, a pile at k_n = 1e9 has overlaps (and
-/// so a prestress part of K relative to the material part, f_n/(l k_n) =
-/// delta/l) 1000 times smaller than at k_n = 1e6: K(1e9) = 1000 K(1e6) with
-/// the geometric part scaled by 1e-3, which lies between prestress on and
-/// prestress off here. Both ends are checked.
+/// every model (the README quotes the largest).
 #[test]
-fn residual_bound_on_the_bundled_piles_and_their_stiff_limit() {
+fn residual_bound_on_the_bundled_piles() {
     for name in [
         "frictionless-kn1e3",
         "frictionless-kn1e6",
@@ -555,32 +526,305 @@ fn residual_bound_on_the_bundled_piles_and_their_stiff_limit() {
             std::fs::File::open(data(&format!("piles/response-{name}.json"))).unwrap(),
         )
         .unwrap();
-        let mimic_1e9 = {
-            let mut p = pile.clone();
-            p.law = ContactLaw {
-                k_n: pile.law.k_n * 1e3,
-                k_t: pile.law.k_t * 1e3,
-                ..pile.law
-            };
-            p
-        };
         for t in [Tangential::Auto, Tangential::On] {
             for pre in [Prestress::On, Prestress::Off] {
                 if name.starts_with("frictional") && t == Tangential::On {
                     continue; // the same as auto
                 }
-                for p in [&pile, &mimic_1e9] {
-                    let r = push_floor_disk(p, &params(t, pre, Site::All))
-                        .unwrap_or_else(|e| panic!("{name} {t:?} {pre:?}: {e}"));
-                    let res = r.diagnostics.relative_residual;
-                    assert!(
-                        res <= 1e-10,
-                        "{name} {t:?} {pre:?} k_n {}: residual {res}",
-                        p.law.k_n
-                    );
-                    assert!(r.d_y.iter().all(|v| v.is_finite()), "{name}");
+                let r = push_floor_disk(&pile, &params(t, pre, Site::All))
+                    .unwrap_or_else(|e| panic!("{name} {t:?} {pre:?}: {e}"));
+                let res = r.diagnostics.relative_residual;
+                assert!(res <= 1e-13, "{name} {t:?} {pre:?}: residual {res}");
+                assert!(r.d_y.iter().all(|v| v.is_finite()), "{name}");
+            }
+        }
+    }
+}
+
+/// Piles settled at k_n = 1e8: genuinely stiff (overlaps ~1e-8 sigma0, a
+/// condition number 1e5 times that of the k_n = 1e3 piles) and near
+/// isostatic. (frictionless, frictional), N = 24, L = 6.
+fn stiff() -> &'static (Pile, Pile) {
+    static PILES: OnceLock<(Pile, Pile)> = OnceLock::new();
+    PILES.get_or_init(|| {
+        let make = |friction| {
+            let scene = Scene {
+                n: 24,
+                width: 6,
+                k_n: 1e8,
+                friction,
+                seed: 1,
+                ..Scene::default()
+            };
+            settle(&scene, &StopRule::default(), &mut |_| {})
+                .expect("settles")
+                .pile
+        };
+        std::thread::scope(|sc| {
+            let a = sc.spawn(|| make(Friction::Frictionless));
+            let b = make(Friction::Frictional);
+            (a.join().unwrap(), b)
+        })
+    })
+}
+
+/// On the stiff, near-isostatic piles the refined solve reaches round-off
+/// and equals a dense LU solve of the same K (nalgebra, full pivoting) for
+/// every site and model; the counts show the piles are (near) isostatic.
+#[test]
+fn stiff_near_isostatic_piles_are_solved_to_round_off() {
+    use isopile::count::{CountParams, count};
+    let (fl, fr) = stiff();
+    for pile in [fl, fr] {
+        let c = count(pile, &CountParams::default()).unwrap();
+        let g = &c.rigidity;
+        assert_eq!(g.floppy_modes, 0, "{g:?}");
+        assert!(
+            (g.self_stress_states as f64) < 0.1 * g.n_con as f64,
+            "near isostatic: {g:?}"
+        );
+        let max_delta = pile.contacts.iter().map(|c| c.delta).fold(0.0, f64::max);
+        assert!(max_delta < 1e-6, "stiff: overlaps {max_delta}");
+        for t in [Tangential::Auto, Tangential::On] {
+            for pre in [Prestress::On, Prestress::Off] {
+                let rp = params(t, pre, Site::All);
+                let r = push_floor_disk(pile, &rp).unwrap();
+                let res = r.diagnostics.relative_residual;
+                assert!(res <= 1e-12, "{t:?} {pre:?}: residual {res}");
+                // the dense solve, from the same network and assembly
+                let frictional = rp.stiffness.frictional(pile.scene.friction);
+                let rule = if frictional {
+                    RattlerRule::Frictional
+                } else {
+                    RattlerRule::Frictionless
+                };
+                let net = ContactNetwork::from_pile(pile, rule).unwrap();
+                let k = stiffness::assemble(&net, &pile.law, pile.scene.friction, &rp.stiffness)
+                    .unwrap();
+                let lu = k.ff_dense().full_piv_lu();
+                for (s, &site) in r.sites.iter().enumerate() {
+                    let b = nalgebra::DVector::from_vec(k.push_rhs(site));
+                    let x = lu.solve(&b).unwrap();
+                    let mut num = 0.0f64;
+                    let mut den = 0.0f64;
+                    for (i, di) in r.d[s].iter().enumerate() {
+                        for (slot, comp) in [Component::Ux, Component::Uy, Component::Theta]
+                            .iter()
+                            .enumerate()
+                        {
+                            if let Some(q) = k.dofs.dof(i as u32, *comp) {
+                                num += (di[slot] - x[q]).powi(2);
+                                den += x[q] * x[q];
+                            }
+                        }
+                    }
+                    let e = (num / den.max(1e-300)).sqrt();
+                    assert!(e <= 1e-9, "{t:?} {pre:?} site {site}: sparse vs dense {e}");
                 }
             }
+        }
+    }
+}
+
+/// K against central finite differences of the DEM's own force routine
+/// (`System::compute_forces`, anchored so displacements of 1e-9 sigma0 are
+/// exact), through the whole chain a command runs: the pile, its network
+/// from the cell list (`ContactNetwork::from_pile`), the assembly. Springs
+/// advance by ds = v_t dt exactly as the DEM advances them. On piles with
+/// contacts through the periodic boundary, at k_n = 1e3 and 1e8, both
+/// frictions and the frictional response of a frictionless pile.
+#[test]
+fn k_is_the_tangent_of_the_dem_forces_through_the_network_and_the_boundary() {
+    use isopile::dem::System;
+    use isopile::law::{FrictionModel, Frictional, Frictionless};
+    use isopile::math::Vec2;
+
+    fn check<F: FrictionModel>(
+        pile: &Pile,
+        tangential: Tangential,
+        set_spin: impl Fn(&mut System<F>, usize, f64),
+        what: &str,
+    ) {
+        let sp = StiffnessParams {
+            tangential,
+            prestress: Prestress::On,
+        };
+        let frictional = sp.frictional(pile.scene.friction);
+        let rule = if frictional {
+            RattlerRule::Frictional
+        } else {
+            RattlerRule::Frictionless
+        };
+        let net = ContactNetwork::from_pile(pile, rule).unwrap();
+        assert!(
+            net.contacts.iter().any(|c| c.geom.image != 0),
+            "{what}: no contact through the periodic boundary"
+        );
+        let k = stiffness::assemble(&net, &pile.law, pile.scene.friction, &sp).unwrap();
+        let kd = k.ff_dense();
+        let law = isopile::law::ContactLaw {
+            k_t: k.k_t,
+            ..pile.law
+        }
+        .undamped();
+        let mut base = System::<F>::from_pile(pile, law, 0.1);
+        base.anchor();
+        let n = k.dofs.n_dof();
+        let dt = 1.0;
+        let h = 1e-9
+            * pile
+                .contacts
+                .iter()
+                .map(|c| c.delta)
+                .fold(0.0, f64::max)
+                .min(1e-3)
+            / 1e-3;
+        let force_at = |q: usize, sign: f64| -> Vec<f64> {
+            let mut s = base.clone();
+            let (i, comp) = k.dofs.owner(q);
+            let i = i as usize;
+            match comp {
+                Component::Ux => {
+                    s.set_displacement(i, Vec2::new(sign * h, 0.0));
+                    s.vel[i] = Vec2::new(sign * h / dt, 0.0);
+                }
+                Component::Uy => {
+                    s.set_displacement(i, Vec2::new(0.0, sign * h));
+                    s.vel[i] = Vec2::new(0.0, sign * h / dt);
+                }
+                Component::Theta => set_spin(&mut s, i, sign * h / dt),
+            }
+            s.compute_forces(dt);
+            (0..n)
+                .map(|r| {
+                    let (j, c) = k.dofs.owner(r);
+                    match c {
+                        Component::Ux => s.force[j as usize].x,
+                        Component::Uy => s.force[j as usize].y,
+                        Component::Theta => F::value(s.torque[j as usize]),
+                    }
+                })
+                .collect()
+        };
+        let scale = kd.amax();
+        let mut worst = 0.0f64;
+        for col in 0..n {
+            let (p, m) = (force_at(col, 1.0), force_at(col, -1.0));
+            for row in 0..n {
+                let fd = -(p[row] - m[row]) / (2.0 * h);
+                worst = worst.max((kd[(row, col)] - fd).abs() / scale);
+            }
+        }
+        assert!(worst < 1e-6, "{what}: K vs finite differences {worst:e}");
+    }
+    let (soft_fl, soft_fr) = settled();
+    let (stiff_fl, stiff_fr) = stiff();
+    for (p, kn) in [(soft_fl, "1e3"), (stiff_fl, "1e8")] {
+        check::<Frictionless>(
+            p,
+            Tangential::Auto,
+            |_, _, _| {},
+            &format!("frictionless {kn}"),
+        );
+        check::<Frictional>(
+            p,
+            Tangential::On,
+            |s, i, w| s.spin[i] = w,
+            &format!("frictional response of frictionless {kn}"),
+        );
+    }
+    for (p, kn) in [(soft_fr, "1e3"), (stiff_fr, "1e8")] {
+        check::<Frictional>(
+            p,
+            Tangential::Auto,
+            |s, i, w| s.spin[i] = w,
+            &format!("frictional {kn}"),
+        );
+    }
+}
+
+/// A disk with a single contact, straight above a floor disk: held by the
+/// rattler rule (it could carry its weight) but floppy. The error must name
+/// that disk, with or without prestress and both frictions, whatever the
+/// rest of the pile holds.
+#[test]
+fn a_floppy_mode_is_named_by_the_disk_that_carries_it() {
+    let (fl, fr) = settled();
+    for base in [fl, fr] {
+        let mut p = base.clone();
+        // a disk on top of the highest disk, straight above it
+        let (top, d) = p
+            .mobile
+            .iter()
+            .enumerate()
+            .max_by(|a, b| a.1.y.total_cmp(&b.1.y))
+            .map(|(k, d)| (k, *d))
+            .unwrap();
+        let r = 0.45;
+        p.mobile.push(isopile::pile::Disk {
+            x: d.x,
+            y: d.y + d.radius + r - 1e-5,
+            radius: r,
+            mass: 4.0 * r * r,
+        });
+        p.scene.n += 1;
+        let new = p.mobile.len() - 1;
+        for pre in [Prestress::On, Prestress::Off] {
+            let e = push_floor_disk(&p, &params(Tangential::Auto, pre, Site::Center))
+                .unwrap_err()
+                .to_string();
+            assert!(
+                e.contains(&format!("moves mobile disk {new} ")),
+                "{:?} {pre:?}: the floppy disk {new} (on {top}) is not named: {e}",
+                p.scene.friction
+            );
+            assert!(e.contains("floppy"), "{e}");
+        }
+    }
+}
+
+/// A pile whose prestress makes K indefinite while its material part is
+/// rigid: the same disk in the pocket of two floor disks, pressed in by a
+/// large overlap (a strong compressive prestress, f_n/l ~ k_n delta/l) at a
+/// wide angle, so the geometric part -(f_n/l) t t^T beats the material
+/// stiffness of the sideways mode. Reported as indefinite (negative
+/// pivots), never as singular or floppy.
+#[test]
+fn an_indefinite_k_is_reported_as_indefinite() {
+    // a big disk (radius 2) in the pocket of floor disks 2 and 3, pressed
+    // in by 0.4: its sideways material stiffness 2 k_n n_x^2 = 0.11 k_n is
+    // beaten by the geometric part 2 (k_n delta / l) t_x^2 = 0.36 k_n
+    let law = ContactLaw::frictionless(1e4);
+    let (r, delta) = (2.0, 0.4);
+    let l: f64 = 0.5 + r - delta;
+    let h = (l * l - 0.25).sqrt();
+    let pile = hand_pile(
+        8.0,
+        floor_row(8),
+        vec![disk(3.0, h, r)],
+        law,
+        Friction::Frictionless,
+    );
+    let on = push_floor_disk(
+        &pile,
+        &params(Tangential::Auto, Prestress::On, Site::Index(2)),
+    );
+    let off = push_floor_disk(
+        &pile,
+        &params(Tangential::Auto, Prestress::Off, Site::Index(2)),
+    );
+    assert!(off.is_ok(), "the material part is rigid: {:?}", off.err());
+    match on {
+        Ok(r) => {
+            assert!(
+                r.diagnostics.pivots.n_negative > 0,
+                "{:?}",
+                r.diagnostics.pivots
+            );
+        }
+        Err(e) => {
+            let e = e.to_string();
+            assert!(e.contains("indefinite") && !e.contains("floppy"), "{e}");
         }
     }
 }

@@ -7,6 +7,7 @@ mod architecture;
 mod count;
 mod dem;
 mod export;
+mod hostile;
 mod import;
 mod pile;
 mod push;

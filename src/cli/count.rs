@@ -201,7 +201,7 @@ fn group_json(g: &Group) -> Value {
 fn print_table(w: &mut impl Write, counted: &[Counted], groups: &[Group]) -> Result<()> {
     writeln!(
         w,
-        "{:<28} {:>6} {:>6} {:>5} {:>7} {:>7} {:>7} {:>5} {:>6} {:>6} {:>6} {:>5} {:>5}  {:<12} {:<14} {:>8} {:>7}",
+        "{:<28} {:>6} {:>6} {:>5} {:>7} {:>7} {:>7} {:>5} {:>6} {:>6} {:>6} {:>5} {:>5}  {:<12} {:<14} {:>8} {:>7} {:>9}",
         "pile",
         "N",
         "N_mm",
@@ -218,7 +218,8 @@ fn print_table(w: &mut impl Write, counted: &[Counted], groups: &[Group]) -> Res
         "verdict",
         "rank by",
         "clusters",
-        "largest"
+        "largest",
+        "imbalance"
     )?;
     for c in counted {
         let (co, g, cl) = (
@@ -233,7 +234,7 @@ fn print_table(w: &mut impl Write, counted: &[Counted], groups: &[Group]) -> Res
         };
         writeln!(
             w,
-            "{:<28} {:>6} {:>6} {:>5} {:>7.4} {:>7.4} {:>7.4} {:>5} {:>6} {:>6} {:>6} {:>5} {:>5}  {:<12} {:<14} {:>8} {:>7}",
+            "{:<28} {:>6} {:>6} {:>5} {:>7.4} {:>7.4} {:>7.4} {:>5} {:>6} {:>6} {:>6} {:>5} {:>5}  {:<12} {:<14} {:>8} {:>7} {:>9.1e}",
             name(&c.path),
             co.n,
             co.n_mm,
@@ -250,9 +251,17 @@ fn print_table(w: &mut impl Write, counted: &[Counted], groups: &[Group]) -> Res
             g.verdict().as_str(),
             by,
             cl.count(),
-            cl.largest()
+            cl.largest(),
+            {
+                let e = &c.loaded.report.equilibrium;
+                e.max_force.max(e.max_torque)
+            }
         )?;
     }
+    writeln!(
+        w,
+        "(imbalance: largest net force or torque on a mobile disk from the static contact law and gravity, m0 g)"
+    )?;
     for c in counted {
         if let Some(z) = &c.report.zeta {
             writeln!(
@@ -321,7 +330,12 @@ const SUMMARY_HEADER: [&str; 20] = [
 fn write_summary_csv(w: &mut dyn Write, counted: &[Counted]) -> Result<()> {
     let mut cw = csv::Writer::from_writer(w);
     let mut header: Vec<&str> = SUMMARY_HEADER.to_vec();
-    header.extend(["clusters", "largest_cluster"]);
+    header.extend([
+        "clusters",
+        "largest_cluster",
+        "max_force_imbalance",
+        "max_torque_imbalance",
+    ]);
     cw.write_record(&header)?;
     for c in counted {
         let (co, g, cl) = (
@@ -352,6 +366,8 @@ fn write_summary_csv(w: &mut dyn Write, counted: &[Counted]) -> Result<()> {
             g.numeric.map_or(String::new(), |n| n.rank.to_string()),
             cl.count().to_string(),
             cl.largest().to_string(),
+            c.loaded.report.equilibrium.max_force.to_string(),
+            c.loaded.report.equilibrium.max_torque.to_string(),
         ])?;
     }
     cw.flush()?;

@@ -108,13 +108,13 @@ pub enum CountError {
     #[error(
         "no mobile degree of freedom: all {n} mobile disk(s) are rattlers (no disk is held by its \
          contacts{}); there is no contact network to count",
-        if *contacts == 0 { ", and no disk touches anything: the disks are in the air" } else { "" }
+        if *floor_contacts == 0 { "; no disk touches the floor: the disks are in the air" } else { "" }
     )]
     NoDegreesOfFreedom {
         /// Mobile disks.
         n: usize,
-        /// Contacts of the pile.
-        contacts: usize,
+        /// Contacts with the floor.
+        floor_contacts: usize,
     },
 }
 
@@ -263,7 +263,7 @@ pub fn count(pile: &Pile, params: &CountParams) -> Result<CountReport, CountErro
     if net.rattler.iter().all(|&r| r) {
         return Err(CountError::NoDegreesOfFreedom {
             n: net.n_mobile,
-            contacts: net.contacts.len(),
+            floor_contacts: net.counts().1,
         });
     }
     let coordination = coordination(pile, &net);

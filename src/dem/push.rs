@@ -235,7 +235,7 @@ pub enum PushError {
         n_floor: usize,
     },
     /// A parameter outside its range.
-    #[error("push parameter `{field}` must be positive and finite, got {value}")]
+    #[error("push parameter `{field}` must be positive and finite, got {value:?}")]
     Invalid {
         /// Name of the parameter.
         field: &'static str,
@@ -243,7 +243,7 @@ pub enum PushError {
         value: Real,
     },
     /// A parameter beyond its limit.
-    #[error("push parameter `{field}` = {value} {reason}")]
+    #[error("push parameter `{field}` = {value:?} {reason}")]
     Limit {
         /// Name of the parameter.
         field: &'static str,

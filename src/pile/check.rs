@@ -459,13 +459,6 @@ fn check_fields(p: &Pile, name: &dyn DiskNames) -> Result<(), PileError> {
                 ));
             }
         }
-        if d.x < -tol || d.x > p.width + tol {
-            return Err(invalid(
-                format!("{n}.x"),
-                d.x,
-                format!("must lie in the periodic strip [0, {})", p.width),
-            ));
-        }
         if !(d.radius.is_finite() && d.radius > 0.0) {
             return Err(invalid(
                 format!("{n}.radius"),
@@ -505,6 +498,18 @@ fn check_fields(p: &Pile, name: &dyn DiskNames) -> Result<(), PileError> {
                 d_max.0
             ),
         ));
+    }
+    let bodies = (0..p.mobile.len() as u32)
+        .map(Body::Mobile)
+        .chain((0..p.floor.len() as u32).map(Body::Floor));
+    for (d, b) in p.mobile.iter().chain(&p.floor).zip(bodies) {
+        if d.x < -tol || d.x > p.width + tol {
+            return Err(invalid(
+                format!("{}.x", name.one(b)),
+                d.x,
+                format!("must lie in the periodic strip [0, {:?})", p.width),
+            ));
+        }
     }
     let (nm, nf) = (p.mobile.len(), p.floor.len());
     for (k, c) in p.contacts.iter().enumerate() {

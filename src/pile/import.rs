@@ -207,7 +207,7 @@ fn number(line: usize, col: &str, s: &str) -> Result<Real, ImportError> {
     if !v.is_finite() {
         return Err(line_err(
             line,
-            format!("column {col}: must be finite, got {s}"),
+            format!("column {col}: must be finite, got {}", s.trim()),
         ));
     }
     Ok(v)
@@ -905,7 +905,7 @@ fn read_csv(text: &str, opts: &ImportOptions) -> Result<(Vec<Raw>, Real, String)
         return Err(line_err(
             r.line,
             format!(
-                "x = {} does not fit the periodic width {width} (x must lie in [0, {width}))",
+                "x = {:?} does not fit the periodic width {width:?} (x must lie in [0, {width:?}))",
                 r.x
             ),
         ));
@@ -956,27 +956,30 @@ fn build(
         if r.radius.is_nan() || r.radius <= 0.0 {
             return Err(line_err(
                 r.line,
-                format!("radius must be positive, got {}", r.radius),
+                format!("radius must be positive, got {:?}", r.radius),
             ));
         }
         if !(r_lo..=r_hi).contains(&r.radius) {
             return Err(line_err(
                 r.line,
                 format!(
-                    "radius {} is outside [{r_lo:e}, {r_hi:e}] sigma0: isopile's unit of length \
+                    "radius {:?} is outside [{r_lo:e}, {r_hi:e}] sigma0: isopile's unit of length \
                      is the largest diameter (check the units, or radius against diameter)",
                     r.radius
                 ),
             ));
         }
         if let Some(m) = r.mass.filter(|&m| m <= 0.0) {
-            return Err(line_err(r.line, format!("mass must be positive, got {m}")));
+            return Err(line_err(
+                r.line,
+                format!("mass must be positive, got {m:?}"),
+            ));
         }
         if r.y.abs() > MAX_COORDINATE || r.x.abs() > MAX_COORDINATE {
             return Err(line_err(
                 r.line,
                 format!(
-                    "position ({}, {}) is beyond {MAX_COORDINATE:e} sigma0 (isopile's unit of \
+                    "position ({:?}, {:?}) is beyond {MAX_COORDINATE:e} sigma0 (isopile's unit of \
                      length is the largest diameter)",
                     r.x, r.y
                 ),

@@ -1,0 +1,1322 @@
+//! Hostile and everyday-messy inputs across every command (issue 11): each
+//! refusal must exit 1 (2 for a usage error), name the file and the field
+//! or line and the value, and leave the directory exactly as it was: no
+//! partial output, no temporary file, no replaced file. Warnings go on with
+//! exit 0. Every case runs in a fresh directory holding an `OLD` file at
+//! the output path, so "intact" is checked byte for byte.
+
+use std::collections::BTreeMap;
+use std::io::Read;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output, Stdio};
+use std::sync::OnceLock;
+
+use isopile::dem::{StopRule, settle};
+use isopile::law::Friction;
+use isopile::pile::{Pile, Scene, write_pile};
+use serde_json::Value;
+
+use crate::util::*;
+
+// ---- the harness ----
+
+/// Every file and directory under `root` with its content (directories
+/// as `None`).
+fn snapshot(root: &Path) -> BTreeMap<PathBuf, Option<Vec<u8>>> {
+    let mut out = BTreeMap::new();
+    let mut stack = vec![root.to_path_buf()];
+    while let Some(d) = stack.pop() {
+        for e in std::fs::read_dir(&d).unwrap() {
+            let p = e.unwrap().path();
+            let m = std::fs::symlink_metadata(&p).unwrap();
+            let rel = p.strip_prefix(root).unwrap().to_path_buf();
+            if m.is_dir() {
+                out.insert(rel, None);
+                stack.push(p);
+            } else if m.is_file() {
+                out.insert(rel, Some(std::fs::read(&p).unwrap_or_default()));
+            } else {
+                // a FIFO or a link: its kind, not its content (reading a
+                // FIFO would block)
+                out.insert(rel, Some(format!("{:?}", m.file_type()).into_bytes()));
+            }
+        }
+    }
+    out
+}
+
+/// Run and expect a refusal: exit `code`, no panic, every needle in
+/// stderr, and the directory unchanged.
+#[track_caller]
+fn refuse_with(d: &Dir, code: i32, args: &[&str], needles: &[&str]) {
+    let before = snapshot(&d.path);
+    let o = d.run(args);
+    let err = stderr(&o);
+    assert_eq!(
+        o.status.code(),
+        Some(code),
+        "{args:?}: expected exit {code}, stderr: {err}"
+    );
+    assert!(!err.contains("panicked"), "{args:?}: panic: {err}");
+    for n in needles {
+        assert!(err.contains(n), "{args:?}: stderr lacks {n:?}: {err}");
+    }
+    let after = snapshot(&d.path);
+    assert_eq!(
+        before.keys().collect::<Vec<_>>(),
+        after.keys().collect::<Vec<_>>(),
+        "{args:?}: files appeared or vanished"
+    );
+    for (k, v) in &before {
+        assert_eq!(v, &after[k], "{args:?}: {} changed", k.display());
+    }
+}
+
+#[track_caller]
+fn refuse(d: &Dir, args: &[&str], needles: &[&str]) {
+    refuse_with(d, 1, args, needles)
+}
+
+/// Run and expect success with every needle in stderr (warnings, notes).
+#[track_caller]
+fn accept(d: &Dir, args: &[&str], needles: &[&str]) -> Output {
+    let o = d.run(args);
+    let err = stderr(&o);
+    assert!(o.status.success(), "{args:?}: {err}");
+    assert!(!err.contains("panicked"), "{args:?}: panic: {err}");
+    for n in needles {
+        assert!(err.contains(n), "{args:?}: stderr lacks {n:?}: {err}");
+    }
+    o
+}
+
+/// A directory with `name` holding `text` and an old output `out.json`.
+fn dir_with(name: &str, file: &str, text: &str) -> Dir {
+    let d = Dir::new(name);
+    d.write(file, text);
+    d.write("out.json", "OLD");
+    d
+}
+
+// ---- the piles the cases start from ----
+
+fn settled(friction: Friction) -> Pile {
+    let scene = Scene {
+        n: 30,
+        width: 6,
+        k_n: 1e3,
+        friction,
+        seed: 4,
+        ..Scene::default()
+    };
+    settle(&scene, &StopRule::default(), &mut |_| {})
+        .unwrap()
+        .pile
+}
+
+fn piles() -> &'static (Pile, Pile) {
+    static P: OnceLock<(Pile, Pile)> = OnceLock::new();
+    P.get_or_init(|| {
+        (
+            settled(Friction::Frictionless),
+            settled(Friction::Frictional),
+        )
+    })
+}
+
+fn json_of(p: &Pile) -> Value {
+    let mut b = Vec::new();
+    write_pile(p, &mut b).unwrap();
+    serde_json::from_slice(&b).unwrap()
+}
+
+fn frictionless() -> Value {
+    json_of(&piles().0)
+}
+
+fn frictional() -> Value {
+    json_of(&piles().1)
+}
+
+fn text(v: &Value) -> String {
+    serde_json::to_string_pretty(v).unwrap()
+}
+
+/// Refuse `pile` (a JSON document) in every command that reads piles.
+#[track_caller]
+fn refused_everywhere(name: &str, v: &Value, needles: &[&str]) {
+    let d = dir_with(name, "p.json", &text(v));
+    let mut all = vec!["p.json"];
+    all.extend_from_slice(needles);
+    for cmd in [
+        vec!["info", "p.json"],
+        vec!["respond", "p.json", "--out", "r"],
+        vec!["count", "p.json", "--out", "c"],
+        vec!["push", "p.json"],
+        vec!["export", "p.json", "--to", "mtx", "-o", "e"],
+        vec!["tradeoff", "p.json", "--no-md"],
+    ] {
+        refuse(&d, &cmd, &all);
+    }
+}
+
+fn floor_mut(v: &mut Value) -> &mut Vec<Value> {
+    v["floor"].as_array_mut().unwrap()
+}
+
+fn mobile_mut(v: &mut Value) -> &mut Vec<Value> {
+    v["mobile"].as_array_mut().unwrap()
+}
+
+fn contacts_mut(v: &mut Value) -> &mut Vec<Value> {
+    v["contacts"].as_array_mut().unwrap()
+}
+
+// ---- pile files: the floor ----
+
+#[test]
+fn a_floor_disk_listed_twice_is_refused() {
+    let mut v = frictionless();
+    let f = floor_mut(&mut v)[2].clone();
+    floor_mut(&mut v).push(f);
+    refused_everywhere("floor-twice", &v, &["floor[2]", "floor[6]", "listed twice"]);
+}
+
+#[test]
+fn overlapping_floor_disks_are_refused() {
+    let mut v = frictionless();
+    floor_mut(&mut v)[3]["x"] = Value::from(3.2);
+    refused_everywhere("floor-overlap", &v, &["floor[2]", "floor[3]", "overlap"]);
+}
+
+#[test]
+fn a_gap_in_the_floor_is_refused() {
+    let mut v = frictionless();
+    floor_mut(&mut v).remove(4);
+    // the contacts naming floor disk 5 now point past the end
+    contacts_mut(&mut v).retain(|c| !(c["floor"] == true && c["j"].as_u64() >= Some(4)));
+    refused_everywhere("floor-gap", &v, &["floor[3]", "floor[4]", "gap"]);
+}
+
+#[test]
+fn a_width_the_floor_does_not_cover_is_refused() {
+    let mut v = frictionless();
+    v["width"] = Value::from(8.0);
+    v["scene"]["width"] = Value::from(8);
+    refused_everywhere(
+        "floor-width",
+        &v,
+        &["does not cover the width 8", "floor[5]", "floor[0]"],
+    );
+}
+
+#[test]
+fn a_strip_narrower_than_two_diameters_is_refused() {
+    let mut v = frictionless();
+    v["width"] = Value::from(1.5);
+    refused_everywhere(
+        "narrow",
+        &v,
+        &["field `width`", "twice the largest diameter", "1.5"],
+    );
+}
+
+#[test]
+fn a_mobile_disk_below_the_floor_is_refused() {
+    let mut v = frictionless();
+    mobile_mut(&mut v)[7]["y"] = Value::from(-0.25);
+    refused_everywhere("below", &v, &["mobile[7]", "below the floor", "-0.25"]);
+}
+
+// ---- pile files: numbers and the law ----
+
+#[test]
+fn a_law_that_disagrees_with_the_scene_is_refused() {
+    let mut v = frictionless();
+    v["law"]["k_n"] = Value::from(5e3);
+    refused_everywhere("law", &v, &["law.k_n", "5000.0", "scene"]);
+}
+
+#[test]
+fn a_scene_n_that_disagrees_with_the_disks_is_refused() {
+    let mut v = frictionless();
+    v["scene"]["n"] = Value::from(31);
+    refused_everywhere("scene-n", &v, &["scene.n", "31"]);
+}
+
+#[test]
+fn a_tiny_radius_is_named_as_a_radius() {
+    let mut v = frictionless();
+    mobile_mut(&mut v)[3]["radius"] = Value::from(1e-300);
+    refused_everywhere("tiny-r", &v, &["mobile[3].radius", "1e-300"]);
+}
+
+#[test]
+fn a_negative_radius_is_refused() {
+    let mut v = frictionless();
+    mobile_mut(&mut v)[17]["radius"] = Value::from(-0.45);
+    refused_everywhere("neg-r", &v, &["mobile[17].radius", "-0.45", "positive"]);
+}
+
+#[test]
+fn huge_coordinates_are_refused() {
+    for (k, y) in [(0, 1e12), (1, 1e300)] {
+        let mut v = frictionless();
+        mobile_mut(&mut v)[k]["y"] = Value::from(y);
+        refused_everywhere(
+            &format!("huge-{k}"),
+            &v,
+            &[&format!("mobile[{k}].y"), "at most"],
+        );
+    }
+}
+
+#[test]
+fn extreme_stiffness_is_refused() {
+    for (k, k_n) in [(0, 1e300), (1, 1e-300)] {
+        let mut v = frictionless();
+        v["law"]["k_n"] = Value::from(k_n);
+        v["scene"]["k_n"] = Value::from(k_n);
+        refused_everywhere(&format!("kn-{k}"), &v, &["k_n", &format!("{k_n:?}")]);
+    }
+}
+
+#[test]
+fn an_x_outside_the_strip_is_refused() {
+    let mut v = frictionless();
+    mobile_mut(&mut v)[4]["x"] = Value::from(7.5);
+    refused_everywhere("x-out", &v, &["mobile[4].x", "7.5", "periodic strip"]);
+}
+
+#[test]
+fn an_empty_pile_is_refused() {
+    let mut v = frictionless();
+    mobile_mut(&mut v).clear();
+    contacts_mut(&mut v).clear();
+    refused_everywhere("empty", &v, &["field `mobile`", "empty"]);
+}
+
+#[test]
+fn a_truncated_pile_file_is_refused() {
+    let t = text(&frictionless());
+    let d = dir_with("trunc", "p.json", &t[..t.len() / 2]);
+    refuse(
+        &d,
+        &["info", "p.json"],
+        &["p.json", "not a valid pile document", "line"],
+    );
+    refuse(
+        &d,
+        &["respond", "p.json"],
+        &["p.json", "not a valid pile document"],
+    );
+}
+
+#[test]
+fn an_unknown_version_is_refused() {
+    let mut v = frictionless();
+    v["version"] = Value::from(7);
+    refused_everywhere("version", &v, &["field `version`", "7"]);
+}
+
+#[test]
+fn a_contact_index_out_of_range_is_refused() {
+    let mut v = frictionless();
+    contacts_mut(&mut v)[0]["j"] = Value::from(999);
+    refused_everywhere("idx", &v, &["contacts[0].j", "999"]);
+}
+
+// ---- pile files: stored contacts against the geometry ----
+
+#[test]
+fn a_stored_contact_whose_disks_do_not_touch_is_refused() {
+    let mut v = frictionless();
+    // a floor contact re-pointed at the floor disk on the far side
+    let k = contacts_mut(&mut v)
+        .iter()
+        .position(|c| c["floor"] == true)
+        .unwrap();
+    let j = contacts_mut(&mut v)[k]["j"].as_u64().unwrap();
+    contacts_mut(&mut v)[k]["j"] = Value::from((j + 3) % 6);
+    refused_everywhere("no-touch", &v, &[&format!("contacts[{k}]"), "do not touch"]);
+}
+
+#[test]
+fn a_stored_overlap_that_disagrees_with_the_positions_is_refused() {
+    let mut v = frictionless();
+    let d = contacts_mut(&mut v)[5]["delta"].as_f64().unwrap();
+    contacts_mut(&mut v)[5]["delta"] = Value::from(d * 1.5);
+    refused_everywhere(
+        "delta",
+        &v,
+        &["contacts[5].delta", "disagrees", "beyond round-off"],
+    );
+}
+
+#[test]
+fn a_wrong_periodic_image_is_refused() {
+    let mut v = frictionless();
+    contacts_mut(&mut v)[2]["image"] = Value::from(3);
+    refused_everywhere("image", &v, &["contacts[2]", "image"]);
+}
+
+#[test]
+fn a_pair_stored_twice_is_refused() {
+    let mut v = frictional();
+    let c = contacts_mut(&mut v)[1].clone();
+    contacts_mut(&mut v).push(c);
+    refused_everywhere("twice", &v, &["contacts[1]", "same pair"]);
+}
+
+#[test]
+fn a_spring_on_a_frictionless_pile_is_refused() {
+    let mut v = frictionless();
+    contacts_mut(&mut v)[0]["s"] = Value::from(1e-4);
+    refused_everywhere("spring", &v, &["contacts[0]", "frictionless", "0.0001"]);
+}
+
+#[test]
+fn a_frictional_pair_with_no_stored_spring_is_a_warning_with_counts() {
+    let mut v = frictional();
+    contacts_mut(&mut v).remove(3);
+    let d = dir_with("missing-spring", "p.json", &text(&v));
+    for cmd in [
+        vec!["info", "p.json"],
+        vec!["respond", "p.json"],
+        vec!["count", "p.json"],
+    ] {
+        accept(&d, &cmd, &["p.json", "1 overlapping pair(s)", "s = 0"]);
+    }
+}
+
+// ---- equilibrium and honest verdicts ----
+
+#[test]
+fn respond_and_count_warn_about_a_pile_that_is_not_static() {
+    let mut v = frictionless();
+    for m in mobile_mut(&mut v) {
+        let w = m["mass"].as_f64().unwrap();
+        m["mass"] = Value::from(2.0 * w);
+    }
+    let d = dir_with("not-static", "p.json", &text(&v));
+    for cmd in [vec!["respond", "p.json"], vec!["count", "p.json"]] {
+        accept(&d, &cmd, &["p.json", "not in static equilibrium", "m0 g"]);
+    }
+    let o = accept(&d, &["respond", "p.json", "--format", "json"], &[]);
+    let j: Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert!(j["max_force_imbalance"].as_f64().unwrap() > 0.5, "{j}");
+    assert_eq!(j["static"], false);
+    // the settled pile itself is static and says so
+    let d = dir_with("static", "p.json", &text(&frictionless()));
+    let o = accept(&d, &["respond", "p.json", "--format", "json"], &[]);
+    let j: Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert!(j["max_force_imbalance"].as_f64().unwrap() < 1e-5, "{j}");
+    assert!(!stderr(&o).contains("equilibrium"));
+}
+
+#[test]
+fn count_refuses_disks_in_the_air() {
+    let mut v = frictionless();
+    for m in mobile_mut(&mut v) {
+        let y = m["y"].as_f64().unwrap();
+        m["y"] = Value::from(y + 10.0);
+    }
+    contacts_mut(&mut v).clear();
+    let d = dir_with("air", "p.json", &text(&v));
+    refuse(
+        &d,
+        &["count", "p.json"],
+        &["p.json", "no mobile degree of freedom", "in the air"],
+    );
+    refuse(
+        &d,
+        &["respond", "p.json"],
+        &["p.json", "no degrees of freedom"],
+    );
+}
+
+#[test]
+fn count_refuses_a_single_unheld_disk() {
+    let csv =
+        "# width=3\nx,y,radius,fixed\n0.5,0,0.5,1\n1.5,0,0.5,1\n2.5,0,0.5,1\n1.3,0.95,0.45,0\n";
+    let d = dir_with("one", "p.csv", csv);
+    refuse(
+        &d,
+        &["count", "p.csv"],
+        &["p.csv", "no mobile degree of freedom"],
+    );
+}
+
+// ---- LAMMPS dumps ----
+
+fn dump_frame(p: &Pile, timestep: u64, dy: f64, extra: &str) -> String {
+    let atoms: Vec<(u32, f64, f64, f64)> = p
+        .mobile
+        .iter()
+        .map(|d| (1, d.x, d.y + dy, d.radius))
+        .chain(p.floor.iter().map(|d| (2, d.x, d.y, d.radius)))
+        .collect();
+    let mut s = format!(
+        "ITEM: TIMESTEP\n{timestep}\nITEM: NUMBER OF ATOMS\n{}\nITEM: BOX BOUNDS pp ff pp\n0 {:?}\n-0.5 40\n-0.5 0.5\nITEM: ATOMS id type x y z radius\n",
+        atoms.len(),
+        p.width
+    );
+    for (k, (t, x, y, r)) in atoms.iter().enumerate() {
+        s += &format!("{} {t} {x:?} {y:?} 0 {r:?}\n", k + 1);
+    }
+    s + extra
+}
+
+#[test]
+fn a_multi_frame_dump_is_read_at_its_last_frame_and_says_so() {
+    let p = &piles().0;
+    // frame 1: the disks higher up, in the air; frame 2: the settled pile
+    let text = dump_frame(p, 0, 5.0, "") + &dump_frame(p, 90000, 0.0, "");
+    let d = dir_with("frames", "p.dump", &text);
+    let o = accept(
+        &d,
+        &["count", "p.dump", "--floor-type", "2", "--format", "json"],
+        &[
+            "p.dump",
+            "2 frames",
+            "the last",
+            "timestep 90000",
+            "--frame",
+        ],
+    );
+    let j: Value = serde_json::from_slice(&o.stdout).unwrap();
+    let n_mm = j["piles"][0]["n_mm"].as_u64().unwrap() as usize;
+    let want = p.contacts.iter().filter(|c| !c.floor).count();
+    assert_eq!(n_mm, want, "the last frame is the settled pile");
+    // the first frame, asked for, is a pile in the air
+    refuse(
+        &d,
+        &["count", "p.dump", "--floor-type", "2", "--frame", "first"],
+        &["no mobile degree of freedom"],
+    );
+    refuse(
+        &d,
+        &["info", "p.dump", "--floor-type", "2", "--frame", "3"],
+        &["p.dump", "--frame 3", "2 frame(s)"],
+    );
+    refuse_with(
+        &d,
+        2,
+        &["info", "p.dump", "--frame", "0"],
+        &["counted from 1"],
+    );
+}
+
+#[test]
+fn dump_rows_beyond_or_short_of_the_count_are_refused() {
+    let p = &piles().0;
+    let good = dump_frame(p, 0, 0.0, "");
+    let n = p.mobile.len() + p.floor.len();
+    let extra = good.clone() + &format!("{} 1 2.5 9.0 0 0.45\n", n + 1);
+    let d = dir_with("rows", "more.dump", &extra);
+    refuse(
+        &d,
+        &["info", "more.dump", "--floor-type", "2"],
+        &["more.dump", &format!("line {}", n + 10), "more rows"],
+    );
+    // short: a frame that ends early, followed by a complete frame
+    let lines: Vec<&str> = good.lines().collect();
+    let short = lines[..lines.len() - 3].join("\n") + "\n" + &good;
+    d.write("short.dump", &short);
+    refuse(
+        &d,
+        &[
+            "import",
+            "short.dump",
+            "--floor-type",
+            "2",
+            "--frame",
+            "first",
+            "-o",
+            "out.json",
+        ],
+        &["short.dump", "holds only", &format!("{} rows", n - 3)],
+    );
+}
+
+#[test]
+fn dump_duplicate_ids_non_integer_types_and_varying_z_are_refused() {
+    let p = &piles().0;
+    let good = dump_frame(p, 0, 0.0, "");
+    let mut lines: Vec<String> = good.lines().map(String::from).collect();
+    // line 11 is the second atom
+    let dup = {
+        let mut l = lines.clone();
+        l[10] = l[10].replacen("2 ", "1 ", 1);
+        l.join("\n") + "\n"
+    };
+    let d = dir_with("dump-rows", "dup.dump", &dup);
+    refuse(
+        &d,
+        &["info", "dup.dump", "--floor-type", "2"],
+        &["dup.dump", "line 11", "atom id 1 appears twice"],
+    );
+    let f: Vec<String> = lines[12].split(' ').map(String::from).collect();
+    lines[12] = format!("{} 1.5 {}", f[0], f[2..].join(" "));
+    d.write("type.dump", &(lines.join("\n") + "\n"));
+    refuse(
+        &d,
+        &["respond", "type.dump", "--floor-type", "2"],
+        &["type.dump", "line 13", "column type", "1.5"],
+    );
+    let mut lines: Vec<String> = good.lines().map(String::from).collect();
+    lines[14] = lines[14].replace(" 0 0.", " 0.25 0.");
+    d.write("z.dump", &(lines.join("\n") + "\n"));
+    refuse(
+        &d,
+        &["count", "z.dump", "--floor-type", "2"],
+        &["z.dump", "line 15", "column z", "0.25", "2D"],
+    );
+}
+
+#[test]
+fn a_dump_that_declares_too_many_atoms_is_refused_before_allocating() {
+    let p = &piles().0;
+    let good = dump_frame(p, 0, 0.0, "");
+    let n = p.mobile.len() + p.floor.len();
+    for (k, count) in ["1000000000000000000", "99999"].iter().enumerate() {
+        let t = good.replacen(&format!("ATOMS\n{n}\n"), &format!("ATOMS\n{count}\n"), 1);
+        let d = dir_with(&format!("count-{k}"), "big.dump", &t);
+        refuse(
+            &d,
+            &["import", "big.dump", "--floor-type", "2", "-o", "out.json"],
+            &["big.dump", "line 4", count],
+        );
+    }
+}
+
+#[test]
+fn a_dump_floor_type_that_matches_nothing_is_refused() {
+    let d = dir_with("ftype", "p.dump", &dump_frame(&piles().0, 0, 0.0, ""));
+    refuse(
+        &d,
+        &["info", "p.dump", "--floor-type", "7"],
+        &["p.dump", "--floor-type 7", "types present: 1, 2"],
+    );
+}
+
+#[test]
+fn a_dump_floor_that_does_not_tile_is_refused_naming_lines() {
+    let p = &piles().0;
+    let mut q = p.clone();
+    q.floor[2].x += 0.2;
+    let d = dir_with("dump-floor", "p.dump", &dump_frame(&q, 0, 0.0, ""));
+    refuse(
+        &d,
+        &["respond", "p.dump", "--floor-type", "2"],
+        &["p.dump", "floor disk of line", "gap of 0.2", "tile"],
+    );
+}
+
+#[test]
+fn dump_coordinates_of_1e300_are_refused() {
+    let p = &piles().0;
+    let t = dump_frame(p, 0, 0.0, "");
+    let mut lines: Vec<String> = t.lines().map(String::from).collect();
+    let f: Vec<String> = lines[9].split(' ').map(String::from).collect();
+    lines[9] = format!("{} {} {} 1e300 0 {}", f[0], f[1], f[2], f[5]);
+    let d = dir_with("huge-dump", "p.dump", &(lines.join("\n") + "\n"));
+    refuse(
+        &d,
+        &["count", "p.dump", "--floor-type", "2"],
+        &["p.dump", "line 10", "1e300"],
+    );
+}
+
+// ---- LAMMPS data files ----
+
+fn data_file(p: &Pile, style: &str, extra_row: &str) -> String {
+    let atoms: Vec<(u32, f64, f64, f64, f64)> = p
+        .mobile
+        .iter()
+        .map(|d| (1, d.x, d.y, d.radius, d.mass))
+        .chain(p.floor.iter().map(|d| (2, d.x, d.y, d.radius, d.mass)))
+        .collect();
+    let mut s = format!(
+        "LAMMPS data file\n\n{} atoms\n2 atom types\n\n0 {:?} xlo xhi\n-0.5 40 ylo yhi\n-0.5 0.5 zlo zhi\n\nAtoms{style}\n\n",
+        atoms.len(),
+        p.width
+    );
+    for (k, (t, x, y, r, m)) in atoms.iter().enumerate() {
+        let rho = m / (4.0 / 3.0 * std::f64::consts::PI * r * r * r);
+        s += &format!("{} {t} {:?} {rho:?} {x:?} {y:?} 0\n", k + 1, 2.0 * r);
+    }
+    s + extra_row + "\nVelocities\n\n1 0 0 0 0 0 0\n"
+}
+
+#[test]
+fn a_data_file_in_another_atom_style_says_so() {
+    let d = dir_with("style", "p.data", &data_file(&piles().0, " # atomic", ""));
+    refuse(
+        &d,
+        &["info", "p.data", "--floor-type", "2"],
+        &[
+            "p.data",
+            "line 10",
+            "atom style \"atomic\" is not supported",
+        ],
+    );
+    d.write(
+        "q.data",
+        &data_file(&piles().0, "", "").replace(" 0\n", "\n"),
+    );
+    refuse(
+        &d,
+        &["info", "q.data", "--floor-type", "2"],
+        &["q.data", "line 12", "atom style sphere", "6 columns"],
+    );
+}
+
+#[test]
+fn data_file_rows_ids_types_and_z_are_checked() {
+    let p = &piles().0;
+    let n = p.mobile.len() + p.floor.len();
+    let d = dir_with(
+        "data-rows",
+        "more.data",
+        &data_file(p, " # sphere", &format!("{} 1 0.9 1.0 2.0 9.0 0\n", n + 1)),
+    );
+    refuse(
+        &d,
+        &["respond", "more.data", "--floor-type", "2"],
+        &["more.data", &format!("line {}", n + 12), "more rows"],
+    );
+    let good = data_file(p, " # sphere", "");
+    let mut lines: Vec<String> = good.lines().map(String::from).collect();
+    // rows start on line 12 (index 11): atom 2 on line 13, ...
+    lines[12] = lines[12].replacen("2 ", "1 ", 1);
+    d.write("dup.data", &(lines.join("\n") + "\n"));
+    refuse(
+        &d,
+        &["info", "dup.data", "--floor-type", "2"],
+        &["dup.data", "line 13", "atom id 1 appears twice"],
+    );
+    let mut lines: Vec<String> = good.lines().map(String::from).collect();
+    lines[13] = lines[13].replacen(" 1 ", " x ", 1);
+    d.write("type.data", &(lines.join("\n") + "\n"));
+    refuse(
+        &d,
+        &["count", "type.data", "--floor-type", "2"],
+        &["type.data", "line 14", "column type", "\"x\""],
+    );
+    let mut lines: Vec<String> = good.lines().map(String::from).collect();
+    let l = lines[14].clone();
+    lines[14] = l[..l.len() - 1].to_string() + "0.3";
+    d.write("z.data", &(lines.join("\n") + "\n"));
+    refuse(
+        &d,
+        &["info", "z.data", "--floor-type", "2"],
+        &["z.data", "line 15", "column z", "0.3"],
+    );
+    let big = good.replacen(&format!("\n{n} atoms\n"), "\n4000000000 atoms\n", 1);
+    d.write("big.data", &big);
+    refuse(
+        &d,
+        &["info", "big.data", "--floor-type", "2"],
+        &["big.data", "line 3", "4000000000"],
+    );
+}
+
+// ---- CSV ----
+
+fn csv_of(p: &Pile, type_column: bool) -> String {
+    let mut s = format!(
+        "# width={:?}\nx,y,radius,fixed{}\n",
+        p.width,
+        if type_column { ",type" } else { "" }
+    );
+    for (d, fixed) in p
+        .mobile
+        .iter()
+        .map(|d| (d, 0))
+        .chain(p.floor.iter().map(|d| (d, 1)))
+    {
+        s += &format!("{:?},{:?},{:?},{fixed}", d.x, d.y, d.radius);
+        if type_column {
+            s += &format!(",{}", fixed + 1);
+        }
+        s += "\n";
+    }
+    s
+}
+
+#[test]
+fn a_csv_with_a_byte_order_mark_reads() {
+    let d = dir_with(
+        "bom",
+        "p.csv",
+        &format!("\u{feff}{}", csv_of(&piles().0, false)),
+    );
+    accept(&d, &["info", "p.csv"], &[]);
+    accept(&d, &["import", "p.csv", "-o", "new.json"], &[]);
+}
+
+#[test]
+fn floor_type_on_a_csv_is_honoured_with_a_type_column_and_refused_without() {
+    let p = &piles().0;
+    let d = dir_with(
+        "csv-type",
+        "t.csv",
+        &csv_of(p, true).replace(",1,2\n", ",0,2\n"),
+    );
+    let o = accept(
+        &d,
+        &["import", "t.csv", "--floor-type", "2", "-o", "new.json"],
+        &[],
+    );
+    assert!(stdout(&o).contains(&format!(
+        "{} mobile, {} floor",
+        p.mobile.len(),
+        p.floor.len()
+    )));
+    d.write("n.csv", &csv_of(p, false));
+    refuse(
+        &d,
+        &["info", "n.csv", "--floor-type", "2"],
+        &["n.csv", "--floor-type needs a type column"],
+    );
+}
+
+#[test]
+fn a_csv_radius_of_1e_300_is_called_a_radius() {
+    let p = &piles().0;
+    let t = csv_of(p, false);
+    let mut lines: Vec<String> = t.lines().map(String::from).collect();
+    let f: Vec<String> = lines[4].split(',').map(String::from).collect();
+    lines[4] = format!("{},{},1e-300,{}", f[0], f[1], f[3]);
+    let d = dir_with("csv-r", "p.csv", &(lines.join("\n") + "\n"));
+    refuse(
+        &d,
+        &["info", "p.csv"],
+        &["p.csv", "line 5", "radius 1e-300"],
+    );
+    let o = d.run(&["info", "p.csv"]);
+    assert!(!stderr(&o).contains("mass"), "{}", stderr(&o));
+}
+
+#[test]
+fn a_csv_floor_disk_overlapping_its_neighbour_names_the_lines() {
+    let p = &piles().0;
+    let mut q = p.clone();
+    q.floor[4].x -= 0.3;
+    let d = dir_with("csv-floor", "p.csv", &csv_of(&q, false));
+    let l4 = 3 + p.mobile.len() + 4;
+    refuse(
+        &d,
+        &["count", "p.csv"],
+        &["p.csv", &format!("line {l4}"), "overlap", "tile"],
+    );
+}
+
+#[test]
+fn bad_import_options_are_refused() {
+    let d = dir_with("opts", "p.csv", &csv_of(&piles().0, false));
+    refuse(
+        &d,
+        &["info", "p.csv", "--max-overlap", "NaN"],
+        &["--max-overlap", "NaN"],
+    );
+    refuse(
+        &d,
+        &["respond", "p.csv", "--max-overlap", "5"],
+        &["--max-overlap", "5.0", "(0, 1]"],
+    );
+    refuse(
+        &d,
+        &["count", "p.csv", "--max-overlap", "0"],
+        &["--max-overlap"],
+    );
+    refuse(
+        &d,
+        &["import", "p.csv", "--import-width=-3", "-o", "out.json"],
+        &["--import-width", "-3.0"],
+    );
+    refuse(
+        &d,
+        &["info", "p.csv", "--import-kn", "1e300"],
+        &["--import-kn", "1e300"],
+    );
+    refuse(
+        &d,
+        &["info", "p.csv", "--floor-below", "NaN"],
+        &["--floor-below", "NaN"],
+    );
+    // the same overlap limit for a pile file
+    let v = frictionless();
+    d.write("p.json", &text(&v));
+    refuse(
+        &d,
+        &["info", "p.json", "--max-overlap", "2"],
+        &["--max-overlap"],
+    );
+    refuse(
+        &d,
+        &["info", "p.json", "--max-overlap", "0.0001"],
+        &["p.json", "overlap by", "more than the 0.01 % accepted"],
+    );
+}
+
+#[test]
+fn one_overlap_limit_for_every_reader() {
+    // the same pile as a pile file and as CSV: refused or accepted alike
+    let p = &piles().0;
+    let d = dir_with("limit", "p.csv", &csv_of(p, false));
+    d.write("p.json", &text(&json_of(p)));
+    let max = p
+        .contacts
+        .iter()
+        .map(|c| c.delta / p.mobile[c.i as usize].radius.min(p.other(c).radius))
+        .fold(0.0, f64::max);
+    let below = format!("{}", 0.5 * max);
+    let above = format!("{}", 2.0 * max);
+    for f in ["p.json", "p.csv"] {
+        refuse(
+            &d,
+            &["info", f, "--max-overlap", &below],
+            &[f, "overlap by"],
+        );
+        accept(&d, &["info", f, "--max-overlap", &above], &[]);
+    }
+}
+
+// ---- scenes: limits before any work starts ----
+
+#[test]
+fn extreme_scenes_are_refused_before_settling() {
+    let d = Dir::new("scenes");
+    d.write("out.json", "OLD");
+    for (args, needles) in [
+        (vec!["--kn", "1e-300"], vec!["k_n", "1e-300"]),
+        (vec!["--kn", "1e300"], vec!["k_n", "1e300"]),
+        (
+            vec!["--dt", "1e-300"],
+            vec!["max_time", "1e11 integration steps"],
+        ),
+        (vec!["--n", "4000000000"], vec!["field `n`", "4000000000"]),
+        (vec!["--width", "2000000000"], vec!["width", "2000000000"]),
+        (vec!["--stop-ke", "1e300"], vec!["stop_ke", "1e300"]),
+        (vec!["--max-time", "NaN"], vec!["max_time", "NaN"]),
+    ] {
+        let mut a = vec!["settle", "-q", "-o", "out.json"];
+        a.extend(args);
+        let t = std::time::Instant::now();
+        refuse(&d, &a, &needles);
+        assert!(t.elapsed().as_secs_f64() < 5.0, "{a:?} did work first");
+    }
+    d.write("s.toml", "n = 20\nwidth = 5\nk_n = 1e3\ncolour = \"red\"\n");
+    refuse(
+        &d,
+        &["settle", "s.toml", "-q", "-o", "out.json"],
+        &["s.toml", "colour"],
+    );
+}
+
+#[test]
+fn settle_refuses_unwritable_outputs_before_it_settles() {
+    let d = Dir::new("settle-out");
+    d.write("out.json", "OLD");
+    d.write("file", "OLD");
+    std::fs::create_dir(d.join("adir")).unwrap();
+    let base = ["settle", "--n", "12", "--width", "4", "--kn", "1e3", "-q"];
+    for (extra, needles) in [
+        (
+            vec!["-o", "missing/p.json"],
+            vec!["missing", "does not exist"],
+        ),
+        (vec!["-o", "adir"], vec!["adir", "is a directory"]),
+        (
+            vec!["-o", "out.json", "--csv", "file"],
+            vec!["file", "is a file"],
+        ),
+    ] {
+        let mut a: Vec<&str> = base.to_vec();
+        a.extend(extra);
+        refuse(&d, &a, &needles);
+    }
+}
+
+#[test]
+fn settle_with_csv_is_all_or_nothing() {
+    let d = Dir::new("settle-set");
+    d.write("out.json", "OLD");
+    std::fs::create_dir_all(d.join("csv/contacts.csv")).unwrap();
+    refuse(
+        &d,
+        &[
+            "settle", "--n", "12", "--width", "4", "--kn", "1e3", "-q", "-o", "out.json", "--csv",
+            "csv",
+        ],
+        &["contacts.csv", "is a directory"],
+    );
+}
+
+#[cfg(unix)]
+#[test]
+fn devices_stay_devices_and_links_stay_links() {
+    let d = Dir::new("special");
+    let o = d.run(&[
+        "settle",
+        "--n",
+        "12",
+        "--width",
+        "4",
+        "--kn",
+        "1e3",
+        "-q",
+        "-o",
+        "/dev/null",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(!std::fs::metadata("/dev/null").unwrap().is_file());
+    d.write("target.json", "OLD");
+    std::os::unix::fs::symlink("target.json", d.join("link.json")).unwrap();
+    let o = d.run(&[
+        "settle",
+        "--n",
+        "12",
+        "--width",
+        "4",
+        "--kn",
+        "1e3",
+        "-q",
+        "-o",
+        "link.json",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let m = std::fs::symlink_metadata(d.join("link.json")).unwrap();
+    assert!(
+        m.file_type().is_symlink(),
+        "the link was replaced by a file"
+    );
+    let t = std::fs::read_to_string(d.join("target.json")).unwrap();
+    assert!(t.contains("isopile-pile"), "written through the link");
+    assert_eq!(d.files(), vec!["link.json", "target.json"]);
+    // a FIFO with no reader: an error, not a hang, and still a FIFO
+    let fifo = d.join("fifo");
+    let c = std::ffi::CString::new(fifo.to_str().unwrap()).unwrap();
+    // SAFETY: a valid NUL-terminated path; mkfifo only creates the node.
+    assert_eq!(unsafe { libc::mkfifo(c.as_ptr(), 0o644) }, 0);
+    refuse(&d, &["import", "target.json", "-o", "fifo"], &["FIFO"]);
+    assert!(!std::fs::metadata(&fifo).unwrap().is_file());
+    let _ = std::fs::remove_file(&fifo);
+}
+
+// ---- the MD push ----
+
+#[test]
+fn extreme_pushes_are_refused_before_any_md() {
+    let d = dir_with("push", "p.json", &text(&frictionless()));
+    for (args, needles) in [
+        (
+            vec!["--push", "1e300"],
+            vec!["push", "1e300", "half a diameter"],
+        ),
+        (vec!["--push", "NaN"], vec!["push", "NaN"]),
+        (vec!["--push=-1e-3"], vec!["push", "-0.001"]),
+        (
+            vec!["--ramp", "1e300"],
+            vec!["ramp", "1e11 integration steps"],
+        ),
+        (vec!["--site", "99"], vec!["site 99", "6 floor disks"]),
+    ] {
+        let mut a = vec!["push", "p.json"];
+        a.extend(args);
+        let t = std::time::Instant::now();
+        refuse(&d, &a, &needles);
+        assert!(t.elapsed().as_secs_f64() < 5.0, "{a:?} ran the MD first");
+    }
+}
+
+// ---- outputs of several files: all or nothing ----
+
+#[test]
+fn export_is_all_or_nothing() {
+    let d = dir_with("export", "p.json", &text(&frictionless()));
+    std::fs::create_dir_all(d.join("e/K_fb.mtx")).unwrap();
+    std::fs::write(d.join("e/dofs.csv"), "OLD").unwrap();
+    refuse(
+        &d,
+        &["export", "p.json", "--to", "mtx", "-o", "e"],
+        &["K_fb.mtx", "is a directory"],
+    );
+    d.write("afile", "OLD");
+    refuse(
+        &d,
+        &["export", "p.json", "--to", "vtk", "-o", "afile"],
+        &["afile", "is a file"],
+    );
+    refuse(
+        &d,
+        &["export", "p.json", "--to", "csv", "-o", "afile/x"],
+        &["afile"],
+    );
+    refuse(
+        &d,
+        &[
+            "export", "p.json", "--to", "vtk", "--site", "99", "-o", "new",
+        ],
+        &["99"],
+    );
+    // and when it works, every file is there and nothing else
+    let o = accept(&d, &["export", "p.json", "--to", "mtx", "-o", "ok"], &[]);
+    assert_eq!(stdout(&o).lines().count(), 4);
+    let mut names: Vec<String> = std::fs::read_dir(d.join("ok"))
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    names.sort();
+    assert_eq!(names, ["K_fb.mtx", "K_ff.mtx", "dofs.csv", "rhs.mtx"]);
+}
+
+#[test]
+fn respond_out_is_all_or_nothing() {
+    let d = dir_with("respond-out", "p.json", &text(&frictionless()));
+    std::fs::create_dir_all(d.join("r/maps.csv")).unwrap();
+    std::fs::write(d.join("r/d.csv"), "OLD").unwrap();
+    refuse(
+        &d,
+        &["respond", "p.json", "--out", "r"],
+        &["maps.csv", "is a directory"],
+    );
+    d.write("afile", "OLD");
+    refuse(
+        &d,
+        &["respond", "p.json", "--out", "afile"],
+        &["afile", "is a file"],
+    );
+    refuse(
+        &d,
+        &["respond", "p.json", "--out", "new/deeper", "--site", "99"],
+        &["99"],
+    );
+}
+
+#[test]
+fn count_out_is_all_or_nothing_and_keeps_piles_of_the_same_stem_apart() {
+    let (a, b) = piles();
+    let d = Dir::new("count-out");
+    std::fs::create_dir_all(d.join("one")).unwrap();
+    std::fs::create_dir_all(d.join("two")).unwrap();
+    d.write("one/pile.json", &text(&json_of(a)));
+    d.write("two/pile.json", &text(&json_of(b)));
+    std::fs::create_dir_all(d.join("c/summary.csv")).unwrap();
+    refuse(
+        &d,
+        &["count", "one/pile.json", "two/pile.json", "--out", "c"],
+        &["summary.csv", "is a directory"],
+    );
+    let o = accept(
+        &d,
+        &["count", "one/pile.json", "two/pile.json", "--out", "ok"],
+        &["shares its file stem"],
+    );
+    let _ = o;
+    let one = std::fs::read_to_string(d.join("ok/pile.1-disks.csv")).unwrap();
+    let two = std::fs::read_to_string(d.join("ok/pile.2-disks.csv")).unwrap();
+    assert_eq!(one.lines().count(), a.mobile.len() + 1);
+    assert_ne!(one, two, "one pile's file overwrote the other's");
+    assert!(
+        d.join("ok/pile.2-zeta.csv").exists(),
+        "the frictional pile's zeta file"
+    );
+}
+
+// ---- standard output: closed pipes and full disks ----
+
+fn commands(d: &Dir) -> Vec<Vec<String>> {
+    d.write("p.json", &text(&frictionless()));
+    d.write("p.csv", &csv_of(&piles().0, false));
+    let s = |v: &[&str]| v.iter().map(|x| x.to_string()).collect::<Vec<_>>();
+    vec![
+        s(&["info", "p.json"]),
+        s(&["count", "p.json"]),
+        s(&["respond", "p.json"]),
+        s(&["respond", "p.json", "--format", "json"]),
+        s(&["export", "p.json", "--to", "csv", "-o", "x"]),
+        s(&["import", "p.csv", "-o", "y.json"]),
+        s(&[
+            "settle", "--n", "12", "--width", "4", "--kn", "1e3", "-q", "-o", "z.json",
+        ]),
+        s(&["tradeoff", "p.json", "--no-md"]),
+        s(&["push", "p.json", "--push", "1e-3"]),
+        s(&[
+            "study",
+            &data("studies/quick.toml").display().to_string(),
+            "--dry-run",
+        ]),
+    ]
+}
+
+#[cfg(unix)]
+#[test]
+fn a_full_disk_on_stdout_is_a_one_line_error_in_every_command() {
+    if !Path::new("/dev/full").exists() {
+        return;
+    }
+    let d = Dir::new("full");
+    for c in commands(&d) {
+        let o = Command::new(env!("CARGO_BIN_EXE_isopile"))
+            .args(&c)
+            .current_dir(&d.path)
+            .stdout(
+                std::fs::OpenOptions::new()
+                    .write(true)
+                    .open("/dev/full")
+                    .unwrap(),
+            )
+            .stderr(Stdio::piped())
+            .output()
+            .unwrap();
+        let err = stderr(&o);
+        assert_eq!(o.status.code(), Some(1), "{c:?}: {err}");
+        assert!(!err.contains("panicked"), "{c:?}: {err}");
+        assert!(err.contains("writing to standard output"), "{c:?}: {err}");
+        assert_eq!(err.trim().lines().count(), 1, "{c:?}: {err}");
+    }
+}
+
+#[test]
+fn a_closed_pipe_ends_quietly_in_every_command() {
+    let d = Dir::new("pipe");
+    for c in commands(&d) {
+        let mut child = Command::new(env!("CARGO_BIN_EXE_isopile"))
+            .args(&c)
+            .current_dir(&d.path)
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap();
+        // read one byte, then close the pipe
+        let mut out = child.stdout.take().unwrap();
+        let mut one = [0u8; 1];
+        let _ = out.read(&mut one);
+        drop(out);
+        let o = child.wait_with_output().unwrap();
+        let err = stderr(&o);
+        assert!(!err.contains("panicked"), "{c:?}: {err}");
+        assert_eq!(o.status.code(), Some(0), "{c:?}: {err}");
+    }
+}
+
+// ---- studies ----
+
+const TINY: &str = r#"
+name = "tiny"
+[[ensemble]]
+name = "s"
+procedures = ["newtonian-random-frictionless"]
+k_n = [1e3]
+seeds = 2
+n = 12
+width = 4
+measure = ["count"]
+"#;
+
+#[test]
+fn bad_specs_name_the_field() {
+    let d = Dir::new("specs");
+    for (k, (from, to, needles)) in [
+        (
+            "k_n = [1e3]",
+            "k_n = [1e3, 1e3]",
+            vec!["field `k_n`", "listed twice"],
+        ),
+        (
+            "procedures = [\"newtonian-random-frictionless\"]",
+            "procedures = [\"all\", \"newtonian-random-frictionless\"]",
+            vec!["field `procedures`", "newtonian-random-frictionless"],
+        ),
+        (
+            "seeds = 2",
+            "seeds = 2\nfirst_seed = 18446744073709551615",
+            vec!["field `seeds`", "overflow"],
+        ),
+        (
+            "name = \"tiny\"",
+            "name = \"../escape\"",
+            vec!["field `name`", "../escape"],
+        ),
+        (
+            "name = \"s\"",
+            "name = \"a/b\"",
+            vec!["field `name`", "a/b"],
+        ),
+        (
+            "seeds = 2",
+            "seeds = 4000000000",
+            vec!["field `seeds`", "1000000 realizations"],
+        ),
+        ("k_n = [1e3]", "k_n = [1e-300]", vec!["k_n", "1e-300"]),
+    ]
+    .into_iter()
+    .enumerate()
+    {
+        let f = format!("s{k}.toml");
+        d.write(&f, &TINY.replace(from, to));
+        let t = std::time::Instant::now();
+        refuse(
+            &d,
+            &["study", &f, "--out", "res"],
+            &[&f, needles[0], needles[1]],
+        );
+        assert!(t.elapsed().as_secs_f64() < 5.0);
+    }
+}
+
+#[test]
+fn study_merge_refuses_a_directory_of_another_study_or_of_anything() {
+    let d = Dir::new("merge");
+    d.write("a.toml", TINY);
+    d.write("b.toml", &TINY.replace("seeds = 2", "seeds = 3"));
+    for (spec, out) in [("a.toml", "ra"), ("b.toml", "rb")] {
+        let o = d.run(&["study", spec, "--out", out, "-q", "--jobs", "1"]);
+        assert!(o.status.success(), "{}", stderr(&o));
+    }
+    refuse(
+        &d,
+        &["study", "merge", "ra", "--out", "rb"],
+        &["rb", "different study"],
+    );
+    std::fs::create_dir(d.join("stuff")).unwrap();
+    d.write("stuff/notes.txt", "mine");
+    refuse(
+        &d,
+        &["study", "merge", "ra", "--out", "stuff"],
+        &["stuff", "not empty"],
+    );
+    d.write("ra/notes.txt", "mine");
+    std::fs::create_dir(d.join("rc")).unwrap();
+    let o = d.run(&["study", "merge", "rb", "--out", "rc"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    // again into the earlier merge of the same spec: fine
+    let o = d.run(&["study", "merge", "rb", "--out", "rc"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+}
+
+#[test]
+fn a_torn_costs_line_is_repaired_on_resume() {
+    let d = Dir::new("costs");
+    d.write("t.toml", TINY);
+    let o = d.run(&[
+        "study", "t.toml", "--out", "r", "-q", "--jobs", "1", "--limit", "1",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let costs = d.join("r/costs.jsonl");
+    let mut t = std::fs::read_to_string(&costs).unwrap();
+    t.push_str("{\"key\": \"s/newt");
+    std::fs::write(&costs, t).unwrap();
+    let o = d.run(&[
+        "study", "t.toml", "--out", "r", "-q", "--jobs", "1", "--resume",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let t = std::fs::read_to_string(&costs).unwrap();
+    assert_eq!(t.lines().count(), 2, "{t}");
+    for l in t.lines() {
+        serde_json::from_str::<Value>(l).unwrap_or_else(|e| panic!("{l}: {e}"));
+    }
+}
