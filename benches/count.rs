@@ -72,6 +72,7 @@ fn lattice_pile(side: usize, radii: (f64, f64), friction: Friction) -> Pile {
             dt: 0.0,
             max_kinetic_energy: 0.0,
             stop_rule: "built".into(),
+            finish: None,
         },
         isopile_version: "bench".into(),
     }

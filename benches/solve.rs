@@ -258,6 +258,7 @@ fn lattice_pile(width: u32, rows: usize) -> Pile {
             dt: 0.0,
             max_kinetic_energy: 0.0,
             stop_rule: "synthetic lattice".into(),
+            finish: None,
         },
         isopile_version: "bench".into(),
     }

@@ -43,6 +43,7 @@
 
 pub mod count;
 pub mod dem;
+pub mod form;
 pub mod geometry;
 pub mod law;
 pub mod math;

@@ -1,7 +1,7 @@
 //! The dependency rule of the crate: a module uses only the modules to its
 //! left in the pipeline, so the data flow stays one way.
 
-const ORDER: [&str; 12] = [
+const ORDER: [&str; 13] = [
     "math",
     "geometry",
     "law",
@@ -10,6 +10,7 @@ const ORDER: [&str; 12] = [
     "network",
     "stiffness",
     "solve",
+    "form",
     "response",
     "count",
     "report",

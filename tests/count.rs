@@ -50,6 +50,7 @@ fn hand_pile(width: u32, mobile: Vec<Disk>, friction: Friction) -> Pile {
             dt: 0.0,
             max_kinetic_energy: 0.0,
             stop_rule: "hand-built".into(),
+            finish: None,
         },
         isopile_version: "test".into(),
     }

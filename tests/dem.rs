@@ -300,6 +300,7 @@ fn slow_push_of_a_floor_disk_under_one_disk_matches_the_stiff_limit() {
         dt,
         max_kinetic_energy: 0.0,
         stop_rule: String::new(),
+        finish: None,
     };
     let pile = freeze(&sys, &floor, scene, run);
     let y = pile.mobile[0].y;

@@ -51,6 +51,7 @@ fn hand_pile(
             dt: 1e-3,
             max_kinetic_energy: 0.0,
             stop_rule: "built by hand".into(),
+            finish: None,
         },
         isopile_version: "test".into(),
     }

@@ -8,9 +8,10 @@ use anyhow::{Context, Result};
 use clap::ValueEnum;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 
-use isopile::dem::{Progress, StopRule, settle};
+use isopile::dem::{Progress, StopRule};
+use isopile::form::settle;
 use isopile::law::Friction;
-use isopile::pile::{Dynamics, Init, Scene, write_csv, write_pile};
+use isopile::pile::{Dynamics, Finish, Init, Scene, write_csv, write_pile};
 
 use super::util::{OutputSet, stdout};
 
@@ -30,6 +31,15 @@ enum DynamicsArg {
 enum InitArg {
     Random,
     Lattice,
+}
+
+#[derive(Clone, Copy, Debug, ValueEnum)]
+enum FinishArg {
+    /// Newton on the static equilibrium of the contact network once the
+    /// DEM's kinetic energy stays below --finish-from.
+    Newton,
+    /// The DEM alone, to --stop-ke.
+    None,
 }
 
 /// Settle a pile: a scene file (TOML) and/or flags; flags override the file.
@@ -67,6 +77,13 @@ pub struct Args {
     /// Give up with an error (and no pile file) after this simulated time [default: 5000].
     #[arg(long)]
     max_time: Option<f64>,
+    /// How settling ends: the quasi-static finish (`newton`) or the DEM
+    /// alone (`none`) [default: newton].
+    #[arg(long, value_enum)]
+    finish: Option<FinishArg>,
+    /// Kinetic energy (m0 g sigma0) below which the finish is tried [default: 1e-9].
+    #[arg(long)]
+    finish_from: Option<f64>,
     /// Output pile file.
     #[arg(short = 'o', long, default_value = "pile.json")]
     output: PathBuf,
@@ -127,6 +144,15 @@ impl Args {
         }
         if let Some(v) = self.max_time {
             scene.max_time = v;
+        }
+        if let Some(v) = self.finish {
+            scene.finish = match v {
+                FinishArg::Newton => Finish::Newton,
+                FinishArg::None => Finish::None,
+            };
+        }
+        if self.finish_from.is_some() {
+            scene.finish_from = self.finish_from;
         }
         match &self.scene {
             Some(path) => scene
@@ -234,6 +260,29 @@ pub fn run(args: Args) -> Result<()> {
         "settled     t = {:.2} in {} steps (dt = {:.3e}), max KE = {:.2e}",
         pile.run.time, pile.run.steps, pile.run.dt, pile.run.max_kinetic_energy
     )?;
+    match &pile.run.finish {
+        Some(f) if f.method == "newton" => writeln!(
+            out,
+            "finish      Newton from KE < {:.0e}: {} iteration(s), residual {:.1e} m0 g{}",
+            f.from_ke,
+            f.iterations,
+            f.residual,
+            if f.retries > 0 {
+                format!(
+                    " ({} earlier attempt(s) did not hold; the DEM went on)",
+                    f.retries
+                )
+            } else {
+                String::new()
+            }
+        )?,
+        Some(f) => writeln!(
+            out,
+            "finish      none held ({} attempt(s) down to KE < {:.0e}); the DEM settled alone",
+            f.retries, f.from_ke
+        )?,
+        None => writeln!(out, "finish      none (the DEM alone)")?,
+    }
     writeln!(
         out,
         "wall time   {:.2} s  ({:.3e} particle-steps/s)",

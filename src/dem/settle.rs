@@ -162,7 +162,7 @@ pub fn settle(
 }
 
 /// Neighbour-list skin (sigma0).
-const SKIN: Real = 0.1;
+pub const SKIN: Real = 0.1;
 
 fn run<F: FrictionModel, I: Integrator>(
     scene: &Scene,
@@ -190,6 +190,7 @@ fn run<F: FrictionModel, I: Integrator>(
         dt,
         max_kinetic_energy: summary.max_kinetic_energy,
         stop_rule: rule.describe(scene.stop_ke),
+        finish: None,
     };
     Ok(Settled {
         pile: freeze(&sys, floor, scene.clone(), run),
@@ -240,8 +241,26 @@ pub fn settle_system<F: FrictionModel, I: Integrator>(
     rule: &StopRule,
     progress: &mut dyn FnMut(&Progress),
 ) -> Result<RunSummary, SettleError> {
+    settle_system_from(sys, integrator, dt, stop_ke, max_time, rule, progress, 0)
+}
+
+/// [`settle_system`] continuing a run that has taken `steps_done` steps
+/// already: time, the `max_time` guard and the summary count from the
+/// start of the whole run (the settle-then-finish sequence resumes the DEM
+/// after a finish that did not hold).
+#[allow(clippy::too_many_arguments)]
+pub fn settle_system_from<F: FrictionModel, I: Integrator>(
+    sys: &mut System<F>,
+    integrator: &I,
+    dt: Real,
+    stop_ke: Real,
+    max_time: Real,
+    rule: &StopRule,
+    progress: &mut dyn FnMut(&Progress),
+    steps_done: u64,
+) -> Result<RunSummary, SettleError> {
     let check_steps = ((rule.check_interval / dt).round() as u64).max(1);
-    let mut steps = 0u64;
+    let mut steps = steps_done;
     let mut passed = 0u32;
     loop {
         for _ in 0..check_steps {

@@ -65,6 +65,9 @@ pub trait FrictionModel: Copy + Default + Send + Sync + 'static {
     fn spring_value(s: Self::Spring) -> Real;
     /// A spring holding `s` (ignored for frictionless).
     fn spring_from(s: Real) -> Self::Spring;
+    /// A spin (angular velocity or torque) of value `w` (ignored for
+    /// frictionless).
+    fn spin_from(w: Real) -> Self::Spin;
 }
 
 /// Frictionless disks: normal force only.
@@ -105,6 +108,8 @@ impl FrictionModel for Frictionless {
     }
     #[inline(always)]
     fn spring_from(_: Real) {}
+    #[inline(always)]
+    fn spin_from(_: Real) {}
 }
 
 impl FrictionModel for Frictional {
@@ -143,5 +148,9 @@ impl FrictionModel for Frictional {
     #[inline(always)]
     fn spring_from(s: Real) -> Real {
         s
+    }
+    #[inline(always)]
+    fn spin_from(w: Real) -> Real {
+        w
     }
 }

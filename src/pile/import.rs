@@ -1028,6 +1028,7 @@ fn build(
         stop_rule: format!(
             "imported from a {origin}: not settled by isopile; contacts recomputed from geometry, tangential springs start at 0"
         ),
+        finish: None,
     };
     let mut pile = Pile {
         width,

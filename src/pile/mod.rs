@@ -28,5 +28,5 @@ pub use import::{
 };
 pub use io::{FORMAT, VERSION, read_pile, read_pile_with, write_csv, write_pile};
 pub use load::{LoadError, Loaded, load, load_as};
-pub use scene::{Dynamics, Init, MAX_STEPS, Scene, SceneError};
-pub use types::{Body, Contact, Disk, Pile, RunInfo};
+pub use scene::{DEFAULT_FINISH_FROM, Dynamics, Finish, Init, MAX_STEPS, Scene, SceneError};
+pub use types::{Body, Contact, Disk, FinishInfo, Pile, RunInfo};

@@ -44,6 +44,37 @@ impl Init {
     }
 }
 
+/// How a settle ends once the pile is nearly at rest.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Finish {
+    /// The quasi-static finish: once every disk's kinetic energy stays
+    /// below `finish_from`, solve the static equilibrium of the contact
+    /// network by Newton's method (the analytic stiffness), and check that
+    /// the network did not change; the DEM goes on if it did.
+    #[default]
+    Newton,
+    /// The DEM alone, to `stop_ke` (the paper's procedure).
+    None,
+}
+
+impl Finish {
+    /// Scene-file spelling.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Finish::Newton => "newton",
+            Finish::None => "none",
+        }
+    }
+}
+
+/// Default [`Scene::finish_from`]: the finish is tried once every disk's
+/// kinetic energy stays below 1e-9 m0 g sigma0. At k_n = 1e6 the contact
+/// network has frozen by then (issue 12: the same 800 contacts from 1e-9
+/// down to 1e-15), and the DEM would spend three quarters of its steps
+/// creeping from there to 1e-15.
+pub const DEFAULT_FINISH_FROM: Real = 1e-9;
+
 /// How to make a pile: the procedure, the parameters and the seed.
 ///
 /// Every field has the paper's default ([`Scene::default`]); the optional
@@ -84,6 +115,12 @@ pub struct Scene {
     /// Drag coefficient $\gamma$ of the viscous equation in
     /// m0 sqrt(g/sigma0); default 5 (paper Sec. 2).
     pub gamma: Option<Real>,
+    /// How settling ends: the quasi-static finish (default) or the DEM
+    /// alone.
+    pub finish: Finish,
+    /// Kinetic energy (m0 g sigma0) below which the finish is tried
+    /// (default [`DEFAULT_FINISH_FROM`]).
+    pub finish_from: Option<Real>,
 }
 
 impl Default for Scene {
@@ -103,6 +140,8 @@ impl Default for Scene {
             gamma_n: None,
             gamma_t: None,
             gamma: None,
+            finish: Finish::Newton,
+            finish_from: None,
         }
     }
 }
@@ -208,6 +247,15 @@ impl Scene {
         if let Some(g) = self.gamma {
             if !(pos(g) && g <= k_hi) {
                 return bad("gamma", g, "must be positive and at most 1e12");
+            }
+        }
+        if let Some(f) = self.finish_from {
+            if !(pos(f) && f <= 1.0) {
+                return bad(
+                    "finish_from",
+                    f,
+                    "must be positive and at most 1 m0 g sigma0",
+                );
             }
         }
         let steps = self.max_time / self.time_step();

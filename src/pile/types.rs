@@ -70,6 +70,30 @@ pub struct RunInfo {
     pub max_kinetic_energy: Real,
     /// The stop rule, in words.
     pub stop_rule: String,
+    /// The quasi-static finish, if settling ended with one (`null` for
+    /// `--finish none`, and in files written before it existed).
+    #[serde(default)]
+    pub finish: Option<FinishInfo>,
+}
+
+/// What the quasi-static finish did (`run.finish` of a pile file).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FinishInfo {
+    /// `newton`: the pile is the static equilibrium Newton found; `dem`:
+    /// every attempt changed the network or did not converge, and the
+    /// DEM's own stop rule ended the run.
+    pub method: String,
+    /// Kinetic-energy threshold at the attempt that was accepted (the last
+    /// one tried for `dem`), m0 g sigma0.
+    pub from_ke: Real,
+    /// Newton iterations of the accepted attempt.
+    pub iterations: u32,
+    /// Largest force or torque imbalance on a disk of the network at the
+    /// end, m0 g (and m0 g sigma0), in the frame the forces were solved in.
+    pub residual: Real,
+    /// Attempts that failed and sent the pile back to the DEM.
+    pub retries: u32,
 }
 
 /// A frozen pile.

@@ -30,7 +30,7 @@
 //!     contacts: vec![],
 //!     scene: Scene { n: 1, width: 4, k_n: 1e3, friction: Friction::Frictionless, ..Scene::default() },
 //!     law,
-//!     run: RunInfo { steps: 0, time: 0.0, dt: 0.0, max_kinetic_energy: 0.0, stop_rule: String::new() },
+//!     run: RunInfo { steps: 0, time: 0.0, dt: 0.0, max_kinetic_energy: 0.0, stop_rule: String::new(), finish: None },
 //!     isopile_version: String::new(),
 //! };
 //! let params = ResponseParams {

@@ -15,7 +15,8 @@ use super::record::{
 use super::spec::{Measure, Realization, ResponseModel, SiteSpec, StudySpec};
 use super::store::{self, Shard};
 use crate::count::{self, CountParams, NumericPolicy, RankMethod};
-use crate::dem::{StopRule, settle};
+use crate::dem::StopRule;
+use crate::form::settle;
 use crate::law::Friction;
 use crate::pile::{Pile, write_pile};
 use crate::report::write_atomic;

@@ -11,7 +11,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::law::Friction;
 use crate::math::Real;
-use crate::pile::{Dynamics, Init, Scene};
+use crate::pile::{Dynamics, Finish, Init, Scene};
 
 /// What a study measures on each pile. Only what is asked is computed.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
@@ -140,6 +140,13 @@ pub struct EnsembleSpec {
     /// Give up on a pile after this simulated time (default 5000).
     #[serde(default)]
     pub max_time: Option<Real>,
+    /// How settling ends: `"newton"` (the quasi-static finish, default) or
+    /// `"none"` (the DEM alone).
+    #[serde(default)]
+    pub finish: Option<Finish>,
+    /// Kinetic energy below which the finish is tried (default 1e-9).
+    #[serde(default)]
+    pub finish_from: Option<Real>,
     /// What to measure.
     pub measure: Vec<Measure>,
     /// Push sites for `d_y` and `maps` (default all).
@@ -449,6 +456,8 @@ impl EnsembleSpec {
             seed,
             stop_ke: self.stop_ke.unwrap_or(d.stop_ke),
             max_time: self.max_time.unwrap_or(d.max_time),
+            finish: self.finish.unwrap_or(d.finish),
+            finish_from: self.finish_from,
             ..d
         }
     }
