@@ -12,5 +12,6 @@ mod pile;
 mod push;
 mod respond;
 mod settle;
+mod start;
 mod study;
 mod study_report;

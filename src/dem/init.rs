@@ -27,7 +27,7 @@ pub fn floor_disks(width: u32) -> Vec<Disk> {
 ///   hollows of the floor at $y = \sqrt3/2$, so no pair overlaps.
 /// - [`Init::Random`]: uniform positions in a box of width L above the
 ///   floor whose height gives area fraction 0.6, then overlaps removed by
-///   a soft-repulsion relaxation without gravity (random sequential
+///   projected Gauss-Seidel sweeps without gravity (random sequential
 ///   addition would jam near 0.55).
 pub fn initial_disks(scene: &Scene) -> Vec<Disk> {
     let mut rng = ChaCha8Rng::seed_from_u64(scene.seed);
@@ -71,42 +71,78 @@ pub fn initial_disks(scene: &Scene) -> Vec<Disk> {
     disks
 }
 
-/// Push overlapping disks apart (Jacobi steps on the overlap energy
-/// $\sum \frac12 (R_i + R_j + \epsilon - l)^2$, no gravity), keeping every
-/// disk above the floor ($y \ge 1/2 + R_i$), until no overlap is left.
+/// Extra gap the relaxation aims for: radii are inflated by half of it, so
+/// every corrected pair ends at least `MARGIN / 2` apart (sigma0).
+const MARGIN: Real = 1e-3;
+
+/// Push overlapping disks apart without gravity, keeping every disk above
+/// the floor ($y \ge 1/2 + R_i$), until no overlap is left.
+///
+/// Projected Gauss-Seidel on the pair constraints $l_{ij} \ge R_i + R_j +
+/// \epsilon$: pair by pair in (i, j) order, an overlapping pair is moved
+/// apart along its normal, half the overlap each, and a disk pushed into
+/// the floor is put back on it. Candidate pairs come from a Verlet list
+/// (skin `SKIN`) rebuilt only when a disk has moved half the skin since
+/// the last build, so a sweep costs a pass over the list, not a cell-list
+/// build. The run ends after a sweep that corrected nothing: then every
+/// pair of the list, hence every pair, is at least `MARGIN / 2` apart.
+///
+/// This replaces damped Jacobi sweeps with a cell-list rebuild each (up to
+/// 100,000 of them; the overlap of a pair only halved per sweep, so the
+/// last ones took long to vanish). The placement and the target are the
+/// same; the relaxed positions differ, so a given seed gives another pile.
 fn remove_overlaps(disks: &mut [Disk], width: Real) {
-    const MARGIN: Real = 1e-3; // relax with slightly inflated radii
+    const SKIN: Real = 0.3;
+    const MAX_SWEEPS: usize = 100_000;
     let n = disks.len();
     let mut pos: Vec<Vec2> = disks.iter().map(|d| d.center()).collect();
     let radius: Vec<Real> = disks.iter().map(|d| d.radius + 0.5 * MARGIN).collect();
+    for (p, r) in pos.iter_mut().zip(&radius) {
+        p.y = p.y.max(0.5 + r);
+    }
+    // a corrected pair ends exactly at the inflated contact; accept pairs
+    // within half the margin of it, so a sweep can correct nothing
+    let tolerance = 0.5 * MARGIN;
     let mut cells = CellList::new();
     let mut pairs = Vec::new();
-    let mut shift = vec![Vec2::zeros(); n];
-    for _ in 0..100_000 {
-        cells.pairs(&pos, &radius, width, 0.0, n, &mut pairs);
-        if pairs.is_empty() {
-            break;
+    let mut ref_pos = pos.clone();
+    let mut stale = true;
+    for _ in 0..MAX_SWEEPS {
+        if stale {
+            cells.pairs(&pos, &radius, width, SKIN, n, &mut pairs);
+            ref_pos.copy_from_slice(&pos);
         }
-        shift.iter_mut().for_each(|s| *s = Vec2::zeros());
+        let mut corrected = false;
         for &(i, j) in &pairs {
             let (i, j) = (i as usize, j as usize);
             let (dx, _) = min_image(pos[i].x - pos[j].x, width);
-            let r = Vec2::new(dx, pos[i].y - pos[j].y);
-            let l = r.norm().max(1e-12);
-            let overlap = radius[i] + radius[j] - l;
-            // half the overlap each way, damped by 0.5 for Jacobi stability
-            let push = 0.25 * overlap * r / l;
-            shift[i] += push;
-            shift[j] -= push;
-        }
-        for i in 0..n {
-            pos[i] += shift[i];
-            pos[i].x = crate::math::wrap_x(pos[i].x, width);
+            let dy = pos[i].y - pos[j].y;
+            let sum = radius[i] + radius[j];
+            let l2 = dx * dx + dy * dy;
+            if l2 >= (sum - tolerance) * (sum - tolerance) {
+                continue;
+            }
+            corrected = true;
+            let l = l2.sqrt().max(1e-12);
+            let push = 0.5 * (sum - l) / l;
+            let step = Vec2::new(dx * push, dy * push);
+            pos[i] += step;
+            pos[j] -= step;
             pos[i].y = pos[i].y.max(0.5 + radius[i]);
+            pos[j].y = pos[j].y.max(0.5 + radius[j]);
         }
+        if !corrected {
+            break;
+        }
+        let moved = pos
+            .iter()
+            .zip(&ref_pos)
+            .map(|(p, q)| (p - q).norm_squared())
+            .fold(0.0, Real::max);
+        stale = moved > 0.25 * SKIN * SKIN;
     }
     for (d, p) in disks.iter_mut().zip(&pos) {
-        d.x = p.x;
+        d.x = crate::math::wrap_x(p.x, width);
         d.y = p.y;
     }
 }
