@@ -94,7 +94,16 @@ pub struct System<F: FrictionModel> {
     /// Gravitational acceleration in units of g (1 for every pile; 0 in
     /// tests of collisions and energy conservation).
     pub gravity: Real,
+    /// The Verlet list in two runs: mobile-mobile pairs `..n_mm`, then
+    /// mobile-floor pairs, each sorted by (i, j), so each run has its own
+    /// loop and no pair asks whether j is mobile.
     pairs: Vec<Pair<F::Spring>>,
+    n_mm: usize,
+    /// (mobile disks, all disks) when the list was built.
+    list_sizes: (usize, usize),
+    /// $1/m$ of the mobile disks, and $1/I = 2/(m R^2)$.
+    inv_mass: Vec<Real>,
+    inv_inertia: Vec<Real>,
     scratch_pairs: Vec<(u32, u32)>,
     next_pairs: Vec<Pair<F::Spring>>,
     cells: CellList,
@@ -137,14 +146,10 @@ impl Integrator for Newtonian {
     #[inline]
     fn step<F: FrictionModel>(&self, sys: &mut System<F>, dt: Real) {
         let half = 0.5 * dt;
-        sys.kick(half);
-        let mut moved: Real = 0.0;
-        for i in 0..sys.n_mobile {
-            let v = sys.vel[i];
-            moved = moved.max(sys.drift(i, v * dt));
-        }
+        // kick, drift and reset the forces to gravity, in one pass
+        let moved = sys.move_disks::<false>(half, dt);
         sys.rebuild_if_moved(moved);
-        sys.compute_forces(dt);
+        sys.add_contact_forces(dt);
         sys.kick(half);
     }
 }
@@ -152,18 +157,11 @@ impl Integrator for Newtonian {
 impl Integrator for Viscous {
     #[inline]
     fn step<F: FrictionModel>(&self, sys: &mut System<F>, dt: Real) {
-        let inv = 1.0 / self.gamma;
-        let mut moved: Real = 0.0;
-        for i in 0..sys.n_mobile {
-            let v = sys.force[i] * inv;
-            sys.vel[i] = v;
-            moved = moved.max(sys.drift(i, v * dt));
-            let r = sys.radius[i];
-            // gamma (R^2/2) dtheta/dt = tau
-            sys.spin[i] = F::axpy(F::Spin::default(), 2.0 * inv / (r * r), sys.torque[i]);
-        }
+        // drift rates from the forces, drift and reset the forces to
+        // gravity, in one pass
+        let moved = sys.move_disks::<true>(1.0 / self.gamma, dt);
         sys.rebuild_if_moved(moved);
-        sys.compute_forces(dt);
+        sys.add_contact_forces(dt);
     }
 }
 
@@ -173,7 +171,13 @@ impl<F: FrictionModel> System<F> {
     pub fn new(width: Real, mobile: &[Disk], floor: &[Disk], law: ContactLaw, skin: Real) -> Self {
         let n = mobile.len();
         let pos: Vec<Vec2> = mobile.iter().chain(floor).map(|d| d.center()).collect();
-        let radius = mobile.iter().chain(floor).map(|d| d.radius).collect();
+        let radius: Vec<Real> = mobile.iter().chain(floor).map(|d| d.radius).collect();
+        let inv_mass = mobile.iter().map(|d| 1.0 / d.mass).collect();
+        // I = m R^2 / 2
+        let inv_inertia = mobile
+            .iter()
+            .map(|d| 2.0 / (d.mass * d.radius * d.radius))
+            .collect();
         let mut sys = Self {
             width,
             n_mobile: n,
@@ -189,6 +193,10 @@ impl<F: FrictionModel> System<F> {
             skin,
             gravity: 1.0,
             pairs: Vec::new(),
+            n_mm: 0,
+            list_sizes: (0, 0),
+            inv_mass,
+            inv_inertia,
             scratch_pairs: Vec::new(),
             next_pairs: Vec::new(),
             cells: CellList::new(),
@@ -205,7 +213,9 @@ impl<F: FrictionModel> System<F> {
     /// system's numbering: floor disks follow the mobile ones). Returns
     /// `false` if the pair is not in the neighbour list.
     pub fn set_spring(&mut self, i: u32, j: u32, s: Real) -> bool {
-        match self.pairs.binary_search_by(|p| (p.i, p.j).cmp(&(i, j))) {
+        let n = self.n_mobile as u32;
+        let key = |p: &Pair<F::Spring>| (p.j >= n, p.i, p.j);
+        match self.pairs.binary_search_by(|p| key(p).cmp(&(j >= n, i, j))) {
             Ok(k) => {
                 match &mut self.frame {
                     Some(f) => {
@@ -226,14 +236,24 @@ impl<F: FrictionModel> System<F> {
         0.5 * self.mass[i] * self.radius[i] * self.radius[i]
     }
 
+    /// Kick: $v \mathrel{+}= (h/m) F$, $\omega \mathrel{+}= (h/I) \tau$.
+    ///
+    /// `mass` and `radius` are public, but the inverses are taken once in
+    /// [`System::new`]: change a disk's mass or radius through a new system.
     #[inline]
     fn kick(&mut self, h: Real) {
-        for i in 0..self.n_mobile {
-            let m = self.mass[i];
-            self.vel[i] += self.force[i] * (h / m);
-            let r = self.radius[i];
-            // I = m R^2 / 2
-            self.spin[i] = F::axpy(self.spin[i], 2.0 * h / (m * r * r), self.torque[i]);
+        let n = self.n_mobile;
+        let (vel, force, inv_mass) = (&mut self.vel[..n], &self.force[..n], &self.inv_mass[..n]);
+        for ((v, f), &w) in vel.iter_mut().zip(force).zip(inv_mass) {
+            *v += f * (h * w);
+        }
+        let (spin, torque, inv_inertia) = (
+            &mut self.spin[..n],
+            &self.torque[..n],
+            &self.inv_inertia[..n],
+        );
+        for ((w, t), &c) in spin.iter_mut().zip(torque).zip(inv_inertia) {
+            *w = F::axpy(*w, h * c, *t);
         }
     }
 
@@ -268,12 +288,26 @@ impl<F: FrictionModel> System<F> {
             self.n_mobile,
             &mut self.scratch_pairs,
         );
+        // mobile-mobile pairs first, then mobile-floor: a stable partition,
+        // so both runs stay sorted by (i, j), and the whole list is sorted
+        // by (j is floor, i, j) as the old one is
+        let n = self.n_mobile as u32;
+        let mm: Vec<(u32, u32)> = self
+            .scratch_pairs
+            .iter()
+            .copied()
+            .filter(|&(_, j)| j < n)
+            .collect();
+        self.n_mm = mm.len();
+        self.list_sizes = (self.n_mobile, self.pos.len());
+        self.scratch_pairs.retain(|&(_, j)| j >= n);
+        self.scratch_pairs.splice(0..0, mm);
         self.next_pairs.clear();
         let mut old = self.pairs.iter().peekable();
         for &(i, j) in &self.scratch_pairs {
             let mut s = F::Spring::default();
             while let Some(p) = old.peek() {
-                match (p.i, p.j).cmp(&(i, j)) {
+                match (p.j >= n, p.i, p.j).cmp(&(j >= n, i, j)) {
                     std::cmp::Ordering::Less => {
                         old.next();
                     }
@@ -310,10 +344,36 @@ impl<F: FrictionModel> System<F> {
     #[inline]
     pub fn compute_forces(&mut self, dt: Real) {
         let n = self.n_mobile;
-        for i in 0..n {
-            self.force[i] = Vec2::new(0.0, -self.gravity * self.mass[i]);
-            self.torque[i] = F::Spin::default();
+        let g = self.gravity;
+        for (f, m) in self.force[..n].iter_mut().zip(&self.mass[..n]) {
+            *f = Vec2::new(0.0, -g * m);
         }
+        self.torque[..n].fill(F::Spin::default());
+        self.add_contact_forces(dt);
+    }
+
+    /// Add every contact force to `force` and `torque` (which hold gravity
+    /// alone), advancing the springs: the second half of
+    /// [`System::compute_forces`].
+    #[inline]
+    fn add_contact_forces(&mut self, dt: Real) {
+        let n = self.n_mobile;
+        // the contact loops index without bounds checks: the pair list
+        // holds indices below the lengths it was built for, so those must
+        // still be the lengths (the fields are public)
+        assert!(
+            self.list_sizes == (n, self.pos.len())
+                && self.radius.len() == self.pos.len()
+                && self.floor_vel.len() == self.pos.len() - n
+                && [
+                    self.vel.len(),
+                    self.spin.len(),
+                    self.force.len(),
+                    self.torque.len()
+                ] == [n; 4],
+            "the disk arrays changed length since the neighbour list was built; \
+             rebuild it (System::rebuild_neighbours) after resizing them"
+        );
         let law = self.law;
         let mut acc: Accumulator<'_, F> = Accumulator {
             n,
@@ -325,38 +385,18 @@ impl<F: FrictionModel> System<F> {
             dt,
             law: &law,
         };
+        let (mm, mf) = self.pairs.split_at_mut(self.n_mm);
         match &mut self.frame {
             None => {
-                for p in self.pairs.iter_mut() {
-                    let (i, j) = (p.i as usize, p.j as usize);
-                    let xi = self.pos[i];
-                    let xj = self.pos[j];
-                    let dx = xi.x - xj.x - p.shift;
-                    let dy = xi.y - xj.y;
-                    let (ri, rj) = (self.radius[i], self.radius[j]);
-                    let sum = ri + rj;
-                    let l2 = dx * dx + dy * dy;
-                    if l2 >= sum * sum {
-                        p.s = F::Spring::default();
-                        continue;
-                    }
-                    let l = l2.sqrt();
-                    let s0 = F::Spring::default();
-                    acc.add(i, j, Vec2::new(dx, dy), l, sum - l, ri, rj, s0, &mut p.s);
-                }
+                let (pos, radius) = (&self.pos[..], &self.radius[..]);
+                absolute_contacts::<F, false>(&mut acc, mm, pos, radius);
+                absolute_contacts::<F, true>(&mut acc, mf, pos, radius);
             }
             Some(frame) => {
-                for (p, a) in self.pairs.iter_mut().zip(frame.pairs.iter_mut()) {
-                    let (i, j) = (p.i as usize, p.j as usize);
-                    let (r, l, delta) = anchored_overlap(a, frame.disp[i] - frame.disp[j]);
-                    if delta <= 0.0 {
-                        p.s = F::Spring::default();
-                        a.s0 = F::Spring::default();
-                        continue;
-                    }
-                    let (ri, rj) = (self.radius[i], self.radius[j]);
-                    acc.add(i, j, r, l, delta, ri, rj, a.s0, &mut p.s);
-                }
+                let (a_mm, a_mf) = frame.pairs.split_at_mut(mm.len());
+                let (disp, radius) = (&frame.disp[..], &self.radius[..]);
+                anchored_contacts::<F, false>(&mut acc, mm, a_mm, disp, radius);
+                anchored_contacts::<F, true>(&mut acc, mf, a_mf, disp, radius);
             }
         }
     }
@@ -415,18 +455,35 @@ impl<F: FrictionModel> System<F> {
         }
     }
 
-    /// Move mobile disk i by `dx` (sigma0); returns its squared displacement
-    /// since the last neighbour-list build.
-    #[inline(always)]
-    fn drift(&mut self, i: usize, dx: Vec2) -> Real {
+    /// One pass over the mobile disks: update the velocities from the
+    /// forces, move every disk by `vel * dt` (sigma0), and reset force and
+    /// torque to gravity alone for the next evaluation. Returns the largest
+    /// squared displacement since the last neighbour-list build.
+    ///
+    /// Newtonian (`VISCOUS = false`): a kick by `c` = h, $v \mathrel{+}=
+    /// (h/m) F$, $\omega \mathrel{+}= (h/I)\tau$. Viscous: `c` = $1/\gamma$,
+    /// $v = F/\gamma$, $\omega = \tau / (\gamma R^2/2)$.
+    #[inline]
+    fn move_disks<const VISCOUS: bool>(&mut self, c: Real, dt: Real) -> Real {
+        let n = self.n_mobile;
+        let g = self.gravity;
+        let arrays = Disks {
+            pos: &mut self.pos[..n],
+            vel: &mut self.vel[..n],
+            spin: &mut self.spin[..n],
+            force: &mut self.force[..n],
+            torque: &mut self.torque[..n],
+            mass: &self.mass[..n],
+            inv_mass: &self.inv_mass[..n],
+            inv_inertia: &self.inv_inertia[..n],
+            ref_pos: &self.ref_pos[..n],
+        };
         match &mut self.frame {
-            None => self.pos[i] += dx,
+            None => move_loop::<F, VISCOUS, false>(arrays, &mut [], &[], c, dt, g),
             Some(f) => {
-                f.disp[i] += dx;
-                self.pos[i] = f.origin[i] + f.disp[i];
+                move_loop::<F, VISCOUS, true>(arrays, &mut f.disp[..n], &f.origin[..n], c, dt, g)
             }
         }
-        (self.pos[i] - self.ref_pos[i]).norm_squared()
     }
 
     /// Reference separations of the current pair list from the frame's
@@ -468,7 +525,8 @@ impl<F: FrictionModel> System<F> {
                 }
             }
         };
-        self.pairs
+        let mut out = self
+            .pairs
             .iter()
             .enumerate()
             .filter(|(k, p)| touch(*k, p))
@@ -479,7 +537,9 @@ impl<F: FrictionModel> System<F> {
                 };
                 (p.i, p.j, F::spring_value(s))
             })
-            .collect()
+            .collect::<Vec<_>>();
+        out.sort_unstable_by_key(|&(i, j, _)| (i, j));
+        out
     }
 
     /// Total energy: kinetic + gravitational + spring (normal and tangential)
@@ -505,6 +565,72 @@ impl<F: FrictionModel> System<F> {
     }
 }
 
+/// The per-disk arrays of the mobile disks, each `n_mobile` long.
+struct Disks<'a, F: FrictionModel> {
+    pos: &'a mut [Vec2],
+    vel: &'a mut [Vec2],
+    spin: &'a mut [F::Spin],
+    force: &'a mut [Vec2],
+    torque: &'a mut [F::Spin],
+    mass: &'a [Real],
+    inv_mass: &'a [Real],
+    inv_inertia: &'a [Real],
+    ref_pos: &'a [Vec2],
+}
+
+/// The loop of [`System::move_disks`]; `ANCHORED`: positions are
+/// `origin + disp` and `disp` is what moves (both empty otherwise).
+#[inline(always)]
+fn move_loop<F: FrictionModel, const VISCOUS: bool, const ANCHORED: bool>(
+    d: Disks<'_, F>,
+    disp: &mut [Vec2],
+    origin: &[Vec2],
+    c: Real,
+    dt: Real,
+    gravity: Real,
+) -> Real {
+    let n = d.pos.len();
+    let (vel, spin, force, torque) = (
+        &mut d.vel[..n],
+        &mut d.spin[..n],
+        &mut d.force[..n],
+        &mut d.torque[..n],
+    );
+    let (mass, inv_mass, inv_inertia, ref_pos) = (
+        &d.mass[..n],
+        &d.inv_mass[..n],
+        &d.inv_inertia[..n],
+        &d.ref_pos[..n],
+    );
+    let mut moved: Real = 0.0;
+    for i in 0..n {
+        if VISCOUS {
+            vel[i] = force[i] * c;
+            // gamma (R^2/2) dtheta/dt = tau, and R^2/2 = I/m
+            spin[i] = F::axpy(F::Spin::default(), c * mass[i] * inv_inertia[i], torque[i]);
+        } else {
+            vel[i] += force[i] * (c * inv_mass[i]);
+            spin[i] = F::axpy(spin[i], c * inv_inertia[i], torque[i]);
+        }
+        let step = vel[i] * dt;
+        let x = if ANCHORED {
+            disp[i] += step;
+            origin[i] + disp[i]
+        } else {
+            d.pos[i] + step
+        };
+        d.pos[i] = x;
+        let dx = x - ref_pos[i];
+        let d2 = dx.x * dx.x + dx.y * dx.y;
+        if d2 > moved {
+            moved = d2;
+        }
+        force[i] = Vec2::new(0.0, -gravity * mass[i]);
+        torque[i] = F::Spin::default();
+    }
+    moved
+}
+
 /// Adds one contact's force and torques to the per-disk sums.
 struct Accumulator<'a, F: FrictionModel> {
     n: usize,
@@ -518,12 +644,37 @@ struct Accumulator<'a, F: FrictionModel> {
 }
 
 impl<F: FrictionModel> Accumulator<'_, F> {
-    /// Contact of i and j with separation `r` (from j to i), length `l`
-    /// and overlap `delta` > 0 (sigma0), radii `ri`, `rj`, spring
-    /// `s0 + s` of which `s` advances.
+    /// Contact of i and j with separation `r` (from j to i) of squared
+    /// length `l2` < `sum`$^2$, `sum` $= R_i + R_j$ (sigma0).
+    ///
+    /// $l = \sqrt{l_2}$ and $1/l = l \cdot (1/l_2)$: the square root and the
+    /// division both start from $l_2$, so they run at the same time
+    /// instead of one after the other (the pair's latency is what limits
+    /// the loop).
     #[inline(always)]
     #[allow(clippy::too_many_arguments)]
-    fn add(
+    fn add<const FLOOR: bool>(
+        &mut self,
+        i: usize,
+        j: usize,
+        r: Vec2,
+        l2: Real,
+        sum: Real,
+        ri: Real,
+        rj: Real,
+        s0: F::Spring,
+        s: &mut F::Spring,
+    ) {
+        let l = l2.sqrt();
+        let inv_l = l * (1.0 / l2);
+        self.add_geometry::<FLOOR>(i, j, r, l, inv_l, sum - l, ri, rj, s0, s);
+    }
+
+    /// Contact of i and j with separation `r` (from j to i), length `l`
+    /// and overlap `delta` > 0 (sigma0).
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
+    fn add_with_length<const FLOOR: bool>(
         &mut self,
         i: usize,
         j: usize,
@@ -535,8 +686,33 @@ impl<F: FrictionModel> Accumulator<'_, F> {
         s0: F::Spring,
         s: &mut F::Spring,
     ) {
-        let n = self.n;
-        let n_vec = Vec2::new(r.x / l, r.y / l);
+        self.add_geometry::<FLOOR>(i, j, r, l, 1.0 / l, delta, ri, rj, s0, s);
+    }
+
+    /// Contact of i and j with separation `r`, length `l`, its inverse
+    /// `inv_l` and overlap `delta` > 0, radii `ri`, `rj`, spring `s0 + s`
+    /// of which `s` advances. `FLOOR`: j is a floor disk (its velocity from
+    /// `floor_vel`, no spin, nothing added to it).
+    ///
+    /// The caller guarantees i < `n`, and j < `n` (mobile) or
+    /// `n <= j < n + floor_vel.len()` (`FLOOR`), as the pair list does
+    /// ([`System::compute_forces`] checks the lengths it was built for).
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
+    fn add_geometry<const FLOOR: bool>(
+        &mut self,
+        i: usize,
+        j: usize,
+        r: Vec2,
+        l: Real,
+        inv_l: Real,
+        delta: Real,
+        ri: Real,
+        rj: Real,
+        s0: F::Spring,
+        s: &mut F::Spring,
+    ) {
+        let n_vec = Vec2::new(r.x * inv_l, r.y * inv_l);
         let g = ContactGeometry {
             n: n_vec,
             t: Vec2::new(-n_vec.y, n_vec.x),
@@ -546,28 +722,100 @@ impl<F: FrictionModel> Accumulator<'_, F> {
             arm_j: rj - 0.5 * delta,
             image: 0,
         };
-        let mobile_j = j < n;
-        let (vj, wj) = if mobile_j {
-            (self.vel[j], self.spin[j])
+        debug_assert!(i < self.n && i < self.vel.len() && i < self.force.len());
+        debug_assert!(if FLOOR {
+            j >= self.n && j - self.n < self.floor_vel.len()
         } else {
-            (self.floor_vel[j - n], F::Spin::default())
-        };
-        let (f, ti, tj) = F::contact(
-            &g,
-            self.vel[i] - vj,
-            self.spin[i],
-            wj,
-            s0,
-            s,
-            self.dt,
-            self.law,
-        );
-        self.force[i] += f;
-        self.torque[i] = F::axpy(self.torque[i], 1.0, ti);
-        if mobile_j {
-            self.force[j] -= f;
-            self.torque[j] = F::axpy(self.torque[j], 1.0, tj);
+            j < self.n && j < self.vel.len() && j < self.force.len()
+        });
+        // SAFETY: the indices are in range by the guarantee above; vel,
+        // spin, force and torque have n entries (checked with the list).
+        unsafe {
+            let (vj, wj) = if FLOOR {
+                (
+                    *self.floor_vel.get_unchecked(j - self.n),
+                    F::Spin::default(),
+                )
+            } else {
+                (*self.vel.get_unchecked(j), *self.spin.get_unchecked(j))
+            };
+            let (f, ti, tj) = F::contact(
+                &g,
+                *self.vel.get_unchecked(i) - vj,
+                *self.spin.get_unchecked(i),
+                wj,
+                s0,
+                s,
+                self.dt,
+                self.law,
+            );
+            *self.force.get_unchecked_mut(i) += f;
+            let t = self.torque.get_unchecked_mut(i);
+            *t = F::axpy(*t, 1.0, ti);
+            if !FLOOR {
+                *self.force.get_unchecked_mut(j) -= f;
+                let t = self.torque.get_unchecked_mut(j);
+                *t = F::axpy(*t, 1.0, tj);
+            }
         }
+    }
+}
+
+/// Contacts of one run of the pair list (`FLOOR`: the mobile-floor run)
+/// from the absolute positions; a spring resets when its contact opens.
+#[inline(always)]
+fn absolute_contacts<F: FrictionModel, const FLOOR: bool>(
+    acc: &mut Accumulator<'_, F>,
+    pairs: &mut [Pair<F::Spring>],
+    pos: &[Vec2],
+    radius: &[Real],
+) {
+    for p in pairs.iter_mut() {
+        let (i, j) = (p.i as usize, p.j as usize);
+        debug_assert!(i < pos.len() && j < pos.len() && pos.len() == radius.len());
+        // SAFETY: i, j < pos.len() = radius.len() for every pair of the
+        // list (checked by compute_forces against the build)
+        let (xi, xj, ri, rj) = unsafe {
+            (
+                *pos.get_unchecked(i),
+                *pos.get_unchecked(j),
+                *radius.get_unchecked(i),
+                *radius.get_unchecked(j),
+            )
+        };
+        let dx = xi.x - xj.x - p.shift;
+        let dy = xi.y - xj.y;
+        let sum = ri + rj;
+        let l2 = dx * dx + dy * dy;
+        if l2 >= sum * sum {
+            p.s = F::Spring::default();
+            continue;
+        }
+        let s0 = F::Spring::default();
+        acc.add::<FLOOR>(i, j, Vec2::new(dx, dy), l2, sum, ri, rj, s0, &mut p.s);
+    }
+}
+
+/// Contacts of one run of the pair list in an anchored system, from the
+/// displacements and each pair's reference separation.
+#[inline(always)]
+fn anchored_contacts<F: FrictionModel, const FLOOR: bool>(
+    acc: &mut Accumulator<'_, F>,
+    pairs: &mut [Pair<F::Spring>],
+    origins: &mut [PairOrigin<F::Spring>],
+    disp: &[Vec2],
+    radius: &[Real],
+) {
+    for (p, a) in pairs.iter_mut().zip(origins.iter_mut()) {
+        let (i, j) = (p.i as usize, p.j as usize);
+        let (r, l, delta) = anchored_overlap(a, disp[i] - disp[j]);
+        if delta <= 0.0 {
+            p.s = F::Spring::default();
+            a.s0 = F::Spring::default();
+            continue;
+        }
+        let (ri, rj) = (radius[i], radius[j]);
+        acc.add_with_length::<FLOOR>(i, j, r, l, delta, ri, rj, a.s0, &mut p.s);
     }
 }
 
