@@ -4,12 +4,15 @@
 //! [`Pile`](crate::pile::Pile). Entry point: [`settle`]. Next stage:
 //! [`crate::network`].
 //!
-//! One step, in order (see [`System`]): kick and drift (Newtonian, velocity
-//! Verlet) or a drift with $\dot x = F/\gamma$ (viscous, explicit Euler);
-//! rebuild the Verlet neighbour list from the [`CellList`](crate::geometry::CellList)
-//! when a disk has moved half the skin; advance every tangential spring by
-//! $ds = v_t\,dt$ and evaluate [`law`](crate::law) for each touching pair;
-//! add gravity $-m g \hat y$; kick again (Newtonian).
+//! One step, in order (see [`System`]): one pass over the disks that kicks
+//! and drifts them (Newtonian, velocity Verlet) or drifts them with
+//! $\dot x = F/\gamma$ (viscous, explicit Euler) and resets each force to
+//! gravity $-m g \hat y$; rebuild the Verlet neighbour list from the
+//! [`CellList`](crate::geometry::CellList) when a disk has moved half the
+//! skin; advance every tangential spring by $ds = v_t\,dt$ and evaluate
+//! [`law`](crate::law) for each touching pair, mobile-mobile pairs then
+//! mobile-floor pairs; kick again (Newtonian; within a run of steps this kick
+//! and the next step's first are one).
 //!
 //! The physics set is two types, resolved once in [`settle`]: a
 //! [`FrictionModel`](crate::law::FrictionModel) ([`Frictionless`](crate::law::Frictionless)

@@ -244,9 +244,7 @@ pub fn settle_system<F: FrictionModel, I: Integrator>(
     let mut steps = 0u64;
     let mut passed = 0u32;
     loop {
-        for _ in 0..check_steps {
-            integrator.step(sys, dt);
-        }
+        integrator.steps(sys, dt, check_steps);
         steps += check_steps;
         let time = steps as Real * dt;
         let max_ke = checked_max_kinetic_energy(sys, integrator, time, dt)?;

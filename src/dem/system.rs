@@ -118,6 +118,14 @@ pub trait Integrator {
     /// Advance the system by one step `dt`. On entry `sys.force` holds the
     /// force at the current positions; on exit, at the new ones.
     fn step<F: FrictionModel>(&self, sys: &mut System<F>, dt: Real);
+    /// `count` steps in a row, the same as calling [`Integrator::step`]
+    /// `count` times up to round-off (an integrator may merge work between
+    /// steps that no one observes).
+    fn steps<F: FrictionModel>(&self, sys: &mut System<F>, dt: Real, count: u64) {
+        for _ in 0..count {
+            self.step(sys, dt);
+        }
+    }
     /// Kinetic energy of mobile disk i, translational plus rotational
     /// (m0 g sigma0).
     fn kinetic_energy<F: FrictionModel>(&self, sys: &System<F>, i: usize) -> Real {
@@ -150,6 +158,25 @@ impl Integrator for Newtonian {
         let moved = sys.move_disks::<false>(half, dt);
         sys.rebuild_if_moved(moved);
         sys.add_contact_forces(dt);
+        sys.kick(half);
+    }
+
+    /// The closing half kick of a step and the opening one of the next
+    /// become one kick by dt, so a run of steps costs one pass over the
+    /// disks per step instead of two.
+    #[inline]
+    fn steps<F: FrictionModel>(&self, sys: &mut System<F>, dt: Real, count: u64) {
+        if count == 0 {
+            return;
+        }
+        let half = 0.5 * dt;
+        let mut kick = half;
+        for _ in 0..count {
+            let moved = sys.move_disks::<false>(kick, dt);
+            sys.rebuild_if_moved(moved);
+            sys.add_contact_forces(dt);
+            kick = dt;
+        }
         sys.kick(half);
     }
 }
