@@ -3,12 +3,16 @@
 //! Each case settles a scene for 20 time units from its random start (the
 //! disks land and form a pile with its contact network), then times 200
 //! more steps from a copy of that state. Throughput = N x steps / time.
-//! Also: the broad phase, cell list against brute force, on the same pile.
+//! Also: the broad phase, cell list against brute force, on the same pile;
+//! the random start alone (`initial_disks`); and a whole settle, start
+//! included, of the peer benchmark's scene (N = 400, k_n = 1e4,
+//! frictionless, seed 1), whose throughput is N x steps over the whole
+//! time, the figure `benches/peer/run.sh` compares with LAMMPS.
 
 use criterion::{BatchSize, Criterion, Throughput, criterion_group, criterion_main};
 use std::hint::black_box;
 
-use isopile::dem::{Integrator, Newtonian, System, floor_disks, initial_disks};
+use isopile::dem::{Integrator, Newtonian, StopRule, System, floor_disks, initial_disks, settle};
 use isopile::geometry::{CellList, brute_force_pairs};
 use isopile::law::{Friction, FrictionModel, Frictional, Frictionless};
 use isopile::pile::Scene;
@@ -103,5 +107,35 @@ fn broad_phase(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, dem_step, broad_phase);
+fn random_start(c: &mut Criterion) {
+    let mut g = c.benchmark_group("random_start");
+    g.sample_size(20);
+    for (n, width) in [(400, 20), (1200, 60)] {
+        let scene = Scene {
+            n,
+            width,
+            ..Scene::default()
+        };
+        g.bench_function(format!("N{n}"), |b| {
+            b.iter(|| black_box(initial_disks(&scene).len()))
+        });
+    }
+    g.finish();
+}
+
+fn whole_settle(c: &mut Criterion) {
+    let scene = Scene::default();
+    assert_eq!((scene.n, scene.k_n), (400, 1e4));
+    let rule = StopRule::default();
+    let steps = settle(&scene, &rule, &mut |_| {}).unwrap().pile.run.steps;
+    let mut g = c.benchmark_group("whole_settle/N400_kn1e4_frictionless");
+    g.throughput(Throughput::Elements(steps * scene.n as u64));
+    g.sample_size(10);
+    g.bench_function("newtonian_random_start", |b| {
+        b.iter(|| black_box(settle(&scene, &rule, &mut |_| {}).unwrap().pile.run.steps))
+    });
+    g.finish();
+}
+
+criterion_group!(benches, dem_step, broad_phase, random_start, whole_settle);
 criterion_main!(benches);
