@@ -154,28 +154,41 @@ mod tests {
 
     #[test]
     fn random_start_has_no_overlap_and_fills_about_sixty_percent() {
-        let scene = Scene {
-            n: 400,
-            width: 20,
-            seed: 7,
-            ..Scene::default()
-        };
-        let disks = initial_disks(&scene);
-        let pos: Vec<Vec2> = disks.iter().map(|d| d.center()).collect();
-        let r: Vec<Real> = disks.iter().map(|d| d.radius).collect();
-        assert!(brute_force_pairs(&pos, &r, 20.0, 0.0, disks.len()).is_empty());
-        assert!(
-            disks
+        for (n, width, seed) in [(400, 20, 7), (400, 20, 8), (1200, 60, 1), (200, 10, 3)] {
+            let scene = Scene {
+                n,
+                width,
+                seed,
+                ..Scene::default()
+            };
+            let w = width as Real;
+            let disks = initial_disks(&scene);
+            let pos: Vec<Vec2> = disks.iter().map(|d| d.center()).collect();
+            let r: Vec<Real> = disks.iter().map(|d| d.radius).collect();
+            // no overlap, and every pair at least half the margin apart
+            assert!(brute_force_pairs(&pos, &r, w, 0.0, disks.len()).is_empty());
+            assert!(brute_force_pairs(&pos, &r, w, 0.499 * MARGIN, disks.len()).is_empty());
+            assert!(
+                disks
+                    .iter()
+                    .all(|d| d.y >= 0.5 + d.radius && (0.0..w).contains(&d.x))
+            );
+            let area: Real = disks
                 .iter()
-                .all(|d| d.y >= 0.5 + d.radius && (0.0..20.0).contains(&d.x))
-        );
-        let area: Real = disks
-            .iter()
-            .map(|d| std::f64::consts::PI * d.radius * d.radius)
-            .sum();
-        let top = disks.iter().map(|d| d.y + d.radius).fold(0.0, Real::max);
-        let phi = area / (20.0 * (top - 0.5));
-        assert!((0.5..0.62).contains(&phi), "area fraction {phi}");
+                .map(|d| std::f64::consts::PI * d.radius * d.radius)
+                .sum();
+            let top = disks.iter().map(|d| d.y + d.radius).fold(0.0, Real::max);
+            let phi = area / (w * (top - 0.5));
+            assert!((0.5..0.62).contains(&phi), "N = {n}: area fraction {phi}");
+            // the same seed, the same start
+            let again = initial_disks(&scene);
+            assert!(
+                disks
+                    .iter()
+                    .zip(&again)
+                    .all(|(a, b)| a.x == b.x && a.y == b.y)
+            );
+        }
     }
 
     #[test]

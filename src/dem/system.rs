@@ -71,9 +71,11 @@ pub struct System<F: FrictionModel> {
     pub n_mobile: usize,
     /// Centres of all disks (sigma0).
     pub pos: Vec<Vec2>,
-    /// Radii of all disks (sigma0).
+    /// Radii of all disks (sigma0). The step uses the inverse inertias
+    /// taken from radii and masses in [`System::new`]: read these, but
+    /// make a new system to change a disk.
     pub radius: Vec<Real>,
-    /// Masses of the mobile disks (m0).
+    /// Masses of the mobile disks (m0); see `radius`.
     pub mass: Vec<Real>,
     /// Velocities of the mobile disks. Newtonian: the velocity; viscous: the
     /// last drift rate $F/\gamma$.
@@ -264,9 +266,6 @@ impl<F: FrictionModel> System<F> {
     }
 
     /// Kick: $v \mathrel{+}= (h/m) F$, $\omega \mathrel{+}= (h/I) \tau$.
-    ///
-    /// `mass` and `radius` are public, but the inverses are taken once in
-    /// [`System::new`]: change a disk's mass or radius through a new system.
     #[inline]
     fn kick(&mut self, h: Real) {
         let n = self.n_mobile;
