@@ -11,6 +11,8 @@ struct Pair<S> {
     /// Periodic shift of j, image * L, fixed between rebuilds (a disk moves
     /// less than half the skin, far less than L/2, in that time).
     shift: Real,
+    /// Contact distance $R_i + R_j$ (sigma0).
+    sum: Real,
     s: S,
 }
 
@@ -351,6 +353,7 @@ impl<F: FrictionModel> System<F> {
                 i,
                 j,
                 shift: image as Real * self.width,
+                sum: self.radius[i as usize] + self.radius[j as usize],
                 s,
             });
         }
@@ -811,7 +814,7 @@ fn absolute_contacts<F: FrictionModel, const FLOOR: bool>(
         };
         let dx = xi.x - xj.x - p.shift;
         let dy = xi.y - xj.y;
-        let sum = ri + rj;
+        let sum = p.sum;
         let l2 = dx * dx + dy * dy;
         if l2 >= sum * sum {
             p.s = F::Spring::default();
