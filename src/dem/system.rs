@@ -368,7 +368,7 @@ impl<F: FrictionModel> System<F> {
     /// (PHYSICS.md § Contact law), and reset when their contact opens.
     ///
     /// In an anchored system ([`System::anchor`]) the overlap comes from
-    /// [`anchored_overlap`]: the same law, evaluated without the round-off
+    /// `anchored_overlap`: the same law, evaluated without the round-off
     /// of the absolute coordinates.
     #[inline]
     pub fn compute_forces(&mut self, dt: Real) {
@@ -434,7 +434,7 @@ impl<F: FrictionModel> System<F> {
     /// frame: from now on every disk is `origin + displacement`, the
     /// displacements are integrated, and each contact's overlap is computed
     /// from its reference separation and the difference of the two
-    /// displacements ([`anchored_overlap`]).
+    /// displacements (`anchored_overlap`).
     ///
     /// Absolute coordinates of order L carry a round-off of about
     /// 1e-15 sigma0, which the stiff contacts turn into force noise

@@ -6,7 +6,8 @@ use crate::math::{Real, Vec2};
 /// Spring and damping constants of the linear spring-dashpot contact.
 ///
 /// Units: stiffness in m0 g / sigma0, damping in m0 sqrt(g / sigma0).
-/// [`ContactLaw::paper`] gives the paper's values (Sec. 2).
+/// [`ContactLaw::frictionless`] and [`ContactLaw::frictional`] give the
+/// paper's values (Sec. 2).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct ContactLaw {
     /// Normal stiffness $k_n$.
