@@ -10,11 +10,14 @@
 # every disk's kinetic energy is below 1e-15 at 8 checks in a row spaced 0.5.
 #
 #   benches/peer/run.sh [--kn "1e4 1e5 1e6"] [--seed 1] [--budget STEPS]
+#                       [--isopile-args "EXTRA SETTLE FLAGS"]
 #
 # --budget caps the LAMMPS run (default 3000000 steps, about 2 minutes
 # here); a capped run reports its throughput over the steps it ran and
 # marks the time to a pile as a lower bound. isopile always runs to the end.
 # isopile's time includes building its random start; LAMMPS reads it.
+# --isopile-args passes more flags to `isopile settle` (say, to time the DEM
+# alone once settle has other ways to finish a pile).
 #
 # Needs: cargo, and LAMMPS with the GRANULAR package. If no `lmp` is on the
 # PATH, the script installs Debian's package (apt-get install lammps; root
@@ -24,12 +27,14 @@ set -euo pipefail
 KN_LIST="1e4 1e5 1e6"
 SEED=1
 BUDGET=3000000
+EXTRA=""
 while [[ $# -gt 0 ]]; do
     case "$1" in
         --kn) KN_LIST="$2"; shift 2 ;;
         --seed) SEED="$2"; shift 2 ;;
         --budget) BUDGET="$2"; shift 2 ;;
-        -h|--help) sed -n '2,21p' "$0"; exit 0 ;;
+        --isopile-args) EXTRA="$2"; shift 2 ;;
+        -h|--help) sed -n '2,24p' "$0"; exit 0 ;;
         *) echo "error: unknown argument '$1' (try --help)" >&2; exit 2 ;;
     esac
 done
@@ -79,7 +84,7 @@ now() { date +%s.%N; }
 
 echo "peer benchmark: N = $N, L = $L, seed $SEED, frictionless, KE < 1e-15 x 8 checks"
 echo "  $LMP_VERSION: $LMP (serial, pair_style granular hooke, damping velocity)"
-echo "  isopile $("$ISOPILE" --version | awk '{print $2}'): $ISOPILE (random start built in the timed run)"
+echo "  isopile $("$ISOPILE" --version | awk '{print $2}'): $ISOPILE settle $EXTRA (random start built in the timed run)"
 printf '\n%-6s %-8s %12s %10s %14s %s\n' k_n code steps seconds "particle-st/s" note
 for KN in $KN_LIST; do
     t0=$(now)
@@ -95,7 +100,8 @@ for KN in $KN_LIST; do
     [[ "$l_passed" -ge 8 ]] || l_note="budget of $BUDGET steps reached, NOT settled: rate over the part that ran"
 
     t0=$(now)
-    "$ISOPILE" settle --n "$N" --width "$L" --kn "$KN" --seed "$SEED" --quiet \
+    # shellcheck disable=SC2086 # EXTRA is a list of flags
+    "$ISOPILE" settle --n "$N" --width "$L" --kn "$KN" --seed "$SEED" --quiet $EXTRA \
         -o "$WORK/pile-$KN.json" >"$WORK/isopile-$KN.txt"
     t1=$(now)
     i_steps="$(grep -o 'in [0-9]* steps' "$WORK/isopile-$KN.txt" | awk '{print $2}')"
