@@ -13,5 +13,6 @@ mod pile;
 mod push;
 mod respond;
 mod settle;
+mod start;
 mod study;
 mod study_report;
