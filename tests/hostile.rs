@@ -759,11 +759,20 @@ fn a_csv_with_a_byte_order_mark_reads() {
 #[test]
 fn floor_type_on_a_csv_is_honoured_with_a_type_column_and_refused_without() {
     let p = &piles().0;
-    let d = dir_with(
-        "csv-type",
-        "t.csv",
-        &csv_of(p, true).replace(",1,2\n", ",0,2\n"),
-    );
+    // a type column and no fixed column: the floor by --floor-type
+    let typed: String = csv_of(p, true)
+        .lines()
+        .map(|l| {
+            let f: Vec<&str> = l.split(',').collect();
+            if l.starts_with('#') || f.len() < 5 {
+                l.to_string()
+            } else {
+                format!("{},{},{},{}", f[0], f[1], f[2], f[4])
+            }
+        })
+        .collect::<Vec<_>>()
+        .join("\n");
+    let d = dir_with("csv-type", "t.csv", &typed);
     let o = accept(
         &d,
         &["import", "t.csv", "--floor-type", "2", "-o", "new.json"],
@@ -778,7 +787,7 @@ fn floor_type_on_a_csv_is_honoured_with_a_type_column_and_refused_without() {
     refuse(
         &d,
         &["info", "n.csv", "--floor-type", "2"],
-        &["n.csv", "--floor-type needs a type column"],
+        &["n.csv", "column fixed", "--floor-type"],
     );
 }
 
@@ -895,7 +904,7 @@ fn extreme_scenes_are_refused_before_settling() {
         (vec!["--kn", "1e300"], vec!["k_n", "1e300"]),
         (
             vec!["--dt", "1e-300"],
-            vec!["max_time", "1e11 integration steps"],
+            vec!["max_time", "integration steps, more than the 1e11"],
         ),
         (vec!["--n", "4000000000"], vec!["field `n`", "4000000000"]),
         (vec!["--width", "2000000000"], vec!["width", "2000000000"]),
@@ -1319,4 +1328,408 @@ fn a_torn_costs_line_is_repaired_on_resume() {
     for l in t.lines() {
         serde_json::from_str::<Value>(l).unwrap_or_else(|e| panic!("{l}: {e}"));
     }
+}
+
+// ---- found by a hostile tester (see the issue 11 note) ----
+
+#[cfg(unix)]
+#[test]
+fn a_closed_or_full_stderr_is_no_panic() {
+    let mut v = frictional();
+    contacts_mut(&mut v).remove(3); // a warning to print
+    let d = dir_with("stderr", "p.json", &text(&v));
+    d.write("bad.json", "{");
+    for args in [vec!["info", "p.json"], vec!["info", "bad.json"]] {
+        let full = std::fs::OpenOptions::new()
+            .write(true)
+            .open("/dev/full")
+            .unwrap();
+        let o = Command::new(env!("CARGO_BIN_EXE_isopile"))
+            .args(&args)
+            .current_dir(&d.path)
+            .stdout(Stdio::null())
+            .stderr(full)
+            .output()
+            .unwrap();
+        assert_ne!(o.status.code(), Some(101), "{args:?} panicked");
+    }
+}
+
+#[test]
+fn reading_a_device_that_never_ends_is_refused_at_once() {
+    if !Path::new("/dev/zero").exists() {
+        return;
+    }
+    let d = Dir::new("zero");
+    let t = std::time::Instant::now();
+    refuse(&d, &["info", "/dev/zero"], &["/dev/zero", "binary data"]);
+    refuse(
+        &d,
+        &["study", "/dev/zero", "--out", "r"],
+        &["/dev/zero", "binary data"],
+    );
+    refuse(
+        &d,
+        &["settle", "/dev/zero", "-q", "-o", "p.json"],
+        &["/dev/zero", "binary data"],
+    );
+    assert!(t.elapsed().as_secs_f64() < 10.0);
+}
+
+#[test]
+fn a_dense_svd_too_large_for_memory_is_refused_not_attempted() {
+    // a 100 x 100 lattice: 20000 dofs, about 30000 constraints
+    let w = 100;
+    let mut s = format!("# width={w}\nx,y,radius,fixed\n");
+    for k in 0..w {
+        s += &format!("{},0,0.5,1\n", k as f64 + 0.5);
+    }
+    for row in 0..100 {
+        for k in 0..w {
+            let x = (k as f64 + if row % 2 == 0 { 1.0 } else { 0.5 }) % w as f64;
+            let y = (row + 1) as f64 * 0.75f64.sqrt() * (1.0 - 1e-4);
+            s += &format!("{x},{y},0.50001,0\n");
+        }
+    }
+    let d = dir_with("svd", "lattice.csv", &s);
+    refuse(
+        &d,
+        &["count", "lattice.csv", "--numeric", "always"],
+        &["lattice.csv", "GiB", "pebble game"],
+    );
+    accept(&d, &["count", "lattice.csv", "--numeric", "never"], &[]);
+}
+
+#[test]
+fn many_jobs_for_a_small_study_do_not_start_many_threads() {
+    let d = Dir::new("jobs");
+    d.write("t.toml", TINY);
+    let t = std::time::Instant::now();
+    let o = d.run(&["study", "t.toml", "--out", "r", "-q", "--jobs", "100000"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(t.elapsed().as_secs_f64() < 20.0);
+}
+
+#[test]
+fn run_fields_are_checked() {
+    for (k, (f, val)) in [("dt", -1.0), ("time", f64::MAX * 0.0 - 1.0)]
+        .iter()
+        .enumerate()
+    {
+        let mut v = frictionless();
+        v["run"][f] = Value::from(*val);
+        refused_everywhere(&format!("run-{k}"), &v, &[&format!("run.{f}")]);
+    }
+}
+
+#[test]
+fn a_device_in_an_output_set_fails_before_any_file_lands() {
+    if !Path::new("/dev/full").exists() {
+        return;
+    }
+    let d = Dir::new("set-device");
+    refuse(
+        &d,
+        &[
+            "settle",
+            "--n",
+            "12",
+            "--width",
+            "4",
+            "--kn",
+            "1e3",
+            "-q",
+            "-o",
+            "/dev/full",
+            "--csv",
+            "newdir",
+        ],
+        &["/dev/full"],
+    );
+    let d = dir_with("set-device2", "p.json", &text(&frictionless()));
+    std::fs::create_dir(d.join("e")).unwrap();
+    std::fs::write(d.join("e/contacts.csv"), "OLD").unwrap();
+    #[cfg(unix)]
+    std::os::unix::fs::symlink("/dev/full", d.join("e/disks.csv")).unwrap();
+    refuse(
+        &d,
+        &["export", "p.json", "--to", "csv", "-o", "e"],
+        &["disks.csv"],
+    );
+}
+
+#[test]
+fn one_file_named_twice_is_refused_before_settling() {
+    let d = Dir::new("twice-out");
+    std::fs::create_dir(d.join("d")).unwrap();
+    let t = std::time::Instant::now();
+    refuse(
+        &d,
+        &[
+            "settle",
+            "--n",
+            "400",
+            "--width",
+            "20",
+            "-q",
+            "-o",
+            "d/disks.csv",
+            "--csv",
+            "d",
+        ],
+        &["d/disks.csv", "twice"],
+    );
+    assert!(t.elapsed().as_secs_f64() < 2.0, "it settled first");
+}
+
+#[test]
+fn count_out_keeps_every_pile_apart_even_against_a_numbered_stem() {
+    let (a, b) = piles();
+    let d = Dir::new("stems");
+    std::fs::create_dir_all(d.join("p1")).unwrap();
+    std::fs::create_dir_all(d.join("p2")).unwrap();
+    d.write("p1/a.json", &text(&json_of(a)));
+    d.write("p2/a.json", &text(&json_of(b)));
+    d.write("a.1.json", &text(&json_of(b)));
+    accept(
+        &d,
+        &["count", "p1/a.json", "p2/a.json", "a.1.json", "--out", "c"],
+        &[],
+    );
+    let names: Vec<String> = std::fs::read_dir(d.join("c"))
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| n.ends_with("-disks.csv"))
+        .collect();
+    assert_eq!(names.len(), 3, "{names:?}");
+}
+
+#[test]
+fn merging_more_shards_into_an_earlier_merge_keeps_its_records() {
+    let d = Dir::new("merge-more");
+    d.write("t.toml", &TINY.replace("seeds = 2", "seeds = 4"));
+    for (s, out) in [("1/2", "a"), ("2/2", "b")] {
+        let o = d.run(&[
+            "study", "t.toml", "--shard", s, "--out", out, "-q", "--jobs", "1",
+        ]);
+        assert!(o.status.success(), "{}", stderr(&o));
+    }
+    let o = d.run(&["study", "merge", "a", "--out", "m"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let o = d.run(&["study", "merge", "b", "--out", "m"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(
+        stdout(&o).contains("merged 4 realization(s)"),
+        "{}",
+        stdout(&o)
+    );
+    let n = std::fs::read_to_string(d.join("m/records.jsonl"))
+        .unwrap()
+        .lines()
+        .count();
+    assert_eq!(n, 4);
+}
+
+#[test]
+fn tradeoff_refuses_meaningless_options_and_keeps_other_files() {
+    let d = dir_with("tradeoff-opts", "p.json", &text(&frictionless()));
+    d.write("plot.tmp.png", "PRECIOUS");
+    for (args, needles) in [
+        (vec!["--md-stop-ke=-1"], vec!["--md-stop-ke", "-1"]),
+        (vec!["--md-stop-ke", "nan"], vec!["--md-stop-ke", "NaN"]),
+        (vec!["--md-max-time", "0"], vec!["--md-max-time"]),
+        (vec!["--plot", "p.svg"], vec!["p.svg", ".png"]),
+        (
+            vec!["--plot", "nodir/p.png"],
+            vec!["nodir", "does not exist"],
+        ),
+    ] {
+        let mut a = vec!["tradeoff", "p.json", "--no-md"];
+        a.extend(args);
+        refuse(&d, &a, &needles);
+    }
+    accept(
+        &d,
+        &["tradeoff", "p.json", "--no-md", "--plot", "plot.png"],
+        &[],
+    );
+    assert_eq!(
+        std::fs::read_to_string(d.join("plot.tmp.png")).unwrap(),
+        "PRECIOUS"
+    );
+}
+
+#[cfg(unix)]
+#[test]
+fn writing_to_dev_stdout_writes_to_the_stream() {
+    let d = dir_with("devstdout", "p.json", &text(&frictionless()));
+    d.write("log.txt", "PREVIOUS\n");
+    let log = std::fs::OpenOptions::new()
+        .append(true)
+        .open(d.join("log.txt"))
+        .unwrap();
+    let o = Command::new(env!("CARGO_BIN_EXE_isopile"))
+        .args(["import", "p.json", "-o", "/dev/stdout"])
+        .current_dir(&d.path)
+        .stdout(log)
+        .stderr(Stdio::piped())
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    let t = std::fs::read_to_string(d.join("log.txt")).unwrap();
+    assert!(t.starts_with("PREVIOUS\n"), "{t}");
+    assert!(t.contains("isopile-pile"));
+    // and into a pipe
+    let o = Command::new(env!("CARGO_BIN_EXE_isopile"))
+        .args(["import", "p.json", "-o", "/dev/stdout"])
+        .current_dir(&d.path)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stdout(&o).contains("isopile-pile"));
+}
+
+#[test]
+fn a_partial_contact_list_is_completed_from_the_geometry_with_a_warning() {
+    let mut v = frictionless();
+    let all = contacts_mut(&mut v).len();
+    contacts_mut(&mut v).truncate(10);
+    let d = dir_with("partial", "p.json", &text(&v));
+    accept(
+        &d,
+        &["info", "p.json"],
+        &["missing from the stored contacts"],
+    );
+    accept(&d, &["export", "p.json", "--to", "csv", "-o", "e"], &[]);
+    let n = std::fs::read_to_string(d.join("e/contacts.csv"))
+        .unwrap()
+        .lines()
+        .count();
+    assert_eq!(n, all + 1, "export writes the contacts every command uses");
+}
+
+#[test]
+fn pushes_below_round_off_are_refused_and_loose_thresholds_warned() {
+    let d = dir_with("push-small", "p.json", &text(&frictionless()));
+    refuse(
+        &d,
+        &["push", "p.json", "--push", "1e-300"],
+        &["--push", "round-off"],
+    );
+    let o = d.run(&["push", "p.json", "--push", "1e-12", "--max-time", "20"]);
+    assert!(stderr(&o).contains("leftover motion"), "{}", stderr(&o));
+}
+
+#[test]
+fn more_impossible_piles_are_refused() {
+    let mut v = frictionless();
+    mobile_mut(&mut v)[3]["mass"] = Value::from(1e300);
+    refused_everywhere("mass", &v, &["mobile[3].mass", "1e300"]);
+    let mut v = frictionless();
+    v["scene"]["width"] = Value::from(20);
+    refused_everywhere("scene-width", &v, &["scene.width", "20"]);
+    let mut v = frictionless();
+    v["law"]["mu"] = Value::from(0.3);
+    refused_everywhere("law-field", &v, &["mu"]);
+}
+
+#[test]
+fn data_file_tilt_factors_are_refused_and_a_title_named_atoms_is_a_title() {
+    let p = &piles().0;
+    let good = data_file(p, " # sphere", "");
+    let tilted = good.replacen(
+        "-0.5 0.5 zlo zhi\n",
+        "-0.5 0.5 zlo zhi\n2.0 0.0 0.0 xy xz yz\n",
+        1,
+    );
+    let d = dir_with("tilt", "t.data", &tilted);
+    refuse(
+        &d,
+        &["info", "t.data", "--floor-type", "2"],
+        &["t.data", "line 9", "triclinic"],
+    );
+    d.write("title.data", &good.replacen("LAMMPS data file", "Atoms", 1));
+    accept(&d, &["info", "title.data", "--floor-type", "2"], &[]);
+}
+
+#[test]
+fn everyday_csv_dialects_read() {
+    let p = &piles().0;
+    let plain = csv_of(p, false);
+    // R's write.csv: quoted header, a row-name column, TRUE/FALSE
+    let mut r = format!(
+        "# Width = {:?}\n\"\",\"x\",\"y\",\"radius\",\"fixed\"\n",
+        p.width
+    );
+    for (k, l) in plain.lines().skip(2).enumerate() {
+        let f: Vec<&str> = l.split(',').collect();
+        let fixed = if f[3] == "1" { "TRUE" } else { "FALSE" };
+        r += &format!("\"{}\",{},{},{},{fixed}\n", k + 1, f[0], f[1], f[2]);
+    }
+    let tabs = plain.replace(',', "\t");
+    let cr = plain.replace('\n', "\r");
+    let d = dir_with("dialects", "r.csv", &r);
+    d.write("tabs.csv", &tabs);
+    d.write("cr.csv", &cr);
+    for f in ["r.csv", "tabs.csv", "cr.csv"] {
+        let o = accept(&d, &["info", f], &[]);
+        assert!(
+            stdout(&o).contains(&format!(" {} ", p.mobile.len())),
+            "{f}: {}",
+            stdout(&o)
+        );
+    }
+    // ambiguities are refused
+    d.write(
+        "both.csv",
+        &plain.replace("x,y,radius,fixed", "x,y,radius,diameter"),
+    );
+    refuse(
+        &d,
+        &["info", "both.csv"],
+        &["both.csv", "both radius and diameter"],
+    );
+    d.write(
+        "dup.csv",
+        &plain.replace("x,y,radius,fixed", "x,y,radius,x"),
+    );
+    refuse(&d, &["info", "dup.csv"], &["dup.csv", "line 2", "twice"]);
+    d.write("widths.csv", &format!("# width=7\n{plain}"));
+    refuse(&d, &["info", "widths.csv"], &["widths.csv", "disagrees"]);
+}
+
+#[test]
+fn negative_option_values_need_no_equals_sign() {
+    // the floor at y = -1, marked by --floor-below -0.5
+    let p = &piles().0;
+    let mut t = format!("# width={:?}\nx,y,radius\n", p.width);
+    for d in p.mobile.iter().chain(&p.floor) {
+        t += &format!("{:?},{:?},{:?}\n", d.x, d.y - 1.0, d.radius);
+    }
+    let d = dir_with("negative", "p.csv", &t);
+    accept(&d, &["info", "p.csv", "--floor-below", "-0.5"], &[]);
+}
+
+#[test]
+fn study_limits_at_the_edges() {
+    let d = Dir::new("study-edges");
+    d.write(
+        "top.toml",
+        &TINY.replace("seeds = 2", "seeds = 1\nfirst_seed = 18446744073709551615"),
+    );
+    let o = d.run(&["study", "top.toml", "--dry-run"]);
+    assert!(o.status.success(), "the top seed fits: {}", stderr(&o));
+    d.write("dot.toml", &TINY.replace("name = \"s\"", "name = \".\""));
+    refuse(&d, &["study", "dot.toml", "--dry-run"], &["field `name`"]);
+    d.write(
+        "soft.toml",
+        &TINY
+            .replace("k_n = [1e3]", "k_n = [1.0]")
+            .replace("n = 12", "n = 120"),
+    );
+    refuse(
+        &d,
+        &["study", "soft.toml", "--dry-run"],
+        &["too soft", "30 layers"],
+    );
 }

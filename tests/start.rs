@@ -108,6 +108,7 @@ fn settled_z<F: FrictionModel>(scene: &Scene, mobile: &[Disk]) -> Real {
         dt,
         max_kinetic_energy: 0.0,
         stop_rule: String::new(),
+        finish: None,
     };
     let pile = freeze(&sys, &floor, scene.clone(), run);
     let n_mf = pile.contacts.iter().filter(|c| c.floor).count();

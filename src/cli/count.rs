@@ -234,14 +234,18 @@ fn print_table(w: &mut impl Write, counted: &[Counted], groups: &[Group]) -> Res
         };
         writeln!(
             w,
-            "{:<28} {:>6} {:>6} {:>5} {:>7.4} {:>7.4} {:>7.4} {:>5} {:>6} {:>6} {:>6} {:>5} {:>5}  {:<12} {:<14} {:>8} {:>7} {:>9.1e}",
+            "{:<28} {:>6} {:>6} {:>5} {:>7.4} {:>7.4} {:>7} {:>5} {:>6} {:>6} {:>6} {:>5} {:>5}  {:<12} {:<14} {:>8} {:>7} {:>9.1e}",
             name(&c.path),
             co.n,
             co.n_mm,
             co.n_mf,
             co.z,
             co.z_prime,
-            co.z_bulk,
+            if co.z_bulk.is_finite() {
+                format!("{:.4}", co.z_bulk)
+            } else {
+                "n/a".to_string()
+            },
             co.rattlers.len(),
             g.n_dof,
             g.n_con,
@@ -353,7 +357,11 @@ fn write_summary_csv(w: &mut dyn Write, counted: &[Counted]) -> Result<()> {
             co.n_mf.to_string(),
             co.z.to_string(),
             co.z_prime.to_string(),
-            co.z_bulk.to_string(),
+            if co.z_bulk.is_finite() {
+                co.z_bulk.to_string()
+            } else {
+                String::new()
+            },
             co.z_active.to_string(),
             co.rattlers.len().to_string(),
             g.n_dof.to_string(),
@@ -386,17 +394,27 @@ fn prefixes(counted: &[Counted]) -> Vec<String> {
                 .map_or_else(|| "pile".into(), |s| s.to_string_lossy().into_owned())
         })
         .collect();
-    let mut seen: std::collections::HashMap<&str, usize> = std::collections::HashMap::new();
+    // unique stems keep their name; shared ones are numbered, skipping any
+    // number that would make another pile's name
+    let mut used: std::collections::HashSet<String> = stems
+        .iter()
+        .filter(|s| stems.iter().filter(|t| t == s).count() == 1)
+        .cloned()
+        .collect();
     stems
         .iter()
         .map(|s| {
-            let total = stems.iter().filter(|t| *t == s).count();
-            if total == 1 {
+            if stems.iter().filter(|t| *t == s).count() == 1 {
                 return s.clone();
             }
-            let k = seen.entry(s.as_str()).or_insert(0);
-            *k += 1;
-            format!("{s}.{k}")
+            let mut k = 1;
+            loop {
+                let name = format!("{s}.{k}");
+                if used.insert(name.clone()) {
+                    return name;
+                }
+                k += 1;
+            }
         })
         .collect()
 }
@@ -409,7 +427,7 @@ fn write_out_dir(dir: &Path, counted: &[Counted], groups: &[Group]) -> Result<()
     for (c, stem) in counted.iter().zip(&prefixes) {
         let own = c.path.file_stem().map(|s| s.to_string_lossy().into_owned());
         if own.as_deref() != Some(stem.as_str()) {
-            eprintln!(
+            say!(
                 "note: {} shares its file stem with another pile: its files in {} start with {stem}-",
                 c.path.display(),
                 dir.display()

@@ -120,10 +120,17 @@ pub fn run(args: Args) -> Result<()> {
         "balance     largest force imbalance {:.2e} m0 g, torque {:.2e} m0 g sigma0",
         r.equilibrium.max_force, r.equilibrium.max_torque
     )?;
-    writeln!(
-        out,
-        "note        tangential springs start at zero: the file carries no contact history"
-    )?;
+    if loaded.imported.is_some() {
+        writeln!(
+            out,
+            "note        tangential springs start at zero: the file carries no contact history"
+        )?;
+    } else {
+        writeln!(
+            out,
+            "note        a pile file: checked, and written with its contacts and springs"
+        )?;
+    }
     out.flush()?;
     Ok(())
 }

@@ -6,6 +6,16 @@
 
 use clap::{Parser, Subcommand};
 
+/// A line on stderr. A closed or full stderr is ignored: it is where
+/// errors would go, so there is nowhere left to report it (and `eprintln!`
+/// would panic).
+macro_rules! say {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        let _ = writeln!(std::io::stderr().lock(), $($arg)*);
+    }};
+}
+
 mod count;
 mod export;
 mod import;
@@ -28,22 +38,31 @@ pub struct Cli {
 #[derive(Subcommand, Debug)]
 enum Command {
     /// Settle a pile under gravity with the DEM and write it as a pile file.
+    #[command(allow_negative_numbers = true)]
     Settle(settle::Args),
     /// Validate pile files and summarize them (N, L, k_n, procedure, z).
+    #[command(allow_negative_numbers = true)]
     Info(info::Args),
     /// Import a pile made elsewhere (LAMMPS dump or data file, CSV).
+    #[command(allow_negative_numbers = true)]
     Import(import::Args),
     /// Solve the static response of a pile to the push of a floor disk.
+    #[command(allow_negative_numbers = true)]
     Respond(respond::Args),
     /// Push a floor disk slowly in MD and compare with the linear solve.
+    #[command(allow_negative_numbers = true)]
     Push(push::Args),
     /// Export a pile, its stiffness system (Matrix Market) or its response (VTK).
+    #[command(allow_negative_numbers = true)]
     Export(export::Args),
     /// What accuracy costs in time: direct, CG and MD solves of one response.
+    #[command(allow_negative_numbers = true)]
     Tradeoff(tradeoff::Args),
     /// Isostaticity counting report: contacts, rattlers, rank, floppy modes, self-stress.
+    #[command(allow_negative_numbers = true)]
     Count(count::Args),
     /// Ensemble studies: the paper's Table 1 and figures, parallel and resumable.
+    #[command(allow_negative_numbers = true)]
     Study(study::Args),
 }
 
@@ -67,7 +86,7 @@ pub fn run() -> i32 {
             if is_broken_pipe(&e) {
                 return 0;
             }
-            eprintln!("error: {e:#}");
+            say!("error: {e:#}");
             1
         }
     }

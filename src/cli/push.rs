@@ -57,6 +57,10 @@ pub struct Args {
     /// Guard on each relaxation's simulated time.
     #[arg(long, default_value_t = 5000.0)]
     max_time: f64,
+    /// Time step of the MD [default: the settling rule with the pile's
+    /// lightest disk, 0.05 sqrt(m_min/k_n) Newtonian].
+    #[arg(long)]
+    dt: Option<f64>,
     #[command(flatten)]
     model: ModelArgs,
     /// Output format.
@@ -121,6 +125,33 @@ pub fn run(args: Args) -> Result<()> {
     };
     p.anchored = !args.absolute;
     p.max_time = args.max_time;
+    if let Some(dt) = args.dt {
+        p.dt = dt;
+    }
+    let k_n = pile.law.k_n;
+    if p.push.is_finite() && p.push > 0.0 && p.push * k_n < 1e-12 {
+        bail!(
+            "--push {:?}: its force k_n push = {:.1e} m0 g is below the round-off of the contact \
+             forces (about 1e-12 m0 g); push at least {:.1e} sigma0",
+            p.push,
+            p.push * k_n,
+            1e-12 / k_n
+        );
+    }
+    // PHYSICS.md: the leftover motion at the stop threshold sets a position
+    // error, about the amplitude of a contact spring holding that energy
+    let leftover = (2.0 * p.stop_ke / k_n).sqrt();
+    if p.push.is_finite() && leftover > 1e-2 * p.push {
+        say!(
+            "warning: at --stop-ke {:e} the pile's leftover motion, about sqrt(2 stop_ke/k_n) = \
+             {leftover:.1e} sigma0, is not small against the push {:.1e}: expect an error of d \
+             of about {:.0e}; lower --stop-ke to about {:.0e}",
+            p.stop_ke,
+            p.push,
+            leftover / p.push,
+            0.5 * k_n * (1e-2 * p.push).powi(2)
+        );
+    }
     let frictional = stiffness.frictional(pile.scene.friction);
     p.friction = if frictional {
         Friction::Frictional
@@ -157,7 +188,7 @@ pub fn run(args: Args) -> Result<()> {
     // the linear solve; the errors are then absolute, never 0/0.
     let untouched = den == 0.0;
     if untouched {
-        eprintln!(
+        say!(
             "note: floor disk {site} touches no mobile disk: the linear response is zero, so the \
              errors reported are absolute"
         );
@@ -271,7 +302,8 @@ pub fn run(args: Args) -> Result<()> {
                 if stiffness.prestress == Prestress::On {
                     "on"
                 } else {
-                    "off"
+                    "off (of the linear solve: the MD always has the geometric part, so this \
+                     measures what leaving it out costs)"
                 }
             )?;
             writeln!(
@@ -286,7 +318,7 @@ pub fn run(args: Args) -> Result<()> {
             if changed == 0 {
                 writeln!(
                     w,
-                    "contacts      none opened or closed: the linear answer applies"
+                    "contacts      none opened or closed: the linear regime holds"
                 )?;
             } else {
                 writeln!(

@@ -123,7 +123,7 @@ pub fn run(args: Args) -> Result<()> {
     }
     if let [site] = r.sites[..] {
         if r.d_y[0] == 0.0 {
-            eprintln!(
+            say!(
                 "note: floor disk {site} touches no mobile disk (or only rattlers), so its push moves \
                  nothing and D_y = 0; try another --site, or --site all"
             );
@@ -135,7 +135,7 @@ pub fn run(args: Args) -> Result<()> {
             let (i, c) = r.dofs.owner(q);
             format!(" (the first at {} of mobile disk {i})", c.as_str())
         });
-        eprintln!(
+        say!(
             "warning: the stiffness matrix is indefinite: {} negative pivot(s){}; the pile is \
              unstable under its prestress, so its linear response is not a static response \
              (compare with --prestress off)",

@@ -99,7 +99,7 @@ impl Args {
     fn scene(&self) -> Result<Scene> {
         let mut scene = match &self.scene {
             Some(path) => {
-                let text = std::fs::read_to_string(path)
+                let text = isopile::pile::read_text(path, isopile::pile::MAX_SPEC_BYTES)
                     .with_context(|| format!("reading scene file {}", path.display()))?;
                 toml::from_str::<Scene>(&text)
                     .with_context(|| format!("reading scene file {}", path.display()))?
@@ -266,7 +266,7 @@ pub fn run(args: Args) -> Result<()> {
             "finish      Newton from KE < {:.0e}: {} iteration(s), residual {:.1e} m0 g{}",
             f.from_ke,
             f.iterations,
-            f.residual,
+            f.residual.unwrap_or(f64::NAN),
             if f.retries > 0 {
                 format!(
                     " ({} earlier attempt(s) did not hold; the DEM went on)",

@@ -125,8 +125,8 @@ fn run_study(a: RunArgs, out: &mut impl Write) -> Result<()> {
     let Some(path) = a.spec else {
         bail!("isopile study needs a spec file, e.g. data/studies/quick.toml");
     };
-    let text =
-        std::fs::read_to_string(&path).with_context(|| format!("reading {}", path.display()))?;
+    let text = isopile::pile::read_text(&path, isopile::pile::MAX_SPEC_BYTES)
+        .with_context(|| format!("reading study spec {}", path.display()))?;
     let spec =
         StudySpec::from_toml(&text).with_context(|| format!("in study spec {}", path.display()))?;
     let dir = a

@@ -8,7 +8,7 @@ use std::time::Instant;
 use anyhow::{Context, Result, bail};
 use plotters::prelude::*;
 
-use isopile::dem::{PushParams, slow_push};
+use isopile::dem::{PushError, PushParams, slow_push};
 use isopile::network::{ContactNetwork, RattlerRule};
 use isopile::response::{ResponseParams, Site, push_floor_disk, sites};
 use isopile::solve::{SolveParams, conjugate_gradient};
@@ -16,7 +16,7 @@ use isopile::stiffness::{Component, StiffnessParams, assemble};
 
 use super::import::ImportArgs;
 use super::respond::parse_site;
-use super::util::{load_pile_with, pile_or_default, stdout, write_atomic};
+use super::util::{load_pile_with, pile_or_default, stdout};
 
 /// Error against wall time of the direct solve (with and without
 /// refinement), conjugate gradients at tolerances 1e-4 to 1e-12, and the MD
@@ -78,7 +78,51 @@ fn errors(d: &[[f64; 2]], reference: &[[f64; 2]]) -> (f64, f64) {
     )
 }
 
+/// Refuse options that would make meaningless rows, before any work.
+fn check_options(args: &Args) -> Result<()> {
+    for &s in &args.md_stop_ke {
+        if !(s.is_finite() && s > 0.0 && s <= 1.0) {
+            bail!(
+                "--md-stop-ke: every threshold must be positive and at most 1 m0 g sigma0, got {s:?}"
+            );
+        }
+    }
+    if !(args.push.is_finite() && args.push > 0.0) {
+        bail!(
+            "--push must be positive and finite (units of m0/k_n), got {:?}",
+            args.push
+        );
+    }
+    if !(args.md_max_time.is_finite() && args.md_max_time > 0.0) {
+        bail!(
+            "--md-max-time must be positive and finite, got {:?}",
+            args.md_max_time
+        );
+    }
+    if let Some(p) = &args.plot {
+        if p.extension().and_then(|e| e.to_str()) != Some("png") {
+            bail!(
+                "--plot {}: the plot is a PNG; give a file name ending in .png",
+                p.display()
+            );
+        }
+        let dir = p
+            .parent()
+            .filter(|d| !d.as_os_str().is_empty())
+            .unwrap_or(Path::new("."));
+        if !dir.is_dir() {
+            bail!(
+                "--plot {}: the directory {} does not exist",
+                p.display(),
+                dir.display()
+            );
+        }
+    }
+    Ok(())
+}
+
 pub fn run(args: Args) -> Result<()> {
+    check_options(&args)?;
     let path = pile_or_default(&args.pile);
     let loaded = load_pile_with(&path, &args.import)?;
     let pile = &loaded.pile;
@@ -187,10 +231,13 @@ pub fn run(args: Args) -> Result<()> {
             let t = Instant::now();
             let md = match slow_push(pile, &p) {
                 Ok(md) => md,
+                Err(e @ (PushError::Invalid { .. } | PushError::Limit { .. })) => {
+                    return Err(e).context(format!("--push {:?} m0/k_n", args.push));
+                }
                 Err(e) => {
                     // NOTE: a threshold below the pile's round-off floor never
                     // holds; report the row instead of failing the table.
-                    eprintln!("note: MD push at stop_ke {stop:.0e}: {e}");
+                    say!("note: MD push at stop_ke {stop:.0e}: {e}");
                     rows.push(Row {
                         method: "MD push",
                         knob: format!("stop_ke {stop:.0e}: did not settle"),
@@ -305,9 +352,8 @@ fn plot(png: &Path, pile: &Path, rows: &[Row]) -> Result<()> {
     let (t0, t1) = pts
         .iter()
         .fold((f64::MAX, f64::MIN), |(a, b), p| (a.min(p.1), b.max(p.1)));
-    let tmp = png.with_extension("tmp.png");
-    {
-        let root = BitMapBackend::new(&tmp, (900, 600)).into_drawing_area();
+    isopile::report::write_atomic_path(png, ".png", |tmp| {
+        let root = BitMapBackend::new(tmp, (900, 600)).into_drawing_area();
         root.fill(&WHITE)?;
         let name = pile
             .file_name()
@@ -357,8 +403,6 @@ fn plot(png: &Path, pile: &Path, rows: &[Row]) -> Result<()> {
             .label_font(("sans-serif", 15))
             .draw()?;
         root.present()?;
-    }
-    let bytes = std::fs::read(&tmp)?;
-    let _ = std::fs::remove_file(&tmp);
-    write_atomic(png, |w| Ok(w.write_all(&bytes)?))
+        Ok(())
+    })
 }

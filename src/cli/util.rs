@@ -22,17 +22,17 @@ pub fn load_pile_with(path: &Path, import: &super::import::ImportArgs) -> Result
 /// Print a loaded pile's notes and warnings to stderr.
 pub fn say_loaded(path: &Path, loaded: &Loaded) {
     for n in &loaded.notes {
-        eprintln!("note: {}: {n}", path.display());
+        say!("note: {}: {n}", path.display());
     }
     for w in &loaded.warnings {
-        eprintln!("warning: {}: {w}", path.display());
+        say!("warning: {}: {w}", path.display());
     }
 }
 
 /// Warn when a pile about to be analysed is not static (`respond`, `count`).
 pub fn warn_if_not_static(path: &Path, loaded: &Loaded) {
     if let Some(w) = loaded.report.equilibrium.warning() {
-        eprintln!("warning: {}: {w}", path.display());
+        say!("warning: {}: {w}", path.display());
     }
 }
 

@@ -63,6 +63,10 @@ pub enum NumericPolicy {
     Never,
 }
 
+/// Most memory the dense SVD of [`numeric_rank`] may take (the matrix and
+/// its factors, about three copies of it): 8 GiB.
+pub const MAX_DENSE_BYTES: u64 = 8 << 30;
+
 /// Default limit of [`NumericPolicy::UpTo`]: 2500 columns, a second or so,
 /// enough for the frictionless N = 1200 response piles.
 pub const NUMERIC_MAX_DOF: usize = 2500;
@@ -103,6 +107,21 @@ pub enum CountError {
     /// The SVD failed.
     #[error(transparent)]
     Rank(#[from] RankError),
+    /// The dense SVD asked for would not fit in memory.
+    #[error(
+        "the dense SVD of the {rows} x {cols} compatibility matrix needs about {gib:.0} GiB, more \
+         than the {limit} GiB isopile allows; take the rank from the pebble game (--numeric never, \
+         or a smaller --max-numeric-dof)",
+        limit = MAX_DENSE_BYTES / (1u64 << 30)
+    )]
+    TooLargeForSvd {
+        /// Constraints.
+        rows: usize,
+        /// Degrees of freedom.
+        cols: usize,
+        /// Memory it would take, GiB.
+        gib: f64,
+    },
     /// No mobile disk is held: nothing to count. A verdict (isostatic,
     /// with $N_f = N_s = 0$) would be empty and misleading.
     #[error(
@@ -325,6 +344,16 @@ fn rigidity(
         NumericPolicy::Never => false,
         NumericPolicy::UpTo(m) => n_dof <= m,
     };
+    if do_numeric {
+        let bytes = 3.0 * 8.0 * n_dof as f64 * n_con.max(n_dof) as f64;
+        if bytes > MAX_DENSE_BYTES as f64 {
+            return Err(CountError::TooLargeForSvd {
+                rows: n_con,
+                cols: n_dof,
+                gib: bytes / (1u64 << 30) as f64,
+            });
+        }
+    }
     let numeric = if do_numeric {
         let radius: Vec<Real> = pile.mobile.iter().map(|d| d.radius).collect();
         Some(numeric_rank(&compatibility_matrix(

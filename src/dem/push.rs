@@ -174,9 +174,34 @@ impl PushParams {
             law: pile.law,
             dynamics: pile.scene.dynamics,
             gamma: pile.scene.drag(),
-            dt: pile.run.dt,
+            dt: push_time_step(pile),
             anchored: true,
         }
+    }
+}
+
+/// The time step of the push MD: the settling rule of
+/// [`Scene::time_step`](crate::pile::Scene::time_step) with the pile's own
+/// lightest disk (Newtonian: $0.05\sqrt{m_{min}/k_n}$; an imported pile's
+/// disks may be far lighter than the paper's $0.81\,m_0$), or the step the
+/// pile was settled with when that lies within a factor 10 below it.
+pub fn push_time_step(pile: &Pile) -> Real {
+    let rule = match pile.scene.dynamics {
+        Dynamics::Newtonian => {
+            let m_min = pile
+                .mobile
+                .iter()
+                .map(|d| d.mass)
+                .fold(Real::INFINITY, Real::min);
+            0.05 * (m_min / pile.law.k_n).sqrt()
+        }
+        Dynamics::Viscous => 0.08 * pile.scene.drag() / pile.law.k_n,
+    };
+    let run = pile.run.dt;
+    if run.is_finite() && run <= rule && run >= 0.1 * rule {
+        run
+    } else {
+        rule
     }
 }
 
@@ -501,6 +526,7 @@ fn run<F: FrictionModel, I: Integrator>(
                     stop_dx,
                 },
                 None => after(SettleError::NotSettled {
+                    max_time: p.max_time,
                     time,
                     steps,
                     max_kinetic: max_ke,

@@ -69,10 +69,13 @@ pub enum SettleError {
     Scene(#[from] SceneError),
     /// `max_time` passed before the pile settled.
     #[error(
-        "the pile did not settle within max_time = {time} ({steps} steps): max kinetic energy \
-         {max_kinetic:e} is still above stop_ke = {stop_ke:e}; raise --max-time or --stop-ke"
+        "the pile did not settle within max_time = {max_time:?} (stopped at t = {time:.4} after \
+         {steps} steps): max kinetic energy {max_kinetic:e} is still above stop_ke = \
+         {stop_ke:e}; raise --max-time or --stop-ke"
     )]
     NotSettled {
+        /// The guard.
+        max_time: Real,
         /// Simulated time reached.
         time: Real,
         /// Steps taken.
@@ -285,6 +288,7 @@ pub fn settle_system_from<F: FrictionModel, I: Integrator>(
         }
         if time >= max_time {
             return Err(SettleError::NotSettled {
+                max_time,
                 time,
                 steps,
                 max_kinetic: max_ke,

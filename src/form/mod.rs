@@ -115,7 +115,7 @@ fn run<F: FrictionModel, I: Integrator>(
                     method: "dem".into(),
                     from_ke: threshold,
                     iterations: 0,
-                    residual: Real::NAN,
+                    residual: None,
                     retries,
                 }),
             };
@@ -142,7 +142,7 @@ fn run<F: FrictionModel, I: Integrator>(
                         method: "newton".into(),
                         from_ke: threshold,
                         iterations: outcome.iterations,
-                        residual: outcome.residual,
+                        residual: Some(outcome.residual),
                         retries,
                     }),
                 };

@@ -9,6 +9,7 @@ use crate::math::{Real, Vec2};
 /// [`ContactLaw::frictionless`] and [`ContactLaw::frictional`] give the
 /// paper's values (Sec. 2).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct ContactLaw {
     /// Normal stiffness $k_n$.
     pub k_n: Real,

@@ -29,7 +29,7 @@
 
 use std::collections::HashMap;
 
-use super::types::{Body, Pile};
+use super::types::{Body, Contact, Pile};
 use crate::geometry::{CellList, ContactGeometry, contact_geometry};
 use crate::law::Friction;
 use crate::math::{Real, Vec2};
@@ -47,6 +47,9 @@ pub const MAX_COORDINATE: Real = 1e6;
 /// Accepted radii, sigma0 (isopile's length unit is the largest diameter,
 /// so the paper's disks have radii 0.45 to 0.5).
 pub const RADIUS_RANGE: (Real, Real) = (1e-6, 1e6);
+
+/// Largest disk mass accepted, m0.
+pub const MAX_MASS: Real = 1e12;
 
 /// Accepted normal stiffness $k_n$, m0 g / sigma0. Below it a pile of a
 /// few layers overlaps by more than a radius; above it the overlaps
@@ -163,6 +166,14 @@ pub enum PileWarning {
         /// The first one (mobile disk, other disk).
         first: (u32, Body),
     },
+    /// Overlapping pairs of a frictionless pile missing from its (not
+    /// empty) stored contacts: the contacts of the geometry are used.
+    UnlistedContacts {
+        /// How many.
+        count: usize,
+        /// The first one (mobile disk, other disk).
+        first: (u32, Body),
+    },
 }
 
 /// Net force and torque on the mobile disks from the static contact law
@@ -215,6 +226,10 @@ pub struct PileReport {
     pub equilibrium: Equilibrium,
     /// What was accepted with a warning.
     pub warnings: Vec<PileWarning>,
+    /// The contacts of the geometry, sorted by (i, j): the stored entry
+    /// where the file has the pair, else one with $s = 0$. The readers put
+    /// these in the pile, so every command sees the same contacts.
+    pub contacts: Vec<Contact>,
 }
 
 impl PileWarning {
@@ -225,6 +240,12 @@ impl PileWarning {
                 "{count} overlapping pair(s) of this frictional pile have no stored tangential \
                  spring (the first: {} and {}); they start at s = 0, as a contact that has just \
                  formed does",
+                name.one(Body::Mobile(first.0)),
+                name.one(first.1)
+            ),
+            PileWarning::UnlistedContacts { count, first } => format!(
+                "{count} overlapping pair(s) are missing from the stored contacts (the first: {} \
+                 and {}); isopile uses the contacts of the geometry",
                 name.one(Body::Mobile(first.0)),
                 name.one(first.1)
             ),
@@ -389,7 +410,7 @@ pub fn check(
         }
         max_fraction = max_fraction.max(fraction);
     }
-    let (springs, warnings) = check_stored_contacts(pile, &touching, name)?;
+    let (springs, contacts, warnings) = check_stored_contacts(pile, &touching, name)?;
     let n_mf = touching
         .iter()
         .filter(|t| matches!(t.j, Body::Floor(_)))
@@ -403,6 +424,7 @@ pub fn check(
         max_overlap_fraction: max_fraction,
         equilibrium,
         warnings,
+        contacts,
     })
 }
 
@@ -483,6 +505,13 @@ fn check_fields(p: &Pile, name: &dyn DiskNames) -> Result<(), PileError> {
                 "must be positive and finite",
             ));
         }
+        if d.mass > MAX_MASS {
+            return Err(invalid(
+                format!("{n}.mass"),
+                d.mass,
+                format!("must be at most {MAX_MASS:e} m0 (the mass of a disk of diameter sigma0)"),
+            ));
+        }
         if 2.0 * d.radius > d_max.0 {
             d_max = (2.0 * d.radius, b);
         }
@@ -548,8 +577,39 @@ fn check_fields(p: &Pile, name: &dyn DiskNames) -> Result<(), PileError> {
     Ok(())
 }
 
-/// The contact law must be the scene's, and in range.
+/// The contact law must be the scene's, and in range; the run record
+/// finite.
 fn check_law(p: &Pile) -> Result<(), PileError> {
+    let r = &p.run;
+    for (f, v) in [
+        ("run.dt", r.dt),
+        ("run.time", r.time),
+        ("run.max_kinetic_energy", r.max_kinetic_energy),
+    ] {
+        if !(v.is_finite() && v >= 0.0) {
+            return Err(invalid(f.into(), v, "must be non-negative and finite"));
+        }
+    }
+    if let Some(fi) = &r.finish {
+        for (f, v) in [
+            ("run.finish.from_ke", Some(fi.from_ke)),
+            ("run.finish.residual", fi.residual),
+        ] {
+            if let Some(v) = v.filter(|v| !(v.is_finite() && *v >= 0.0)) {
+                return Err(invalid(f.into(), v, "must be non-negative and finite"));
+            }
+        }
+    }
+    if (p.scene.width as Real - p.width).abs() > 0.5 {
+        return Err(invalid(
+            "scene.width".into(),
+            p.scene.width,
+            format!(
+                "must be the strip width {:?} rounded (the scene says how the pile was made)",
+                p.width
+            ),
+        ));
+    }
     let (k_lo, k_hi) = K_N_RANGE;
     if !(p.law.k_n.is_finite() && (k_lo..=k_hi).contains(&p.law.k_n)) {
         return Err(invalid(
@@ -688,11 +748,12 @@ fn pair_key(i: u32, j: Body) -> ((u32, Body), Real) {
 
 /// Compare the stored contacts with the recomputed ones; returns the
 /// spring of every touching pair (0 where none is stored) and warnings.
+#[allow(clippy::type_complexity)]
 fn check_stored_contacts(
     p: &Pile,
     touching: &[Touching],
     name: &dyn DiskNames,
-) -> Result<(Vec<Real>, Vec<PileWarning>), PileError> {
+) -> Result<(Vec<Real>, Vec<Contact>, Vec<PileWarning>), PileError> {
     let scale = 1.0
         + p.mobile
             .iter()
@@ -755,29 +816,50 @@ fn check_stored_contacts(
         }
     }
     let mut springs = Vec::with_capacity(touching.len());
+    let mut contacts = Vec::with_capacity(touching.len());
     let mut missing = 0usize;
     let mut first = None;
     for t in touching {
         let (key, _) = pair_key(t.i, t.j);
         match stored.get(&key) {
-            Some(&(_, s)) => springs.push(s),
+            Some(&(k, s)) => {
+                springs.push(s);
+                contacts.push(p.contacts[k]);
+            }
             None => {
                 springs.push(0.0);
                 missing += 1;
                 first.get_or_insert((t.i, t.j));
+                let (j, floor) = match t.j {
+                    Body::Mobile(j) => (j, false),
+                    Body::Floor(k) => (k, true),
+                };
+                contacts.push(Contact {
+                    i: t.i,
+                    j,
+                    floor,
+                    image: t.geom.image,
+                    delta: t.geom.delta,
+                    s: 0.0,
+                });
             }
         }
     }
     let mut warnings = Vec::new();
-    if frictional && missing > 0 {
-        if let Some(first) = first {
+    if let (true, Some(first)) = (missing > 0, first) {
+        if frictional {
             warnings.push(PileWarning::MissingSprings {
+                count: missing,
+                first,
+            });
+        } else if !p.contacts.is_empty() {
+            warnings.push(PileWarning::UnlistedContacts {
                 count: missing,
                 first,
             });
         }
     }
-    Ok((springs, warnings))
+    Ok((springs, contacts, warnings))
 }
 
 /// Net force and torque on every mobile disk: the static law

@@ -53,7 +53,10 @@ impl ImportFormat {
         {
             return Some(Self::LammpsData);
         }
-        if first.split(',').any(|c| c.trim().eq_ignore_ascii_case("x")) {
+        if first
+            .split([',', ';', '\t'])
+            .any(|c| c.trim().trim_matches('"').eq_ignore_ascii_case("x"))
+        {
             return Some(Self::Csv);
         }
         None
@@ -423,11 +426,18 @@ struct DumpFrame {
     timestep: String,
 }
 
+/// Whether a dump line starts with `tag`, whatever the spacing
+/// (`ITEM:  NUMBER OF  ATOMS`).
+fn is_tag(line: &str, tag: &str) -> bool {
+    let mut words = line.split_whitespace();
+    tag.split_whitespace().all(|t| words.next() == Some(t))
+}
+
 fn dump_frames(lines: &[&str]) -> Vec<DumpFrame> {
     let starts: Vec<usize> = lines
         .iter()
         .enumerate()
-        .filter(|(_, l)| l.trim_start().starts_with("ITEM: TIMESTEP"))
+        .filter(|(_, l)| is_tag(l, "ITEM: TIMESTEP"))
         .map(|(k, _)| k)
         .collect();
     if starts.is_empty() {
@@ -498,9 +508,21 @@ fn read_dump(
         lines.get(n_at + 1).copied().unwrap_or(""),
         fr.end.saturating_sub(n_at + 1),
     )?;
+    if n == 0 {
+        return Err(line_err(
+            n_at + 2,
+            "the frame declares 0 atoms: an empty pile",
+        ));
+    }
     let b_at = find("ITEM: BOX BOUNDS")
         .ok_or_else(|| ImportError::Content("no `ITEM: BOX BOUNDS` line".into()))?;
     let flags: Vec<&str> = lines[b_at].split_whitespace().skip(3).collect();
+    if flags.is_empty() {
+        notes.push(format!(
+            "line {}: the box bounds name no boundary flags; x is taken as periodic",
+            b_at + 1
+        ));
+    }
     if flags.iter().any(|f| *f == "xy" || *f == "xz" || *f == "yz") {
         return Err(line_err(b_at + 1, "triclinic boxes are not supported"));
     }
@@ -636,7 +658,8 @@ fn read_dump(
             line: ln,
         });
     }
-    if ct.is_none() {
+    if ct.is_none() && !matches!(opts.floor, Some(FloorSelect::Type(_))) {
+        // no type column: only --floor-below can mark the floor
         types = vec![1; raw.len()];
     }
     mark_floor(&mut raw, &types, opts, "the LAMMPS dump")?;
@@ -698,6 +721,12 @@ fn read_data(text: &str, opts: &ImportOptions) -> Result<(Vec<Raw>, Real, String
         if f.len() == 4 && f[2] == "xlo" && f[3] == "xhi" {
             xb = Some((k + 1, f[0], f[1]));
         }
+        if f.len() == 6 && f[3] == "xy" && f[4] == "xz" && f[5] == "yz" {
+            return Err(line_err(
+                k + 1,
+                "triclinic boxes (`xy xz yz` tilt factors) are not supported",
+            ));
+        }
     }
     let (nl, ns) = n_line
         .ok_or_else(|| ImportError::Content("no `N atoms` line: not a LAMMPS data file".into()))?;
@@ -705,12 +734,9 @@ fn read_data(text: &str, opts: &ImportOptions) -> Result<(Vec<Raw>, Real, String
     // NOTE: data files do not say which boundaries are periodic; the x
     // bounds are taken as the period, as the pile format needs.
     let (xlo, width) = x_bounds(bl, lo, hi)?;
-    let a_at = lines
-        .iter()
-        .position(|l| {
-            let w = l.split('#').next().unwrap_or("").trim();
-            w == "Atoms"
-        })
+    // the first line is a title, whatever it says
+    let a_at = (1..lines.len())
+        .find(|&k| lines[k].split('#').next().unwrap_or("").trim() == "Atoms")
         .ok_or_else(|| ImportError::Content("no `Atoms` section".into()))?;
     let n = atom_count(nl, ns, lines.len() - a_at)?;
     let style = lines[a_at].split('#').nth(1).map(str::trim);
@@ -796,62 +822,159 @@ fn read_data(text: &str, opts: &ImportOptions) -> Result<(Vec<Raw>, Real, String
     Ok((raw, width, "LAMMPS data file (atom style sphere)".into()))
 }
 
-fn read_csv(text: &str, opts: &ImportOptions) -> Result<(Vec<Raw>, Real, String), ImportError> {
-    let mut width = opts.width;
-    let mut header: Option<(usize, Vec<String>)> = None;
-    let mut raw = Vec::new();
-    let mut types = Vec::new();
+/// The delimiter of a CSV header line: the most frequent of `,`, `;` and
+/// tab (comma when none).
+fn csv_delimiter(header: &str) -> u8 {
+    [b',', b';', b'\t']
+        .into_iter()
+        .max_by_key(|&d| header.bytes().filter(|&b| b == d).count())
+        .filter(|&d| header.bytes().any(|b| b == d))
+        .unwrap_or(b',')
+}
+
+/// The width given by `# width=W` comment lines (any case and spacing);
+/// two lines that disagree are an error.
+fn csv_width(text: &str) -> Result<Option<(Real, usize)>, ImportError> {
+    let mut width: Option<(Real, usize)> = None;
     for (k, l) in text.lines().enumerate() {
-        let ln = k + 1;
-        let t = l.trim();
-        if t.is_empty() {
-            continue;
-        }
-        if let Some(c) = t.strip_prefix('#') {
-            if let Some(w) = c.trim().strip_prefix("width=") {
-                if width.is_none() {
-                    width = Some(number(ln, "width", w)?);
-                }
-            }
-            continue;
-        }
-        let f: Vec<&str> = t.split(',').map(str::trim).collect();
-        let Some((hl, cols)) = &header else {
-            header = Some((ln, f.iter().map(|c| c.to_ascii_lowercase()).collect()));
+        let Some(c) = l.trim().strip_prefix('#') else {
             continue;
         };
-        let hl = *hl;
-        let col = |name: &str| cols.iter().position(|c| c == name);
-        let (Some(cx), Some(cy)) = (col("x"), col("y")) else {
-            return Err(line_err(hl, "the header must name columns x and y"));
+        let c = c.trim();
+        let Some(rest) = c
+            .get(..5)
+            .filter(|h| h.eq_ignore_ascii_case("width"))
+            .map(|_| c[5..].trim_start())
+        else {
+            continue;
         };
-        let radius_col = match (col("radius"), col("diameter")) {
-            (Some(c), _) => (c, "radius", 1.0),
-            (None, Some(c)) => (c, "diameter", 0.5),
-            (None, None) => {
+        let Some(v) = rest.strip_prefix(['=', ':']) else {
+            continue;
+        };
+        let w = number(k + 1, "width", v)?;
+        match width {
+            Some((w0, l0)) if w0 != w => {
                 return Err(line_err(
-                    hl,
-                    "the header must name a column radius or diameter",
+                    k + 1,
+                    format!("width {w:?} disagrees with width {w0:?} on line {l0}"),
                 ));
             }
-        };
-        if f.len() != cols.len() {
+            Some(_) => {}
+            None => width = Some((w, k + 1)),
+        }
+    }
+    Ok(width)
+}
+
+fn read_csv(text: &str, opts: &ImportOptions) -> Result<(Vec<Raw>, Real, String), ImportError> {
+    let header_line = text
+        .lines()
+        .map(str::trim)
+        .find(|l| !l.is_empty() && !l.starts_with('#'))
+        .ok_or_else(|| {
+            ImportError::Content(
+                "no header line naming the columns x, y, radius (or diameter)".into(),
+            )
+        })?;
+    // One record per line, parsed by the csv reader (quotes, the
+    // delimiter), numbered by the line it is on: the reader's own line
+    // numbers skip blank lines. Comment lines (`#`) hold the width.
+    let delimiter = csv_delimiter(header_line);
+    let parse = |line: &str| -> Result<Vec<String>, csv::Error> {
+        let mut rdr = csv::ReaderBuilder::new()
+            .has_headers(false)
+            .flexible(true)
+            .trim(csv::Trim::All)
+            .delimiter(delimiter)
+            .from_reader(line.as_bytes());
+        match rdr.records().next() {
+            Some(r) => Ok(r?.iter().map(str::to_string).collect()),
+            None => Ok(Vec::new()),
+        }
+    };
+    let mut lines = text
+        .lines()
+        .enumerate()
+        .filter(|(_, l)| !l.trim().is_empty() && !l.trim_start().starts_with('#'));
+    let (hl, cols): (usize, Vec<String>) = match lines.next() {
+        None => {
+            return Err(ImportError::Content(
+                "no header line naming the columns x, y, radius (or diameter)".into(),
+            ));
+        }
+        Some((k, l)) => (
+            k + 1,
+            parse(l)
+                .map_err(|e| line_err(k + 1, format!("{e}")))?
+                .iter()
+                .map(|c| c.to_ascii_lowercase())
+                .collect(),
+        ),
+    };
+    for (k, c) in cols.iter().enumerate() {
+        if !c.is_empty() && cols[..k].contains(c) {
+            return Err(line_err(hl, format!("the header names column {c:?} twice")));
+        }
+    }
+    let col = |name: &str| cols.iter().position(|c| c == name);
+    let (Some(cx), Some(cy)) = (col("x"), col("y")) else {
+        return Err(line_err(hl, "the header must name columns x and y"));
+    };
+    let radius_col = match (col("radius"), col("diameter")) {
+        (Some(_), Some(_)) => {
+            return Err(line_err(
+                hl,
+                "the header names both radius and diameter: give one of them",
+            ));
+        }
+        (Some(c), None) => (c, "radius", 1.0),
+        (None, Some(c)) => (c, "diameter", 0.5),
+        (None, None) => {
+            return Err(line_err(
+                hl,
+                "the header must name a column radius or diameter",
+            ));
+        }
+    };
+    let (c_fixed, c_type, c_mass) = (col("fixed"), col("type"), col("mass"));
+    if c_fixed.is_some()
+        && matches!(
+            opts.floor,
+            Some(FloorSelect::Below(_) | FloorSelect::Type(_))
+        )
+    {
+        return Err(line_err(
+            hl,
+            "the file marks its floor with a column fixed and the command line with \
+             --floor-below or --floor-type: use one of them",
+        ));
+    }
+    let mut raw = Vec::new();
+    let mut types = Vec::new();
+    for (k, line) in lines {
+        let ln = k + 1;
+        let r = parse(line).map_err(|e| line_err(ln, format!("{e}")))?;
+        if r.iter().all(|f| f.is_empty()) {
+            continue;
+        }
+        if r.len() != cols.len() {
             return Err(line_err(
                 ln,
                 format!(
                     "expected {} columns ({}), got {}",
                     cols.len(),
                     cols.join(","),
-                    f.len()
+                    r.len()
                 ),
             ));
         }
+        let f = |c: usize| r.get(c).map_or("", String::as_str);
         let (c, cname, factor) = radius_col;
-        let radius = factor * number(ln, cname, f[c])?;
-        let fixed = match col("fixed") {
-            Some(c) => match f[c].to_ascii_lowercase().as_str() {
-                "1" | "true" | "yes" => true,
-                "0" | "false" | "no" | "" => false,
+        let radius = factor * number(ln, cname, f(c))?;
+        let fixed = match c_fixed {
+            Some(c) => match f(c).to_ascii_lowercase().as_str() {
+                "1" | "true" | "yes" | "t" => true,
+                "0" | "false" | "no" | "f" | "" => false,
                 other => {
                     return Err(line_err(
                         ln,
@@ -861,13 +984,13 @@ fn read_csv(text: &str, opts: &ImportOptions) -> Result<(Vec<Raw>, Real, String)
             },
             None => false,
         };
-        if let Some(c) = col("type") {
-            types.push(integer(ln, "type", f[c])?);
+        if let Some(c) = c_type {
+            types.push(integer(ln, "type", f(c))?);
         }
-        let mass = col("mass").map(|c| number(ln, "mass", f[c])).transpose()?;
+        let mass = c_mass.map(|c| number(ln, "mass", f(c))).transpose()?;
         raw.push(Raw {
-            x: number(ln, "x", f[cx])?,
-            y: number(ln, "y", f[cy])?,
+            x: number(ln, "x", f(cx))?,
+            y: number(ln, "y", f(cy))?,
             radius,
             mass,
             fixed,
@@ -880,20 +1003,23 @@ fn read_csv(text: &str, opts: &ImportOptions) -> Result<(Vec<Raw>, Real, String)
             ));
         }
     }
-    if header.is_none() {
-        return Err(ImportError::Content(
-            "no header line naming the columns x, y, radius (or diameter)".into(),
-        ));
-    }
-    let width = width.ok_or_else(|| {
-        ImportError::Content(
-            "the CSV file gives no width: pass --import-width W or add a line `# width=W`".into(),
-        )
-    })?;
+    let (width, wl) = match (opts.width, csv_width(text)?) {
+        (Some(w), _) => (w, None),
+        (None, Some((w, l))) => (w, Some(l)),
+        (None, None) => {
+            return Err(ImportError::Content(
+                "the CSV file gives no width: pass --import-width W or add a line `# width=W`"
+                    .into(),
+            ));
+        }
+    };
     if !(width.is_finite() && width > 0.0 && width <= MAX_COORDINATE) {
-        return Err(ImportError::Content(format!(
-            "width must be positive and at most {MAX_COORDINATE:e} sigma0, got {width}"
-        )));
+        let reason =
+            format!("width must be positive and at most {MAX_COORDINATE:e} sigma0, got {width:?}");
+        return Err(match wl {
+            Some(l) => line_err(l, reason),
+            None => ImportError::Content(reason),
+        });
     }
     match opts.floor {
         Some(FloorSelect::Below(y)) => raw.iter_mut().for_each(|r| r.fixed = r.y < y),

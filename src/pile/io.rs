@@ -147,7 +147,9 @@ pub fn read_pile_with(
         run: doc.run,
         isopile_version: doc.isopile_version,
     };
-    let report = check(&pile, opts, &FieldNames)?;
+    let mut pile = pile;
+    let mut report = check(&pile, opts, &FieldNames)?;
+    pile.contacts = std::mem::take(&mut report.contacts);
     Ok((pile, report))
 }
 

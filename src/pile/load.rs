@@ -68,6 +68,66 @@ pub enum LoadError {
     },
 }
 
+/// Largest pile file, or file to import, that isopile reads: 2 GiB (a pile
+/// of [`MAX_DISKS`](super::MAX_DISKS) disks with its contacts is about 1 GiB).
+pub const MAX_FILE_BYTES: u64 = 2 << 30;
+
+/// Largest scene or study spec file: 16 MiB.
+pub const MAX_SPEC_BYTES: u64 = 16 << 20;
+
+/// Read a text file of at most `limit` bytes, refusing binary data (a NUL
+/// byte in the first MiB) and files larger than the limit before reading
+/// them whole (a device such as `/dev/zero` never ends), and with its line
+/// endings made `\n` (Windows `\r\n` and old Mac `\r` alike).
+pub fn read_text(path: &Path, limit: u64) -> std::io::Result<String> {
+    use std::io::{Error, ErrorKind};
+    let f = std::fs::File::open(path)?;
+    if f.metadata()?.is_dir() {
+        return Err(Error::new(ErrorKind::InvalidInput, "is a directory"));
+    }
+    let mut bytes = Vec::new();
+    let mut r = f.take(limit + 1);
+    let mut chunk = vec![0u8; 1 << 20];
+    loop {
+        let k = r.read(&mut chunk)?;
+        if k == 0 {
+            break;
+        }
+        if bytes.len() < (1 << 20) {
+            if let Some(z) = chunk[..k].iter().position(|&b| b == 0) {
+                return Err(Error::new(
+                    ErrorKind::InvalidData,
+                    format!(
+                        "binary data (a NUL byte at offset {}), not a text file",
+                        bytes.len() + z
+                    ),
+                ));
+            }
+        }
+        bytes.extend_from_slice(&chunk[..k]);
+        if bytes.len() as u64 > limit {
+            return Err(Error::new(
+                ErrorKind::InvalidData,
+                format!("larger than {limit} bytes, the most isopile reads for this file"),
+            ));
+        }
+    }
+    let text = String::from_utf8(bytes).map_err(|e| {
+        Error::new(
+            ErrorKind::InvalidData,
+            format!(
+                "not UTF-8 text (invalid byte at offset {})",
+                e.utf8_error().valid_up_to()
+            ),
+        )
+    })?;
+    Ok(if text.contains('\r') {
+        text.replace("\r\n", "\n").replace('\r', "\n")
+    } else {
+        text
+    })
+}
+
 /// Read the pile at `path`: a pile file (its first non-blank byte is `{`)
 /// or, by the format its first lines show, a LAMMPS dump, a LAMMPS data
 /// file or CSV, imported with `opts`. Import options other than
@@ -86,19 +146,7 @@ pub fn load_as(
         path: path.to_path_buf(),
         source,
     };
-    let mut bytes = Vec::new();
-    std::fs::File::open(path)
-        .and_then(|mut f| f.read_to_end(&mut bytes))
-        .map_err(io)?;
-    let text = String::from_utf8(bytes).map_err(|e| {
-        io(std::io::Error::new(
-            std::io::ErrorKind::InvalidData,
-            format!(
-                "not UTF-8 text (invalid byte at offset {})",
-                e.utf8_error().valid_up_to()
-            ),
-        ))
-    })?;
+    let text = read_text(path, MAX_FILE_BYTES).map_err(io)?;
     let body = text.strip_prefix('\u{feff}').unwrap_or(&text);
     let is_json = body.trim_start().starts_with('{');
     if format.is_none() && is_json {

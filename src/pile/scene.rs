@@ -158,7 +158,7 @@ pub enum SceneError {
         /// The offending value.
         value: String,
         /// What it must be.
-        reason: &'static str,
+        reason: String,
     },
 }
 
@@ -178,13 +178,13 @@ impl Scene {
         fn bad(
             field: &'static str,
             value: impl std::fmt::Debug,
-            reason: &'static str,
+            reason: impl Into<String>,
         ) -> Result<(), SceneError> {
             // Debug keeps floats short (1e-300, not 0.000...1)
             Err(SceneError::Invalid {
                 field,
                 value: format!("{value:?}"),
-                reason,
+                reason: reason.into(),
             })
         }
         let pos = |x: Real| x.is_finite() && x > 0.0;
@@ -245,9 +245,35 @@ impl Scene {
             }
         }
         if let Some(g) = self.gamma {
-            if !(pos(g) && g <= k_hi) {
-                return bad("gamma", g, "must be positive and at most 1e12");
+            if !(pos(g) && g <= 1e6) {
+                return bad(
+                    "gamma",
+                    g,
+                    "must be positive and at most 1e6 m0 sqrt(g/sigma0)",
+                );
             }
+        }
+        // A pile of n / width layers loads its bottom contacts with about
+        // that many weights: softer than this, they overlap by a radius.
+        let layers = self.n as Real / self.width as Real;
+        if self.k_n < 2.0 * layers {
+            return bad(
+                "k_n",
+                self.k_n,
+                format!(
+                    "is too soft for {layers:.0} layers of disks (n / width): the bottom contacts \
+                     would overlap by about a radius; use k_n >= {:.0} m0 g/sigma0",
+                    (2.0 * layers).ceil()
+                ),
+            );
+        }
+        let dt = self.time_step();
+        if dt.is_nan() || dt > 1.0 {
+            return bad(
+                "dt",
+                dt,
+                "must be at most 1 sqrt(sigma0/g): the step would jump disks through each other",
+            );
         }
         if let Some(f) = self.finish_from {
             if !(pos(f) && f <= 1.0) {
@@ -258,12 +284,17 @@ impl Scene {
                 );
             }
         }
-        let steps = self.max_time / self.time_step();
+        let steps = self.max_time / dt;
         if steps.is_nan() || steps > MAX_STEPS {
             return bad(
                 "max_time",
                 self.max_time,
-                "over dt asks for more than 1e11 integration steps; raise dt or lower max_time",
+                format!(
+                    "over dt = {dt:e} (at k_n = {:e}) asks for {steps:.1e} integration steps, more \
+                     than the 1e11 isopile runs; lower max_time (a pile settles in 100 to 1000 \
+                     time units) or raise dt",
+                    self.k_n
+                ),
             );
         }
         Ok(())

@@ -90,8 +90,9 @@ pub struct FinishInfo {
     /// Newton iterations of the accepted attempt.
     pub iterations: u32,
     /// Largest force or torque imbalance on a disk of the network at the
-    /// end, m0 g (and m0 g sigma0), in the frame the forces were solved in.
-    pub residual: Real,
+    /// end, m0 g (and m0 g sigma0), in the frame the forces were solved in
+    /// (`null` for `dem`).
+    pub residual: Option<Real>,
     /// Attempts that failed and sent the pile back to the DEM.
     pub retries: u32,
 }

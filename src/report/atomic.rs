@@ -3,15 +3,23 @@
 //! that lands whole or not at all ([`OutputSet`]).
 //!
 //! What a target path may be:
-//! - a regular file, or a path not there yet: written to
-//!   `.<name>.tmp-<pid>-<k>` in the same directory, then renamed over it;
+//! - a regular file, or a path not there yet (in a directory that exists):
+//!   written to `.<name>.tmp-<pid>-<k>` in the same directory, then renamed
+//!   over it, keeping the old file's permissions (a hard link to the old
+//!   file keeps the old content, as with any atomic replace);
 //! - a symbolic link: followed, so the file it points to is replaced and the
 //!   link stays a link;
-//! - a character device (`/dev/null`, `/dev/stdout`) or a FIFO with a
-//!   reader: written directly (there is nothing to rename over, and a
-//!   device must never be turned into a regular file); a FIFO without a
-//!   reader is an error, not a hang;
+//! - `/dev/stdout`, `/dev/stderr` (and `/dev/fd/1`, `/proc/self/fd/1`, ...):
+//!   the process's own stream, whatever it is (a pipe, a file opened for
+//!   appending);
+//! - a character device (`/dev/null`) or a FIFO with a reader: written
+//!   directly (there is nothing to rename over, and a device must never be
+//!   turned into a regular file); a FIFO without a reader is an error, not
+//!   a hang;
 //! - a directory, a socket or a block device: refused.
+//!
+//! An interrupted run (SIGINT, SIGTERM, SIGHUP) removes the temporary files
+//! and new directories of the sets in flight before it ends.
 
 use std::fs::{File, OpenOptions};
 use std::io::{BufWriter, Write};
@@ -45,13 +53,24 @@ pub fn write_atomic_path(
 }
 
 /// Where an output lands.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, PartialEq)]
 enum Target {
     /// A regular file or a new path (symbolic links resolved): temporary
     /// file beside it, then a rename.
     Regular(PathBuf),
     /// A character device or a FIFO: written directly at commit.
     Special(PathBuf),
+    /// The process's standard output (1) or error (2).
+    Stream(i32),
+}
+
+/// The stream a path names, if it is one of the process's own.
+fn stream_of(p: &Path) -> Option<i32> {
+    match p.to_str()? {
+        "/dev/stdout" | "/dev/fd/1" | "/proc/self/fd/1" => Some(1),
+        "/dev/stderr" | "/dev/fd/2" | "/proc/self/fd/2" => Some(2),
+        _ => None,
+    }
 }
 
 /// Resolve `path` to what it names, following symbolic links (at most 40,
@@ -59,9 +78,25 @@ enum Target {
 fn resolve(path: &Path) -> Result<Target> {
     let mut p = path.to_path_buf();
     for _ in 0..40 {
+        if let Some(fd) = stream_of(&p) {
+            return Ok(Target::Stream(fd));
+        }
         let meta = match std::fs::symlink_metadata(&p) {
             Ok(m) => m,
-            Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(Target::Regular(p)),
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
+                let dir = p
+                    .parent()
+                    .filter(|d| !d.as_os_str().is_empty())
+                    .unwrap_or(Path::new("."));
+                if !dir.is_dir() {
+                    bail!(
+                        "output {}: the directory {} does not exist",
+                        path.display(),
+                        dir.display()
+                    );
+                }
+                return Ok(Target::Regular(normalized(&p)));
+            }
             Err(e) => {
                 return Err(e).with_context(|| format!("output {}", path.display()));
             }
@@ -78,7 +113,7 @@ fn resolve(path: &Path) -> Result<Target> {
             continue;
         }
         if ft.is_file() {
-            return Ok(Target::Regular(p));
+            return Ok(Target::Regular(normalized(&p)));
         }
         if ft.is_dir() {
             bail!("output {} is a directory; give a file name", path.display());
@@ -105,6 +140,19 @@ fn resolve(path: &Path) -> Result<Target> {
         "output {}: too many levels of symbolic links",
         path.display()
     )
+}
+
+/// A regular target as one path per file: its directory canonical, so two
+/// spellings of one file (`a.txt`, `./a.txt`) compare equal.
+fn normalized(p: &Path) -> PathBuf {
+    let dir = p
+        .parent()
+        .filter(|d| !d.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
+    match (dir.canonicalize(), p.file_name()) {
+        (Ok(d), Some(name)) => d.join(name),
+        _ => p.to_path_buf(),
+    }
 }
 
 /// Open a device or FIFO for writing without blocking on a FIFO that has
@@ -153,21 +201,30 @@ fn temp_name(dir: &Path, name: &str, what: &str, suffix: &str) -> PathBuf {
     dir.join(format!(".{name}.{what}-{}-{k}{suffix}", std::process::id()))
 }
 
+/// The content of a staged output.
+enum Content {
+    /// In a temporary file (removed or renamed at the end).
+    File(PathBuf),
+    /// In memory, for a device, FIFO or stream.
+    Bytes(Vec<u8>),
+}
+
 struct Staged {
     /// The path the caller named (for messages).
     named: PathBuf,
     target: Target,
-    /// The written content, not yet in place.
-    tmp: PathBuf,
+    content: Content,
 }
 
 /// Several output files that land together or not at all.
 ///
-/// Each [`OutputSet::file`] writes its content to a temporary file at
-/// once (so a full disk or a bad body fails before anything is replaced);
-/// [`OutputSet::commit`] then moves every file into place, putting back
-/// the files it replaced if a rename fails. A set dropped without a commit
-/// removes its temporary files and the directories it created.
+/// Each [`OutputSet::file`] writes its content at once, to a temporary
+/// file (or, for a device or stream, to memory), so a full disk or a bad
+/// body fails before anything is replaced; [`OutputSet::commit`] then
+/// writes the devices and streams and moves every file into place, putting
+/// back the files it replaced if a rename fails. A set dropped without a
+/// commit removes its temporary files and the directories it created. The
+/// same file may not be staged twice.
 #[derive(Default)]
 pub struct OutputSet {
     staged: Vec<Staged>,
@@ -184,6 +241,12 @@ impl OutputSet {
     /// Create `dir` (and its missing parents) for the outputs; the ones this
     /// call creates are removed again if the set does not commit.
     pub fn dir(&mut self, dir: &Path) -> Result<()> {
+        if dir.exists() && !dir.is_dir() {
+            bail!(
+                "output directory {} is a file, not a directory",
+                dir.display()
+            );
+        }
         let mut missing = Vec::new();
         let mut d = dir.to_path_buf();
         while !d.as_os_str().is_empty() && !d.exists() {
@@ -193,16 +256,23 @@ impl OutputSet {
                 None => break,
             }
         }
-        if dir.exists() && !dir.is_dir() {
-            bail!(
-                "output directory {} is a file, not a directory",
-                dir.display()
-            );
-        }
         for m in missing.iter().rev() {
             std::fs::create_dir(m)
                 .with_context(|| format!("creating output directory {}", m.display()))?;
+            cleanup::register(m, true);
             self.created_dirs.push(m.clone());
+        }
+        Ok(())
+    }
+
+    fn check_new(&self, path: &Path, target: &Target) -> Result<()> {
+        if let Some(s) = self.staged.iter().find(|s| &s.target == target) {
+            bail!(
+                "output {} is written twice in one command (also as {}): give the outputs \
+                 different paths",
+                path.display(),
+                s.named.display()
+            );
         }
         Ok(())
     }
@@ -213,7 +283,19 @@ impl OutputSet {
         path: &Path,
         body: impl FnOnce(&mut dyn Write) -> Result<()>,
     ) -> Result<()> {
-        self.file_path(path, "", |tmp| {
+        let target = resolve(path)?;
+        self.check_new(path, &target)?;
+        if !matches!(target, Target::Regular(_)) {
+            let mut bytes = Vec::new();
+            body(&mut bytes).with_context(|| format!("writing {}", path.display()))?;
+            self.staged.push(Staged {
+                named: path.to_path_buf(),
+                target,
+                content: Content::Bytes(bytes),
+            });
+            return Ok(());
+        }
+        self.stage_file(path, target, "", |tmp| {
             let f = File::create(tmp).with_context(|| format!("creating {}", tmp.display()))?;
             let mut w = BufWriter::new(f);
             body(&mut w)?;
@@ -232,72 +314,124 @@ impl OutputSet {
         body: impl FnOnce(&Path) -> Result<()>,
     ) -> Result<()> {
         let target = resolve(path)?;
+        self.check_new(path, &target)?;
+        self.stage_file(path, target, suffix, body)
+    }
+
+    fn stage_file(
+        &mut self,
+        path: &Path,
+        target: Target,
+        suffix: &str,
+        body: impl FnOnce(&Path) -> Result<()>,
+    ) -> Result<()> {
         let name = path
             .file_name()
             .with_context(|| format!("output path {} has no file name", path.display()))?
             .to_string_lossy()
             .into_owned();
-        let tmp = match &target {
-            Target::Regular(p) => {
-                let dir = p
-                    .parent()
-                    .filter(|d| !d.as_os_str().is_empty())
-                    .unwrap_or(Path::new("."));
-                temp_name(dir, &name, "tmp", suffix)
+        let dir = match &target {
+            Target::Regular(p) => p
+                .parent()
+                .filter(|d| !d.as_os_str().is_empty())
+                .unwrap_or(Path::new("."))
+                .to_path_buf(),
+            // an encoder that wants a path, for a device: stage beside us
+            _ => {
+                let t = std::env::temp_dir();
+                if t.is_dir() { t } else { PathBuf::from(".") }
             }
-            Target::Special(_) => temp_name(&std::env::temp_dir(), &name, "tmp", suffix),
         };
+        let tmp = temp_name(&dir, &name, "tmp", suffix);
+        cleanup::register(&tmp, false);
         match body(&tmp) {
             Ok(()) => {
                 self.staged.push(Staged {
                     named: path.to_path_buf(),
                     target,
-                    tmp,
+                    content: Content::File(tmp),
                 });
                 Ok(())
             }
             Err(e) => {
                 let _ = std::fs::remove_file(&tmp);
+                cleanup::unregister(&tmp);
                 Err(e).with_context(|| format!("writing {}", path.display()))
             }
         }
     }
 
-    /// Move every staged file into place. On failure nothing of the set is
-    /// left: replaced files are restored, new ones and temporary files
-    /// removed, created directories removed.
+    /// Write every staged output. Devices, FIFOs and streams first (they
+    /// cannot be rolled back, and a full device must stop the set before a
+    /// file is replaced); then the renames, and on a failure nothing of the
+    /// set is left: replaced files are restored, new ones and temporary
+    /// files removed, created directories removed.
     pub fn commit(mut self) -> Result<Vec<PathBuf>> {
+        for s in &self.staged {
+            if matches!(s.target, Target::Regular(_)) {
+                continue;
+            }
+            let written = (|| -> Result<()> {
+                let bytes = match &s.content {
+                    Content::Bytes(b) => b.clone(),
+                    Content::File(p) => std::fs::read(p)?,
+                };
+                match &s.target {
+                    Target::Stream(1) => {
+                        let mut o = std::io::stdout().lock();
+                        o.write_all(&bytes)?;
+                        o.flush()?;
+                    }
+                    Target::Stream(_) => {
+                        let mut o = std::io::stderr().lock();
+                        o.write_all(&bytes)?;
+                        o.flush()?;
+                    }
+                    Target::Special(p) => {
+                        let mut dst = open_special(p)?;
+                        dst.write_all(&bytes)?;
+                        dst.flush()?;
+                    }
+                    Target::Regular(_) => {}
+                }
+                Ok(())
+            })();
+            written.with_context(|| format!("writing {}", s.named.display()))?;
+        }
         let mut done: Vec<(PathBuf, Option<PathBuf>)> = Vec::new();
         let mut result = Ok(());
         for s in &self.staged {
-            let Target::Regular(target) = &s.target else {
+            let (Target::Regular(target), Content::File(tmp)) = (&s.target, &s.content) else {
                 continue;
             };
-            let backup = if target.exists() {
-                let dir = target.parent().unwrap_or(Path::new("."));
-                let name = target.file_name().unwrap_or_default().to_string_lossy();
-                let b = temp_name(dir, &name, "bak", "");
-                if let Err(e) = std::fs::rename(target, &b) {
-                    result =
-                        Err(anyhow::Error::new(e)
+            let backup = match std::fs::metadata(target) {
+                Ok(old) => {
+                    // keep the old file's permissions
+                    let _ = std::fs::set_permissions(tmp, old.permissions());
+                    let dir = target.parent().unwrap_or(Path::new("."));
+                    let name = target.file_name().unwrap_or_default().to_string_lossy();
+                    let b = temp_name(dir, &name, "bak", "");
+                    if let Err(e) = std::fs::rename(target, &b) {
+                        result = Err(anyhow::Error::new(e)
                             .context(format!("replacing {}", s.named.display())));
-                    break;
+                        break;
+                    }
+                    Some(b)
                 }
-                Some(b)
-            } else {
-                None
+                Err(_) => None,
             };
-            if let Err(e) = std::fs::rename(&s.tmp, target) {
+            if let Err(e) = std::fs::rename(tmp, target) {
                 if let Some(b) = &backup {
                     let _ = std::fs::rename(b, target);
                 }
                 result = Err(anyhow::Error::new(e).context(format!(
                     "renaming {} to {}",
-                    s.tmp.display(),
+                    tmp.display(),
                     s.named.display()
                 )));
                 break;
             }
+            cleanup::unregister(tmp);
             done.push((target.clone(), backup));
         }
         if let Err(e) = result {
@@ -318,27 +452,19 @@ impl OutputSet {
                 let _ = std::fs::remove_file(b);
             }
         }
-        // Devices and FIFOs last: they cannot be rolled back.
-        for s in &self.staged {
-            if let Target::Special(p) = &s.target {
-                let copied = (|| -> Result<()> {
-                    let mut src = File::open(&s.tmp)?;
-                    let mut dst = open_special(p)?;
-                    std::io::copy(&mut src, &mut dst)?;
-                    dst.flush()?;
-                    Ok(())
-                })();
-                copied.with_context(|| format!("writing {}", s.named.display()))?;
-            }
-        }
         self.committed = true;
-        let named = self.staged.iter().map(|s| s.named.clone()).collect();
         for s in &self.staged {
-            if matches!(s.target, Target::Special(_)) {
-                let _ = std::fs::remove_file(&s.tmp);
+            if let (Target::Special(_) | Target::Stream(_), Content::File(p)) =
+                (&s.target, &s.content)
+            {
+                let _ = std::fs::remove_file(p);
+                cleanup::unregister(p);
             }
         }
-        Ok(named)
+        for d in &self.created_dirs {
+            cleanup::unregister(d);
+        }
+        Ok(self.staged.iter().map(|s| s.named.clone()).collect())
     }
 }
 
@@ -348,12 +474,142 @@ impl Drop for OutputSet {
             return;
         }
         for s in &self.staged {
-            let _ = std::fs::remove_file(&s.tmp);
+            if let Content::File(p) = &s.content {
+                let _ = std::fs::remove_file(p);
+                cleanup::unregister(p);
+            }
         }
         for d in self.created_dirs.iter().rev() {
             let _ = std::fs::remove_dir(d);
+            cleanup::unregister(d);
         }
     }
+}
+
+/// Removal of in-flight temporary files and new directories when the
+/// process is interrupted. A fixed table of paths that a signal handler can
+/// walk without locks or allocation (`unlink` and `rmdir` are
+/// async-signal-safe).
+mod cleanup {
+    use std::path::Path;
+
+    #[cfg(unix)]
+    mod imp {
+        use std::ffi::CString;
+        use std::os::unix::ffi::OsStrExt;
+        use std::path::Path;
+        use std::sync::Once;
+        use std::sync::atomic::{AtomicBool, AtomicPtr, Ordering};
+
+        const SLOTS: usize = 256;
+        static PATHS: [AtomicPtr<libc::c_char>; SLOTS] =
+            [const { AtomicPtr::new(std::ptr::null_mut()) }; SLOTS];
+        static IS_DIR: [AtomicBool; SLOTS] = [const { AtomicBool::new(false) }; SLOTS];
+        static INSTALL: Once = Once::new();
+
+        extern "C" fn on_signal(sig: libc::c_int) {
+            // files first, then directories (deepest were registered last)
+            for pass in [false, true] {
+                for k in (0..SLOTS).rev() {
+                    let p = PATHS[k].load(Ordering::Acquire);
+                    if !p.is_null() && IS_DIR[k].load(Ordering::Acquire) == pass {
+                        // SAFETY: `p` points to a live NUL-terminated path
+                        // registered below and never freed while stored.
+                        unsafe {
+                            if pass {
+                                libc::rmdir(p);
+                            } else {
+                                libc::unlink(p);
+                            }
+                        }
+                    }
+                }
+            }
+            // SAFETY: restoring the default action and re-raising the
+            // signal ends the process as it would have ended.
+            unsafe {
+                libc::signal(sig, libc::SIG_DFL);
+                libc::raise(sig);
+            }
+        }
+
+        pub fn register(p: &Path, dir: bool) {
+            INSTALL.call_once(|| {
+                for sig in [libc::SIGINT, libc::SIGTERM, libc::SIGHUP] {
+                    // SAFETY: installing a handler that only calls
+                    // async-signal-safe functions.
+                    unsafe {
+                        libc::signal(sig, on_signal as *const () as libc::sighandler_t);
+                    }
+                }
+            });
+            let Ok(c) = CString::new(p.as_os_str().as_bytes()) else {
+                return;
+            };
+            let raw = c.into_raw();
+            for k in 0..SLOTS {
+                if PATHS[k]
+                    .compare_exchange(
+                        std::ptr::null_mut(),
+                        raw,
+                        Ordering::AcqRel,
+                        Ordering::Acquire,
+                    )
+                    .is_ok()
+                {
+                    IS_DIR[k].store(dir, Ordering::Release);
+                    return;
+                }
+            }
+            // table full: this path is not cleaned up on a signal
+            // SAFETY: `raw` came from CString::into_raw and was not stored.
+            drop(unsafe { CString::from_raw(raw) });
+        }
+
+        pub fn unregister(p: &Path) {
+            let bytes = p.as_os_str().as_bytes();
+            for slot in &PATHS {
+                let cur = slot.load(Ordering::Acquire);
+                if cur.is_null() {
+                    continue;
+                }
+                // SAFETY: a stored pointer is a live CString.
+                let same = unsafe { std::ffi::CStr::from_ptr(cur) }.to_bytes() == bytes;
+                if same
+                    && slot
+                        .compare_exchange(
+                            cur,
+                            std::ptr::null_mut(),
+                            Ordering::AcqRel,
+                            Ordering::Acquire,
+                        )
+                        .is_ok()
+                {
+                    // SAFETY: taken out of the table, so no one else frees it
+                    // (a handler running now may still read it: we leak
+                    // rather than free while signals could be in flight).
+                    let _ = cur;
+                    return;
+                }
+            }
+        }
+    }
+
+    #[cfg(unix)]
+    pub fn register(p: &Path, dir: bool) {
+        imp::register(p, dir)
+    }
+
+    #[cfg(unix)]
+    pub fn unregister(p: &Path) {
+        imp::unregister(p)
+    }
+
+    #[cfg(not(unix))]
+    pub fn register(_: &Path, _: bool) {}
+
+    #[cfg(not(unix))]
+    pub fn unregister(_: &Path) {}
 }
 
 #[cfg(test)]
@@ -393,6 +649,35 @@ mod tests {
     }
 
     #[test]
+    fn a_file_staged_twice_is_refused() {
+        let d = tmpdir("twice");
+        let mut set = OutputSet::new();
+        set.file(&d.join("a.txt"), |w| Ok(w.write_all(b"1")?))
+            .unwrap();
+        let e = set
+            .file(&d.join("./a.txt"), |w| Ok(w.write_all(b"2")?))
+            .unwrap_err();
+        assert!(format!("{e:#}").contains("written twice"), "{e:#}");
+        drop(set);
+        assert!(listing(&d).is_empty());
+        let _ = std::fs::remove_dir_all(&d);
+    }
+
+    #[cfg(unix)]
+    #[test]
+    fn a_replaced_file_keeps_its_permissions() {
+        use std::os::unix::fs::PermissionsExt;
+        let d = tmpdir("mode");
+        let p = d.join("a.txt");
+        std::fs::write(&p, "old").unwrap();
+        std::fs::set_permissions(&p, std::fs::Permissions::from_mode(0o600)).unwrap();
+        write_atomic(&p, |w| Ok(w.write_all(b"new")?)).unwrap();
+        let m = std::fs::metadata(&p).unwrap().permissions().mode() & 0o777;
+        assert_eq!(m, 0o600);
+        let _ = std::fs::remove_dir_all(&d);
+    }
+
+    #[test]
     fn a_link_is_written_through_and_stays_a_link() {
         let d = tmpdir("link");
         std::fs::write(d.join("real.json"), "old").unwrap();
@@ -421,12 +706,33 @@ mod tests {
         }
     }
 
+    #[cfg(unix)]
+    #[test]
+    fn a_full_device_in_a_set_stops_it_before_any_file_is_replaced() {
+        if !Path::new("/dev/full").exists() {
+            return;
+        }
+        let d = tmpdir("fullset");
+        std::fs::write(d.join("a.txt"), "old").unwrap();
+        let mut set = OutputSet::new();
+        set.file(&d.join("a.txt"), |w| Ok(w.write_all(b"new")?))
+            .unwrap();
+        set.file(Path::new("/dev/full"), |w| Ok(w.write_all(b"x")?))
+            .unwrap();
+        assert!(set.commit().is_err());
+        assert_eq!(std::fs::read_to_string(d.join("a.txt")).unwrap(), "old");
+        assert_eq!(listing(&d), vec!["a.txt"]);
+        let _ = std::fs::remove_dir_all(&d);
+    }
+
     #[test]
     fn a_directory_is_refused() {
         let d = tmpdir("dir");
         let e = write_atomic(&d, |w| Ok(w.write_all(b"x")?)).unwrap_err();
         assert!(format!("{e:#}").contains("is a directory"), "{e:#}");
         assert!(d.is_dir());
+        let e = write_atomic(&d.join("missing/x.json"), |w| Ok(w.write_all(b"x")?)).unwrap_err();
+        assert!(format!("{e:#}").contains("does not exist"), "{e:#}");
         let _ = std::fs::remove_dir_all(&d);
     }
 }

@@ -133,8 +133,10 @@ pub fn run(
         0usize,
         0.0f64,
     ));
+    // more threads than realizations (or than a machine can have) only cost
+    let threads = opts.jobs.clamp(1, MAX_JOBS).min(todo.len().max(1));
     let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(opts.jobs.max(1))
+        .num_threads(threads)
         .build()
         .context("starting the worker threads")?;
     let threads = pool.current_num_threads();
@@ -172,6 +174,9 @@ pub fn run(
 fn has_error(r: &Record) -> bool {
     r.error.is_some() || r.responses.iter().any(|x| x.error.is_some())
 }
+
+/// Most worker threads a study starts, whatever `--jobs` says.
+pub const MAX_JOBS: usize = 1024;
 
 /// Largest count (degrees of freedom) whose rank a study takes from the
 /// singular values; above it the pebble game's rank is used (it agrees

@@ -192,6 +192,19 @@ pub enum SpecError {
     /// TOML syntax or an unknown key.
     #[error(transparent)]
     Toml(#[from] toml::de::Error),
+    /// A scene of the study that cannot make a pile.
+    #[error("ensemble `{ensemble}`, procedure {procedure} at k_n = {k_n:?}")]
+    Scene {
+        /// Ensemble name.
+        ensemble: String,
+        /// Procedure name.
+        procedure: String,
+        /// The k_n of the scene.
+        k_n: Real,
+        /// What is wrong with it.
+        #[source]
+        source: crate::pile::SceneError,
+    },
     /// A value outside its range.
     #[error("ensemble `{ensemble}`: field `{field}` {reason}, got {value}")]
     Invalid {
@@ -204,6 +217,16 @@ pub enum SpecError {
         /// What it must be.
         reason: String,
     },
+}
+
+/// A name that can name a directory or a file: not empty or blank, not
+/// `.` or `..`, no path separator, no control character.
+fn plain_name(s: &str) -> bool {
+    !s.trim().is_empty()
+        && s != "."
+        && s != ".."
+        && !s.contains(['/', '\\'])
+        && !s.chars().any(|c| c.is_control())
 }
 
 /// Most realizations a study may have: a million (the paper's study has
@@ -257,12 +280,7 @@ impl StudySpec {
             value,
             reason: reason.to_string(),
         };
-        if self.name.is_empty()
-            || self.name.contains(['/', '\\'])
-            || self.name == "."
-            || self.name == ".."
-            || self.name.chars().any(|c| c.is_control())
-        {
+        if !plain_name(&self.name) {
             return Err(study(
                 "name",
                 format!("{:?}", self.name),
@@ -279,11 +297,12 @@ impl StudySpec {
                 value,
                 reason: reason.to_string(),
             };
-            if e.name.is_empty() || e.name.contains(['/', '\\']) || e.name == ".." {
+            if !plain_name(&e.name) {
                 return Err(bad(
                     "name",
                     format!("{:?}", e.name),
-                    "must be non-empty without a path separator",
+                    "must be a plain, non-empty name without a path separator or a control \
+                     character (it names realizations and files)",
                 ));
             }
             if !names.insert(e.name.clone()) {
@@ -304,7 +323,10 @@ impl StudySpec {
                     ));
                 }
             }
-            if e.first_seed.checked_add(e.seeds as u64).is_none() {
+            if e.first_seed
+                .checked_add((e.seeds as u64).saturating_sub(1))
+                .is_none()
+            {
                 return Err(bad(
                     "seeds",
                     format!("{} from first_seed {}", e.seeds, e.first_seed),
@@ -376,11 +398,11 @@ impl StudySpec {
             for p in &procs {
                 for &k_n in &e.k_n {
                     let scene = e.scene(*p, k_n, e.first_seed);
-                    scene.validate().map_err(|err| SpecError::Invalid {
+                    scene.validate().map_err(|source| SpecError::Scene {
                         ensemble: e.name.clone(),
-                        field: "scene",
-                        value: format!("{} k_n = {k_n}", p.name()),
-                        reason: err.to_string(),
+                        procedure: p.name(),
+                        k_n,
+                        source,
                     })?;
                 }
             }

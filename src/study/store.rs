@@ -225,7 +225,7 @@ pub fn load_costs(dir: &Path) -> Result<Vec<CostRecord>> {
 /// The spec stored in a results directory.
 pub fn load_spec(dir: &Path) -> Result<StudySpec> {
     let path = dir.join("spec.toml");
-    let text = std::fs::read_to_string(&path).with_context(|| {
+    let text = crate::pile::read_text(&path, crate::pile::MAX_SPEC_BYTES).with_context(|| {
         format!(
             "reading {} (is {} a study results directory?)",
             path.display(),
@@ -247,6 +247,12 @@ pub fn prepare(
     shard: Option<Shard>,
     resume: bool,
 ) -> Result<std::collections::BTreeSet<String>> {
+    if dir.exists() && !dir.is_dir() {
+        bail!(
+            "results directory {} is a file; choose another --out",
+            dir.display()
+        );
+    }
     std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
     let spec_path = dir.join("spec.toml");
     if spec_path.exists() {
@@ -302,6 +308,14 @@ pub fn finalize(dir: &Path, shard: Option<Shard>) -> Result<usize> {
     Ok(records.len())
 }
 
+/// Whether two paths name the same existing directory.
+fn same_dir(a: &Path, b: &Path) -> bool {
+    match (a.canonicalize(), b.canonicalize()) {
+        (Ok(x), Ok(y)) => x == y,
+        _ => false,
+    }
+}
+
 /// `study merge --out DIR` may write into DIR only if DIR is missing or
 /// empty, is one of the inputs, or holds an earlier merge of the same spec
 /// (its `spec.toml` equal, and nothing but a study's files): never one
@@ -313,10 +327,7 @@ fn check_merge_target(out: &Path, inputs: &[PathBuf], spec: &StudySpec) -> Resul
     if !out.is_dir() {
         return Ok(());
     }
-    let same = |a: &Path, b: &Path| match (a.canonicalize(), b.canonicalize()) {
-        (Ok(x), Ok(y)) => x == y,
-        _ => false,
-    };
+    let same = same_dir;
     let names: Vec<String> = std::fs::read_dir(out)
         .with_context(|| format!("reading directory {}", out.display()))?
         .filter_map(|e| e.ok())
@@ -376,8 +387,16 @@ pub fn merge(inputs: &[PathBuf], out: &Path) -> Result<MergeSummary> {
         bail!("study merge needs at least one results directory");
     }
     let spec = load_spec(&inputs[0])?;
+    check_merge_target(out, inputs, &spec)?;
+    // an earlier merge into `out` is one of the inputs: merging more shards
+    // into it keeps what it holds
+    let mut inputs = inputs.to_vec();
+    if out.join("spec.toml").is_file() && !inputs.iter().any(|d| same_dir(d, out)) {
+        inputs.push(out.to_path_buf());
+    }
+    let inputs = &inputs[..];
     let spec_path = inputs[0].join("spec.toml");
-    let spec_text = std::fs::read_to_string(&spec_path)
+    let spec_text = crate::pile::read_text(&spec_path, crate::pile::MAX_SPEC_BYTES)
         .with_context(|| format!("reading {}", spec_path.display()))?;
     let mut by_key = BTreeMap::new();
     let mut costs = BTreeMap::new();
@@ -398,26 +417,32 @@ pub fn merge(inputs: &[PathBuf], out: &Path) -> Result<MergeSummary> {
             costs.insert(c.key.clone(), c);
         }
     }
-    check_merge_target(out, inputs, &spec)?;
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
-    let mut piles = 0;
+    let dst = piles_dir(out);
     for dir in inputs {
         let src = piles_dir(dir);
-        if !src.is_dir() {
+        if !src.is_dir() || same_dir(&src, &dst) {
             continue;
         }
-        let dst = piles_dir(out);
         std::fs::create_dir_all(&dst)?;
         for e in std::fs::read_dir(&src)? {
             let p = e?.path();
-            let target = dst.join(p.file_name().unwrap_or_default());
-            if target != p && !target.exists() {
-                std::fs::copy(&p, &target)
-                    .with_context(|| format!("copying {} to {}", p.display(), target.display()))?;
+            let Some(name) = p.file_name() else { continue };
+            let target = dst.join(name);
+            if !target.exists() {
+                crate::report::write_atomic(&target, |w| {
+                    w.write_all(&std::fs::read(&p)?)?;
+                    Ok(())
+                })
+                .with_context(|| format!("copying {} to {}", p.display(), target.display()))?;
             }
-            piles += 1;
         }
     }
+    let piles = if dst.is_dir() {
+        std::fs::read_dir(&dst)?.filter_map(|e| e.ok()).count()
+    } else {
+        0
+    };
     let records = sorted(by_key);
     let total = spec.realizations().len();
     write_atomic(&out.join("spec.toml"), |w| {
