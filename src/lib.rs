@@ -46,6 +46,8 @@ pub mod dem;
 pub mod geometry;
 pub mod law;
 pub mod math;
+pub mod matrix_market;
+pub mod modes;
 pub mod network;
 pub mod pile;
 pub mod report;

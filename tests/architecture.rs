@@ -1,8 +1,9 @@
 //! The dependency rule of the crate: a module uses only the modules to its
 //! left in the pipeline, so the data flow stays one way.
 
-const ORDER: [&str; 12] = [
+const ORDER: [&str; 14] = [
     "math",
+    "matrix_market",
     "geometry",
     "law",
     "pile",
@@ -11,6 +12,7 @@ const ORDER: [&str; 12] = [
     "stiffness",
     "solve",
     "response",
+    "modes",
     "count",
     "report",
     "study",

@@ -10,9 +10,11 @@ mod count;
 mod export;
 mod import;
 mod info;
+mod modes;
 mod push;
 mod respond;
 mod settle;
+mod solve;
 mod study;
 mod tradeoff;
 mod util;
@@ -45,6 +47,10 @@ enum Command {
     Count(count::Args),
     /// Ensemble studies: the paper's Table 1 and figures, parallel and resumable.
     Study(study::Args),
+    /// Soft modes: the lowest eigenpairs of K (or K v = omega^2 M v) and which carry the push.
+    Modes(modes::Args),
+    /// Solve A x = b for a Matrix Market matrix with the direct sparse solver, timed.
+    Solve(solve::Args),
 }
 
 /// Parse the command line and run it; returns the process exit code.
@@ -60,6 +66,8 @@ pub fn run() -> i32 {
         Command::Tradeoff(a) => tradeoff::run(a),
         Command::Count(a) => count::run(a),
         Command::Study(a) => study::run_cli(a),
+        Command::Solve(a) => solve::run(a),
+        Command::Modes(a) => modes::run(a),
     };
     match result {
         Ok(()) => 0,

@@ -2,12 +2,16 @@
 //!
 //! [`write_vtp`] writes a pile, its contact network with forces, and
 //! optionally a displacement field, as VTK XML PolyData for ParaView;
-//! [`write_mtx`] writes sparse matrices as Matrix Market files.
+//! [`write_mtx`] writes sparse matrices as Matrix Market files;
+//! [`write_modes`] the soft modes of [`crate::modes`] (CSV, VTK, density of
+//! states).
 
 mod atomic;
+mod modes;
 mod mtx;
 mod vtk;
 
 pub use atomic::{write_atomic, write_atomic_path};
-pub use mtx::{write_mtx, write_mtx_vector};
+pub use modes::write_modes;
+pub use mtx::{write_mtx, write_mtx_dense, write_mtx_vector};
 pub use vtk::{VtkField, write_vtp};

@@ -38,3 +38,23 @@ pub fn write_mtx_vector(v: &[Real], comment: &str, mut w: impl Write) -> std::io
     }
     Ok(())
 }
+
+/// Write a dense matrix (one column per right-hand side or solution) as
+/// Matrix Market `array real general`, column by column.
+pub fn write_mtx_dense(
+    x: faer::MatRef<'_, Real>,
+    comment: &str,
+    mut w: impl Write,
+) -> std::io::Result<()> {
+    writeln!(w, "%%MatrixMarket matrix array real general")?;
+    for line in comment.lines() {
+        writeln!(w, "% {line}")?;
+    }
+    writeln!(w, "{} {}", x.nrows(), x.ncols())?;
+    for j in 0..x.ncols() {
+        for i in 0..x.nrows() {
+            writeln!(w, "{:?}", x[(i, j)])?;
+        }
+    }
+    Ok(())
+}

@@ -22,7 +22,11 @@
 //! the residual.
 
 mod cg;
+mod mtx_solve;
+pub mod ordering;
 pub use cg::{CgOutcome, conjugate_gradient};
+pub use mtx_solve::{MtxSolve, MtxSolveError, MtxSolveParams, solve_matrix_market};
+pub use ordering::{ND_MIN_DOFS, Ordering, OrderingError};
 
 use std::time::{Duration, Instant};
 
@@ -93,6 +97,12 @@ pub struct SolveParams {
     pub max_residual: Real,
     /// Simplicial or supernodal $LDL^\top$ (default: always supernodal).
     pub supernodal: Supernodal,
+    /// Fill-reducing ordering of $LDL^\top$ (default [`Ordering::Auto`]:
+    /// AMD below [`ND_MIN_DOFS`] dofs, nested dissection above).
+    pub ordering: Ordering,
+    /// Threads of the numeric factorization and the solves (default 1;
+    /// more use faer's rayon parallelism).
+    pub threads: usize,
 }
 
 impl Default for SolveParams {
@@ -102,6 +112,19 @@ impl Default for SolveParams {
             max_refinement: 10,
             max_residual: 1e-8,
             supernodal: Supernodal::Always,
+            ordering: Ordering::Auto,
+            threads: 1,
+        }
+    }
+}
+
+impl SolveParams {
+    /// faer's parallelism for [`SolveParams::threads`].
+    pub fn par(&self) -> Par {
+        if self.threads <= 1 {
+            Par::Seq
+        } else {
+            Par::rayon(self.threads)
         }
     }
 }
@@ -142,11 +165,15 @@ pub enum SolveError {
     /// faer reported a failure (structurally singular, memory, overflow).
     #[error("sparse factorization failed: {0}")]
     Faer(String),
+    /// The fill-reducing ordering failed.
+    #[error(transparent)]
+    Ordering(#[from] OrderingError),
 }
 
 /// The pattern-only stage: ordering and symbolic factorization.
 pub struct Analysis {
     method: Method,
+    ordering: Ordering,
     n: usize,
     chol: Option<SymbolicCholesky<usize>>,
     lu: Option<SymbolicLu<usize>>,
@@ -185,7 +212,7 @@ impl Analysis {
     /// The ordering used.
     pub fn ordering(&self) -> &'static str {
         match self.method {
-            Method::Ldlt => "AMD",
+            Method::Ldlt => self.ordering.as_str(),
             Method::Lu => "COLAMD",
         }
     }
@@ -200,13 +227,27 @@ pub fn analyze(
     analyze_with(k, symmetric, Supernodal::default())
 }
 
-/// [`analyze`] with the choice of simplicial or supernodal $LDL^\top$.
+/// [`analyze`] with the choice of simplicial or supernodal $LDL^\top$
+/// (ordering [`Ordering::Auto`]).
 pub fn analyze_with(
     k: SparseColMatRef<'_, usize, Real>,
     symmetric: bool,
     supernodal: Supernodal,
 ) -> Result<Analysis, SolveError> {
+    analyze_ordered(k, symmetric, supernodal, Ordering::Auto)
+}
+
+/// [`analyze`] with the choice of simplicial or supernodal $LDL^\top$
+/// and of the fill-reducing ordering ([`ordering`]; $LU$ always uses
+/// COLAMD).
+pub fn analyze_ordered(
+    k: SparseColMatRef<'_, usize, Real>,
+    symmetric: bool,
+    supernodal: Supernodal,
+    ordering: Ordering,
+) -> Result<Analysis, SolveError> {
     let start = Instant::now();
+    let ordering = ordering.resolve(k.nrows());
     let n = k.nrows();
     assert_eq!(n, k.ncols(), "K must be square");
     let faer_err = |e: &dyn std::fmt::Debug| SolveError::Faer(format!("{e:?}"));
@@ -220,8 +261,24 @@ pub fn analyze_with(
             supernodal_flop_ratio_threshold: threshold,
             ..Default::default()
         };
-        let s = factorize_symbolic_cholesky(k.symbolic(), Side::Lower, SymmetricOrdering::Amd, sp)
-            .map_err(|e| faer_err(&e))?;
+        let s = match ordering {
+            Ordering::NestedDissection => {
+                let fwd = ordering::order(k.symbolic(), ordering)?;
+                let mut inv = vec![0; n];
+                for (step, &dof) in fwd.iter().enumerate() {
+                    inv[dof] = step;
+                }
+                let perm = faer::perm::PermRef::new_checked(&fwd, &inv, n);
+                factorize_symbolic_cholesky(
+                    k.symbolic(),
+                    Side::Lower,
+                    SymmetricOrdering::Custom(perm),
+                    sp,
+                )
+            }
+            _ => factorize_symbolic_cholesky(k.symbolic(), Side::Lower, SymmetricOrdering::Amd, sp),
+        }
+        .map_err(|e| faer_err(&e))?;
         (Method::Ldlt, Some(s), None)
     } else {
         let s = SymbolicLu::try_new(k.symbolic()).map_err(|e| faer_err(&e))?;
@@ -229,6 +286,7 @@ pub fn analyze_with(
     };
     Ok(Analysis {
         method,
+        ordering,
         n,
         chol,
         lu,
@@ -255,6 +313,7 @@ pub struct PivotReport {
 /// A numeric factorization, ready to solve.
 pub struct Factor<'a> {
     analysis: &'a Analysis,
+    par: Par,
     l_values: Vec<Real>,
     lu: Option<Lu<usize, Real>>,
     /// The pivot report ($LDL^\top$ only; empty for LU).
@@ -267,14 +326,14 @@ pub struct Factor<'a> {
 ///
 /// For $LDL^\top$ the pivots are read and zero pivots are an error
 /// ([`SolveError::Singular`]); negative pivots are reported in
-/// [`Factor::pivots`]. Runs on one thread.
+/// [`Factor::pivots`]. Runs on `params.threads` threads (default one).
 pub fn factorize<'a>(
     analysis: &'a Analysis,
     k: SparseColMatRef<'_, usize, Real>,
     params: &SolveParams,
 ) -> Result<Factor<'a>, SolveError> {
     let start = Instant::now();
-    let par = Par::Seq;
+    let par = params.par();
     if let Some(sym) = &analysis.chol {
         let mut l_values = vec![0.0; sym.len_val()];
         let mut mem =
@@ -319,6 +378,7 @@ pub fn factorize<'a>(
         }
         Ok(Factor {
             analysis,
+            par,
             l_values,
             lu: None,
             pivots,
@@ -337,6 +397,7 @@ pub fn factorize<'a>(
         })?;
         Ok(Factor {
             analysis,
+            par,
             l_values: Vec::new(),
             lu: Some(lu),
             pivots: PivotReport::default(),
@@ -434,7 +495,7 @@ impl Factor<'_> {
     /// Overwrite `rhs` (n x m, one right-hand side per column) with
     /// $K^{-1}$ `rhs`.
     pub fn solve_in_place(&self, rhs: MatMut<'_, Real>) {
-        let par = Par::Seq;
+        let par = self.par;
         if let Some(sym) = &self.analysis.chol {
             let ldlt = LdltRef::new(sym, &self.l_values);
             let mut mem = MemBuffer::new(sym.solve_in_place_scratch::<Real>(rhs.ncols(), par));

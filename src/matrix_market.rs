@@ -1,0 +1,428 @@
+//! Reading Matrix Market files (the writer is [`crate::report::write_mtx`]).
+//!
+//! Reads `%%MatrixMarket matrix coordinate {real|integer}
+//! {general|symmetric|skew-symmetric}` and `%%MatrixMarket matrix array
+//! {real|integer} general` (NIST's format, as written by scipy, Julia,
+//! MATLAB and `isopile export`). Symmetric and skew-symmetric files store
+//! one triangle; the reader expands it, so a [`SparseMatrix`] always holds
+//! every entry. Duplicate entries of a general file are summed (as scipy
+//! does).
+//!
+//! Every error names the line and the offending text. Nothing is allocated
+//! in proportion to a size in the header before the data are there: the
+//! entries are collected as they are read, and a dimension larger than the
+//! number of entries present (an empty row or column) is caught before any
+//! per-column array is built.
+
+use std::io::BufRead;
+
+use crate::math::Real;
+
+/// Largest dimension accepted (rows or columns): $2^{31} - 1$, the index
+/// range of METIS and of most readers of the format.
+pub const MAX_DIM: usize = i32::MAX as usize;
+
+/// Which triangle a coordinate file stores.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Symmetry {
+    /// Every entry is stored.
+    General,
+    /// $a_{ji} = a_{ij}$; the file stores $i \ge j$.
+    Symmetric,
+    /// $a_{ji} = -a_{ij}$; the file stores $i > j$.
+    SkewSymmetric,
+}
+
+/// A sparse matrix read from a coordinate file, every entry present
+/// (0-based, duplicates not yet summed).
+#[derive(Clone, Debug, PartialEq)]
+pub struct SparseMatrix {
+    /// Rows.
+    pub nrows: usize,
+    /// Columns.
+    pub ncols: usize,
+    /// What the header said.
+    pub symmetry: Symmetry,
+    /// `(row, col, value)`, both triangles for (skew-)symmetric files.
+    pub entries: Vec<(usize, usize, Real)>,
+}
+
+/// A dense matrix read from an array file (column-major).
+#[derive(Clone, Debug, PartialEq)]
+pub struct DenseMatrix {
+    /// Rows.
+    pub nrows: usize,
+    /// Columns.
+    pub ncols: usize,
+    /// `values[i + nrows * j]`.
+    pub values: Vec<Real>,
+}
+
+/// A Matrix Market file: coordinate (sparse) or array (dense).
+#[derive(Clone, Debug, PartialEq)]
+pub enum MatrixMarket {
+    /// `coordinate`.
+    Sparse(SparseMatrix),
+    /// `array`.
+    Dense(DenseMatrix),
+}
+
+/// What is wrong with a Matrix Market file.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum MmError {
+    /// Reading failed.
+    #[error("{0}")]
+    Io(#[from] std::io::Error),
+    /// The file does not start with a `%%MatrixMarket` header.
+    #[error(
+        "line 1: not a Matrix Market file: expected `%%MatrixMarket matrix coordinate real general`, got {0:?}"
+    )]
+    NoHeader(String),
+    /// A header this reader does not handle.
+    #[error("line 1: unsupported Matrix Market header {header:?}: {why}")]
+    Unsupported {
+        /// The header line.
+        header: String,
+        /// What is not supported.
+        why: &'static str,
+    },
+    /// A line that does not parse.
+    #[error("line {line}: {what}, got {text:?}")]
+    Parse {
+        /// 1-based line number.
+        line: usize,
+        /// What was expected.
+        what: String,
+        /// The text found.
+        text: String,
+    },
+    /// Fewer entries than the header declares.
+    #[error(
+        "truncated: the header (line {size_line}) declares {declared} entries, the file has {found}"
+    )]
+    Truncated {
+        /// Line of the size line.
+        size_line: usize,
+        /// Declared entries.
+        declared: usize,
+        /// Entries found.
+        found: usize,
+    },
+}
+
+fn parse_err(line: usize, what: impl Into<String>, text: &str) -> MmError {
+    MmError::Parse {
+        line,
+        what: what.into(),
+        text: text.chars().take(80).collect(),
+    }
+}
+
+/// Read a Matrix Market file.
+pub fn read_matrix_market(r: impl BufRead) -> Result<MatrixMarket, MmError> {
+    let mut lines = r.lines().enumerate().map(|(k, l)| (k + 1, l));
+    let header = match lines.next() {
+        Some((_, l)) => l?,
+        None => return Err(MmError::NoHeader(String::new())),
+    };
+    let words: Vec<String> = header
+        .split_whitespace()
+        .map(|w| w.to_ascii_lowercase())
+        .collect();
+    if words.first().map(String::as_str) != Some("%%matrixmarket") {
+        return Err(MmError::NoHeader(header.chars().take(80).collect()));
+    }
+    let unsupported = |why| MmError::Unsupported {
+        header: header.clone(),
+        why,
+    };
+    let w = |k: usize| words.get(k).map(String::as_str).unwrap_or("");
+    if w(1) != "matrix" || words.len() != 5 {
+        return Err(unsupported(
+            "expected `%%MatrixMarket matrix FORMAT FIELD SYMMETRY` (five words)",
+        ));
+    }
+    match w(3) {
+        "real" | "integer" | "double" => {}
+        "pattern" => {
+            return Err(unsupported(
+                "a pattern matrix has no values; write it as real",
+            ));
+        }
+        "complex" => return Err(unsupported("complex matrices are not supported")),
+        _ => return Err(unsupported("unknown field (expected real or integer)")),
+    }
+    let symmetry = match w(4) {
+        "general" => Symmetry::General,
+        "symmetric" => Symmetry::Symmetric,
+        "skew-symmetric" => Symmetry::SkewSymmetric,
+        "hermitian" => return Err(unsupported("hermitian matrices are not supported")),
+        _ => {
+            return Err(unsupported(
+                "unknown symmetry (expected general or symmetric)",
+            ));
+        }
+    };
+    let coordinate = match w(2) {
+        "coordinate" => true,
+        "array" => false,
+        _ => return Err(unsupported("unknown format (expected coordinate or array)")),
+    };
+    if !coordinate && symmetry != Symmetry::General {
+        return Err(unsupported("symmetric array files are not supported"));
+    }
+
+    // data lines: skip comments and blank lines
+    let mut data = lines.filter_map(|(k, l)| match l {
+        Ok(s) if s.trim().is_empty() || s.trim_start().starts_with('%') => None,
+        Ok(s) => Some(Ok((k, s))),
+        Err(e) => Some(Err(e)),
+    });
+    let (size_line, size) = match data.next() {
+        Some(r) => r?,
+        None => {
+            return Err(MmError::Truncated {
+                size_line: 1,
+                declared: 1,
+                found: 0,
+            });
+        }
+    };
+    let dims: Vec<&str> = size.split_whitespace().collect();
+    let want = if coordinate { 3 } else { 2 };
+    if dims.len() != want {
+        return Err(parse_err(
+            size_line,
+            if coordinate {
+                "expected the size line `ROWS COLS ENTRIES`"
+            } else {
+                "expected the size line `ROWS COLS`"
+            },
+            &size,
+        ));
+    }
+    let dim = |k: usize, name: &str| -> Result<usize, MmError> {
+        let v: usize = dims[k].parse().map_err(|_| {
+            parse_err(
+                size_line,
+                format!("{name} must be a non-negative integer"),
+                dims[k],
+            )
+        })?;
+        if v > MAX_DIM && name != "the number of entries" {
+            return Err(parse_err(
+                size_line,
+                format!("{name} exceeds the limit {MAX_DIM}"),
+                dims[k],
+            ));
+        }
+        Ok(v)
+    };
+    let nrows = dim(0, "the number of rows")?;
+    let ncols = dim(1, "the number of columns")?;
+    // NOTE: capacities are capped so that a lying header costs nothing
+    const CAP: usize = 1 << 20;
+    if coordinate {
+        let declared = dim(2, "the number of entries")?;
+        if symmetry != Symmetry::General && nrows != ncols {
+            return Err(parse_err(
+                size_line,
+                "a symmetric matrix must be square",
+                &size,
+            ));
+        }
+        let mut entries = Vec::with_capacity(declared.min(CAP));
+        let mut found = 0usize;
+        for item in data {
+            let (line, text) = item?;
+            if found == declared {
+                return Err(parse_err(
+                    line,
+                    format!("more entries than the {declared} the header declares"),
+                    &text,
+                ));
+            }
+            let mut t = text.split_whitespace();
+            let (Some(si), Some(sj), Some(sv), None) = (t.next(), t.next(), t.next(), t.next())
+            else {
+                return Err(parse_err(line, "expected an entry `ROW COL VALUE`", &text));
+            };
+            let index = |s: &str, n: usize, what: &str| -> Result<usize, MmError> {
+                match s.parse::<usize>() {
+                    Ok(v) if (1..=n).contains(&v) => Ok(v - 1),
+                    Ok(_) => Err(parse_err(
+                        line,
+                        format!("{what} index out of range 1..={n}"),
+                        s,
+                    )),
+                    Err(_) => Err(parse_err(
+                        line,
+                        format!("{what} index must be a positive integer"),
+                        s,
+                    )),
+                }
+            };
+            let i = index(si, nrows, "row")?;
+            let j = index(sj, ncols, "column")?;
+            let v = parse_value(sv, line)?;
+            match symmetry {
+                Symmetry::General => entries.push((i, j, v)),
+                Symmetry::Symmetric | Symmetry::SkewSymmetric => {
+                    if i < j {
+                        return Err(parse_err(
+                            line,
+                            format!(
+                                "entry ({}, {}) lies above the diagonal; a symmetric file stores the lower triangle",
+                                i + 1,
+                                j + 1
+                            ),
+                            &text,
+                        ));
+                    }
+                    if i == j && symmetry == Symmetry::SkewSymmetric && v != 0.0 {
+                        return Err(parse_err(
+                            line,
+                            "a skew-symmetric matrix has a zero diagonal",
+                            &text,
+                        ));
+                    }
+                    entries.push((i, j, v));
+                    if i != j {
+                        let m = if symmetry == Symmetry::Symmetric {
+                            v
+                        } else {
+                            -v
+                        };
+                        entries.push((j, i, m));
+                    }
+                }
+            }
+            found += 1;
+        }
+        if found < declared {
+            return Err(MmError::Truncated {
+                size_line,
+                declared,
+                found,
+            });
+        }
+        Ok(MatrixMarket::Sparse(SparseMatrix {
+            nrows,
+            ncols,
+            symmetry,
+            entries,
+        }))
+    } else {
+        let declared = nrows
+            .checked_mul(ncols)
+            .ok_or_else(|| parse_err(size_line, "ROWS x COLS overflows", &size))?;
+        let mut values = Vec::with_capacity(declared.min(CAP));
+        for item in data {
+            let (line, text) = item?;
+            for tok in text.split_whitespace() {
+                if values.len() == declared {
+                    return Err(parse_err(
+                        line,
+                        format!("more values than the {nrows} x {ncols} the header declares"),
+                        &text,
+                    ));
+                }
+                values.push(parse_value(tok, line)?);
+            }
+        }
+        if values.len() < declared {
+            return Err(MmError::Truncated {
+                size_line,
+                declared,
+                found: values.len(),
+            });
+        }
+        Ok(MatrixMarket::Dense(DenseMatrix {
+            nrows,
+            ncols,
+            values,
+        }))
+    }
+}
+
+fn parse_value(s: &str, line: usize) -> Result<Real, MmError> {
+    match s.parse::<Real>() {
+        Ok(v) if v.is_finite() => Ok(v),
+        Ok(_) => Err(parse_err(line, "the value must be finite", s)),
+        Err(_) => Err(parse_err(line, "the value must be a number", s)),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn read(s: &str) -> Result<MatrixMarket, MmError> {
+        read_matrix_market(std::io::Cursor::new(s.as_bytes()))
+    }
+
+    #[test]
+    fn symmetric_files_are_expanded() {
+        let m =
+            read("%%MatrixMarket matrix coordinate real symmetric\n% c\n2 2 2\n1 1 4.0\n2 1 -1\n")
+                .unwrap();
+        let MatrixMarket::Sparse(m) = m else { panic!() };
+        assert_eq!(m.entries, vec![(0, 0, 4.0), (1, 0, -1.0), (0, 1, -1.0)]);
+    }
+
+    #[test]
+    fn errors_name_the_line_and_the_value() {
+        let cases = [
+            (
+                "%%MatrixMarket matrix coordinate real general\n2 2 1\n3 1 1.0\n",
+                "line 3",
+                "\"3\"",
+            ),
+            (
+                "%%MatrixMarket matrix coordinate real general\n2 2 1\n1 1 NaN\n",
+                "line 3",
+                "finite",
+            ),
+            (
+                "%%MatrixMarket matrix coordinate real general\n2 2 1\n1 1 x1\n",
+                "line 3",
+                "\"x1\"",
+            ),
+            (
+                "%%MatrixMarket matrix coordinate real general\n2 2 3\n1 1 1\n",
+                "declares 3",
+                "has 1",
+            ),
+            (
+                "%%MatrixMarket matrix coordinate pattern general\n2 2 1\n1 1\n",
+                "pattern",
+                "line 1",
+            ),
+            (
+                "%%MatrixMarket matrix coordinate real symmetric\n2 2 1\n1 2 1\n",
+                "line 3",
+                "above the diagonal",
+            ),
+            ("hello\n", "line 1", "not a Matrix Market"),
+            (
+                "%%MatrixMarket matrix array real general\n3 1\n1\n2\n",
+                "declares 3",
+                "has 2",
+            ),
+        ];
+        for (text, a, b) in cases {
+            let e = read(text).unwrap_err().to_string();
+            assert!(e.contains(a) && e.contains(b), "{text:?}: {e}");
+        }
+    }
+
+    #[test]
+    fn a_lying_header_allocates_nothing_big() {
+        let e = read("%%MatrixMarket matrix coordinate real general\n5 5 1000000000000\n1 1 1\n")
+            .unwrap_err();
+        assert!(matches!(e, MmError::Truncated { found: 1, .. }));
+        let e = read("%%MatrixMarket matrix array real general\n100000 100000\n1\n").unwrap_err();
+        assert!(matches!(e, MmError::Truncated { found: 1, .. }));
+    }
+}

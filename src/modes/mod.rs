@@ -1,0 +1,818 @@
+//! Soft modes of a pile: the lowest eigenpairs of its stiffness.
+//!
+//! Reads a [`Pile`]; builds its network and $K_{ff}$ exactly as
+//! [`crate::response`] does (same rattler rule, same tangential and
+//! prestress choices), and produces [`Modes`]: the lowest eigenpairs of
+//!
+//! - $K_{ff}\, v = \lambda\, v$ (`Mass::Off`; $\lambda$ in m0 g / sigma0),
+//! - or $K_{ff}\, v = \omega^2 M v$ (`Mass::On`, the default), with $M$ the
+//!   diagonal of the disks' masses $m_i$ (on $u_x$, $u_y$) and moments of
+//!   inertia $I_i = m_i R_i^2 / 2$ (on $\theta$), so $\omega$ is an angular
+//!   frequency in $\sqrt{g/\sigma_0}$ and $\lambda = \omega^2$,
+//!
+//! both solved as the standard problem of $A = M^{-1/2} K M^{-1/2}$. Entry
+//! point: [`soft_modes`]. Next stage: the reports ([`crate::report`] writes
+//! `modes.csv`, the shapes as VTK and the density of states).
+//!
+//! Two solvers, cross-checked in the tests: a dense self-adjoint
+//! eigendecomposition of $A$ (faer; every eigenvalue, so the density of
+//! states too) up to [`DENSE_MAX_DOFS`], and above it shift-invert
+//! Lanczos ([`lanczos`]) on the sparse $LDL^\top$ of $K - \sigma M$, whose
+//! largest eigenvalues $\theta = 1/(\lambda - \sigma)$ are the lowest
+//! $\lambda$. The shift $\sigma < 0$ is lowered until the factorization has
+//! no negative pivot, so by Sylvester's law of inertia no eigenvalue lies
+//! below it, and the count of negative pivots of $K - \tau M$ just above
+//! the highest mode found checks that none was skipped.
+//!
+//! For each mode $v$ (normalized $v^\top M v = 1$; mass off: $M = 1$):
+//! - the participation ratio $P = (\sum_i w_i)^2 / (N \sum_i w_i^2)$ with
+//!   $w_i$ the share of disk i in $v^\top M v$ and $N$ the non-rattler
+//!   disks: 1 for a mode that moves every disk alike, $1/N$ for one disk;
+//! - the shares of $u_x$, $u_y$ and $\theta$ in $v^\top M v$ (they add to 1);
+//! - its overlap with the push response $d$ of the chosen site
+//!   ($K d = f$, [`crate::response::push_floor_disk`]): in the
+//!   $M$-orthonormal basis of all modes $d = \sum_k c_k v_k$ with
+//!   $c_k = v_k^\top M d$, and the mode carries the fraction
+//!   $c_k^2 / (d^\top M d)$ of $d$ (all modes together carry 1). Since
+//!   $c_k = v_k^\top f / \lambda_k$, soft modes dominate.
+//!
+//! Zero and negative eigenvalues are reported, never dropped: a zero
+//! eigenvalue ($|\lambda| \le$ `zero_tol` $\lambda_{scale}$) is a floppy
+//! mode left in the system, a negative one an instability of the
+//! prestressed pile. An unsymmetric $K$ (tangential prestress) has the
+//! modes of its symmetric part $(K + K^\top)/2$, which governs the elastic
+//! energy $\frac12 q^\top K q$; [`Modes::asymmetry`] says how large the
+//! neglected part is.
+
+pub mod lanczos;
+
+use std::time::{Duration, Instant};
+
+use faer::sparse::{SparseColMat, Triplet};
+use faer::{Mat, Side};
+
+use crate::math::Real;
+use crate::network::{ContactNetwork, NetworkError, RattlerRule};
+use crate::pile::Pile;
+use crate::response::{ResponseParams, Site, push_floor_disk, sites};
+use crate::solve::{self, SolveError, SolveParams};
+use crate::stiffness::{self, Component, DofMap, StiffnessError, StiffnessParams};
+
+/// Whether the disks' inertia enters the eigenproblem.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Mass {
+    /// $K v = \omega^2 M v$ (vibration modes).
+    #[default]
+    On,
+    /// $K v = \lambda v$ (stiffness modes).
+    Off,
+}
+
+/// Which eigensolver.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum EigenSolver {
+    /// Dense up to [`DENSE_MAX_DOFS`] dofs, Lanczos above.
+    #[default]
+    Auto,
+    /// Dense self-adjoint eigendecomposition (all eigenpairs).
+    Dense,
+    /// Shift-invert Lanczos on the sparse factorization.
+    Lanczos,
+}
+
+/// [`EigenSolver::Auto`] is dense up to this many dofs, so the bundled
+/// frictionless N = 1200 piles (2400 dofs, about 5 s dense on one core)
+/// get their density of states; the frictional ones (3600 dofs, about 15
+/// s dense, 0.1 s by Lanczos) go to Lanczos unless asked.
+pub const DENSE_MAX_DOFS: usize = 2500;
+
+/// Knobs of [`soft_modes`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ModesParams {
+    /// Number of lowest eigenpairs (default 10).
+    pub count: usize,
+    /// Mass matrix on (default) or off.
+    pub mass: Mass,
+    /// Tangential springs and prestress, as for `respond`.
+    pub stiffness: StiffnessParams,
+    /// Dense, Lanczos, or by size (default).
+    pub solver: EigenSolver,
+    /// Push site of the response $d$ the modes are compared with (one site).
+    pub site: Site,
+    /// Ordering and pivot checks of the sparse factorizations.
+    pub solve: SolveParams,
+    /// An eigenvalue is zero when $|\lambda| \le$ `zero_tol`
+    /// $\lambda_{scale}$, with $\lambda_{scale} = \max_i K_{ii}/M_{ii}$ (an
+    /// estimate of the largest eigenvalue). Default 1e-10, a little above
+    /// the round-off of a dense solve ($\sim 10^{-13}$).
+    pub zero_tol: Real,
+    /// Lanczos: a Ritz pair is converged at relative residual `tol`
+    /// (default 1e-10; the Rayleigh quotient that gives $\lambda$ is then
+    /// accurate to about its square).
+    pub tol: Real,
+    /// Bins of the density of states (default 40).
+    pub dos_bins: usize,
+}
+
+impl Default for ModesParams {
+    fn default() -> Self {
+        Self {
+            count: 10,
+            mass: Mass::On,
+            stiffness: StiffnessParams::default(),
+            solver: EigenSolver::Auto,
+            site: Site::Center,
+            solve: SolveParams::default(),
+            zero_tol: 1e-10,
+            tol: 1e-10,
+            dos_bins: 40,
+        }
+    }
+}
+
+/// The sign of an eigenvalue.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ModeKind {
+    /// $\lambda < -$ `zero_tol` $\lambda_{scale}$: unstable under the prestress.
+    Negative,
+    /// $|\lambda| \le$ `zero_tol` $\lambda_{scale}$: a floppy mode.
+    Zero,
+    /// A stable mode.
+    Positive,
+}
+
+impl ModeKind {
+    /// `negative`, `zero` or `positive`.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            ModeKind::Negative => "negative",
+            ModeKind::Zero => "zero",
+            ModeKind::Positive => "positive",
+        }
+    }
+}
+
+/// One eigenpair.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Mode {
+    /// $\lambda$ ($= \omega^2$ with mass on).
+    pub eigenvalue: Real,
+    /// Its sign.
+    pub kind: ModeKind,
+    /// Participation ratio $P \in [1/N, 1]$.
+    pub participation: Real,
+    /// Shares of $u_x$, $u_y$, $\theta$ in $v^\top M v$.
+    pub share: [Real; 3],
+    /// $c = v^\top M d$ (`None` without a push response).
+    pub push_coefficient: Option<Real>,
+    /// $c^2 / (d^\top M d)$: the fraction of $d$ this mode carries.
+    pub push_overlap: Option<Real>,
+    /// Backward error $\|A y - \lambda y\| / \lambda_{scale}$ of the unit
+    /// vector $y = M^{1/2} v$.
+    pub residual: Real,
+    /// $(v_x, v_y, v_\theta)$ per mobile disk (0 for rattlers),
+    /// normalized $v^\top M v = 1$.
+    pub shape: Vec<[Real; 3]>,
+}
+
+/// How the eigenpairs were found.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum SolverUsed {
+    /// Dense eigendecomposition.
+    Dense,
+    /// Shift-invert Lanczos.
+    Lanczos {
+        /// The shift $\sigma$ (below every eigenvalue).
+        shift: Real,
+        /// Restarts.
+        restarts: usize,
+        /// Solves with the factorization.
+        matvecs: usize,
+        /// Sylvester count: eigenvalues below the check point just above
+        /// the highest mode found (equal to the mode count when none was
+        /// skipped).
+        below_check: usize,
+    },
+}
+
+/// The push response the modes are compared with.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PushOverlap {
+    /// The pushed floor disk.
+    pub site: u32,
+    /// $\sqrt{d^\top M d}$.
+    pub norm: Real,
+    /// Fraction of $d$ carried by the computed modes together.
+    pub captured: Real,
+}
+
+/// A histogram of the density of states in $\omega = \sqrt\lambda$.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Dos {
+    /// Bin edges in $\omega$ (`counts.len() + 1` of them, from 0).
+    pub edges: Vec<Real>,
+    /// Eigenvalues per bin (positive ones only).
+    pub counts: Vec<usize>,
+    /// Zero eigenvalues (not binned).
+    pub n_zero: usize,
+    /// Negative eigenvalues (not binned).
+    pub n_negative: usize,
+}
+
+/// Wall times of the stages.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct ModesTimings {
+    /// Network and assembly.
+    pub assembly: Duration,
+    /// Eigensolver (factorizations included).
+    pub eigen: Duration,
+    /// The push response.
+    pub push: Duration,
+}
+
+/// The soft modes of a pile.
+#[derive(Clone, Debug)]
+pub struct Modes {
+    /// The lowest eigenpairs, ascending.
+    pub modes: Vec<Mode>,
+    /// $N_{dof}$.
+    pub n_dof: usize,
+    /// Mass on or off.
+    pub mass: Mass,
+    /// Dense or Lanczos, and how Lanczos went.
+    pub solver: SolverUsed,
+    /// Tangential springs on.
+    pub frictional: bool,
+    /// Geometric part on.
+    pub prestress: bool,
+    /// Whether $K_{ff}$ is symmetric.
+    pub symmetric: bool,
+    /// $\|K - K^\top\|_F / \|K + K^\top\|_F$ (0 when symmetric).
+    pub asymmetry: Real,
+    /// $\lambda_{scale} = \max_i K_{ii} / M_{ii}$.
+    pub lambda_scale: Real,
+    /// Negative eigenvalues in the whole spectrum (dense: counted;
+    /// Lanczos: Sylvester's count from the pivots of $K$), `None` when
+    /// $K$ is singular and the count is not defined by the pivots.
+    pub spectrum_negative: Option<usize>,
+    /// Zero eigenvalues in the whole spectrum (dense only).
+    pub spectrum_zero: Option<usize>,
+    /// The push response, or why there is none.
+    pub push: Result<PushOverlap, String>,
+    /// Density of states (dense only).
+    pub dos: Option<Dos>,
+    /// Rattlers (not in the system).
+    pub rattlers: Vec<u32>,
+    /// Numbering of the dofs.
+    pub dofs: DofMap,
+    /// Stage times.
+    pub timings: ModesTimings,
+}
+
+/// Why the modes could not be computed.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum ModesError {
+    /// The network could not be built.
+    #[error(transparent)]
+    Network(#[from] NetworkError),
+    /// The stiffness could not be assembled.
+    #[error(transparent)]
+    Stiffness(#[from] StiffnessError),
+    /// A shifted factorization failed.
+    #[error("shift-invert factorization of K - sigma M: {0}")]
+    Solve(#[from] SolveError),
+    /// The push site is not one floor disk.
+    #[error("{0}")]
+    Site(String),
+    /// The dense eigensolver failed.
+    #[error("dense eigendecomposition did not converge")]
+    Dense,
+    /// Lanczos did not converge.
+    #[error(
+        "shift-invert Lanczos did not converge: {converged} of {wanted} eigenpairs after {restarts} restarts; \
+         ask for fewer modes or use the dense solver"
+    )]
+    Lanczos {
+        /// Converged pairs.
+        converged: usize,
+        /// Wanted pairs.
+        wanted: usize,
+        /// Restarts done.
+        restarts: usize,
+    },
+}
+
+/// The symmetric part of $K$ as a sparse matrix, and the asymmetry.
+fn symmetric_part(
+    k: &SparseColMat<usize, Real>,
+    symmetric: bool,
+) -> Result<(SparseColMat<usize, Real>, Real), ModesError> {
+    if symmetric {
+        return Ok((k.clone(), 0.0));
+    }
+    let kr = k.as_ref();
+    let n = kr.nrows();
+    let mut t = Vec::with_capacity(2 * kr.compute_nnz());
+    let (mut anti, mut sym) = (0.0, 0.0);
+    let kt = kr
+        .transpose()
+        .to_col_major()
+        .map_err(|e| ModesError::Solve(SolveError::Faer(format!("{e:?}"))))?;
+    for j in 0..n {
+        for (&i, &v) in kr.row_idx_of_col_raw(j).iter().zip(kr.val_of_col(j)) {
+            t.push(Triplet::new(i, j, 0.5 * v));
+        }
+        for (&i, &v) in kt
+            .as_ref()
+            .row_idx_of_col_raw(j)
+            .iter()
+            .zip(kt.as_ref().val_of_col(j))
+        {
+            t.push(Triplet::new(i, j, 0.5 * v));
+        }
+    }
+    let s = SparseColMat::try_new_from_triplets(n, n, &t)
+        .map_err(|e| ModesError::Solve(SolveError::Faer(format!("{e:?}"))))?;
+    // ||K - K^T||^2 = sum over entries of (k_ij - k_ji)^2
+    let ks = s.as_ref();
+    for j in 0..n {
+        for (&i, &v) in ks.row_idx_of_col_raw(j).iter().zip(ks.val_of_col(j)) {
+            sym += 4.0 * v * v;
+            let kij = get(kr, i, j);
+            anti += (2.0 * (kij - v)).powi(2);
+        }
+    }
+    Ok((s, if sym > 0.0 { (anti / sym).sqrt() } else { 0.0 }))
+}
+
+/// Entry (i, j) of a sparse matrix (0 if not stored).
+fn get(k: faer::sparse::SparseColMatRef<'_, usize, Real>, i: usize, j: usize) -> Real {
+    let rows = k.row_idx_of_col_raw(j);
+    match rows.binary_search(&i) {
+        Ok(p) => k.val_of_col(j)[p],
+        Err(_) => 0.0,
+    }
+}
+
+/// $K - \sigma M$ (same pattern as $K$: the diagonal is always stored).
+fn shifted(k: &SparseColMat<usize, Real>, m: &[Real], sigma: Real) -> SparseColMat<usize, Real> {
+    let mut s = k.clone();
+    let n = m.len();
+    let (sym, vals) = s.parts_mut();
+    for (j, mj) in m.iter().enumerate().take(n) {
+        let range = sym.col_range(j);
+        let rows = &sym.row_idx()[range.clone()];
+        if let Ok(p) = rows.binary_search(&j) {
+            vals[range.start + p] -= sigma * mj;
+        }
+    }
+    s
+}
+
+/// The lowest eigenpairs of the pile's stiffness, their statistics, their
+/// overlap with the push response, and (dense) the density of states.
+pub fn soft_modes(pile: &Pile, params: &ModesParams) -> Result<Modes, ModesError> {
+    let site = match params.site {
+        Site::All => {
+            return Err(ModesError::Site(
+                "the push overlap needs one site, not all: name a floor disk or `center`".into(),
+            ));
+        }
+        s => sites(pile, s).map_err(|e| ModesError::Site(e.to_string()))?[0],
+    };
+    let t = Instant::now();
+    let friction = pile.scene.friction;
+    let frictional = params.stiffness.frictional(friction);
+    let rule = if frictional {
+        RattlerRule::Frictional
+    } else {
+        RattlerRule::Frictionless
+    };
+    let network = ContactNetwork::from_pile(pile, rule)?;
+    let k = stiffness::assemble(&network, &pile.law, friction, &params.stiffness)?;
+    let (ks, asymmetry) = symmetric_part(&k.ff, k.symmetric)?;
+    let n = k.dofs.n_dof();
+    // the diagonal mass matrix
+    let mass: Vec<Real> = (0..n)
+        .map(|q| {
+            if params.mass == Mass::Off {
+                return 1.0;
+            }
+            let (i, c) = k.dofs.owner(q);
+            let d = &pile.mobile[i as usize];
+            match c {
+                Component::Theta => 0.5 * d.mass * d.radius * d.radius,
+                _ => d.mass,
+            }
+        })
+        .collect();
+    let diag = solve::diagonal(ks.as_ref());
+    let lambda_scale = diag
+        .iter()
+        .zip(&mass)
+        .fold(0.0, |a: Real, (d, m)| a.max(d / m));
+    let assembly = t.elapsed();
+
+    let t = Instant::now();
+    let count = params.count.min(n);
+    let use_dense = match params.solver {
+        EigenSolver::Dense => true,
+        EigenSolver::Lanczos => false,
+        EigenSolver::Auto => n <= DENSE_MAX_DOFS,
+    };
+    let inv_sqrt_m: Vec<Real> = mass.iter().map(|m| 1.0 / m.sqrt()).collect();
+    let zero = params.zero_tol * lambda_scale;
+    // (eigenvalue, unit vector y = M^{1/2} v) pairs, ascending
+    let (pairs, solver, spectrum_negative, spectrum_zero, dos) = if use_dense {
+        let kr = ks.as_ref();
+        let mut a = Mat::<Real>::zeros(n, n);
+        for j in 0..n {
+            for (&i, &v) in kr.row_idx_of_col_raw(j).iter().zip(kr.val_of_col(j)) {
+                a[(i, j)] += v * inv_sqrt_m[i] * inv_sqrt_m[j];
+            }
+        }
+        let evd = a
+            .self_adjoint_eigen(Side::Lower)
+            .map_err(|_| ModesError::Dense)?;
+        let s = evd.S().column_vector();
+        let u = evd.U();
+        let values: Vec<Real> = (0..n).map(|i| s[i]).collect();
+        let pairs: Vec<(Real, Vec<Real>)> = (0..count)
+            .map(|c| (values[c], (0..n).map(|i| u[(i, c)]).collect()))
+            .collect();
+        let n_neg = values.iter().filter(|&&v| v < -zero).count();
+        let n_zero = values.iter().filter(|&&v| v.abs() <= zero).count();
+        let dos = density_of_states(&values, zero, params.dos_bins);
+        (
+            pairs,
+            SolverUsed::Dense,
+            Some(n_neg),
+            Some(n_zero),
+            Some(dos),
+        )
+    } else {
+        let (pairs, solver) = lanczos_lowest(&ks, &mass, count, lambda_scale, params)?;
+        // Sylvester: negative pivots of K = negative eigenvalues of A
+        let spectrum_negative = solve::analyze_ordered(
+            ks.as_ref(),
+            true,
+            params.solve.supernodal,
+            params.solve.ordering,
+        )
+        .ok()
+        .and_then(|a| {
+            solve::factorize(&a, ks.as_ref(), &params.solve)
+                .ok()
+                .map(|f| f.pivots.n_negative)
+        });
+        (pairs, solver, spectrum_negative, None, None)
+    };
+    let eigen = t.elapsed();
+
+    // the push response, in the dofs of this system
+    let t = Instant::now();
+    let push = push_floor_disk(
+        pile,
+        &ResponseParams {
+            stiffness: params.stiffness,
+            solve: params.solve,
+            site: Site::Index(site),
+        },
+    )
+    .map_err(|e| e.to_string())
+    .map(|r| {
+        let comp = |c: Component| match c {
+            Component::Ux => 0,
+            Component::Uy => 1,
+            Component::Theta => 2,
+        };
+        (0..n)
+            .map(|q| {
+                let (i, c) = k.dofs.owner(q);
+                r.d[0][i as usize][comp(c)]
+            })
+            .collect::<Vec<Real>>()
+    });
+    let push_time = t.elapsed();
+
+    // statistics of each mode
+    let n_active = (0..pile.mobile.len())
+        .filter(|&i| k.dofs.dof(i as u32, Component::Ux).is_some())
+        .count()
+        .max(1);
+    let d_norm2 = push
+        .as_ref()
+        .ok()
+        .map(|d| d.iter().zip(&mass).map(|(x, m)| m * x * x).sum::<Real>());
+    let kr = ks.as_ref();
+    let mut modes = Vec::with_capacity(pairs.len());
+    for (lambda, y) in &pairs {
+        let v: Vec<Real> = y.iter().zip(&inv_sqrt_m).map(|(y, s)| y * s).collect();
+        // per-disk and per-component shares of y.y = v^T M v = 1
+        let mut w = vec![0.0; pile.mobile.len()];
+        let mut share = [0.0; 3];
+        let mut shape = vec![[0.0; 3]; pile.mobile.len()];
+        for q in 0..n {
+            let (i, c) = k.dofs.owner(q);
+            let slot = match c {
+                Component::Ux => 0,
+                Component::Uy => 1,
+                Component::Theta => 2,
+            };
+            let e = y[q] * y[q];
+            w[i as usize] += e;
+            share[slot] += e;
+            shape[i as usize][slot] = v[q];
+        }
+        let total: Real = w.iter().sum();
+        let sum_sq: Real = w.iter().map(|x| x * x).sum();
+        let participation = if sum_sq > 0.0 {
+            total * total / (n_active as Real * sum_sq)
+        } else {
+            0.0
+        };
+        share.iter_mut().for_each(|s| *s /= total);
+        // residual of A y = lambda y
+        let kv = solve::mul(&ks, &v);
+        let mut r2 = 0.0;
+        for q in 0..n {
+            let r = inv_sqrt_m[q] * kv[q] - lambda * y[q];
+            r2 += r * r;
+        }
+        let _ = kr;
+        let (c, f) = match (&push, d_norm2) {
+            (Ok(d), Some(dn)) => {
+                let c: Real = (0..n).map(|q| v[q] * mass[q] * d[q]).sum();
+                (Some(c), (dn > 0.0).then(|| c * c / dn))
+            }
+            _ => (None, None),
+        };
+        modes.push(Mode {
+            eigenvalue: *lambda,
+            kind: if *lambda < -zero {
+                ModeKind::Negative
+            } else if lambda.abs() <= zero {
+                ModeKind::Zero
+            } else {
+                ModeKind::Positive
+            },
+            participation,
+            share,
+            push_coefficient: c,
+            push_overlap: f,
+            residual: r2.sqrt() / lambda_scale,
+            shape,
+        });
+    }
+    let push = match (push, d_norm2) {
+        (Ok(_), Some(0.0)) => Err(format!(
+            "the push of floor disk {site} moves nothing: it touches no mobile disk, or only rattlers"
+        )),
+        (Ok(_), Some(dn)) => Ok(PushOverlap {
+            site,
+            norm: dn.sqrt(),
+            captured: modes.iter().filter_map(|m| m.push_overlap).sum(),
+        }),
+        (Err(e), _) => Err(e),
+        (Ok(_), None) => Err("no push response".into()),
+    };
+    Ok(Modes {
+        modes,
+        n_dof: n,
+        mass: params.mass,
+        solver,
+        frictional: k.frictional,
+        prestress: k.prestress,
+        symmetric: k.symmetric,
+        asymmetry,
+        lambda_scale,
+        spectrum_negative,
+        spectrum_zero,
+        push,
+        dos,
+        rattlers: network.rattler_ids(),
+        dofs: k.dofs,
+        timings: ModesTimings {
+            assembly,
+            eigen,
+            push: push_time,
+        },
+    })
+}
+
+/// The density of states of `values` (eigenvalues $\lambda$) in
+/// $\omega = \sqrt\lambda$: `bins` equal bins from 0 to the largest
+/// $\omega$; zero ($|\lambda| \le$ `zero`) and negative eigenvalues are
+/// counted apart.
+pub fn density_of_states(values: &[Real], zero: Real, bins: usize) -> Dos {
+    let bins = bins.max(1);
+    let omega: Vec<Real> = values
+        .iter()
+        .filter(|&&v| v > zero)
+        .map(|v| v.sqrt())
+        .collect();
+    let top = omega.iter().fold(0.0, |a: Real, &w| a.max(w));
+    let width = if top > 0.0 { top / bins as Real } else { 1.0 };
+    let edges = (0..=bins).map(|b| b as Real * width).collect();
+    let mut counts = vec![0; bins];
+    for w in &omega {
+        let b = ((w / width) as usize).min(bins - 1);
+        counts[b] += 1;
+    }
+    Dos {
+        edges,
+        counts,
+        n_zero: values.iter().filter(|&&v| v.abs() <= zero).count(),
+        n_negative: values.iter().filter(|&&v| v < -zero).count(),
+    }
+}
+
+/// An eigenvalue and its unit vector $y = M^{1/2} v$.
+type EigenPair = (Real, Vec<Real>);
+
+/// Shift-invert Lanczos for the `count` lowest eigenpairs of
+/// $K v = \lambda M v$: unit vectors $y = M^{1/2} v$, ascending.
+fn lanczos_lowest(
+    k: &SparseColMat<usize, Real>,
+    mass: &[Real],
+    count: usize,
+    lambda_scale: Real,
+    params: &ModesParams,
+) -> Result<(Vec<EigenPair>, SolverUsed), ModesError> {
+    let n = mass.len();
+    let analysis = solve::analyze_ordered(
+        k.as_ref(),
+        true,
+        params.solve.supernodal,
+        params.solve.ordering,
+    )?;
+    // a pivot counts as zero only when it is exactly zero or not finite:
+    // the shifted matrix is nonsingular by construction, its tiny pivots
+    // are real
+    let sp = SolveParams {
+        pivot_tol: 0.0,
+        ..params.solve
+    };
+    // lower the shift until no eigenvalue lies below it
+    let mut sigma = -1e-8 * lambda_scale;
+    let mut tries = 0;
+    let (factor, ksig) = loop {
+        let ksig = shifted(k, mass, sigma);
+        match solve::factorize(&analysis, ksig.as_ref(), &sp) {
+            Ok(f) if f.pivots.n_negative == 0 => break (f, ksig),
+            Ok(_) | Err(SolveError::Singular { .. }) if tries < 30 => {
+                sigma *= 10.0;
+                tries += 1;
+            }
+            Ok(f) => {
+                return Err(ModesError::Solve(SolveError::Faer(format!(
+                    "no shift below the spectrum found: K - sigma M keeps {} negative pivot(s) at sigma = {sigma:e}",
+                    f.pivots.n_negative
+                ))));
+            }
+            Err(e) => return Err(e.into()),
+        }
+    };
+    drop(ksig);
+    let sqrt_m: Vec<Real> = mass.iter().map(|m| m.sqrt()).collect();
+    let mut rhs = Mat::<Real>::zeros(n, 1);
+    let apply = |x: &[Real], y: &mut [Real]| {
+        for i in 0..n {
+            rhs[(i, 0)] = sqrt_m[i] * x[i];
+        }
+        factor.solve_in_place(rhs.as_mut());
+        for i in 0..n {
+            y[i] = sqrt_m[i] * rhs[(i, 0)];
+        }
+    };
+    let lp = lanczos::LanczosParams {
+        nev: count,
+        ncv: (2 * count + 20).min(n),
+        tol: params.tol,
+        max_restarts: 300,
+        seed: 11,
+    };
+    let out = lanczos::largest(n, apply, &lp);
+    if !out.converged {
+        let converged = out
+            .values
+            .iter()
+            .zip(&out.residuals)
+            .filter(|(t, r)| **r <= params.tol * t.abs())
+            .count();
+        return Err(ModesError::Lanczos {
+            converged,
+            wanted: count,
+            restarts: out.restarts,
+        });
+    }
+    // Rayleigh quotients with K itself: lambda = y^T A y
+    let mut pairs: Vec<(Real, Vec<Real>)> = out
+        .vectors
+        .into_iter()
+        .map(|y| {
+            let v: Vec<Real> = y.iter().zip(&sqrt_m).map(|(y, s)| y / s).collect();
+            let kv = solve::mul(k, &v);
+            let num: Real = v.iter().zip(&kv).map(|(a, b)| a * b).sum();
+            let den: Real = y.iter().map(|a| a * a).sum();
+            (num / den, y)
+        })
+        .collect();
+    pairs.sort_by(|a, b| a.0.total_cmp(&b.0));
+    // Sylvester check just above the highest mode found
+    let below_check = match pairs.last() {
+        Some(&(top, _)) => {
+            let gap = (top - sigma).abs();
+            let tau = top + 1e-6 * gap.max(1e-12 * lambda_scale);
+            let kt = shifted(k, mass, tau);
+            solve::factorize(&analysis, kt.as_ref(), &sp)
+                .map(|f| f.pivots.n_negative)
+                .unwrap_or(usize::MAX)
+        }
+        None => 0,
+    };
+    Ok((
+        pairs,
+        SolverUsed::Lanczos {
+            shift: sigma,
+            restarts: out.restarts,
+            matvecs: out.matvecs,
+            below_check,
+        },
+    ))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A 1D chain of n unit masses and springs k, fixed at both ends:
+    /// $\lambda_j = 4 k \sin^2(j \pi / (2 (n + 1)))$.
+    fn chain(n: usize, k: Real) -> SparseColMat<usize, Real> {
+        let mut t = Vec::new();
+        for i in 0..n {
+            t.push(Triplet::new(i, i, 2.0 * k));
+            if i + 1 < n {
+                t.push(Triplet::new(i, i + 1, -k));
+                t.push(Triplet::new(i + 1, i, -k));
+            }
+        }
+        SparseColMat::try_new_from_triplets(n, n, &t).unwrap()
+    }
+
+    #[test]
+    fn lanczos_finds_the_spectrum_of_a_spring_chain() {
+        let n = 500;
+        let k = chain(n, 1e3);
+        let params = ModesParams {
+            count: 8,
+            ..Default::default()
+        };
+        let (pairs, used) = lanczos_lowest(&k, &vec![1.0; n], 8, 2e3, &params).unwrap();
+        for (j, (l, _)) in pairs.iter().enumerate() {
+            let s = ((j + 1) as Real * std::f64::consts::PI / (2.0 * (n + 1) as Real)).sin();
+            let exact = 4.0 * 1e3 * s * s;
+            assert!(
+                (l - exact).abs() <= 1e-9 * exact,
+                "mode {j}: {l} vs {exact}"
+            );
+        }
+        let SolverUsed::Lanczos { below_check, .. } = used else {
+            panic!()
+        };
+        assert_eq!(below_check, 8, "Sylvester count above the 8th mode");
+    }
+
+    #[test]
+    fn lanczos_reports_a_zero_mode_of_a_free_chain() {
+        // free-free chain: lambda_0 = 0 (rigid translation), then
+        // 4 k sin^2(j pi / (2 n))
+        let n = 200;
+        let mut t = Vec::new();
+        for i in 0..n - 1 {
+            for (a, b, v) in [
+                (i, i, 1.0),
+                (i + 1, i + 1, 1.0),
+                (i, i + 1, -1.0),
+                (i + 1, i, -1.0),
+            ] {
+                t.push(Triplet::new(a, b, v));
+            }
+        }
+        let k = SparseColMat::try_new_from_triplets(n, n, &t).unwrap();
+        let (pairs, _) =
+            lanczos_lowest(&k, &vec![1.0; n], 3, 2.0, &ModesParams::default()).unwrap();
+        assert!(pairs[0].0.abs() < 1e-12, "{}", pairs[0].0);
+        let s = (std::f64::consts::PI / (2.0 * n as Real)).sin();
+        assert!((pairs[1].0 - 4.0 * s * s).abs() < 1e-12);
+    }
+
+    #[test]
+    fn density_of_states_counts_zero_and_negative_apart() {
+        let d = density_of_states(&[-1.0, 0.0, 1e-14, 0.25, 4.0, 4.0], 1e-10, 2);
+        assert_eq!((d.n_negative, d.n_zero), (1, 2));
+        assert_eq!(d.counts, vec![1, 2]);
+        assert_eq!(d.edges, vec![0.0, 1.0, 2.0]);
+    }
+}

@@ -1,0 +1,161 @@
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, Result};
+use plotters::prelude::*;
+
+use super::{VtkField, write_atomic, write_atomic_path, write_vtp};
+use crate::modes::{Dos, Mass, Modes};
+use crate::pile::Pile;
+
+/// Write the modes of `pile` into `dir` (created if needed):
+/// - `modes.csv`: one row per mode (eigenvalue, $\omega$, kind,
+///   participation, shares of x / y / theta, push coefficient and overlap,
+///   residual);
+/// - `modes.vtp`: the pile with one point array `mode_K` per mode, its
+///   $(v_x, v_y)$ on every disk (ParaView: glyph or warp by it);
+/// - with a density of states, `dos.csv` and `dos.png`.
+///
+/// Returns the files written.
+pub fn write_modes(dir: &Path, pile: &Pile, m: &Modes) -> Result<Vec<PathBuf>> {
+    std::fs::create_dir_all(dir)
+        .with_context(|| format!("creating output directory {}", dir.display()))?;
+    let mut written = Vec::new();
+    let p = dir.join("modes.csv");
+    write_atomic(&p, |w| {
+        let mut c = csv::Writer::from_writer(w);
+        c.write_record([
+            "mode",
+            "eigenvalue",
+            "omega",
+            "kind",
+            "participation",
+            "share_x",
+            "share_y",
+            "share_theta",
+            "push_coefficient",
+            "push_overlap",
+            "residual",
+        ])?;
+        let opt = |v: Option<f64>| v.map_or(String::new(), |x| x.to_string());
+        for (k, mode) in m.modes.iter().enumerate() {
+            let omega = if mode.eigenvalue > 0.0 {
+                mode.eigenvalue.sqrt().to_string()
+            } else {
+                String::new()
+            };
+            c.write_record([
+                k.to_string(),
+                mode.eigenvalue.to_string(),
+                omega,
+                mode.kind.as_str().to_string(),
+                mode.participation.to_string(),
+                mode.share[0].to_string(),
+                mode.share[1].to_string(),
+                mode.share[2].to_string(),
+                opt(mode.push_coefficient),
+                opt(mode.push_overlap),
+                mode.residual.to_string(),
+            ])?;
+        }
+        c.flush()?;
+        Ok(())
+    })?;
+    written.push(p);
+    let names: Vec<String> = (0..m.modes.len()).map(|k| format!("mode_{k:03}")).collect();
+    let shapes: Vec<Vec<[f64; 2]>> = m
+        .modes
+        .iter()
+        .map(|mode| mode.shape.iter().map(|v| [v[0], v[1]]).collect())
+        .collect();
+    let fields: Vec<VtkField<'_>> = names
+        .iter()
+        .zip(&shapes)
+        .map(|(name, values)| VtkField { name, values })
+        .collect();
+    let p = dir.join("modes.vtp");
+    write_atomic(&p, |w| Ok(write_vtp(pile, &fields, w)?))?;
+    written.push(p);
+    if let Some(dos) = &m.dos {
+        let p = dir.join("dos.csv");
+        write_atomic(&p, |w| {
+            let mut c = csv::Writer::from_writer(w);
+            c.write_record(["omega_lo", "omega_hi", "count", "density"])?;
+            for (b, &n) in dos.counts.iter().enumerate() {
+                let (lo, hi) = (dos.edges[b], dos.edges[b + 1]);
+                c.write_record([
+                    lo.to_string(),
+                    hi.to_string(),
+                    n.to_string(),
+                    (n as f64 / (m.n_dof as f64 * (hi - lo))).to_string(),
+                ])?;
+            }
+            c.flush()?;
+            Ok(())
+        })?;
+        written.push(p);
+        let p = dir.join("dos.png");
+        draw_dos(&p, dos, m)?;
+        written.push(p);
+    }
+    Ok(written)
+}
+
+fn register_font() -> Result<()> {
+    static ONCE: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
+    let ok = *ONCE.get_or_init(|| {
+        plotters::style::register_font(
+            "sans-serif",
+            FontStyle::Normal,
+            include_bytes!("../../assets/DejaVuSans.ttf"),
+        )
+        .is_ok()
+    });
+    anyhow::ensure!(ok, "the embedded font is not a valid TrueType font");
+    Ok(())
+}
+
+/// The density of states $D(\omega)$ (per dof, per unit $\omega$) as bars.
+fn draw_dos(path: &Path, dos: &Dos, m: &Modes) -> Result<()> {
+    register_font()?;
+    let n = m.n_dof as f64;
+    let dens: Vec<f64> = dos
+        .counts
+        .iter()
+        .enumerate()
+        .map(|(b, &c)| c as f64 / (n * (dos.edges[b + 1] - dos.edges[b])))
+        .collect();
+    let top = dens.iter().fold(0.0, |a: f64, &v| a.max(v)).max(1e-300) * 1.1;
+    let x_max = dos.edges.last().copied().unwrap_or(1.0).max(1e-300);
+    let x_label = match m.mass {
+        Mass::On => "omega (sqrt(g / sigma0))",
+        Mass::Off => "sqrt(lambda) (sqrt(m0 g / sigma0))",
+    };
+    write_atomic_path(path, ".png", |tmp| {
+        let root = BitMapBackend::new(tmp, (800, 500)).into_drawing_area();
+        root.fill(&WHITE)?;
+        let caption = format!(
+            "density of states, {} dofs ({} zero, {} negative, not shown)",
+            m.n_dof, dos.n_zero, dos.n_negative
+        );
+        let mut chart = ChartBuilder::on(&root)
+            .caption(caption, ("sans-serif", 18))
+            .margin(10)
+            .x_label_area_size(40)
+            .y_label_area_size(60)
+            .build_cartesian_2d(0.0..x_max, 0.0..top)?;
+        chart
+            .configure_mesh()
+            .x_desc(x_label)
+            .y_desc("D(omega)")
+            .label_style(("sans-serif", 14))
+            .draw()?;
+        chart.draw_series(dens.iter().enumerate().map(|(b, &d)| {
+            Rectangle::new(
+                [(dos.edges[b], 0.0), (dos.edges[b + 1], d)],
+                RGBColor(60, 110, 180).filled(),
+            )
+        }))?;
+        root.present()?;
+        Ok(())
+    })
+}

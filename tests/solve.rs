@@ -1,0 +1,174 @@
+//! `isopile solve` on Matrix Market files: the exported stiffness system
+//! solved again gives the response of `respond`; reader round trip with the
+//! writer; clear errors on bad files.
+
+use faer::sparse::{SparseColMat, Triplet};
+use isopile::matrix_market::{MatrixMarket, read_matrix_market};
+use isopile::report::write_mtx;
+
+use crate::util::*;
+
+fn json(o: &std::process::Output) -> serde_json::Value {
+    assert!(o.status.success(), "{}", stderr(o));
+    serde_json::from_str(&stdout(o)).unwrap()
+}
+
+#[test]
+fn the_exported_system_solves_to_the_response_of_respond() {
+    let d = Dir::new("solve-export");
+    for (pile, symmetric) in [
+        ("piles/structure-frictionless-kn1e4.json", true),
+        ("piles/response-frictional-kn1e3.json", false),
+    ] {
+        let p = data(pile);
+        let p = p.to_str().unwrap();
+        assert!(
+            d.run(&["export", p, "--to", "mtx", "-o", "m"])
+                .status
+                .success()
+        );
+        let r = json(&d.run(&["respond", p, "--format", "json"]));
+        let dofs = std::fs::read_to_string(d.join("m/dofs.csv")).unwrap();
+        let is_uy: Vec<bool> = dofs.lines().skip(1).map(|l| l.ends_with(",u_y")).collect();
+        for ordering in ["amd", "nd", "auto"] {
+            let s = json(&d.run(&[
+                "solve",
+                "m/K_ff.mtx",
+                "--rhs",
+                "m/rhs.mtx",
+                "--ordering",
+                ordering,
+                "--repeat",
+                "2",
+                "--format",
+                "json",
+                "-o",
+                "x.mtx",
+            ]));
+            assert_eq!(s["symmetric"], symmetric, "{pile}");
+            assert_eq!(s["n"].as_u64().unwrap() as usize, is_uy.len());
+            assert!(s["relative_residual"].as_f64().unwrap() <= 1e-12, "{s}");
+            for k in ["nnz_l", "ordering", "analyze_s", "factor_s", "solve_s"] {
+                assert!(s.get(k).is_some(), "missing {k}");
+            }
+            let f = std::fs::File::open(d.join("x.mtx")).unwrap();
+            let MatrixMarket::Dense(x) = read_matrix_market(std::io::BufReader::new(f)).unwrap()
+            else {
+                panic!("x.mtx is not an array file")
+            };
+            let d_y: f64 = x
+                .values
+                .iter()
+                .zip(&is_uy)
+                .filter(|(_, u)| **u)
+                .map(|(v, _)| v.abs())
+                .sum();
+            let want = r["D_y"].as_f64().unwrap();
+            assert!(
+                (d_y - want).abs() <= 1e-9 * want,
+                "{pile} {ordering}: {d_y} vs {want}"
+            );
+        }
+    }
+}
+
+#[test]
+fn the_reader_reads_what_the_writer_writes() {
+    let t = vec![
+        Triplet::new(0, 0, 4.0),
+        Triplet::new(2, 0, -1.0 / 3.0),
+        Triplet::new(1, 1, 1e-300),
+        Triplet::new(0, 2, 7.5e12),
+        Triplet::new(2, 2, -0.1),
+    ];
+    let a = SparseColMat::<usize, f64>::try_new_from_triplets(3, 3, &t).unwrap();
+    let mut buf = Vec::new();
+    write_mtx(&a, "a comment\nover two lines", &mut buf).unwrap();
+    let MatrixMarket::Sparse(m) = read_matrix_market(std::io::Cursor::new(buf)).unwrap() else {
+        panic!()
+    };
+    let mut got = m.entries.clone();
+    got.sort_by_key(|x| (x.1, x.0));
+    let want: Vec<(usize, usize, f64)> = vec![
+        (0, 0, 4.0),
+        (2, 0, -1.0 / 3.0),
+        (1, 1, 1e-300),
+        (0, 2, 7.5e12),
+        (2, 2, -0.1),
+    ];
+    assert_eq!(got, want, "bit-exact round trip");
+}
+
+#[test]
+fn bad_matrices_get_clear_errors_and_no_output() {
+    let d = Dir::new("solve-errors");
+    let h = "%%MatrixMarket matrix coordinate real general\n";
+    let cases: Vec<(&str, String, Vec<&str>)> = vec![
+        (
+            "nonsquare.mtx",
+            format!("{h}2 3 2\n1 1 1\n2 2 1\n"),
+            vec!["not square", "2 x 3"],
+        ),
+        (
+            "trunc.mtx",
+            format!("{h}2 2 3\n1 1 1\n2 2 1\n"),
+            vec!["trunc.mtx", "declares 3", "has 2"],
+        ),
+        (
+            "nan.mtx",
+            format!("{h}2 2 2\n1 1 NaN\n2 2 1\n"),
+            vec!["nan.mtx", "line 3", "NaN"],
+        ),
+        (
+            "word.mtx",
+            format!("{h}2 2 2\n1 1 one\n2 2 1\n"),
+            vec!["line 3", "\"one\""],
+        ),
+        (
+            "range.mtx",
+            format!("{h}2 2 2\n1 1 1\n2 5 1\n"),
+            vec!["line 4", "out of range"],
+        ),
+        (
+            "emptycol.mtx",
+            format!("{h}3 3 3\n1 1 1\n3 3 1\n1 3 1\n"),
+            vec!["singular", "column 2"],
+        ),
+        (
+            "singular.mtx",
+            "%%MatrixMarket matrix coordinate real symmetric\n2 2 3\n1 1 1\n2 1 1\n2 2 1\n".into(),
+            vec!["singular", "column"],
+        ),
+        (
+            "huge.mtx",
+            format!("{h}3000000000 3000000000 1\n1 1 1\n"),
+            vec!["exceeds the limit"],
+        ),
+        (
+            "notmm.mtx",
+            "1 2 3\n".into(),
+            vec!["not a Matrix Market file", "line 1"],
+        ),
+    ];
+    for (name, text, needles) in cases {
+        d.write(name, &text);
+        let o = d.run(&["solve", name, "-o", "x.mtx"]);
+        let mut all = needles.clone();
+        all.push(name);
+        assert_error(&o, &all);
+        assert!(!d.join("x.mtx").exists(), "{name}: no output on error");
+    }
+    let o = d.run(&["solve", "missing.mtx"]);
+    assert_error(&o, &["missing.mtx"]);
+    let o = d.run(&["solve", "nan.mtx", "--no-such-flag"]);
+    assert_eq!(o.status.code(), Some(2));
+    d.write("a.mtx", &format!("{h}2 2 2\n1 1 2\n2 2 4\n"));
+    d.write(
+        "b.mtx",
+        "%%MatrixMarket matrix array real general\n3 1\n1\n2\n3\n",
+    );
+    let o = d.run(&["solve", "a.mtx", "--rhs", "b.mtx"]);
+    assert_error(&o, &["b.mtx", "3 rows"]);
+    let s = json(&d.run(&["solve", "a.mtx", "--format", "json"]));
+    assert!(s["error_vs_ones"].as_f64().unwrap() < 1e-15);
+}
