@@ -1,5 +1,5 @@
-//! The counting report on a pile of about 1e5 disks (issue 4: "the pebble
-//! game on a 1e5-disk pile runs in seconds").
+//! The counting report on a pile of about 1e5 disks, both frictions (issue
+//! 14: "the pebble game on 1e5 disks in seconds", under 5 s per friction).
 //!
 //! The pile is built, not settled: a jittered, vertically squeezed
 //! triangular packing of 316 rows of 316 disks on the floor of a strip of
@@ -89,15 +89,15 @@ fn bench(c: &mut Criterion) {
     for (name, radii, friction) in [
         ("frictionless_z4", (0.45, 0.5), Friction::Frictionless),
         ("frictionless_z4.6", (0.47, 0.52), Friction::Frictionless),
-        // NOTE: the frictional body-bar game on this pile (N_s ~ N) takes
-        // minutes, not seconds: see the report of issue 4. It is timed on a
-        // 1e4-disk pile instead.
+        ("frictional_z4", (0.45, 0.5), Friction::Frictional),
+        ("frictional_z4.6", (0.47, 0.52), Friction::Frictional),
+        // sparser networks: rattlers, floppy regions, many clusters
+        ("frictionless_z3.95", (0.44, 0.48), Friction::Frictionless),
+        ("frictional_z3.95", (0.44, 0.48), Friction::Frictional),
     ] {
         let pile = lattice_pile(316, radii, friction);
         run_case(&mut g, name, &pile, params);
     }
-    let pile = lattice_pile(100, (0.45, 0.5), Friction::Frictional);
-    run_case(&mut g, "frictional_z4_1e4", &pile, params);
     g.finish();
 }
 

@@ -276,24 +276,22 @@ fn rigidity(
             n_free += 1;
         }
     }
-    // Bottom-up order keeps the pebble searches short (see `pebble`): in
-    // bands of one sigma0 of height, each swept in x, so that consecutive
-    // contacts are neighbours and the few free pebbles stay at the front.
+    // Bottom-up order keeps the pebble searches short (see `pebble`).
     let key = |c: &NetContact| {
         let yi = pile.mobile[c.i as usize].y;
         let top = match c.j {
             Body::Mobile(j) => yi.max(pile.mobile[j as usize].y),
             Body::Floor(_) => yi,
         };
-        (
-            top.floor() as i64,
-            wrap_x(pile.mobile[c.i as usize].x, pile.width),
-        )
+        // NOTE: by the exact height of the upper disk, so that every disk
+        // meets the contacts below it before any above it and joins the
+        // grounded region by the game's Henneberg shortcut, with no search
+        (top, wrap_x(pile.mobile[c.i as usize].x, pile.width))
     };
     let mut active: Vec<&NetContact> = net.active_contacts().collect();
     active.sort_by(|a, b| {
         let (ka, kb) = (key(a), key(b));
-        ka.0.cmp(&kb.0).then(ka.1.total_cmp(&kb.1))
+        ka.0.total_cmp(&kb.0).then(ka.1.total_cmp(&kb.1))
     });
     let n_dof = n_free * dofs.per_disk();
     let n_con = active.len() * dofs.per_contact();

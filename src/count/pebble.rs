@@ -17,20 +17,28 @@
 //!   same three the $(3, 3)$ count discounts, so the accepted bars are the
 //!   rank with the floor pinned.
 //!
-//! Three speed-ups keep a frictionless pile of $10^5$ disks in seconds. A
-//! failed search visits a set with $k|R| - l$ edges: a rigid region, tagged
-//! so that later edges inside it are rejected at once (rigidity only grows
-//! as edges are added, so the tag never goes stale); regions sharing two
-//! joints (or one body) merge (union-find). A vertex that gets $k$ accepted
-//! edges into a tagged region joins it (Henneberg: a joint on two bars, a
-//! body on three, attached to a rigid body is rigid with it). Edges are best
-//! inserted bottom-up ([`crate::count`] sorts them in bands of height, each
-//! swept in x), so the free pebbles stay near the front.
-//!
-//! NOTE: the body-bar game on large frictional piles is much slower than
-//! the joint game (a 1e5-disk pile with $N_s \sim N$ takes minutes; the
-//! searches for the region's three free pebbles are long). Contracting
-//! rigid regions into single bodies would fix it; not done yet.
+//! Speed-ups keep piles of $10^5$ disks of either friction well under a
+//! second (`benches/count.rs`):
+//! - Joints ($k = 2$): a failed search visits a set with $k|R| - l$ edges:
+//!   a rigid region, tagged so that later edges inside it are rejected at
+//!   once (rigidity only grows as edges are added, so the tag never goes
+//!   stale); regions sharing two joints merge (union-find). A joint that
+//!   gets two accepted edges into a tagged region joins it (Henneberg: a
+//!   joint on two bars attached to a rigid body is rigid with it). A bar to
+//!   a joint with no bar yet, and a joint's second bar into the rigid
+//!   region its first bar reaches, are independent (Henneberg steps) and are
+//!   accepted without a search, covered by the joint's own pebble.
+//! - Bodies ($k = 3$): a rigid region is contracted into one body, which
+//!   keeps the region's three free pebbles and its edges to the outside
+//!   (Tay: for body-bar frameworks the rank of the rest is that of the
+//!   contracted graph; in matroid terms, a tight set of the union of three
+//!   graphic matroids can be contracted). After every accepted edge the
+//!   game checks whether its two ends became rigid together, so rigid
+//!   regions are contracted as soon as they form and the searches never
+//!   cross them.
+//! - Edges are best inserted bottom-up ([`crate::count`] sorts them by the
+//!   height of the upper disk), so that a disk meets its supports before
+//!   the disks it carries and joins the grounded region by the shortcuts.
 //!
 //! NOTE: the game sees the graph only, so it is the rank for generic
 //! positions of the same graph. It can differ from the rank of the pile's own
@@ -69,6 +77,10 @@ pub struct PebbleGame {
     queue: Vec<u32>,
     visited: Vec<u32>,
     accepted: usize,
+    /// Body contraction for $k = 3$: union-find over the vertices; a rigid
+    /// region found by the game becomes one body (its root), which holds
+    /// the region's three free pebbles and its edges to the outside.
+    body: Vec<u32>,
 }
 
 impl PebbleGame {
@@ -90,7 +102,77 @@ impl PebbleGame {
             queue: Vec::new(),
             visited: Vec::new(),
             accepted: 0,
+            body: (0..n as u32).collect(),
         }
+    }
+
+    /// The body (union-find root) of vertex v; v itself for $k = 2$.
+    fn body_of(&mut self, mut v: u32) -> u32 {
+        while self.body[v as usize] != v {
+            let up = self.body[self.body[v as usize] as usize];
+            self.body[v as usize] = up;
+            v = up;
+        }
+        v
+    }
+
+    /// Contract the rigid region `self.visited` (body roots) into one body
+    /// ($k = 3$ only). A body-bar region that cannot gather $l + 1 = 4$
+    /// pebbles is rigid and holds exactly three free pebbles; by Tay's
+    /// theorem the rank of the rest of the graph is that of the graph with
+    /// the region replaced by a single body, so the game continues on the
+    /// contracted graph, where the searches stay short. Edges inside the
+    /// region are dropped lazily, when a search meets them.
+    fn contract_visited(&mut self) {
+        let mut roots = std::mem::take(&mut self.visited);
+        roots.sort_unstable();
+        roots.dedup();
+        let Some(&r) = roots.iter().max_by_key(|&&v| self.out[v as usize].len()) else {
+            self.visited = roots;
+            return;
+        };
+        for &v in &roots {
+            if v == r {
+                continue;
+            }
+            self.body[v as usize] = r;
+            self.free[r as usize] += self.free[v as usize];
+            self.free[v as usize] = 0;
+            let moved = std::mem::take(&mut self.out[v as usize]);
+            self.out[r as usize].extend(moved);
+        }
+        debug_assert!(
+            self.free[r as usize] <= self.k,
+            "a rigid body keeps k pebbles"
+        );
+        roots.clear();
+        self.visited = roots;
+    }
+
+    /// [`PebbleGame::insert`] for bodies ($k = 3$), with contraction.
+    fn insert_body(&mut self, a: u32, b: u32) -> bool {
+        let (a, b) = (self.body_of(a), self.body_of(b));
+        if a == b {
+            return false;
+        }
+        let want = self.l + 1;
+        if !self.gather(a, b, want) {
+            self.contract_visited();
+            return false;
+        }
+        if self.free[a as usize] > 0 {
+            self.free[a as usize] -= 1;
+            self.out[a as usize].push(b);
+        } else {
+            self.free[b as usize] -= 1;
+            self.out[b as usize].push(a);
+        }
+        self.accepted += 1;
+        // the new edge may have closed a rigid region around a and b
+        if !self.gather(a, b, want) {
+            self.contract_visited();
+        }
+        true
     }
 
     /// Number of accepted (independent) edges so far.
@@ -102,6 +184,19 @@ impl PebbleGame {
     /// A tagged region that shares two joints ($k = 2$) or one body
     /// ($k = 3$) with it is rigidly joined to it, and the two merge.
     pub fn mark_rigid(&mut self, vertices: &[u32]) {
+        if self.k == 3 {
+            // one body with three pebbles, whatever the parts held
+            let mut roots: Vec<u32> = vertices.iter().map(|&v| self.body_of(v)).collect();
+            roots.sort_unstable();
+            roots.dedup();
+            if roots.len() > 1 {
+                self.visited = roots;
+                self.contract_visited();
+                let r = self.body_of(vertices[0]);
+                self.free[r as usize] = self.free[r as usize].min(self.k);
+            }
+            return;
+        }
         let id = self.region_parent.len() as u32;
         self.region_parent.push(id);
         let need = if self.k == 2 { 2 } else { 1 };
@@ -165,8 +260,19 @@ impl PebbleGame {
             let x = self.queue[head];
             head += 1;
             self.visited.push(x);
-            for idx in 0..self.out[x as usize].len() {
-                let y = self.out[x as usize][idx];
+            let mut idx = 0;
+            while idx < self.out[x as usize].len() {
+                let mut y = self.out[x as usize][idx];
+                if self.k == 3 {
+                    y = self.body_of(y);
+                    if y == x {
+                        // an edge inside a contracted body
+                        self.out[x as usize].swap_remove(idx);
+                        continue;
+                    }
+                    self.out[x as usize][idx] = y;
+                }
+                idx += 1;
                 if self.seen[y as usize] == stamp {
                     continue;
                 }
@@ -221,11 +327,34 @@ impl PebbleGame {
     /// Offer the edge (a, b); returns whether it is independent of the
     /// edges accepted so far (and then adds it).
     pub fn insert(&mut self, a: u32, b: u32) -> bool {
+        if self.k == 3 {
+            return self.insert_body(a, b);
+        }
         let (ai, bi) = (a as usize, b as usize);
         debug_assert_ne!(a, b);
         let ra = self.region_of(a);
-        if ra != NONE && ra == self.region_of(b) {
+        let rb = self.region_of(b);
+        if ra != NONE && ra == rb {
             return false;
+        }
+        // Henneberg shortcuts, no search: a bar to a joint with no bar yet
+        // is independent, and so is a second bar from a joint to another
+        // joint of the rigid region its first bar reaches; the joint's own
+        // pebble covers it (every joint keeps free + out-degree = k, all a
+        // later search needs).
+        for (x, y, ry) in [(a, b, rb), (b, a, ra)] {
+            let nb = &self.accepted_nbrs[x as usize];
+            let fresh = nb.is_empty();
+            let second = nb.len() == 1 && nb[0] != y && ry != NONE && {
+                let first = nb[0];
+                self.region_of(first) == ry
+            };
+            if (fresh || second) && self.free[x as usize] > 0 {
+                self.free[x as usize] -= 1;
+                self.out[x as usize].push(y);
+                self.accept(a, b);
+                return true;
+            }
         }
         if !self.gather(a, b, self.l + 1) {
             let visited = std::mem::take(&mut self.visited);
@@ -240,12 +369,17 @@ impl PebbleGame {
             self.free[bi] -= 1;
             self.out[bi].push(a);
         }
+        self.accept(a, b);
+        true
+    }
+
+    /// Book an accepted (covered) edge of the joint game.
+    fn accept(&mut self, a: u32, b: u32) {
         self.accepted += 1;
-        self.accepted_nbrs[ai].push(b);
-        self.accepted_nbrs[bi].push(a);
+        self.accepted_nbrs[a as usize].push(b);
+        self.accepted_nbrs[b as usize].push(a);
         self.absorb(a, b);
         self.absorb(b, a);
-        true
     }
 
     /// If `a` now has k accepted edges into the region of `b`, it is rigid
@@ -279,6 +413,30 @@ impl PebbleGame {
     /// Vertices of no cluster are rigid on their own only.
     pub fn rigid_clusters(&mut self, edges: &[(u32, u32)]) -> Vec<Vec<u32>> {
         let n = self.free.len();
+        if self.k == 3 {
+            // bodies: contract every rigid pair that is left, then the
+            // bodies of two or more vertices are the clusters
+            for &(a, b) in edges {
+                let (a, b) = (self.body_of(a), self.body_of(b));
+                if a != b && !self.gather(a, b, self.l + 1) {
+                    self.contract_visited();
+                }
+            }
+            let mut by_root: Vec<Vec<u32>> = vec![Vec::new(); n];
+            for v in 0..n as u32 {
+                let r = self.body_of(v);
+                by_root[r as usize].push(v);
+            }
+            let mut touched = vec![false; n];
+            for &(a, b) in edges {
+                touched[a as usize] = true;
+                touched[b as usize] = true;
+            }
+            return by_root
+                .into_iter()
+                .filter(|m| m.len() >= 2 && m.iter().any(|&v| touched[v as usize]))
+                .collect();
+        }
         let mut member_of: Vec<Vec<u32>> = vec![Vec::new(); n];
         let mut clusters: Vec<Vec<u32>> = Vec::new();
         let mut in_cluster = vec![NONE; n];
@@ -408,6 +566,81 @@ mod tests {
         let c = g.rigid_clusters(&edges);
         assert_eq!(c.len(), 4, "{c:?}");
         assert!(c.iter().all(|k| k.len() == 2));
+    }
+
+    /// Rank of a generic realization, by SVD: bar-joint (k = 2, random
+    /// joint positions) or body-bar (k = 3, random bar lines).
+    fn numeric_rank(n: usize, k: usize, edges: &[(u32, u32)], seed: u64) -> usize {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+        let p: Vec<[f64; 2]> = (0..n).map(|_| [rng.random(), rng.random()]).collect();
+        let mut m = nalgebra::DMatrix::<f64>::zeros(edges.len(), k * n);
+        for (r, &(a, b)) in edges.iter().enumerate() {
+            let (a, b) = (a as usize, b as usize);
+            if k == 2 {
+                for c in 0..2 {
+                    let d = p[a][c] - p[b][c];
+                    m[(r, 2 * a + c)] = d;
+                    m[(r, 2 * b + c)] = -d;
+                }
+            } else {
+                let t: f64 = rng.random_range(0.0..std::f64::consts::TAU);
+                let (nx, ny) = (t.cos(), t.sin());
+                let (px, py): (f64, f64) = (rng.random(), rng.random());
+                let row = [nx, ny, px * ny - py * nx];
+                for c in 0..3 {
+                    m[(r, 3 * a + c)] += row[c];
+                    m[(r, 3 * b + c)] -= row[c];
+                }
+            }
+        }
+        m.rank(1e-9)
+    }
+
+    #[test]
+    fn the_rank_is_the_generic_rank_of_random_frameworks() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+        for trial in 0..60 {
+            let k = if trial % 2 == 0 { 2 } else { 3 };
+            let n = rng.random_range(4..14usize);
+            let m = rng.random_range(n..4 * n);
+            let edges: Vec<(u32, u32)> = (0..m)
+                .filter_map(|_| {
+                    let a = rng.random_range(0..n as u32);
+                    let b = rng.random_range(0..n as u32);
+                    (a != b).then_some((a, b))
+                })
+                .collect();
+            let mut g = PebbleGame::new(n, k as u8, 3);
+            for &(a, b) in &edges {
+                g.insert(a, b);
+            }
+            let want = numeric_rank(n, k, &edges, trial);
+            assert_eq!(
+                g.accepted(),
+                want,
+                "trial {trial}: k = {k}, n = {n}, {edges:?}"
+            );
+            // rigid clusters: a cluster's edges have full rank 3|C| - 3 or
+            // 2|C| - 3 (checked numerically), clusters of bodies are disjoint
+            let clusters = g.rigid_clusters(&edges);
+            for c in &clusters {
+                let inside: Vec<(u32, u32)> = edges
+                    .iter()
+                    .copied()
+                    .filter(|(a, b)| c.contains(a) && c.contains(b))
+                    .collect();
+                let r = numeric_rank(n, k, &inside, trial + 100);
+                assert_eq!(r, k * c.len() - 3, "trial {trial}: cluster {c:?} not rigid");
+            }
+            if k == 3 {
+                let mut seen = vec![false; n];
+                for &v in clusters.iter().flatten() {
+                    assert!(!std::mem::replace(&mut seen[v as usize], true));
+                }
+            }
+        }
     }
 
     #[test]
