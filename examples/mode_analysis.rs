@@ -74,6 +74,64 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         "upper-half drift <d_x> = {drift:.4e} (from the modes; {} disks)",
         upper.len()
     );
+    // far-field vertical response: disks more than L/6 from the site in x
+    let xs = pile.floor[push.site as usize].x;
+    let far: Vec<usize> = (0..pile.mobile.len())
+        .filter(|&i| {
+            let dx = isopile::math::min_image(pile.mobile[i].x - xs, pile.width).0;
+            dx.abs() > pile.width / 6.0 && !m.rattlers.contains(&(i as u32))
+        })
+        .collect();
+    let near: Vec<usize> = (0..pile.mobile.len())
+        .filter(|&i| !far.contains(&i) && !m.rattlers.contains(&(i as u32)))
+        .collect();
+    // truncation error of d_y = sum over the lowest K modes, far and near
+    let d_y = |set: &[usize], upto: usize| -> Vec<f64> {
+        set.iter()
+            .map(|&i| {
+                m.modes[..upto]
+                    .iter()
+                    .map(|x| x.push_coefficient.unwrap_or(0.0) * x.shape[i][1])
+                    .sum()
+            })
+            .collect()
+    };
+    let all = m.modes.len();
+    for (name, set) in [("far field (|dx| > L/6)", &far), ("near field", &near)] {
+        let exact = d_y(set, all);
+        let norm = exact.iter().map(|v| v * v).sum::<f64>().sqrt();
+        let errs: Vec<String> = [1usize, 10, 50, 100, 500]
+            .iter()
+            .map(|&kk| {
+                let t = d_y(set, kk.min(all));
+                let e = exact
+                    .iter()
+                    .zip(&t)
+                    .map(|(a, b)| (a - b).powi(2))
+                    .sum::<f64>()
+                    .sqrt();
+                format!("{kk}: {:.2}", e / norm)
+            })
+            .collect();
+        println!(
+            "{name}: {} disks, mean |d_y| = {:.3e}; relative error of d_y from the lowest K modes: {}",
+            set.len(),
+            exact.iter().map(|v| v.abs()).sum::<f64>() / set.len() as f64,
+            errs.join(", ")
+        );
+    }
+    let far_share: Vec<f64> = m
+        .modes
+        .iter()
+        .map(|x| {
+            let c = x.push_coefficient.unwrap_or(0.0);
+            far.iter()
+                .map(|&i| (c * x.shape[i][1]).powi(2))
+                .sum::<f64>()
+        })
+        .collect();
+    let far_total: f64 = far_share.iter().sum();
+    let far_share: Vec<f64> = far_share.iter().map(|v| v / far_total).collect();
     let mut rows: Vec<(usize, f64, f64)> = m
         .modes
         .iter()
@@ -88,9 +146,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         .collect();
     rows.sort_by(|a, b| b.1.total_cmp(&a.1));
     println!(
-        "| mode | lambda | participation | x / y / theta | share of abs(d)^2 | share of the drift |"
+        "| mode | lambda | participation | x / y / theta | share of abs(d)^2 | share of the drift | share of far-field (c v_y)^2 |"
     );
-    println!("|---|---|---|---|---|---|");
+    println!("|---|---|---|---|---|---|---|");
     let mut top: Vec<usize> = rows.iter().take(6).map(|r| r.0).collect();
     let mut by_drift = rows.clone();
     by_drift.sort_by(|a, b| b.2.abs().total_cmp(&a.2.abs()));
@@ -99,13 +157,27 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             top.push(r.0);
         }
     }
+    let mut by_far: Vec<usize> = (0..far_share.len()).collect();
+    by_far.sort_by(|&a, &b| far_share[b].abs().total_cmp(&far_share[a].abs()));
+    for &k in by_far.iter().take(4) {
+        if !top.contains(&k) {
+            top.push(k);
+        }
+    }
     top.sort();
     for k in top {
         let x = &m.modes[k];
         let r = rows.iter().find(|r| r.0 == k).unwrap();
         println!(
-            "| {k} | {:.4e} | {:.3} | {:.2} / {:.2} / {:.2} | {:.3} | {:.3} |",
-            x.eigenvalue, x.participation, x.share[0], x.share[1], x.share[2], r.1, r.2
+            "| {k} | {:.4e} | {:.3} | {:.2} / {:.2} / {:.2} | {:.3} | {:.3} | {:.3} |",
+            x.eigenvalue,
+            x.participation,
+            x.share[0],
+            x.share[1],
+            x.share[2],
+            r.1,
+            r.2,
+            far_share[k]
         );
     }
     Ok(())

@@ -21,6 +21,11 @@
 //! exact rank, pebble game, rigid clusters). [`report`]: VTK and Matrix Market.
 //! [`study`]: ensembles of realizations from a TOML spec, run in parallel,
 //! resumable and sharded, and their report (Table 1, Figs. 2-10).
+//! [`modes`]: the soft modes of a pile, the lowest eigenpairs of $K$ or of
+//! $K v = \omega^2 M v$ (dense or shift-invert Lanczos), and which of them
+//! carry the push response. [`matrix_market`]: the Matrix Market reader
+//! behind [`solve::solve_matrix_market`] (`isopile solve`); orderings for
+//! large systems (METIS nested dissection) are in [`solve::ordering`].
 //!
 //! The whole pipeline on 12 disks:
 //!

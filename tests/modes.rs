@@ -49,6 +49,15 @@ fn check_against_nalgebra(name: &str) {
             },
         )
         .unwrap();
+        let worst = m
+            .modes
+            .iter()
+            .zip(&want)
+            .map(|(mode, w)| (mode.eigenvalue - w).abs() / w.abs())
+            .fold(0.0, f64::max);
+        eprintln!(
+            "{name} {solver:?}: largest relative difference to nalgebra over 10 modes {worst:.1e}"
+        );
         for (k, (mode, w)) in m.modes.iter().zip(&want).enumerate() {
             let rel = (mode.eigenvalue - w).abs() / w.abs();
             assert!(

@@ -55,7 +55,7 @@ pub fn run(args: Args) -> Result<()> {
                 OrderingArg::Nd => Ordering::NestedDissection,
             },
             threads: args.threads as usize,
-            ..Default::default()
+            ..MtxSolveParams::default().solve
         },
         repeat: args.repeat as usize,
     };
@@ -65,6 +65,7 @@ pub fn run(args: Args) -> Result<()> {
         write_atomic(out, |w| Ok(write_mtx_dense(s.x.as_ref(), &note, w)?))?;
     }
     let factorization = match s.method {
+        Method::Ldlt if s.llt => "llt",
         Method::Ldlt => "ldlt",
         Method::Lu => "lu",
     };

@@ -17,7 +17,8 @@ use crate::matrix_market::{MatrixMarket, MmError, SparseMatrix, Symmetry, read_m
 /// Knobs of [`solve_matrix_market`].
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct MtxSolveParams {
-    /// Ordering, threads, pivot tolerance, refinement.
+    /// Ordering, threads, pivot tolerance, refinement; the default tries
+    /// $LL^\top$ first ([`super::Cholesky::LltFirst`]).
     pub solve: SolveParams,
     /// Analyse, factorize and solve this many times and report the median
     /// time of each stage (default 1).
@@ -27,7 +28,10 @@ pub struct MtxSolveParams {
 impl Default for MtxSolveParams {
     fn default() -> Self {
         Self {
-            solve: SolveParams::default(),
+            solve: SolveParams {
+                cholesky: super::Cholesky::LltFirst,
+                ..SolveParams::default()
+            },
             repeat: 1,
         }
     }
@@ -53,6 +57,9 @@ pub struct MtxSolve {
     pub nnz_l: Option<usize>,
     /// $LDL^\top$ (symmetric $A$) or $LU$.
     pub method: Method,
+    /// Whether the symmetric $A$ was factorized as $LL^\top$ (positive
+    /// definite) rather than $LDL^\top$.
+    pub llt: bool,
     /// Whether $A$ was found symmetric (header or values).
     pub symmetric: bool,
     /// Ordering name (`AMD`, `METIS ND`, `COLAMD`).
@@ -339,10 +346,11 @@ pub fn solve_matrix_market(
             analysis.ordering(),
             analysis.kind(),
             factor.pivots.clone(),
+            factor.is_llt(),
             sol,
         ));
     }
-    let Some((nnz_l, method, ordering, kind, pivots, sol)) = last else {
+    let Some((nnz_l, method, ordering, kind, pivots, llt, sol)) = last else {
         unreachable!("at least one repetition")
     };
     let col = |c: usize| runs.iter().map(|r| r[c]).collect::<Vec<_>>();
@@ -357,6 +365,7 @@ pub fn solve_matrix_market(
         nnz_a: k.compute_nnz(),
         nnz_l,
         method,
+        llt,
         symmetric,
         ordering,
         kind,
