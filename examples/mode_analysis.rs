@@ -150,6 +150,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     );
     println!("|---|---|---|---|---|---|---|");
     let mut top: Vec<usize> = rows.iter().take(6).map(|r| r.0).collect();
+    for k in [0, 1] {
+        if k < m.modes.len() && !top.contains(&k) {
+            top.push(k);
+        }
+    }
     let mut by_drift = rows.clone();
     by_drift.sort_by(|a, b| b.2.abs().total_cmp(&a.2.abs()));
     for r in by_drift.iter().take(4) {

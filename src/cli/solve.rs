@@ -13,7 +13,7 @@ use super::respond::Format;
 
 #[derive(Clone, Copy, Debug, ValueEnum)]
 enum OrderingArg {
-    /// AMD below 50000 dofs, METIS nested dissection above.
+    /// AMD below 150000 dofs, METIS nested dissection above.
     Auto,
     /// Approximate minimum degree.
     Amd,

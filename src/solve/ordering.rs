@@ -57,10 +57,11 @@ impl Ordering {
 
 /// [`Ordering::Auto`] switches from AMD to nested dissection at this many
 /// dofs. Measured on 2D disk networks (`benches/sparse_vs_cholmod.sh`,
-/// README § Sparse solves at scale): below it AMD's analysis is cheaper
-/// than METIS's and the factorizations cost about the same; above it
-/// nested dissection's smaller fill pays for its longer analysis.
-pub const ND_MIN_DOFS: usize = 50_000;
+/// README § Sparse solves at scale): analysis + factorization with nested
+/// dissection takes 1.1-1.7x AMD's time at 3e4 dofs, 1.0-1.3x at 1e5,
+/// 0.9-1.2x at 3e5 (25-35 % less fill, a longer analysis) and 0.33-0.74x
+/// at 3e6, where AMD's fill grows fastest.
+pub const ND_MIN_DOFS: usize = 150_000;
 
 /// Why an ordering could not be computed.
 #[derive(Debug, thiserror::Error)]
