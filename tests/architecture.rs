@@ -1,8 +1,9 @@
 //! The dependency rule of the crate: a module uses only the modules to its
 //! left in the pipeline, so the data flow stays one way.
 
-const ORDER: [&str; 13] = [
+const ORDER: [&str; 15] = [
     "math",
+    "matrix_market",
     "geometry",
     "law",
     "pile",
@@ -12,6 +13,7 @@ const ORDER: [&str; 13] = [
     "solve",
     "form",
     "response",
+    "modes",
     "count",
     "report",
     "study",

@@ -5,11 +5,13 @@
 //! iterative refinement, and a report on the pivots. Entry points:
 //! [`analyze`] (fill-reducing ordering and symbolic factorization, once per
 //! pattern), [`factorize`] (numeric, once per set of values) and
-//! [`solve_refined`] (every right-hand side at once). Next stage:
-//! [`crate::response`].
+//! [`solve_refined`] (every right-hand side at once); the same on a Matrix
+//! Market file, timed: [`solve_matrix_market`] (`isopile solve`). Next
+//! stage: [`crate::response`].
 //!
 //! Symmetric $K$: sparse $LDL^\top$ (faer's low-level Cholesky API, AMD
-//! ordering, supernodal by default, see [`Supernodal`]), chosen
+//! ordering below [`ND_MIN_DOFS`] dofs and METIS nested dissection above,
+//! see [`ordering`]; supernodal by default, see [`Supernodal`]), chosen
 //! over $LL^\top$ because it does not stop at the first non-positive pivot,
 //! so the pivots can be inspected: a floppy mode shows up as a pivot that is
 //! zero up to round-off, an unstable configuration as a negative one.
@@ -22,15 +24,20 @@
 //! the residual.
 
 mod cg;
+mod mtx_solve;
+pub mod ordering;
 pub use cg::{CgOutcome, conjugate_gradient};
+pub use mtx_solve::{MtxSolve, MtxSolveError, MtxSolveParams, solve_matrix_market};
+pub use ordering::{ND_MIN_DOFS, Ordering, OrderingError};
 
 use std::time::{Duration, Instant};
 
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::sparse::linalg::SupernodalThreshold;
 use faer::sparse::linalg::cholesky::{
-    CholeskySymbolicParams, LdltRef, SymbolicCholesky, SymbolicCholeskyRaw, SymmetricOrdering,
-    factorize_symbolic_cholesky, simplicial::SimplicialLdltRef, supernodal::SupernodalLdltRef,
+    CholeskySymbolicParams, LdltRef, LltRef, SymbolicCholesky, SymbolicCholeskyRaw,
+    SymmetricOrdering, factorize_symbolic_cholesky, simplicial::SimplicialLdltRef,
+    supernodal::SupernodalLdltRef,
 };
 use faer::sparse::linalg::solvers::{Lu, SymbolicLu};
 use faer::sparse::{SparseColMat, SparseColMatRef};
@@ -110,6 +117,29 @@ pub struct SolveParams {
     pub supernodal: Supernodal,
     /// Zero pivots fail the factorization (default) or are reported.
     pub on_zero_pivot: OnZeroPivot,
+    /// Fill-reducing ordering of $LDL^\top$ (default [`Ordering::Auto`]:
+    /// AMD below [`ND_MIN_DOFS`] dofs, nested dissection above).
+    pub ordering: Ordering,
+    /// Threads of the numeric factorization and the solves (default 1;
+    /// more use faer's rayon parallelism).
+    pub threads: usize,
+    /// Which Cholesky factorization of a symmetric $K$ (default
+    /// [`Cholesky::Ldlt`], whose pivots are read).
+    pub cholesky: Cholesky,
+}
+
+/// $LDL^\top$, or $LL^\top$ first for speed.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Cholesky {
+    /// $LDL^\top$ with the pivot report (zero pivots are an error).
+    #[default]
+    Ldlt,
+    /// $LL^\top$, 10-15 % faster on the supernodal factorizations of 2D disk
+    /// networks (no $D$ scaling); a non-positive pivot (an indefinite or
+    /// singular $K$) falls back to $LDL^\top$. No pivot report: an $LL^\top$
+    /// that succeeds has positive pivots, and the refinement's residual
+    /// judges the rest.
+    LltFirst,
 }
 
 impl Default for SolveParams {
@@ -120,6 +150,20 @@ impl Default for SolveParams {
             max_residual: 1e-8,
             supernodal: Supernodal::Always,
             on_zero_pivot: OnZeroPivot::Fail,
+            ordering: Ordering::Auto,
+            threads: 1,
+            cholesky: Cholesky::Ldlt,
+        }
+    }
+}
+
+impl SolveParams {
+    /// faer's parallelism for [`SolveParams::threads`].
+    pub fn par(&self) -> Par {
+        if self.threads <= 1 {
+            Par::Seq
+        } else {
+            Par::rayon(self.threads)
         }
     }
 }
@@ -160,11 +204,15 @@ pub enum SolveError {
     /// faer reported a failure (structurally singular, memory, overflow).
     #[error("sparse factorization failed: {0}")]
     Faer(String),
+    /// The fill-reducing ordering failed.
+    #[error(transparent)]
+    Ordering(#[from] OrderingError),
 }
 
 /// The pattern-only stage: ordering and symbolic factorization.
 pub struct Analysis {
     method: Method,
+    ordering: Ordering,
     n: usize,
     chol: Option<SymbolicCholesky<usize>>,
     lu: Option<SymbolicLu<usize>>,
@@ -203,7 +251,7 @@ impl Analysis {
     /// The ordering used.
     pub fn ordering(&self) -> &'static str {
         match self.method {
-            Method::Ldlt => "AMD",
+            Method::Ldlt => self.ordering.as_str(),
             Method::Lu => "COLAMD",
         }
     }
@@ -218,13 +266,27 @@ pub fn analyze(
     analyze_with(k, symmetric, Supernodal::default())
 }
 
-/// [`analyze`] with the choice of simplicial or supernodal $LDL^\top$.
+/// [`analyze`] with the choice of simplicial or supernodal $LDL^\top$
+/// (ordering [`Ordering::Auto`]).
 pub fn analyze_with(
     k: SparseColMatRef<'_, usize, Real>,
     symmetric: bool,
     supernodal: Supernodal,
 ) -> Result<Analysis, SolveError> {
+    analyze_ordered(k, symmetric, supernodal, Ordering::Auto)
+}
+
+/// [`analyze`] with the choice of simplicial or supernodal $LDL^\top$
+/// and of the fill-reducing ordering ([`ordering`]; $LU$ always uses
+/// COLAMD).
+pub fn analyze_ordered(
+    k: SparseColMatRef<'_, usize, Real>,
+    symmetric: bool,
+    supernodal: Supernodal,
+    ordering: Ordering,
+) -> Result<Analysis, SolveError> {
     let start = Instant::now();
+    let ordering = ordering.resolve(k.nrows());
     let n = k.nrows();
     assert_eq!(n, k.ncols(), "K must be square");
     let faer_err = |e: &dyn std::fmt::Debug| SolveError::Faer(format!("{e:?}"));
@@ -238,8 +300,24 @@ pub fn analyze_with(
             supernodal_flop_ratio_threshold: threshold,
             ..Default::default()
         };
-        let s = factorize_symbolic_cholesky(k.symbolic(), Side::Lower, SymmetricOrdering::Amd, sp)
-            .map_err(|e| faer_err(&e))?;
+        let s = match ordering {
+            Ordering::NestedDissection => {
+                let fwd = ordering::order(k.symbolic(), ordering)?;
+                let mut inv = vec![0; n];
+                for (step, &dof) in fwd.iter().enumerate() {
+                    inv[dof] = step;
+                }
+                let perm = faer::perm::PermRef::new_checked(&fwd, &inv, n);
+                factorize_symbolic_cholesky(
+                    k.symbolic(),
+                    Side::Lower,
+                    SymmetricOrdering::Custom(perm),
+                    sp,
+                )
+            }
+            _ => factorize_symbolic_cholesky(k.symbolic(), Side::Lower, SymmetricOrdering::Amd, sp),
+        }
+        .map_err(|e| faer_err(&e))?;
         (Method::Ldlt, Some(s), None)
     } else {
         let s = SymbolicLu::try_new(k.symbolic()).map_err(|e| faer_err(&e))?;
@@ -247,6 +325,7 @@ pub fn analyze_with(
     };
     Ok(Analysis {
         method,
+        ordering,
         n,
         chol,
         lu,
@@ -273,6 +352,9 @@ pub struct PivotReport {
 /// A numeric factorization, ready to solve.
 pub struct Factor<'a> {
     analysis: &'a Analysis,
+    par: Par,
+    /// The values hold $L$ of $LL^\top$ (not $LDL^\top$).
+    llt: bool,
     l_values: Vec<Real>,
     lu: Option<Lu<usize, Real>>,
     /// The pivot report ($LDL^\top$ only; empty for LU).
@@ -285,16 +367,45 @@ pub struct Factor<'a> {
 ///
 /// For $LDL^\top$ the pivots are read and zero pivots are an error
 /// ([`SolveError::Singular`]); negative pivots are reported in
-/// [`Factor::pivots`]. Runs on one thread.
+/// [`Factor::pivots`]. Runs on `params.threads` threads (default one).
 pub fn factorize<'a>(
     analysis: &'a Analysis,
     k: SparseColMatRef<'_, usize, Real>,
     params: &SolveParams,
 ) -> Result<Factor<'a>, SolveError> {
     let start = Instant::now();
-    let par = Par::Seq;
+    let par = params.par();
     if let Some(sym) = &analysis.chol {
         let mut l_values = vec![0.0; sym.len_val()];
+        if params.cholesky == Cholesky::LltFirst {
+            let mut mem =
+                MemBuffer::new(sym.factorize_numeric_llt_scratch::<Real>(par, Default::default()));
+            let ok = sym
+                .factorize_numeric_llt::<Real>(
+                    &mut l_values,
+                    k,
+                    Side::Lower,
+                    Default::default(),
+                    par,
+                    MemStack::new(&mut mem),
+                    Default::default(),
+                )
+                .is_ok();
+            if ok {
+                return Ok(Factor {
+                    analysis,
+                    par,
+                    llt: true,
+                    l_values,
+                    lu: None,
+                    pivots: PivotReport {
+                        min_ratio: Real::NAN,
+                        ..Default::default()
+                    },
+                    time: start.elapsed(),
+                });
+            }
+        }
         let mut mem =
             MemBuffer::new(sym.factorize_numeric_ldlt_scratch::<Real>(par, Default::default()));
         // NOTE: a ZeroPivot error (exact zero or NaN pivot) is a singular K
@@ -337,6 +448,8 @@ pub fn factorize<'a>(
         }
         Ok(Factor {
             analysis,
+            par,
+            llt: false,
             l_values,
             lu: None,
             pivots,
@@ -355,6 +468,8 @@ pub fn factorize<'a>(
         })?;
         Ok(Factor {
             analysis,
+            par,
+            llt: false,
             l_values: Vec::new(),
             lu: Some(lu),
             pivots: PivotReport::default(),
@@ -553,14 +668,25 @@ impl Factor<'_> {
         self.analysis.method
     }
 
+    /// Whether a symmetric $K$ was factorized as $LL^\top$
+    /// ([`Cholesky::LltFirst`] succeeded).
+    pub fn is_llt(&self) -> bool {
+        self.llt
+    }
+
     /// Overwrite `rhs` (n x m, one right-hand side per column) with
     /// $K^{-1}$ `rhs`.
     pub fn solve_in_place(&self, rhs: MatMut<'_, Real>) {
-        let par = Par::Seq;
+        let par = self.par;
         if let Some(sym) = &self.analysis.chol {
-            let ldlt = LdltRef::new(sym, &self.l_values);
             let mut mem = MemBuffer::new(sym.solve_in_place_scratch::<Real>(rhs.ncols(), par));
-            ldlt.solve_in_place_with_conj(Conj::No, rhs, par, MemStack::new(&mut mem));
+            if self.llt {
+                let llt = LltRef::new(sym, &self.l_values);
+                llt.solve_in_place_with_conj(Conj::No, rhs, par, MemStack::new(&mut mem));
+            } else {
+                let ldlt = LdltRef::new(sym, &self.l_values);
+                ldlt.solve_in_place_with_conj(Conj::No, rhs, par, MemStack::new(&mut mem));
+            }
         } else {
             use faer::linalg::solvers::SolveCore;
             self.lu
