@@ -75,6 +75,9 @@ enum Command {
 /// Parse the command line and run it; returns the process exit code.
 pub fn run() -> i32 {
     let cli = Cli::parse();
+    // one thread per solve unless a command says otherwise (`solve
+    // --threads`): studies run realizations in parallel already
+    faer::set_global_parallelism(faer::Par::Seq);
     let result = match cli.command {
         Command::Settle(a) => settle::run(a),
         Command::Info(a) => info::run(a),

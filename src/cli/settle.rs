@@ -11,7 +11,7 @@ use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use isopile::dem::{Progress, StopRule};
 use isopile::form::settle;
 use isopile::law::Friction;
-use isopile::pile::{Dynamics, Finish, Init, Scene, write_csv, write_pile};
+use isopile::pile::{Dynamics, Finish, Init, Integration, Scene, write_csv, write_pile};
 
 use super::util::{OutputSet, stdout};
 
@@ -31,6 +31,16 @@ enum DynamicsArg {
 enum InitArg {
     Random,
     Lattice,
+}
+
+#[derive(Clone, Copy, Debug, ValueEnum)]
+enum IntegratorArg {
+    /// Implicit for frictionless viscous scenes, explicit for frictional.
+    Auto,
+    /// Backward Euler with an adaptive step (viscous scenes).
+    Implicit,
+    /// Explicit Euler at the fixed --dt (for checks).
+    Explicit,
 }
 
 #[derive(Clone, Copy, Debug, ValueEnum)]
@@ -84,6 +94,11 @@ pub struct Args {
     /// Kinetic energy (m0 g sigma0) below which the finish is tried [default: 1e-9].
     #[arg(long)]
     finish_from: Option<f64>,
+    /// Viscous scenes: implicit (backward Euler, adaptive step) or explicit
+    /// steps [default: auto = implicit when frictionless, explicit when
+    /// frictional]. Newtonian scenes use velocity Verlet.
+    #[arg(long, value_enum)]
+    integrator: Option<IntegratorArg>,
     /// Output pile file.
     #[arg(short = 'o', long, default_value = "pile.json")]
     output: PathBuf,
@@ -153,6 +168,13 @@ impl Args {
         }
         if self.finish_from.is_some() {
             scene.finish_from = self.finish_from;
+        }
+        if let Some(v) = self.integrator {
+            scene.integrator = match v {
+                IntegratorArg::Auto => Integration::Auto,
+                IntegratorArg::Implicit => Integration::Implicit,
+                IntegratorArg::Explicit => Integration::Explicit,
+            };
         }
         match &self.scene {
             Some(path) => scene

@@ -580,6 +580,22 @@ impl<F: FrictionModel> System<F> {
             e += 0.5 * self.mass[i] * self.vel[i].norm_squared() + 0.5 * self.inertia(i) * w * w;
             e += self.gravity * self.mass[i] * self.pos[i].y;
         }
+        e + self.spring_energy()
+    }
+
+    /// The neighbour list's pairs `(i, j)`, i mobile, j any disk (floor
+    /// disks from `n_mobile` on): every pair that can touch before the
+    /// list is rebuilt.
+    pub fn neighbour_pairs(&self) -> impl Iterator<Item = (u32, u32)> + '_ {
+        self.pairs.iter().map(|p| (p.i, p.j))
+    }
+
+    /// Elastic energy of the contacts at the current positions,
+    /// $\sum_{\delta > 0} rac12 k_n \delta^2 + rac12 k_t s^2$
+    /// (m0 g sigma0), the springs as they are; not anchored systems only
+    /// (an anchored one returns the energy of its absolute positions).
+    pub fn spring_energy(&self) -> Real {
+        let mut e = 0.0;
         for p in &self.pairs {
             let (i, j) = (p.i as usize, p.j as usize);
             let (dx, _) = crate::math::min_image(self.pos[i].x - self.pos[j].x, self.width);

@@ -16,13 +16,15 @@
 //! ([`newton`]); if the network changes on the way, or Newton fails, the
 //! DEM goes on from where it stopped and the finish is tried again later.
 
+mod implicit;
 mod newton;
 
+pub use implicit::{IMPLICIT_SKIN, ImplicitParams, settle_implicit};
 pub use newton::{FinishError, FinishParams, NewtonOutcome, newton};
 
 use crate::dem::{
-    Integrator, Newtonian, Progress, SKIN, SettleError, Settled, StopRule, System, Viscous,
-    floor_disks, freeze, initial_disks, settle_system_from,
+    Integrator, Newtonian, Progress, RunSummary, SKIN, SettleError, Settled, StopRule, System,
+    Viscous, floor_disks, freeze, initial_disks, settle_system_from,
 };
 use crate::law::{Friction, FrictionModel, Frictional, Frictionless};
 use crate::math::Real;
@@ -32,9 +34,54 @@ use crate::pile::{DEFAULT_FINISH_FROM, Disk, Dynamics, Finish, FinishInfo, RunIn
 /// did not hold, before the next try.
 pub const RETRY_FACTOR: Real = 1e-2;
 
-/// Settle `scene` as its `finish` says: the DEM alone
-/// ([`crate::dem::settle`]) for [`Finish::None`], or the DEM to
-/// `finish_from` and then the quasi-static finish.
+/// How the DEM advances between finish attempts: the explicit integrators
+/// of [`crate::dem`] at the scene's fixed step, or the implicit viscous
+/// step ([`settle_implicit`]).
+enum Stepper<I: Integrator> {
+    Explicit(I),
+    Implicit { gamma: Real, params: ImplicitParams },
+}
+
+impl<I: Integrator> Stepper<I> {
+    /// Integrate until every disk's kinetic energy stays below `stop`,
+    /// continuing a run at `(steps, time)`.
+    #[allow(clippy::too_many_arguments)]
+    fn advance<F: FrictionModel>(
+        &self,
+        sys: &mut System<F>,
+        dt: Real,
+        stop: Real,
+        max_time: Real,
+        rule: &StopRule,
+        progress: &mut dyn FnMut(&Progress),
+        at: (u64, Real),
+    ) -> Result<RunSummary, SettleError> {
+        match self {
+            Stepper::Explicit(integrator) => {
+                settle_system_from(sys, integrator, dt, stop, max_time, rule, progress, at.0)
+            }
+            Stepper::Implicit { gamma, params } => {
+                settle_implicit(sys, *gamma, dt, stop, max_time, rule, params, progress, at)
+            }
+        }
+    }
+
+    fn describe(&self, dt: Real) -> String {
+        match self {
+            Stepper::Explicit(_) => String::new(),
+            Stepper::Implicit { params, .. } => format!(
+                "; the viscous equation by backward Euler with an adaptive step (local error \
+                 {:e} sigma0 per step, at most {} time units; from dt = {dt:e})",
+                params.tolerance, params.dt_max
+            ),
+        }
+    }
+}
+
+/// Settle `scene`: the DEM (explicit, or for viscous scenes the implicit
+/// step of [`settle_implicit`] unless `scene.integrator` is explicit), to
+/// `stop_ke` for [`Finish::None`], or to `finish_from` and then the
+/// quasi-static finish.
 ///
 /// The finished pile is a static equilibrium of the contact law: its
 /// velocities are zero (`run.max_kinetic_energy = 0`), its force and
@@ -45,34 +92,64 @@ pub fn settle(
     rule: &StopRule,
     progress: &mut dyn FnMut(&Progress),
 ) -> Result<Settled, SettleError> {
-    if scene.finish == Finish::None {
+    let implicit = scene.integrator.is_implicit(scene.dynamics, scene.friction);
+    if scene.finish == Finish::None && !implicit {
         return crate::dem::settle(scene, rule, progress);
     }
     scene.validate()?;
     let mobile = initial_disks(scene);
     let floor = floor_disks(scene.width);
-    let viscous = Viscous {
-        gamma: scene.drag(),
+    let gamma = scene.drag();
+    let viscous = Viscous { gamma };
+    let implicit_of = |_: Viscous| Stepper::<Viscous>::Implicit {
+        gamma,
+        params: ImplicitParams::default(),
     };
-    match (scene.friction, scene.dynamics) {
-        (Friction::Frictionless, Dynamics::Newtonian) => {
-            run::<Frictionless, _>(scene, Newtonian, &mobile, &floor, rule, progress)
+    match (scene.friction, scene.dynamics, implicit) {
+        (Friction::Frictionless, Dynamics::Newtonian, _) => run::<Frictionless, _>(
+            scene,
+            Stepper::Explicit(Newtonian),
+            &mobile,
+            &floor,
+            rule,
+            progress,
+        ),
+        (Friction::Frictional, Dynamics::Newtonian, _) => run::<Frictional, _>(
+            scene,
+            Stepper::Explicit(Newtonian),
+            &mobile,
+            &floor,
+            rule,
+            progress,
+        ),
+        (Friction::Frictionless, Dynamics::Viscous, false) => run::<Frictionless, _>(
+            scene,
+            Stepper::Explicit(viscous),
+            &mobile,
+            &floor,
+            rule,
+            progress,
+        ),
+        (Friction::Frictional, Dynamics::Viscous, false) => run::<Frictional, _>(
+            scene,
+            Stepper::Explicit(viscous),
+            &mobile,
+            &floor,
+            rule,
+            progress,
+        ),
+        (Friction::Frictionless, Dynamics::Viscous, true) => {
+            run::<Frictionless, _>(scene, implicit_of(viscous), &mobile, &floor, rule, progress)
         }
-        (Friction::Frictional, Dynamics::Newtonian) => {
-            run::<Frictional, _>(scene, Newtonian, &mobile, &floor, rule, progress)
-        }
-        (Friction::Frictionless, Dynamics::Viscous) => {
-            run::<Frictionless, _>(scene, viscous, &mobile, &floor, rule, progress)
-        }
-        (Friction::Frictional, Dynamics::Viscous) => {
-            run::<Frictional, _>(scene, viscous, &mobile, &floor, rule, progress)
+        (Friction::Frictional, Dynamics::Viscous, true) => {
+            run::<Frictional, _>(scene, implicit_of(viscous), &mobile, &floor, rule, progress)
         }
     }
 }
 
 fn run<F: FrictionModel, I: Integrator>(
     scene: &Scene,
-    integrator: I,
+    stepper: Stepper<I>,
     mobile: &[Disk],
     floor: &[Disk],
     rule: &StopRule,
@@ -82,36 +159,42 @@ fn run<F: FrictionModel, I: Integrator>(
     let dt = scene.time_step();
     let mut sys = System::<F>::new(scene.width as Real, mobile, floor, law, SKIN);
     let params = FinishParams::default();
-    let mut threshold = scene.finish_from.unwrap_or(DEFAULT_FINISH_FROM);
-    let mut steps = 0u64;
+    let finishing = scene.finish == Finish::Newton;
+    let mut threshold = if finishing {
+        scene.finish_from.unwrap_or(DEFAULT_FINISH_FROM)
+    } else {
+        scene.stop_ke
+    };
+    let mut at = (0u64, 0.0);
     let mut retries = 0u32;
+    let how = stepper.describe(dt);
     loop {
         // the DEM to the threshold, or to the paper's stop if that is lower
         let stop = threshold.max(scene.stop_ke);
-        let summary = settle_system_from(
-            &mut sys,
-            &integrator,
-            dt,
-            stop,
-            scene.max_time,
-            rule,
-            progress,
-            steps,
-        )?;
-        steps = summary.steps;
+        let summary = stepper.advance(&mut sys, dt, stop, scene.max_time, rule, progress, at)?;
+        at = (summary.steps, summary.time);
+        let mean_dt = if summary.steps > 0 {
+            summary.time / summary.steps as Real
+        } else {
+            dt
+        };
         if stop <= scene.stop_ke {
-            // the DEM met the scene's own stop rule first
+            // the DEM met the scene's own stop rule
             let run = RunInfo {
-                steps,
+                steps: summary.steps,
                 time: summary.time,
-                dt,
+                dt: mean_dt,
                 max_kinetic_energy: summary.max_kinetic_energy,
-                stop_rule: format!(
-                    "{}; the quasi-static finish did not hold in {retries} attempt(s) down to \
-                     {threshold:e}, so the DEM's own rule ended the run",
-                    rule.describe(scene.stop_ke)
-                ),
-                finish: Some(FinishInfo {
+                stop_rule: if finishing {
+                    format!(
+                        "{}{how}; the quasi-static finish did not hold in {retries} attempt(s) \
+                         down to {threshold:e}, so the DEM's own rule ended the run",
+                        rule.describe(scene.stop_ke)
+                    )
+                } else {
+                    format!("{}{how}", rule.describe(scene.stop_ke))
+                },
+                finish: finishing.then(|| FinishInfo {
                     method: "dem".into(),
                     from_ke: threshold,
                     iterations: 0,
@@ -127,14 +210,14 @@ fn run<F: FrictionModel, I: Integrator>(
         match newton(&sys, floor, &params) {
             Ok((done, outcome)) => {
                 let run = RunInfo {
-                    steps,
+                    steps: summary.steps,
                     time: summary.time,
-                    dt,
+                    dt: mean_dt,
                     max_kinetic_energy: 0.0,
                     stop_rule: format!(
-                        "{} (threshold of the quasi-static finish), then Newton to the static \
-                         equilibrium of the contact network: force and torque imbalance at most \
-                         {:e} m0 g, no contact opened or closed",
+                        "{}{how} (threshold of the quasi-static finish), then Newton to the \
+                         static equilibrium of the contact network: force and torque imbalance at \
+                         most {:e} m0 g, no contact opened or closed",
                         StopRule::describe(rule, threshold),
                         params.tolerance
                     ),

@@ -68,6 +68,46 @@ impl Finish {
     }
 }
 
+/// How the viscous equation is integrated (Newtonian scenes always use
+/// velocity Verlet).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Integration {
+    /// Implicit for frictionless viscous scenes, explicit for frictional
+    /// ones: an infinite-friction contact's tangential force jumps to zero
+    /// as it opens, so the implicit step's Newton solve has no continuous
+    /// residual to converge on and falls back to explicit steps anyway.
+    #[default]
+    Auto,
+    /// Backward Euler with an adaptive step, a Newton solve of
+    /// $(\gamma/dt) I + K$ per step.
+    Implicit,
+    /// Explicit Euler at the fixed step `dt` (for checks; it needs
+    /// $dt \lesssim \gamma/(z k_n)$).
+    Explicit,
+}
+
+impl Integration {
+    /// Whether a scene of this dynamics and friction steps implicitly.
+    pub fn is_implicit(self, dynamics: Dynamics, friction: Friction) -> bool {
+        dynamics == Dynamics::Viscous
+            && match self {
+                Integration::Auto => friction == Friction::Frictionless,
+                Integration::Implicit => true,
+                Integration::Explicit => false,
+            }
+    }
+
+    /// Scene-file spelling.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Integration::Auto => "auto",
+            Integration::Implicit => "implicit",
+            Integration::Explicit => "explicit",
+        }
+    }
+}
+
 /// Default [`Scene::finish_from`]: the finish is tried once every disk's
 /// kinetic energy stays below 1e-9 m0 g sigma0. At k_n = 1e6 the contact
 /// network has frozen by then (issue 12: the same 800 contacts from 1e-9
@@ -121,6 +161,9 @@ pub struct Scene {
     /// Kinetic energy (m0 g sigma0) below which the finish is tried
     /// (default [`DEFAULT_FINISH_FROM`]).
     pub finish_from: Option<Real>,
+    /// Viscous scenes: implicit or explicit steps (default: by friction,
+    /// [`Integration::Auto`]).
+    pub integrator: Integration,
 }
 
 impl Default for Scene {
@@ -142,6 +185,7 @@ impl Default for Scene {
             gamma: None,
             finish: Finish::Newton,
             finish_from: None,
+            integrator: Integration::Auto,
         }
     }
 }

@@ -17,10 +17,12 @@
 mod assemble;
 mod block;
 mod dof;
+mod pattern;
 
 pub use assemble::{Stiffness, StiffnessError, assemble};
 pub use block::{ElementBlock, contact_block, geometric_block, material_block};
 pub use dof::{Component, DofMap};
+pub use pattern::FixedPattern;
 
 use crate::law::Friction;
 use crate::math::Real;

@@ -11,7 +11,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::law::Friction;
 use crate::math::Real;
-use crate::pile::{Dynamics, Finish, Init, Scene};
+use crate::pile::{Dynamics, Finish, Init, Integration, Scene};
 
 /// What a study measures on each pile. Only what is asked is computed.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
@@ -147,6 +147,9 @@ pub struct EnsembleSpec {
     /// Kinetic energy below which the finish is tried (default 1e-9).
     #[serde(default)]
     pub finish_from: Option<Real>,
+    /// Viscous procedures: `"implicit"` (default) or `"explicit"` steps.
+    #[serde(default)]
+    pub integrator: Option<Integration>,
     /// What to measure.
     pub measure: Vec<Measure>,
     /// Push sites for `d_y` and `maps` (default all).
@@ -480,6 +483,7 @@ impl EnsembleSpec {
             max_time: self.max_time.unwrap_or(d.max_time),
             finish: self.finish.unwrap_or(d.finish),
             finish_from: self.finish_from,
+            integrator: self.integrator.unwrap_or(d.integrator),
             ..d
         }
     }
