@@ -26,6 +26,9 @@
 //! carry the push response. [`matrix_market`]: the Matrix Market reader
 //! behind [`solve::solve_matrix_market`] (`isopile solve`); orderings for
 //! large systems (METIS nested dissection) are in [`solve::ordering`].
+//! [`draw`]: pictures of a pile (force chains, response arrows, rattlers,
+//! rigid clusters, $\zeta$, soft modes) as PNG or SVG, shared by
+//! `isopile draw` and the study report.
 //!
 //! The whole pipeline on 12 disks:
 //!
@@ -48,6 +51,7 @@
 
 pub mod count;
 pub mod dem;
+pub mod draw;
 pub mod form;
 pub mod geometry;
 pub mod law;

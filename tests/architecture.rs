@@ -1,7 +1,7 @@
 //! The dependency rule of the crate: a module uses only the modules to its
 //! left in the pipeline, so the data flow stays one way.
 
-const ORDER: [&str; 15] = [
+const ORDER: [&str; 16] = [
     "math",
     "matrix_market",
     "geometry",
@@ -16,6 +16,7 @@ const ORDER: [&str; 15] = [
     "modes",
     "count",
     "report",
+    "draw",
     "study",
 ];
 

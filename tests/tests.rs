@@ -6,6 +6,7 @@ mod architecture;
 
 mod count;
 mod dem;
+mod draw;
 mod export;
 mod hostile;
 mod import;

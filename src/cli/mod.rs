@@ -17,6 +17,7 @@ macro_rules! say {
 }
 
 mod count;
+mod draw;
 mod export;
 mod import;
 mod info;
@@ -70,6 +71,9 @@ enum Command {
     Modes(modes::Args),
     /// Solve A x = b for a Matrix Market matrix with the direct sparse solver, timed.
     Solve(solve::Args),
+    /// Draw a pile: force chains, response arrows, rattlers, rigid clusters, zeta, a soft mode.
+    #[command(allow_negative_numbers = true)]
+    Draw(draw::Args),
 }
 
 /// Parse the command line and run it; returns the process exit code.
@@ -87,6 +91,7 @@ pub fn run() -> i32 {
         Command::Study(a) => study::run_cli(a),
         Command::Solve(a) => solve::run(a),
         Command::Modes(a) => modes::run(a),
+        Command::Draw(a) => draw::run(a),
     };
     match result {
         Ok(()) => 0,

@@ -337,12 +337,7 @@ pub fn run(args: Args) -> Result<()> {
 }
 
 fn plot(png: &Path, pile: &Path, rows: &[Row]) -> Result<()> {
-    plotters::style::register_font(
-        "sans-serif",
-        FontStyle::Normal,
-        include_bytes!("../../assets/DejaVuSans.ttf"),
-    )
-    .map_err(|_| anyhow::anyhow!("the embedded font is not a valid TrueType font"))?;
+    isopile::report::register_font()?;
     let floor = 1e-16;
     let pts: Vec<(&str, f64, f64)> = rows
         .iter()

@@ -3,7 +3,7 @@ use std::path::{Path, PathBuf};
 use anyhow::Result;
 use plotters::prelude::*;
 
-use super::{OutputSet, VtkField, write_vtp};
+use super::{OutputSet, VtkField, register_font, write_vtp};
 use crate::modes::{Dos, Mass, Modes};
 use crate::pile::Pile;
 
@@ -91,20 +91,6 @@ pub fn write_modes(dir: &Path, pile: &Pile, m: &Modes) -> Result<Vec<PathBuf>> {
         draw_dos(&mut set, &dir.join("dos.png"), dos, m)?;
     }
     set.commit()
-}
-
-fn register_font() -> Result<()> {
-    static ONCE: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
-    let ok = *ONCE.get_or_init(|| {
-        plotters::style::register_font(
-            "sans-serif",
-            FontStyle::Normal,
-            include_bytes!("../../assets/DejaVuSans.ttf"),
-        )
-        .is_ok()
-    });
-    anyhow::ensure!(ok, "the embedded font is not a valid TrueType font");
-    Ok(())
 }
 
 /// The density of states $D(\omega)$ (per dof, per unit $\omega$) as bars.

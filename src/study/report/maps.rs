@@ -20,8 +20,9 @@ use plotters::prelude::*;
 use super::data::{ResponseSeries, same_k_n};
 use super::figures::k_label;
 use super::fit::mean;
-use super::io::{Csv, Figure, num};
+use super::io::{Csv, num};
 use super::plot::log_label;
+use crate::draw::Figure;
 use crate::math::Real;
 use crate::study::MapsRecord;
 

@@ -38,12 +38,14 @@ use self::data::{
     Coordination, Group, ResponseSeries, groups, is_structure, response_series, same_k_n,
 };
 use self::fit::{mean, standard_error};
-use self::io::{Csv, register_font, save_figure};
+use self::io::Csv;
 use super::record::pile_file_name;
 use super::store::{load_costs, piles_dir};
 use super::{CostRecord, Record, SavePiles, StudySpec};
+use crate::draw::{Figure, save_figure};
 use crate::law::Friction;
 use crate::math::Real;
+use crate::report::register_font;
 
 /// What [`write_report`] wrote.
 #[derive(Clone, Debug, Default)]
@@ -445,7 +447,7 @@ fn figure(
     figs: &mut String,
     out: &Path,
     name: &str,
-    fig: &impl io::Figure,
+    fig: &impl Figure,
     csv: &Csv,
     caption: &str,
 ) -> Result<()> {

@@ -9,7 +9,7 @@ use anyhow::Result;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
-use super::io::Figure;
+use crate::draw::Figure;
 
 /// A mark, as in the paper's captions.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

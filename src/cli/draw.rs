@@ -1,0 +1,136 @@
+//! `isopile draw`: a picture of a pile (force chains, response, rattlers,
+//! rigid clusters, zeta, a soft mode) as PNG or SVG.
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, Result};
+use clap::ValueEnum;
+
+use isopile::draw::{DrawParams, MAX_MODE, MAX_WIDTH_PX, MIN_WIDTH_PX, Scale, What, draw_to_file};
+use isopile::response::Site;
+
+use super::import::ImportArgs;
+use super::respond::{ModelArgs, parse_site};
+use super::util::{load_pile_with, pile_or_default, stdout, warn_if_not_static};
+
+#[derive(Clone, Copy, Debug, ValueEnum)]
+enum WhatArg {
+    /// Force chains: a segment per contact, width in proportion to f_n (colour zeta if frictional).
+    Forces,
+    /// Arrows of d_i for the push of --site (paper Fig. 5).
+    Response,
+    /// Rattlers hatched over the contact network.
+    Rattlers,
+    /// Rigid clusters of the pebble game coloured, rattlers hatched.
+    Clusters,
+    /// zeta = |f_t|/f_n on every contact (frictional piles).
+    Zeta,
+    /// The displacement field of soft mode --mode.
+    Mode,
+}
+
+#[derive(Clone, Copy, Debug, ValueEnum)]
+enum ScaleArg {
+    /// The paper's classes: red |d| >= 1, green 0.5-1, black 0.1-0.5.
+    Classes,
+    /// A logarithmic colour scale of |d| from 0.01.
+    Continuous,
+}
+
+/// Draw a pile: force chains, its response, rattlers, rigid clusters, zeta or a soft mode.
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    /// Pile file, in any format isopile reads [default: the bundled
+    /// frictionless k_n = 1e6 response pile].
+    pile: Option<PathBuf>,
+    /// What to draw.
+    #[arg(long, value_enum, default_value = "forces")]
+    what: WhatArg,
+    /// Push site of `--what response` (and of a mode's push overlap):
+    /// `center` (the centre floor disk, or for a response the nearest one a
+    /// mobile disk touches) or a floor disk index.
+    #[arg(long, default_value = "center", value_parser = parse_site)]
+    site: Site,
+    /// The soft mode of `--what mode`, from 0 (the lowest; as `isopile modes` numbers them).
+    #[arg(long, default_value_t = 0, value_parser = clap::value_parser!(u32).range(0..=MAX_MODE as i64))]
+    mode: u32,
+    #[command(flatten)]
+    model: ModelArgs,
+    /// Colours of the response arrows.
+    #[arg(long, value_enum, default_value = "classes")]
+    scale: ScaleArg,
+    /// Output picture, .png or .svg [default: PILE-WHAT.png in the current directory].
+    #[arg(short = 'o', long)]
+    output: Option<PathBuf>,
+    /// Width of the picture in pixels; its height follows from the pile.
+    #[arg(long, default_value_t = 1200,
+          value_parser = clap::value_parser!(u32).range(MIN_WIDTH_PX as i64..=MAX_WIDTH_PX as i64))]
+    width_px: u32,
+    #[command(flatten)]
+    import: ImportArgs,
+}
+
+pub fn run(args: Args) -> Result<()> {
+    let path = pile_or_default(&args.pile);
+    let loaded = load_pile_with(&path, &args.import).context("loading the pile")?;
+    warn_if_not_static(&path, &loaded);
+    let what = match args.what {
+        WhatArg::Forces => What::Forces,
+        WhatArg::Response => What::Response,
+        WhatArg::Rattlers => What::Rattlers,
+        WhatArg::Clusters => What::Clusters,
+        WhatArg::Zeta => What::Zeta,
+        WhatArg::Mode => What::Mode,
+    };
+    let out = args
+        .output
+        .clone()
+        .unwrap_or_else(|| default_output(&path, what));
+    let params = DrawParams {
+        what,
+        site: args.site,
+        mode: args.mode as usize,
+        stiffness: args.model.stiffness(),
+        scale: match args.scale {
+            ScaleArg::Classes => Scale::Classes,
+            ScaleArg::Continuous => Scale::Continuous,
+        },
+        width_px: args.width_px,
+        label: path.display().to_string(),
+    };
+    let drawn = draw_to_file(&loaded.pile, &params, &out)
+        .with_context(|| format!("drawing {} of pile {}", what.as_str(), path.display()))?;
+    let s = &drawn.summary;
+    for w in &s.warnings {
+        say!("warning: {}: {w}", path.display());
+    }
+    let mut w = stdout();
+    writeln!(
+        w,
+        "picture     {} ({}, {} x {} px)",
+        drawn.path.display(),
+        drawn.format.as_str(),
+        drawn.size.0,
+        drawn.size.1
+    )?;
+    writeln!(w, "pile        {}", path.display())?;
+    writeln!(w, "what        {}", s.description)?;
+    writeln!(
+        w,
+        "drawn       {} disks, {} contact segments (+{} copies across the periodic boundary), \
+         {} arrows, {} hatched disks",
+        s.disks, s.segments, s.segment_copies, s.arrows, s.hatched.0
+    )?;
+    w.flush()?;
+    Ok(())
+}
+
+/// `STEM-WHAT.png` in the current directory.
+fn default_output(pile: &Path, what: What) -> PathBuf {
+    let stem = pile
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "pile".into());
+    PathBuf::from(format!("{stem}-{}.png", what.as_str()))
+}

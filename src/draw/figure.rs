@@ -1,0 +1,161 @@
+//! One drawing routine, two files: a [`Figure`] draws on any plotters
+//! backend, so its PNG and its SVG come from the same code; both are
+//! written atomically ([`crate::report::write_atomic`]).
+
+use std::path::Path;
+
+use anyhow::Result;
+use plotters::coord::Shift;
+use plotters::prelude::*;
+
+use crate::report::{register_font, write_atomic};
+
+/// A figure drawn on any plotters backend, so that one drawing routine
+/// makes both the PNG and the SVG.
+pub trait Figure {
+    /// Pixel size (width, height).
+    fn size(&self) -> (u32, u32);
+    /// Draw on `root`.
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<()>
+    where
+        DB::ErrorType: 'static;
+}
+
+/// The file format of a picture.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum PictureFormat {
+    /// PNG (bitmap, RGB).
+    Png,
+    /// SVG (vector, text as `<text>` in DejaVu Sans).
+    Svg,
+}
+
+impl PictureFormat {
+    /// The format a file name asks for, by its extension (`.png`, `.svg`,
+    /// any case); `None` for any other.
+    pub fn from_path(path: &Path) -> Option<PictureFormat> {
+        let ext = path.extension()?.to_str()?.to_ascii_lowercase();
+        match ext.as_str() {
+            "png" => Some(PictureFormat::Png),
+            "svg" => Some(PictureFormat::Svg),
+            _ => None,
+        }
+    }
+
+    /// `PNG` or `SVG`.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            PictureFormat::Png => "PNG",
+            PictureFormat::Svg => "SVG",
+        }
+    }
+}
+
+/// Draw `fig` as an SVG document.
+pub fn render_svg(fig: &impl Figure) -> Result<String> {
+    register_font()?;
+    let mut svg = String::new();
+    {
+        let root = SVGBackend::with_string(&mut svg, fig.size()).into_drawing_area();
+        root.fill(&WHITE)?;
+        fig.draw(&root)?;
+        root.present()?;
+    }
+    Ok(svg)
+}
+
+/// Draw `fig` as a PNG document: rendered into an RGB buffer, then
+/// encoded losslessly and compressed hard ([`encode_png`]).
+pub fn render_png(fig: &impl Figure) -> Result<Vec<u8>> {
+    register_font()?;
+    let (w, h) = fig.size();
+    let mut rgb = vec![0u8; w as usize * h as usize * 3];
+    {
+        let root = BitMapBackend::with_buffer(&mut rgb, (w, h)).into_drawing_area();
+        root.fill(&WHITE)?;
+        fig.draw(&root)?;
+        root.present()?;
+    }
+    encode_png(&rgb, w, h)
+}
+
+/// Encode an RGB buffer (`3 w h` bytes, rows top to bottom) as a PNG:
+/// indexed (a palette) when it has at most 256 colours, else RGB; best
+/// zlib compression with adaptive row filters. Lossless either way; a
+/// pile picture of a few flat colours is 3 to 10 times smaller than the
+/// image crate's default encoding.
+pub fn encode_png(rgb: &[u8], w: u32, h: u32) -> Result<Vec<u8>> {
+    anyhow::ensure!(
+        rgb.len() == w as usize * h as usize * 3,
+        "an RGB buffer of {} bytes is not {w} x {h} px",
+        rgb.len()
+    );
+    let mut palette: std::collections::HashMap<[u8; 3], u8> = Default::default();
+    let mut indices = Vec::with_capacity(rgb.len() / 3);
+    for p in rgb.chunks_exact(3) {
+        let c = [p[0], p[1], p[2]];
+        let next = palette.len();
+        match palette.get(&c) {
+            Some(&k) => indices.push(k),
+            None if next < 256 => {
+                palette.insert(c, next as u8);
+                indices.push(next as u8);
+            }
+            None => {
+                indices.clear();
+                break;
+            }
+        }
+    }
+    let mut out = Vec::new();
+    {
+        let mut enc = png::Encoder::new(&mut out, w, h);
+        enc.set_depth(png::BitDepth::Eight);
+        enc.set_compression(png::Compression::Best);
+        let data = if indices.is_empty() {
+            enc.set_color(png::ColorType::Rgb);
+            enc.set_adaptive_filter(png::AdaptiveFilterType::Adaptive);
+            rgb
+        } else {
+            let mut table = vec![0u8; 3 * palette.len()];
+            for (c, &k) in &palette {
+                table[3 * k as usize..3 * k as usize + 3].copy_from_slice(c);
+            }
+            enc.set_color(png::ColorType::Indexed);
+            enc.set_palette(table);
+            enc.set_filter(png::FilterType::NoFilter);
+            &indices
+        };
+        let mut writer = enc.write_header()?;
+        writer.write_image_data(data)?;
+        writer.finish()?;
+    }
+    Ok(out)
+}
+
+/// Draw `fig` as the file `path`, PNG or SVG as `format` says, atomically.
+pub fn write_figure(fig: &impl Figure, path: &Path, format: PictureFormat) -> Result<()> {
+    register_font()?;
+    match format {
+        PictureFormat::Png => {
+            let png = render_png(fig)?;
+            write_atomic(path, |w| Ok(w.write_all(&png)?))
+        }
+        PictureFormat::Svg => {
+            let svg = render_svg(fig)?;
+            write_atomic(path, |w| Ok(w.write_all(svg.as_bytes())?))
+        }
+    }
+}
+
+/// Render `fig` as `dir/name.png` and `dir/name.svg` (both atomically);
+/// returns the two file names. The study report's figures.
+pub fn save_figure(fig: &impl Figure, dir: &Path, name: &str) -> Result<Vec<String>> {
+    let mut files = Vec::new();
+    for format in [PictureFormat::Png, PictureFormat::Svg] {
+        let file = format!("{name}.{}", format.as_str().to_ascii_lowercase());
+        write_figure(fig, &dir.join(&file), format)?;
+        files.push(file);
+    }
+    Ok(files)
+}
