@@ -71,6 +71,7 @@ pub struct Args {
     import: ImportArgs,
 }
 
+/// Load the pile, draw it ([`draw_to_file`]), print what was drawn.
 pub fn run(args: Args) -> Result<()> {
     let path = pile_or_default(&args.pile);
     let loaded = load_pile_with(&path, &args.import).context("loading the pile")?;

@@ -141,6 +141,7 @@ fn round_below(v: Real) -> Real {
         .unwrap_or(p)
 }
 
+/// The legend entry of the floor: a filled disk.
 fn floor_legend() -> LegendItem {
     LegendItem::Disk {
         mark: DiskMark::filled(0.0, 0.0, 0.5, color::FLOOR),
@@ -148,6 +149,8 @@ fn floor_legend() -> LegendItem {
     }
 }
 
+/// The legend entry of the rattlers: a hatched disk, with how many of the
+/// `total` mobile disks (`n`) are rattlers.
 fn rattler_legend(n: usize, total: usize) -> LegendItem {
     LegendItem::Disk {
         mark: DiskMark {
@@ -158,6 +161,8 @@ fn rattler_legend(n: usize, total: usize) -> LegendItem {
     }
 }
 
+/// The log colour scale of $\zeta = |f_t| / f_n$ over the contacts (whole
+/// decades, at most [`DECADES`]); `None` if no contact has $\zeta > 0$.
 fn zeta_scale(pile: &Pile, net: &ContactNetwork) -> Option<LogScale> {
     LogScale::around(net.contacts.iter().map(|c| forces(pile, c).1), DECADES)
 }

@@ -274,7 +274,7 @@ fn one_site(pile: &Pile, site: Site) -> Result<u32, DrawError> {
 
 /// The site a response picture pushes for `--site center` (and the study
 /// report's Fig. 5 pushes): the centre site
-/// ([`center_site`](crate::response::center_site)) if a mobile disk
+/// ([`center_site`]) if a mobile disk
 /// touches it, else the nearest site (in floor index, periodically; lower
 /// first) that one touches. `None` if no mobile disk touches the floor.
 pub fn push_site(pile: &Pile) -> Option<u32> {

@@ -266,6 +266,7 @@ struct Layout {
     height: i32,
 }
 
+/// The embedded sans-serif at `size` px.
 fn font(size: f64) -> FontDesc<'static> {
     ("sans-serif", size).into_font()
 }
@@ -311,6 +312,10 @@ fn decade_label(v: Real) -> String {
 }
 
 impl Picture {
+    /// Where everything goes at `width_px`: the scale (px per sigma0, the
+    /// widest strip and its margins filling the width), the font size
+    /// (width / 60, 10 to 40 px), the wrapped captions, the pile bands and
+    /// the legend's rows.
     fn layout(&self) -> Layout {
         let _ = register_font();
         let w = self.width_px as i32;
@@ -490,6 +495,7 @@ where
     Ok(())
 }
 
+/// A colour as a plotters style (1 px stroke, not filled).
 fn rgb(c: RGBColor) -> ShapeStyle {
     c.into()
 }
