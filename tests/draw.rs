@@ -86,7 +86,9 @@ fn svg_size(svg: &str) -> (u32, u32) {
     (attr("width"), attr("height"))
 }
 
-/// Width and height of a PNG file, from its signature and IHDR chunk.
+/// Width and height of a PNG file, from its signature and IHDR chunk,
+/// after decoding it whole (checksums, compressed data) and checking that
+/// it is not blank: at least 1 % of its pixels dark.
 fn png_size(path: &Path) -> (u32, u32) {
     let b = std::fs::read(path).unwrap();
     assert_eq!(
@@ -98,7 +100,23 @@ fn png_size(path: &Path) -> (u32, u32) {
     assert_eq!(&b[12..16], b"IHDR");
     assert_eq!(&b[b.len() - 8..b.len() - 4], b"IEND", "a whole PNG");
     let be = |k: usize| u32::from_be_bytes(b[k..k + 4].try_into().unwrap());
-    (be(16), be(20))
+    let mut dec = png::Decoder::new(std::io::Cursor::new(&b));
+    dec.set_transformations(png::Transformations::EXPAND);
+    let mut reader = dec.read_info().unwrap();
+    let mut buf = vec![0; reader.output_buffer_size()];
+    let frame = reader.next_frame(&mut buf).unwrap();
+    assert_eq!((frame.width, frame.height), (be(16), be(20)));
+    assert_eq!(frame.color_type, png::ColorType::Rgb);
+    let dark = buf[..frame.buffer_size()]
+        .chunks_exact(3)
+        .filter(|p| p.iter().all(|&c| c < 128))
+        .count();
+    assert!(
+        dark * 100 >= (frame.width * frame.height) as usize,
+        "{}: {dark} dark pixels",
+        path.display()
+    );
+    (frame.width, frame.height)
 }
 
 fn count_of(svg: &str, element: &str) -> usize {
@@ -142,7 +160,14 @@ fn draw_both(d: &Dir, f: &str, what: &str, extra: &[&str], width: u32) -> String
 fn forces_rattlers_clusters_and_zeta_draw_one_segment_per_contact() {
     let d = Dir::new("draw-contacts");
     let (fl, fr) = settled();
-    for (pile, name, frictional) in [(fl, "fl.json", false), (fr, "fr.json", true)] {
+    // the frictional pile also counted without tangential springs, where
+    // most of its disks are rattlers and its clusters small
+    let off: &[&str] = &["--tangential", "off"];
+    for (pile, name, frictional, extra) in [
+        (fl, "fl.json", false, &[][..]),
+        (fr, "fr.json", true, &[][..]),
+        (fr, "fr.json", false, off),
+    ] {
         let f = write_pile_file(&d, name, pile);
         let net = network(pile, frictional);
         assert!(
@@ -155,9 +180,10 @@ fn forces_rattlers_clusters_and_zeta_draw_one_segment_per_contact() {
             "{name}: {} contacts, {copies} across the periodic boundary",
             net.contacts.len()
         );
+        assert!(copies > 0, "{name}: some contacts cross the boundary");
 
         // forces: every contact, width ~ f_n; nothing hatched, no arrows
-        let svg = draw_both(&d, &f, "forces", &[], 500);
+        let svg = draw_both(&d, &f, "forces", extra, 500);
         assert_eq!(count_of(&svg, "polyline"), all, "{name} forces");
         let o = d.run(&["draw", &f, "-o", "again.svg", "--width-px", "500"]);
         let s = stdout(&o);
@@ -182,7 +208,13 @@ fn forces_rattlers_clusters_and_zeta_draw_one_segment_per_contact() {
             .filter(|&i| net.rattler[i])
             .map(|i| disk_times_drawn(pile, i))
             .sum();
-        let svg = draw_both(&d, &f, "rattlers", &[], 333);
+        let svg = draw_both(&d, &f, "rattlers", extra, 333);
+        if extra == off {
+            assert!(
+                hatched > 30,
+                "{name} {extra:?}: rattlers to hatch ({hatched})"
+            );
+        }
         assert_eq!(count_of(&svg, "polyline"), all + hatched, "{name} rattlers");
 
         // clusters: the contacts between held disks, rattlers hatched
@@ -201,7 +233,7 @@ fn forces_rattlers_clusters_and_zeta_draw_one_segment_per_contact() {
             .filter(|&i| report.clusters.cluster_of[i].is_none())
             .map(|i| disk_times_drawn(pile, i))
             .sum();
-        let svg = draw_both(&d, &f, "clusters", &[], 640);
+        let svg = draw_both(&d, &f, "clusters", extra, 640);
         assert_eq!(
             count_of(&svg, "polyline"),
             active + unclustered,
@@ -215,10 +247,17 @@ fn forces_rattlers_clusters_and_zeta_draw_one_segment_per_contact() {
             5 + report.clusters.count().min(9),
             "{name} cluster swatches"
         );
+        if extra == off {
+            assert!(
+                report.clusters.count() > 1,
+                "{name} {extra:?}: several clusters"
+            );
+        }
 
-        // zeta: frictional piles only
-        if frictional {
-            let svg = draw_both(&d, &f, "zeta", &[], 500);
+        // zeta: frictional piles only (the springs of the pile, whatever
+        // the model)
+        if pile.scene.friction == Friction::Frictional {
+            let svg = draw_both(&d, &f, "zeta", extra, 500);
             assert_eq!(count_of(&svg, "polyline"), all, "{name} zeta");
         } else {
             let o = d.run(&["draw", &f, "--what", "zeta", "-o", "z.svg"]);
