@@ -435,6 +435,26 @@ fn bad_input_gives_clear_errors_and_no_picture() {
         vec!["dir.png", "junk.json", "p.json"],
         "no picture and no temporary file after errors"
     );
+    // a disk in the air: drawn, but it has no response, count or modes;
+    // each error said once
+    d.write(
+        "air.csv",
+        "# width=3\nx,y,radius,fixed\n0.5,0,0.5,1\n1.5,0,0.5,1\n2.5,0,0.5,1\n1.0,3.86,0.5,0\n",
+    );
+    let o = d.run(&["draw", "air.csv", "-o", "air.svg"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stderr(&o).contains("no contacts"), "{}", stderr(&o));
+    std::fs::remove_file(d.join("air.svg")).unwrap();
+    for (what, needle) in [
+        ("response", "no degrees of freedom"),
+        ("clusters", "no mobile degree of freedom"),
+        ("mode", "no degrees of freedom"),
+    ] {
+        let o = d.run(&["draw", "air.csv", "--what", what, "-o", "air.svg"]);
+        assert_error(&o, &["air.csv", needle]);
+        assert_eq!(stderr(&o).matches(needle).count(), 1, "{}", stderr(&o));
+    }
+    std::fs::remove_file(d.join("air.csv")).unwrap();
     // the default output name: STEM-WHAT.png
     let o = d.run(&["draw", &f, "--width-px", "200"]);
     assert!(o.status.success(), "{}", stderr(&o));

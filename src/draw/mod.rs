@@ -223,12 +223,13 @@ pub enum DrawError {
     /// The response could not be solved.
     #[error("the response: {0}")]
     Response(ResponseError),
-    /// The pile could not be counted.
+    /// The pile could not be counted (the message is the count's own, not
+    /// its source too, so that a chain prints it once).
     #[error("the count: {0}")]
-    Count(#[from] CountError),
-    /// The modes could not be computed.
+    Count(CountError),
+    /// The modes could not be computed (message as for `Count`).
     #[error("the modes: {0}")]
-    Modes(#[from] ModesError),
+    Modes(ModesError),
 }
 
 /// What a picture shows, in numbers (for the caller's report and tests).
@@ -330,7 +331,7 @@ pub fn draw(pile: &Pile, params: &DrawParams) -> Result<Drawing, DrawError> {
                 numeric: NumericPolicy::Never,
                 ..CountParams::default()
             };
-            let report = count(pile, &cp)?;
+            let report = count(pile, &cp).map_err(DrawError::Count)?;
             kinds::clusters_panel(pile, &net, &report, title)
         }
         What::Response => {
@@ -397,7 +398,7 @@ pub fn draw(pile: &Pile, params: &DrawParams) -> Result<Drawing, DrawError> {
                 site: params.site,
                 ..Default::default()
             };
-            let m = soft_modes(pile, &mp)?;
+            let m = soft_modes(pile, &mp).map_err(DrawError::Modes)?;
             let Some(mode) = m.modes.get(k) else {
                 return Err(DrawError::NoSuchMode {
                     mode: k,
