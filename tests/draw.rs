@@ -413,6 +413,8 @@ fn bad_input_gives_clear_errors_and_no_picture() {
         &o,
         &["push site 8 is out of range", "8 floor disks", "p.json"],
     );
+    let o = d.run(&["draw", &f, "--site", "8", "-o", "a.png"]);
+    assert_error(&o, &["push site 8 is out of range"]);
     let o = d.run(&["draw", &f, "--what", "response", "--site", "all"]);
     assert_error(&o, &["one push site"]);
     let o = d.run(&["draw", &f, "--what", "mode", "--mode", "500", "-o", "a.png"]);

@@ -111,7 +111,8 @@ pub struct DrawParams {
     /// measured at (one site; default the centre). A response at
     /// [`Site::Center`] pushes [`push_site`]: the centre floor disk, or the
     /// nearest one a mobile disk touches (a push of an untouched floor disk
-    /// moves nothing).
+    /// moves nothing). An index beyond the floor is an error whatever is
+    /// drawn.
     pub site: Site,
     /// Index of the mode drawn, from 0 (the lowest).
     pub mode: usize,
@@ -301,6 +302,10 @@ pub fn draw(pile: &Pile, params: &DrawParams) -> Result<Drawing, DrawError> {
         return Err(DrawError::Width {
             width: params.width_px,
         });
+    }
+    // a floor disk that does not exist is an error whatever is drawn
+    if let Site::Index(_) = params.site {
+        sites(pile, params.site).map_err(DrawError::Site)?;
     }
     let frictional = params.stiffness.frictional(pile.scene.friction);
     let rule = if frictional {
