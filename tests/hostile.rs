@@ -1460,9 +1460,10 @@ fn a_device_in_an_output_set_fails_before_any_file_lands() {
 
 #[test]
 fn one_file_named_twice_is_refused_before_settling() {
+    // a settle that would end in an error of its own (not settled by
+    // t = 0.01): the refusal must name the file twice, so it came first
     let d = Dir::new("twice-out");
     std::fs::create_dir(d.join("d")).unwrap();
-    let t = std::time::Instant::now();
     refuse(
         &d,
         &[
@@ -1471,6 +1472,8 @@ fn one_file_named_twice_is_refused_before_settling() {
             "400",
             "--width",
             "20",
+            "--max-time",
+            "0.01",
             "-q",
             "-o",
             "d/disks.csv",
@@ -1479,7 +1482,6 @@ fn one_file_named_twice_is_refused_before_settling() {
         ],
         &["d/disks.csv", "twice"],
     );
-    assert!(t.elapsed().as_secs_f64() < 2.0, "it settled first");
 }
 
 #[test]

@@ -35,7 +35,7 @@ enum InitArg {
 
 #[derive(Clone, Copy, Debug, ValueEnum)]
 enum IntegratorArg {
-    /// Implicit for frictionless viscous scenes, explicit for frictional.
+    /// Implicit for frictionless viscous scenes with k_n >= 1e4, else explicit.
     Auto,
     /// Backward Euler with an adaptive step (viscous scenes).
     Implicit,
@@ -95,8 +95,8 @@ pub struct Args {
     #[arg(long)]
     finish_from: Option<f64>,
     /// Viscous scenes: implicit (backward Euler, adaptive step) or explicit
-    /// steps [default: auto = implicit when frictionless, explicit when
-    /// frictional]. Newtonian scenes use velocity Verlet.
+    /// steps [default: auto = implicit when frictionless with k_n >= 1e4,
+    /// else explicit]. Newtonian scenes use velocity Verlet.
     #[arg(long, value_enum)]
     integrator: Option<IntegratorArg>,
     /// Output pile file.
@@ -208,6 +208,28 @@ fn preflight(output: &Path, csv: Option<&Path>) -> Result<()> {
     if let Some(dir) = csv {
         if dir.exists() && !dir.is_dir() {
             anyhow::bail!("--csv {}: is a file, not a directory", dir.display());
+        }
+        // the same file as a table: refused now, not after the settle
+        let place = |p: &Path| {
+            let parent = p
+                .parent()
+                .filter(|q| !q.as_os_str().is_empty())
+                .unwrap_or(Path::new("."));
+            (
+                parent.canonicalize().ok(),
+                p.file_name().map(|f| f.to_owned()),
+            )
+        };
+        for table in ["disks.csv", "contacts.csv"] {
+            let t = dir.join(table);
+            if place(output) == place(&t) && place(output).0.is_some() {
+                anyhow::bail!(
+                    "output {} is written twice in one command (also as {}): give the outputs \
+                     different paths",
+                    output.display(),
+                    t.display()
+                );
+            }
         }
     }
     Ok(())

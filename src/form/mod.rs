@@ -92,7 +92,9 @@ pub fn settle(
     rule: &StopRule,
     progress: &mut dyn FnMut(&Progress),
 ) -> Result<Settled, SettleError> {
-    let implicit = scene.integrator.is_implicit(scene.dynamics, scene.friction);
+    let implicit = scene
+        .integrator
+        .is_implicit(scene.dynamics, scene.friction, scene.k_n);
     if scene.finish == Finish::None && !implicit {
         return crate::dem::settle(scene, rule, progress);
     }

@@ -68,13 +68,20 @@ impl Finish {
     }
 }
 
+/// Smallest k_n (m0 g/sigma0) at which [`Integration::Auto`] steps
+/// frictionless viscous scenes implicitly.
+pub const IMPLICIT_MIN_K_N: Real = 1e4;
+
 /// How the viscous equation is integrated (Newtonian scenes always use
 /// velocity Verlet).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Integration {
-    /// Implicit for frictionless viscous scenes, explicit for frictional
-    /// ones: an infinite-friction contact's tangential force jumps to zero
+    /// Implicit for frictionless viscous scenes with $k_n \ge$
+    /// [`IMPLICIT_MIN_K_N`], explicit otherwise. Below it the explicit
+    /// step ($0.08\,\gamma/k_n$) is long enough that the implicit one does
+    /// not pay (N = 400, 10 seeds: at k_n = 1e3 about 3 s explicit against
+    /// 9 s implicit, at 1e4 about even). For frictional scenes an infinite-friction contact's tangential force jumps to zero
     /// as it opens, so the implicit step's Newton solve has no continuous
     /// residual to converge on and falls back to explicit steps anyway.
     #[default]
@@ -88,11 +95,12 @@ pub enum Integration {
 }
 
 impl Integration {
-    /// Whether a scene of this dynamics and friction steps implicitly.
-    pub fn is_implicit(self, dynamics: Dynamics, friction: Friction) -> bool {
+    /// Whether a scene of this dynamics, friction and stiffness steps
+    /// implicitly.
+    pub fn is_implicit(self, dynamics: Dynamics, friction: Friction, k_n: Real) -> bool {
         dynamics == Dynamics::Viscous
             && match self {
-                Integration::Auto => friction == Friction::Frictionless,
+                Integration::Auto => friction == Friction::Frictionless && k_n >= IMPLICIT_MIN_K_N,
                 Integration::Implicit => true,
                 Integration::Explicit => false,
             }
