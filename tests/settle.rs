@@ -15,3 +15,105 @@ fn settle_small_pile_writes_a_loadable_file() {
     assert_eq!(pile.mobile.len(), 40);
     assert!(pile.run.max_kinetic_energy < 1e-15);
 }
+
+/// Run the DEM from the pile `form::settle` left and return the largest
+/// per-disk kinetic energy seen at each check of the stop rule's window.
+fn kinetic_energy_after<F: isopile::law::FrictionModel>(
+    pile: &isopile::pile::Pile,
+    scene: &isopile::pile::Scene,
+) -> Vec<f64> {
+    use isopile::dem::{Integrator, Newtonian, StopRule, System};
+    let rule = StopRule::default();
+    let mut sys = System::<F>::from_pile(pile, scene.contact_law(), 0.1);
+    let dt = scene.time_step();
+    let per_check = (rule.check_interval / dt).round() as usize;
+    (0..rule.checks_in_a_row)
+        .map(|_| {
+            for _ in 0..per_check {
+                Newtonian.step(&mut sys, dt);
+            }
+            (0..pile.mobile.len())
+                .map(|i| Newtonian.kinetic_energy(&sys, i))
+                .fold(0.0, f64::max)
+        })
+        .collect()
+}
+
+/// The quasi-static finish leaves a static equilibrium of the DEM's own
+/// force law: restarted from the finished pile (springs restored), the
+/// DEM keeps every disk's kinetic energy below stop_ke for the whole
+/// check window, frictionless and frictional.
+#[test]
+fn a_finished_pile_stays_at_rest_under_the_dem() {
+    use isopile::dem::StopRule;
+    use isopile::law::{Friction, Frictional, Frictionless};
+    use isopile::pile::{Finish, Scene};
+    for friction in [Friction::Frictionless, Friction::Frictional] {
+        let scene = Scene {
+            n: 80,
+            width: 10,
+            k_n: 1e5,
+            friction,
+            seed: 2,
+            finish: Finish::Newton,
+            ..Scene::default()
+        };
+        let settled = isopile::form::settle(&scene, &StopRule::default(), &mut |_| {}).unwrap();
+        let pile = settled.pile;
+        let finish = pile.run.finish.as_ref().expect("finished by Newton");
+        assert!(
+            finish.residual.is_some_and(|r| r <= 1e-10),
+            "{friction:?}: residual {:?}",
+            finish.residual
+        );
+        let ke = match friction {
+            Friction::Frictionless => kinetic_energy_after::<Frictionless>(&pile, &scene),
+            Friction::Frictional => kinetic_energy_after::<Frictional>(&pile, &scene),
+        };
+        for (k, e) in ke.iter().enumerate() {
+            assert!(
+                *e < scene.stop_ke,
+                "{friction:?}: check {k}: max KE {e:e} >= stop_ke {:e}",
+                scene.stop_ke
+            );
+        }
+    }
+}
+
+/// The implicit viscous step ends at a static pile of the same law as the
+/// explicit one: both settle the same scene to a finished equilibrium
+/// whose DEM restart stays at rest, with contact numbers within a few
+/// percent (one seed; the statistics over seeds are in the README).
+#[test]
+fn implicit_and_explicit_viscous_settles_end_at_rest() {
+    use isopile::dem::StopRule;
+    use isopile::law::Frictionless;
+    use isopile::pile::{Dynamics, Integration, Scene};
+    let mut z = Vec::new();
+    for integrator in [Integration::Implicit, Integration::Explicit] {
+        let scene = Scene {
+            n: 60,
+            width: 8,
+            k_n: 1e4,
+            dynamics: Dynamics::Viscous,
+            seed: 3,
+            integrator,
+            ..Scene::default()
+        };
+        let pile = isopile::form::settle(&scene, &StopRule::default(), &mut |_| {})
+            .unwrap()
+            .pile;
+        for e in kinetic_energy_after::<Frictionless>(&pile, &scene) {
+            assert!(e < scene.stop_ke, "{integrator:?}: KE {e:e}");
+        }
+        let n_mf = pile.contacts.iter().filter(|c| c.floor).count();
+        let n_mm = pile.contacts.len() - n_mf;
+        z.push((2 * n_mm + n_mf) as f64 / pile.mobile.len() as f64);
+    }
+    assert!(
+        (z[0] - z[1]).abs() < 0.25,
+        "z implicit {} against explicit {}",
+        z[0],
+        z[1]
+    );
+}
