@@ -177,7 +177,7 @@ impl Pattern {
         // frictional K with prestress is not symmetric (f_t != 0): LU
         let symmetric = F::FRICTION == Friction::Frictionless;
         let analysis =
-            solve::analyze_ordered(empty.as_ref(), symmetric, Supernodal::Never, Ordering::Amd)
+            solve::analyze_ordered(empty.as_ref(), symmetric, Supernodal::Always, Ordering::Amd)
                 .ok()?;
         Some(Self {
             fixed,
