@@ -63,6 +63,13 @@ impl Ordering {
 /// at 3e6, where AMD's fill grows fastest.
 pub const ND_MIN_DOFS: usize = 150_000;
 
+/// Nested dissection stops at subgraphs of this many vertices (disks) and
+/// orders them by AMD. METIS_NodeND itself dissects down to 120 vertices
+/// and orders those by MMD; each level of dissection costs about as much as
+/// any other, so stopping earlier saves levels. Measured on the 2D disk
+/// networks (`examples/solve_probe.rs`, README § Sparse solves at scale).
+pub const ND_LEAF: usize = 1000;
+
 /// Why an ordering could not be computed.
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
@@ -71,7 +78,7 @@ pub enum OrderingError {
     #[error("the matrix graph has {0} entries, more than METIS's 32-bit indices hold")]
     TooLarge(usize),
     /// METIS returned an error code.
-    #[error("METIS_NodeND failed with status {0}")]
+    #[error("METIS failed with status {0}")]
     Metis(i32),
     /// faer's AMD failed (index overflow or out of memory).
     #[error("AMD ordering failed: {0}")]
@@ -154,6 +161,11 @@ fn symmetric_pattern(a: SymbolicSparseColMatRef<'_, usize>) -> (Vec<usize>, Vec<
 /// Compress the pattern of `a` into groups of consecutive columns with
 /// equal patterns of $A + A^\top$.
 pub fn compress(a: SymbolicSparseColMatRef<'_, usize>) -> Compressed {
+    compress_symmetric(a).unwrap_or_else(|| compress_general(a))
+}
+
+/// [`compress`] of any pattern: symmetrized (with the diagonal) first.
+fn compress_general(a: SymbolicSparseColMatRef<'_, usize>) -> Compressed {
     let n = a.ncols();
     let (ptr, idx) = symmetric_pattern(a);
     let col = |j: usize| &idx[ptr[j]..ptr[j + 1]];
@@ -191,6 +203,73 @@ pub fn compress(a: SymbolicSparseColMatRef<'_, usize>) -> Compressed {
     }
 }
 
+/// [`compress`] for the common case, read off the pattern of `a` without
+/// copying it: a pattern that is symmetric, has its diagonal, and whose
+/// consecutive equal columns form the groups. `None` if it is not so (then
+/// [`compress`] symmetrizes first).
+///
+/// Symmetry is checked on the groups: every column of group g holds whole
+/// groups only (runs of rows that are exactly some group's columns), g
+/// among them, and the graph of the groups is symmetric. Then for a column
+/// j of g and a row i of group h in it, h is adjacent to g, so g to h, and
+/// the column i holds j: the pattern is symmetric.
+fn compress_symmetric(a: SymbolicSparseColMatRef<'_, usize>) -> Option<Compressed> {
+    let n = a.ncols();
+    if n == 0 || a.nrows() != n {
+        return None;
+    }
+    let col = |j: usize| a.row_idx_of_col_raw(j);
+    let mut start = vec![0];
+    for j in 1..n {
+        if col(j) != col(j - 1) {
+            start.push(j);
+        }
+    }
+    start.push(n);
+    let ng = start.len() - 1;
+    let mut group = vec![0usize; n];
+    for (g, w) in start.windows(2).enumerate() {
+        group[w[0]..w[1]].fill(g);
+    }
+    let mut ptr = Vec::with_capacity(ng + 1);
+    let mut idx = Vec::new();
+    ptr.push(0);
+    for g in 0..ng {
+        let rows = col(start[g]);
+        let mut k = 0;
+        let mut has_self = false;
+        while k < rows.len() {
+            let h = *group.get(rows[k])?;
+            let size = start[h + 1] - start[h];
+            // rows are strictly increasing: `size` of them from start[h]
+            // to start[h + 1] - 1 are exactly the columns of h
+            if rows[k] != start[h] || rows.get(k + size - 1) != Some(&(start[h + 1] - 1)) {
+                return None;
+            }
+            if h == g {
+                has_self = true;
+            } else {
+                idx.push(h);
+            }
+            k += size;
+        }
+        if !has_self {
+            return None;
+        }
+        ptr.push(idx.len());
+    }
+    let adjacent = |g: usize| &idx[ptr[g]..ptr[g + 1]];
+    for g in 0..ng {
+        if adjacent(g)
+            .iter()
+            .any(|&h| adjacent(h).binary_search(&g).is_err())
+        {
+            return None;
+        }
+    }
+    Some(Compressed { start, ptr, idx })
+}
+
 /// Expand an order of the groups into an order of the columns.
 fn expand(c: &Compressed, group_order: &[usize]) -> Vec<usize> {
     let mut fwd = Vec::with_capacity(*c.start.last().unwrap_or(&0));
@@ -218,7 +297,12 @@ pub fn order(
 
 /// AMD (faer) on the compressed graph.
 fn amd_order(c: &Compressed) -> Result<Vec<usize>, OrderingError> {
-    let ng = c.n_groups();
+    amd_graph(c.n_groups(), c)
+}
+
+/// AMD (faer) on the graph `c.ptr`, `c.idx` of `ng` vertices (sorted
+/// adjacency lists, no self loops needed).
+fn amd_graph(ng: usize, c: &Compressed) -> Result<Vec<usize>, OrderingError> {
     if ng == 0 {
         return Ok(Vec::new());
     }
@@ -241,21 +325,38 @@ fn amd_order(c: &Compressed) -> Result<Vec<usize>, OrderingError> {
 }
 
 /// METIS nested dissection of the compressed graph, weighted by group
-/// size, then postordered by its elimination tree.
+/// size, down to subgraphs of [`ND_LEAF`] vertices ordered by AMD, then
+/// postordered by its elimination tree.
 fn metis_order(c: &Compressed) -> Result<Vec<usize>, OrderingError> {
     let ng = c.n_groups();
     if ng <= 1 {
         return Ok((0..ng).collect());
     }
-    let to_idx = |v: usize| i32::try_from(v).map_err(|_| OrderingError::TooLarge(c.idx.len()));
-    let mut xadj: Vec<i32> = c.ptr.iter().map(|&v| to_idx(v)).collect::<Result<_, _>>()?;
-    let mut adjncy: Vec<i32> = c.idx.iter().map(|&v| to_idx(v)).collect::<Result<_, _>>()?;
-    let mut vwgt: Vec<i32> = (0..ng)
-        .map(|g| to_idx(c.start[g + 1] - c.start[g]))
-        .collect::<Result<_, _>>()?;
-    let mut nv = to_idx(ng)?;
-    let mut perm = vec![0i32; ng];
-    let mut iperm = vec![0i32; ng];
+    Ok(postordered(c, &dissect(c, ND_LEAF)?))
+}
+
+/// The group order `perm` (`perm[step]` = group) postordered by its
+/// elimination tree: the same fill, fundamental supernodes contiguous.
+pub fn postordered(c: &Compressed, perm: &[usize]) -> Vec<usize> {
+    let mut iperm = vec![0; perm.len()];
+    for (k, &g) in perm.iter().enumerate() {
+        iperm[g] = k;
+    }
+    let post = postorder(&etree(c, perm, &iperm));
+    post.iter().map(|&k| perm[k]).collect()
+}
+
+/// Nested dissection of the compressed graph by recursive METIS vertex
+/// separators (`METIS_ComputeVertexSeparator`, the bisection
+/// `METIS_NodeND` uses at every level), with every subgraph of at most
+/// `leaf` vertices ordered by AMD instead of being dissected further;
+/// returns the group order (not yet postordered), separators last.
+pub fn dissect(c: &Compressed, leaf: usize) -> Result<Vec<usize>, OrderingError> {
+    dissect_with(c, leaf, metis_options()?)
+}
+
+/// METIS's default options (0-based numbering).
+pub fn metis_options() -> Result<MetisOptions, OrderingError> {
     let mut options = [0i32; metis_sys::METIS_NOPTIONS as usize];
     // SAFETY: `options` has METIS_NOPTIONS entries, as METIS requires.
     let status = unsafe { metis_sys::METIS_SetDefaultOptions(options.as_mut_ptr()) };
@@ -263,28 +364,115 @@ fn metis_order(c: &Compressed) -> Result<Vec<usize>, OrderingError> {
         return Err(OrderingError::Metis(status));
     }
     options[metis_sys::moptions_et_METIS_OPTION_NUMBERING as usize] = 0;
-    // SAFETY: xadj has nv + 1 entries, adjncy xadj[nv] entries within
-    // 0..nv and no self loops (a symmetric graph), vwgt, perm and iperm
-    // nv entries each; METIS only reads the graph and writes perm/iperm.
-    let status = unsafe {
-        metis_sys::METIS_NodeND(
-            &mut nv,
-            xadj.as_mut_ptr(),
-            adjncy.as_mut_ptr(),
-            vwgt.as_mut_ptr(),
-            options.as_mut_ptr(),
-            perm.as_mut_ptr(),
-            iperm.as_mut_ptr(),
-        )
-    };
-    if status != metis_sys::rstatus_et_METIS_OK {
-        return Err(OrderingError::Metis(status));
+    Ok(options)
+}
+
+/// The options array of METIS.
+pub type MetisOptions = [i32; metis_sys::METIS_NOPTIONS as usize];
+
+/// [`dissect`] with these METIS options for the vertex separators
+/// (numbering must be 0).
+pub fn dissect_with(
+    c: &Compressed,
+    leaf: usize,
+    mut options: MetisOptions,
+) -> Result<Vec<usize>, OrderingError> {
+    let ng = c.n_groups();
+    let too_large = || OrderingError::TooLarge(c.idx.len());
+    if i32::try_from(c.idx.len()).is_err() || i32::try_from(ng).is_err() {
+        return Err(too_large());
     }
-    // METIS: perm[new] = old, iperm[old] = new
-    let perm: Vec<usize> = perm.iter().map(|&v| v as usize).collect();
-    let iperm: Vec<usize> = iperm.iter().map(|&v| v as usize).collect();
-    let post = postorder(&etree(c, &perm, &iperm));
-    Ok(post.iter().map(|&k| perm[k]).collect())
+    options[metis_sys::moptions_et_METIS_OPTION_NUMBERING as usize] = 0;
+    let mut order = vec![NONE; ng];
+    let mut local = vec![NONE; ng];
+    // (vertices of a subgraph, sorted; first position of its range)
+    let mut stack: Vec<(Vec<usize>, usize)> = vec![((0..ng).collect(), 0)];
+    let mut xadj: Vec<i32> = Vec::new();
+    let mut adjncy: Vec<i32> = Vec::new();
+    let mut vwgt: Vec<i32> = Vec::new();
+    let mut part: Vec<i32> = Vec::new();
+    while let Some((verts, lo)) = stack.pop() {
+        let m = verts.len();
+        for (k, &v) in verts.iter().enumerate() {
+            local[v] = k;
+        }
+        xadj.clear();
+        adjncy.clear();
+        vwgt.clear();
+        xadj.push(0);
+        for &v in &verts {
+            // `verts` is sorted, so each local adjacency list is too
+            adjncy.extend(
+                c.adjacent(v)
+                    .iter()
+                    .filter(|&&w| local[w] != NONE)
+                    .map(|&w| local[w] as i32),
+            );
+            xadj.push(adjncy.len() as i32);
+            vwgt.push((c.start[v + 1] - c.start[v]) as i32);
+        }
+        for &v in &verts {
+            local[v] = NONE;
+        }
+        let mut split = None;
+        if m > leaf && !adjncy.is_empty() {
+            part.clear();
+            part.resize(m, 0);
+            let mut nv = m as i32;
+            let mut sepsize = 0i32;
+            // SAFETY: xadj has nv + 1 entries, adjncy xadj[nv] entries in
+            // 0..nv without self loops (an induced subgraph of a symmetric
+            // graph), vwgt and part nv entries; METIS writes only part and
+            // sepsize.
+            let status = unsafe {
+                metis_sys::METIS_ComputeVertexSeparator(
+                    &mut nv,
+                    xadj.as_mut_ptr(),
+                    adjncy.as_mut_ptr(),
+                    vwgt.as_mut_ptr(),
+                    options.as_mut_ptr(),
+                    &mut sepsize,
+                    part.as_mut_ptr(),
+                )
+            };
+            if status != metis_sys::rstatus_et_METIS_OK {
+                return Err(OrderingError::Metis(status));
+            }
+            let mut sides = [Vec::new(), Vec::new(), Vec::new()];
+            for (&v, &p) in verts.iter().zip(&part) {
+                sides[p.clamp(0, 2) as usize].push(v);
+            }
+            // a split that leaves nothing to recurse on ends the dissection
+            if sides[0].len() < m && sides[1].len() < m && sides[2].len() < m {
+                split = Some(sides);
+            }
+        }
+        match split {
+            Some([left, right, sep]) => {
+                let mid = lo + left.len();
+                let end = mid + right.len();
+                for (k, &v) in sep.iter().enumerate() {
+                    order[end + k] = v;
+                }
+                stack.push((left, lo));
+                stack.push((right, mid));
+            }
+            None => {
+                let xadj: Vec<usize> = xadj.iter().map(|&v| v as usize).collect();
+                let adj: Vec<usize> = adjncy.iter().map(|&v| v as usize).collect();
+                let sub = Compressed {
+                    start: Vec::new(),
+                    ptr: xadj,
+                    idx: adj,
+                };
+                let perm = amd_graph(m, &sub)?;
+                for (k, &p) in perm.iter().enumerate() {
+                    order[lo + k] = verts[p];
+                }
+            }
+        }
+    }
+    Ok(order)
 }
 
 const NONE: usize = usize::MAX;
@@ -393,6 +581,53 @@ mod tests {
     }
 
     #[test]
+    fn the_fast_compression_agrees_with_the_general_one() {
+        let same =
+            |x: &Compressed, y: &Compressed| x.start == y.start && x.ptr == y.ptr && x.idx == y.idx;
+        for (g, b) in [(6, 3), (7, 2), (5, 1)] {
+            let a = grid(g, b);
+            let fast = compress_symmetric(a.symbolic()).expect("symmetric with diagonal");
+            assert!(same(&fast, &compress_general(a.symbolic())));
+        }
+        // one entry without its mirror, or a missing diagonal: general path
+        let mut t = vec![
+            Triplet::new(0, 0, 1.0),
+            Triplet::new(1, 1, 1.0),
+            Triplet::new(2, 2, 1.0),
+            Triplet::new(2, 0, 1.0),
+        ];
+        let a = SparseColMat::<usize, f64>::try_new_from_triplets(3, 3, &t).unwrap();
+        assert!(compress_symmetric(a.symbolic()).is_none());
+        assert!(same(
+            &compress(a.symbolic()),
+            &compress_general(a.symbolic())
+        ));
+        assert_eq!(compress(a.symbolic()).adjacent(0), &[2]);
+        t[1] = Triplet::new(0, 2, 1.0);
+        let a = SparseColMat::<usize, f64>::try_new_from_triplets(3, 3, &t).unwrap();
+        assert!(compress_symmetric(a.symbolic()).is_none());
+        // a block that is not whole: columns 0, 1 equal, rows 0..3 and 2
+        let mut t = Vec::new();
+        for j in 0..2 {
+            for i in [0, 1, 2] {
+                t.push(Triplet::new(i, j, 1.0));
+            }
+        }
+        t.push(Triplet::new(0, 2, 1.0));
+        t.push(Triplet::new(1, 2, 1.0));
+        t.push(Triplet::new(2, 2, 1.0));
+        t.push(Triplet::new(3, 3, 1.0));
+        t.push(Triplet::new(3, 2, 1.0));
+        t.push(Triplet::new(2, 3, 1.0));
+        let a = SparseColMat::<usize, f64>::try_new_from_triplets(4, 4, &t).unwrap();
+        let fast = compress_symmetric(a.symbolic());
+        let general = compress_general(a.symbolic());
+        if let Some(fast) = fast {
+            assert!(same(&fast, &general));
+        }
+    }
+
+    #[test]
     fn compression_finds_the_blocks_of_a_node_blocked_matrix() {
         let a = grid(6, 3);
         let c = compress(a.symbolic());
@@ -413,6 +648,71 @@ mod tests {
                 assert_eq!(pair[0] + 1, pair[1]);
             }
         }
+    }
+
+    #[test]
+    fn dissection_recurses_to_its_leaves_and_handles_odd_graphs() {
+        let a = grid(30, 2);
+        let c = compress(a.symbolic());
+        for leaf in [1, 20, 200, 10_000] {
+            let p = dissect(&c, leaf).unwrap();
+            assert!(is_permutation(&p, 900), "leaf {leaf}");
+            let post = postordered(&c, &p);
+            assert!(is_permutation(&post, 900), "leaf {leaf}");
+        }
+        // two components, isolated vertices and a single vertex
+        let mut t = Vec::new();
+        for i in 0..50 {
+            t.push(Triplet::new(i, i, 4.0));
+            if i % 25 != 24 {
+                t.push(Triplet::new(i + 1, i, -1.0));
+                t.push(Triplet::new(i, i + 1, -1.0));
+            }
+        }
+        for i in 50..60 {
+            t.push(Triplet::new(i, i, 1.0));
+        }
+        let a = SparseColMat::<usize, f64>::try_new_from_triplets(60, 60, &t).unwrap();
+        let c = compress(a.symbolic());
+        for leaf in [1, 4, 100] {
+            let p = postordered(&c, &dissect(&c, leaf).unwrap());
+            assert!(is_permutation(&p, c.n_groups()), "leaf {leaf}");
+        }
+        let one =
+            SparseColMat::<usize, f64>::try_new_from_triplets(1, 1, &[Triplet::new(0, 0, 1.0)])
+                .unwrap();
+        assert_eq!(
+            order(one.symbolic(), Ordering::NestedDissection).unwrap(),
+            vec![0]
+        );
+    }
+
+    #[test]
+    fn nested_dissection_and_amd_solve_alike_beyond_one_leaf() {
+        use crate::solve::{SolveParams, Supernodal, analyze_ordered, factorize, solve_refined};
+        // 2601 groups of 2 dofs: more than ND_LEAF, so METIS separators
+        // are taken before the AMD leaves
+        let a = grid(51, 2);
+        let n = a.nrows();
+        assert!(n / 2 > ND_LEAF);
+        let p = order(a.symbolic(), Ordering::NestedDissection).unwrap();
+        assert!(is_permutation(&p, n));
+        let b = faer::Mat::from_fn(n, 2, |i, j| ((i * 7 + j * 3) % 11) as f64 - 5.0);
+        let params = SolveParams::default();
+        let mut xs = Vec::new();
+        for o in [Ordering::NestedDissection, Ordering::Amd] {
+            let an = analyze_ordered(a.as_ref(), true, Supernodal::Always, o).unwrap();
+            assert_eq!(an.ordering, o);
+            let f = factorize(&an, a.as_ref(), &params).unwrap();
+            let sol = solve_refined(&f, a.as_ref(), &b, &params).unwrap();
+            assert!(sol.relative_residual <= 1e-12, "{o:?}");
+            xs.push(sol.x);
+        }
+        let diff = (&xs[0] - &xs[1]).norm_max();
+        assert!(
+            diff <= 1e-10 * xs[1].norm_max(),
+            "nd and amd differ by {diff}"
+        );
     }
 
     #[test]
@@ -453,5 +753,13 @@ mod tests {
         let (l_nat, l_nd, l_amd) = (nnz_l(&natural), nnz_l(&nd), nnz_l(&amd));
         assert!(l_nd < l_nat / 2, "nd {l_nd} vs natural {l_nat}");
         assert!(l_amd < l_nat / 2, "amd {l_amd} vs natural {l_nat}");
+        // dissected down to small leaves: still far below natural, near AMD
+        let c = compress(a.symbolic());
+        let deep = expand(&c, &postordered(&c, &dissect(&c, 30).unwrap()));
+        let l_deep = nnz_l(&deep);
+        assert!(
+            l_deep < l_nat / 2 && l_deep < 2 * l_amd,
+            "deep nd {l_deep}, amd {l_amd}"
+        );
     }
 }
