@@ -4,7 +4,7 @@
 # so the machine's noise falls on all of them alike.
 #
 #   bash benches/sparse_vs_cholmod.sh            # 3e4, 3e5, 3e6 dofs
-#   SIZES="3e4 3e5" REPEAT=5 bash benches/sparse_vs_cholmod.sh
+#   SIZES="3e4 3e5" REPEAT=5 ORDERINGS="auto nd" bash benches/sparse_vs_cholmod.sh
 #
 # Matrices: K_ff of synthetic lattice piles (examples/disk_network.rs),
 # frictional (3 dofs per disk) and frictionless (2), written once into
@@ -21,10 +21,12 @@ OUT=${OUT:-target/sparse-bench}
 SIZES=${SIZES:-"3e4 3e5 3e6"}
 REPEAT=${REPEAT:-3}
 SCIPY_MAX=${SCIPY_MAX:-3e6}
+ORDERINGS=${ORDERINGS:-"auto amd nd"}
 export OPENBLAS_NUM_THREADS=1 OMP_NUM_THREADS=1 RAYON_NUM_THREADS=1
 mkdir -p "$OUT"
 cargo build --release -q --bin isopile --example disk_network
-ISOPILE=target/release/isopile
+BIN=${CARGO_TARGET_DIR:-target}/release
+ISOPILE=$BIN/isopile
 CHOLMOD=""
 for inc in /usr/include/suitesparse /usr/include; do
     if [ -f "$inc/cholmod.h" ]; then
@@ -39,7 +41,7 @@ for p in python3 /usr/bin/python3; do
     if "$p" -c "import scipy" 2>/dev/null; then PY=$p; break; fi
 done
 [ -n "$PY" ] || echo "note: scipy not found; scipy skipped (apt-get install python3-scipy)" >&2
-RES="$OUT/results.jsonl"
+RES=${RES:-"$OUT/results.jsonl"}
 : > "$RES"
 tag() { "$PY_ANY" -c "import json,sys; r=json.loads(sys.stdin.read()); r['case']='$1'; r['tool']='$2'; print(json.dumps(r))"; }
 PY_ANY=${PY:-python3}
@@ -47,9 +49,9 @@ for size in $SIZES; do
     for fr in frictional frictionless; do
         case="$fr-$size"
         m="$OUT/$case.mtx"
-        [ -f "$m" ] || target/release/examples/disk_network "$size" "$fr" "$m"
+        [ -f "$m" ] || "$BIN/examples/disk_network" "$size" "$fr" "$m"
         for r in $(seq "$REPEAT"); do
-            for o in auto amd nd; do
+            for o in $ORDERINGS; do
                 "$ISOPILE" solve "$m" --ordering "$o" --format json | tag "$case" "isopile $o" >> "$RES"
             done
             if [ -n "$CHOLMOD" ]; then

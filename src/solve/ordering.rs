@@ -295,6 +295,147 @@ pub fn order(
     Ok(expand(&c, &groups))
 }
 
+/// An elimination order together with a pattern that faer's symbolic
+/// factorization can read in place of $A$'s ([`order_for_symbolic`]).
+#[derive(Clone, Debug)]
+pub struct SymbolicInput {
+    /// The elimination order, as [`order`] returns it.
+    pub fwd: Vec<usize>,
+    /// Column pointers and row indices of the lighter pattern, or `None`
+    /// where $A$'s own must be used.
+    pub pattern: Option<(Vec<usize>, Vec<usize>)>,
+}
+
+/// [`order`], and, for a pattern that is symmetric with its diagonal
+/// (every stiffness matrix), a lighter pattern with the same Cholesky
+/// factor structure under that order, for faer's symbolic factorization
+/// (permuting the pattern, the elimination tree, the column counts and the
+/// supernodes all read every entry of the lower triangle).
+///
+/// The columns of a group are eliminated together and are a clique of
+/// $A$; of an off-diagonal block between adjacent groups g and h, g
+/// eliminated first, only the entries of the first column of g are kept.
+/// Eliminating that column makes the rest of g adjacent to all of h, so
+/// the filled graph, and with it the elimination tree, the column counts
+/// and the rows of every supernode (a group never straddles two
+/// supernodes: its columns form a chain with counts falling by one), is
+/// that of $A$. A 3-dof block keeps 3 of its 9 entries. faer sizes the
+/// scratch of the numeric factorization by the entry count of the pattern
+/// it was given, so the pattern is padded to $A$'s count with entries
+/// above the diagonal, which the lower-triangle symbolic skips.
+pub fn order_for_symbolic(
+    a: SymbolicSparseColMatRef<'_, usize>,
+    ordering: Ordering,
+) -> Result<SymbolicInput, OrderingError> {
+    let n = a.ncols();
+    let (c, symmetric) = match compress_symmetric(a) {
+        Some(c) => (c, true),
+        None => (compress_general(a), false),
+    };
+    let groups = match ordering.resolve(n) {
+        Ordering::NestedDissection => metis_order(&c)?,
+        _ => amd_order(&c)?,
+    };
+    let pattern = if symmetric {
+        lighter_pattern(&c, &groups, a.compute_nnz())
+    } else {
+        None
+    };
+    Ok(SymbolicInput {
+        fwd: expand(&c, &groups),
+        pattern,
+    })
+}
+
+/// The pattern of [`order_for_symbolic`], with `target` entries (`None` if
+/// the padding does not fit above the diagonal).
+fn lighter_pattern(
+    c: &Compressed,
+    groups: &[usize],
+    target: usize,
+) -> Option<(Vec<usize>, Vec<usize>)> {
+    let ng = c.n_groups();
+    let n = c.start[ng];
+    let mut pos = vec![0usize; ng];
+    for (k, &g) in groups.iter().enumerate() {
+        pos[g] = k;
+    }
+    // entries on and below the diagonal, per column
+    let mut count = vec![0usize; n];
+    for g in 0..ng {
+        let (s, e) = (c.start[g], c.start[g + 1]);
+        for (j, cj) in count[s..e].iter_mut().enumerate() {
+            *cj += e - s - j;
+        }
+        for &h in c.adjacent(g) {
+            if pos[g] < pos[h] {
+                let (hs, he) = (c.start[h], c.start[h + 1]);
+                if hs > s {
+                    count[s] += he - hs;
+                } else {
+                    count[hs..he].iter_mut().for_each(|x| *x += 1);
+                }
+            }
+        }
+    }
+    let lower: usize = count.iter().sum();
+    // padding above the diagonal, rows 0.. of the last columns
+    let mut pad = target.checked_sub(lower)?;
+    let mut padc = vec![0usize; n];
+    for j in (0..n).rev() {
+        if pad == 0 {
+            break;
+        }
+        padc[j] = pad.min(j);
+        pad -= padc[j];
+    }
+    if pad > 0 {
+        return None;
+    }
+    let mut ptr = Vec::with_capacity(n + 1);
+    ptr.push(0);
+    for j in 0..n {
+        ptr.push(ptr[j] + padc[j] + count[j]);
+    }
+    let mut idx = vec![0usize; target];
+    let mut next = ptr[..n].to_vec();
+    for j in 0..n {
+        for (r, slot) in idx[next[j]..next[j] + padc[j]].iter_mut().enumerate() {
+            *slot = r;
+        }
+        next[j] += padc[j];
+    }
+    // each column: the padding, the group's own rows, then the rows of
+    // other groups (not sorted: faer's symbolic factorization permutes
+    // the pattern into unsorted columns anyway)
+    for g in 0..ng {
+        let (s, e) = (c.start[g], c.start[g + 1]);
+        for j in s..e {
+            for i in j..e {
+                idx[next[j]] = i;
+                next[j] += 1;
+            }
+        }
+        for &h in c.adjacent(g) {
+            if pos[g] < pos[h] {
+                let (hs, he) = (c.start[h], c.start[h + 1]);
+                if hs > s {
+                    for x in hs..he {
+                        idx[next[s]] = x;
+                        next[s] += 1;
+                    }
+                } else {
+                    for x in hs..he {
+                        idx[next[x]] = s;
+                        next[x] += 1;
+                    }
+                }
+            }
+        }
+    }
+    Some((ptr, idx))
+}
+
 /// AMD (faer) on the compressed graph.
 fn amd_order(c: &Compressed) -> Result<Vec<usize>, OrderingError> {
     amd_graph(c.n_groups(), c)
@@ -713,6 +854,81 @@ mod tests {
             diff <= 1e-10 * xs[1].norm_max(),
             "nd and amd differ by {diff}"
         );
+    }
+
+    #[test]
+    fn the_lighter_pattern_gives_the_same_factor_structure() {
+        use faer::sparse::linalg::SupernodalThreshold;
+        use faer::sparse::linalg::cholesky::{
+            CholeskySymbolicParams, SymbolicCholeskyRaw, SymmetricOrdering,
+            factorize_symbolic_cholesky,
+        };
+        for (g, b) in [(51, 2), (20, 3), (9, 1), (3, 3)] {
+            let a = grid(g, b);
+            let n = a.nrows();
+            for o in [Ordering::NestedDissection, Ordering::Amd] {
+                let input = order_for_symbolic(a.symbolic(), o).unwrap();
+                // (not compared with `order`: METIS's random generator is
+                // shared by the threads of the test harness)
+                assert!(is_permutation(&input.fwd, n));
+                let (ptr, idx) = input.pattern.expect("a symmetric pattern");
+                assert_eq!(idx.len(), a.compute_nnz());
+                let light = SymbolicSparseColMatRef::new_unsorted_checked(n, n, &ptr, None, &idx);
+                let mut inv = vec![0; n];
+                for (k, &v) in input.fwd.iter().enumerate() {
+                    inv[v] = k;
+                }
+                let perm = faer::perm::PermRef::new_checked(&input.fwd, &inv, n);
+                for threshold in [
+                    SupernodalThreshold::FORCE_SUPERNODAL,
+                    SupernodalThreshold::FORCE_SIMPLICIAL,
+                ] {
+                    let sp = CholeskySymbolicParams {
+                        supernodal_flop_ratio_threshold: threshold,
+                        ..Default::default()
+                    };
+                    let sym = |p| {
+                        factorize_symbolic_cholesky(
+                            p,
+                            faer::Side::Lower,
+                            SymmetricOrdering::Custom(perm),
+                            sp,
+                        )
+                        .unwrap()
+                    };
+                    let (x, y) = (sym(a.symbolic()), sym(light));
+                    assert_eq!(x.len_val(), y.len_val());
+                    match (x.raw(), y.raw()) {
+                        (
+                            SymbolicCholeskyRaw::Supernodal(x),
+                            SymbolicCholeskyRaw::Supernodal(y),
+                        ) => {
+                            assert_eq!(x.supernode_begin(), y.supernode_begin());
+                            assert_eq!(x.supernode_end(), y.supernode_end());
+                            assert_eq!(x.col_ptr_for_row_idx(), y.col_ptr_for_row_idx());
+                            assert_eq!(x.row_idx(), y.row_idx());
+                        }
+                        (
+                            SymbolicCholeskyRaw::Simplicial(x),
+                            SymbolicCholeskyRaw::Simplicial(y),
+                        ) => {
+                            assert_eq!(x.col_ptr(), y.col_ptr());
+                            assert_eq!(x.row_idx(), y.row_idx());
+                        }
+                        _ => panic!("different kinds"),
+                    }
+                }
+            }
+        }
+        // an unsymmetric pattern keeps A's own
+        let t = [
+            Triplet::new(0, 0, 1.0),
+            Triplet::new(1, 1, 1.0),
+            Triplet::new(1, 0, 1.0),
+        ];
+        let a = SparseColMat::<usize, f64>::try_new_from_triplets(2, 2, &t).unwrap();
+        let input = order_for_symbolic(a.symbolic(), Ordering::Amd).unwrap();
+        assert!(input.pattern.is_none());
     }
 
     #[test]
