@@ -302,24 +302,14 @@ pub fn analyze_ordered(
         };
         let s = match ordering {
             Ordering::NestedDissection => {
-                let input = ordering::order_for_symbolic(k.symbolic(), ordering)?;
-                let fwd = &input.fwd;
+                let fwd = ordering::order(k.symbolic(), ordering)?;
                 let mut inv = vec![0; n];
                 for (step, &dof) in fwd.iter().enumerate() {
                     inv[dof] = step;
                 }
-                let perm = faer::perm::PermRef::new_checked(fwd, &inv, n);
-                // the same factor structure from fewer entries
-                let pattern = match &input.pattern {
-                    Some((ptr, idx)) => {
-                        faer::sparse::SymbolicSparseColMatRef::new_unsorted_checked(
-                            n, n, ptr, None, idx,
-                        )
-                    }
-                    None => k.symbolic(),
-                };
+                let perm = faer::perm::PermRef::new_checked(&fwd, &inv, n);
                 factorize_symbolic_cholesky(
-                    pattern,
+                    k.symbolic(),
                     Side::Lower,
                     SymmetricOrdering::Custom(perm),
                     sp,
