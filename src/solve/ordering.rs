@@ -3,8 +3,9 @@
 //! The elimination order of $P K P^\top = L D L^\top$ decides the fill of
 //! $L$ and the flops of the factorization. Three choices ([`Ordering`]):
 //! approximate minimum degree (faer's port of SuiteSparse AMD), nested
-//! dissection (METIS `METIS_NodeND`, built from source by the `metis-sys`
-//! crate) and [`Ordering::Auto`], which takes AMD below
+//! dissection (recursive METIS vertex separators down to [`ND_LEAF`]-vertex
+//! leaves ordered by AMD, [`dissect`]; METIS is built from source by the
+//! `metis-sys` crate) and [`Ordering::Auto`], which takes AMD below
 //! [`ND_MIN_DOFS`] degrees of freedom and nested dissection above.
 //!
 //! Both orderings run on the *compressed* graph of $K$: the degrees of
