@@ -375,7 +375,7 @@ impl Value for String {
 }
 
 /// Validate `pile`; `name` names a disk in messages (the JSON reader's
-/// [`field_name`], or the line of an imported file). See the module doc
+/// [`FieldNames`], or the line of an imported file). See the module doc
 /// for what is refused and what is only reported.
 pub fn check(
     pile: &Pile,

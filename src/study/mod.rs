@@ -1,7 +1,7 @@
 //! Ensemble studies: the paper's Table 1 and Figs. 2-10 from one spec.
 //!
 //! A [`StudySpec`] (TOML, `data/studies/`) lists ensembles of realizations
-//! (procedure x k_n x seed). [`run`] settles and measures the pending ones
+//! (procedure x k_n x seed). [`run()`] settles and measures the pending ones
 //! in parallel and appends one [`Record`] per finished realization to
 //! `records.jsonl` in the results directory, so an interrupted study
 //! resumes where it stopped; `--shard i/n` runs every n-th realization and
