@@ -99,6 +99,9 @@ pub struct Args {
     /// else explicit]. Newtonian scenes use velocity Verlet.
     #[arg(long, value_enum)]
     integrator: Option<IntegratorArg>,
+    /// Local position error allowed per implicit step, sigma0 [default: 1e-3].
+    #[arg(long)]
+    implicit_tol: Option<f64>,
     /// Output pile file.
     #[arg(short = 'o', long, default_value = "pile.json")]
     output: PathBuf,
@@ -168,6 +171,9 @@ impl Args {
         }
         if self.finish_from.is_some() {
             scene.finish_from = self.finish_from;
+        }
+        if self.implicit_tol.is_some() {
+            scene.implicit_tol = self.implicit_tol;
         }
         if let Some(v) = self.integrator {
             scene.integrator = match v {

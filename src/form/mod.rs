@@ -105,7 +105,12 @@ pub fn settle(
     let viscous = Viscous { gamma };
     let implicit_of = |_: Viscous| Stepper::<Viscous>::Implicit {
         gamma,
-        params: ImplicitParams::default(),
+        params: ImplicitParams {
+            tolerance: scene
+                .implicit_tol
+                .unwrap_or(crate::pile::DEFAULT_IMPLICIT_TOLERANCE),
+            ..ImplicitParams::default()
+        },
     };
     match (scene.friction, scene.dynamics, implicit) {
         (Friction::Frictionless, Dynamics::Newtonian, _) => run::<Frictionless, _>(

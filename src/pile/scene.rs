@@ -172,7 +172,13 @@ pub struct Scene {
     /// Viscous scenes: implicit or explicit steps (default: by friction,
     /// [`Integration::Auto`]).
     pub integrator: Integration,
+    /// Local position error per implicit step, sigma0 (default
+    /// [`DEFAULT_IMPLICIT_TOLERANCE`]).
+    pub implicit_tol: Option<Real>,
 }
+
+/// Default [`Scene::implicit_tol`]: 1e-3 sigma0 per step.
+pub const DEFAULT_IMPLICIT_TOLERANCE: Real = 1e-3;
 
 impl Default for Scene {
     fn default() -> Self {
@@ -194,6 +200,7 @@ impl Default for Scene {
             finish: Finish::Newton,
             finish_from: None,
             integrator: Integration::Auto,
+            implicit_tol: None,
         }
     }
 }
@@ -333,6 +340,15 @@ impl Scene {
                     "finish_from",
                     f,
                     "must be positive and at most 1 m0 g sigma0",
+                );
+            }
+        }
+        if let Some(t) = self.implicit_tol {
+            if !(pos(t) && t <= 0.1) {
+                return bad(
+                    "implicit_tol",
+                    t,
+                    "must be positive and at most 0.1 sigma0 (a tenth of a disk per step)",
                 );
             }
         }
