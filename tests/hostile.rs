@@ -1735,3 +1735,12 @@ fn study_limits_at_the_edges() {
         &["too soft", "30 layers"],
     );
 }
+
+#[test]
+fn a_strip_too_narrow_to_be_a_scene_is_refused_as_such() {
+    // two floor disks under one mobile disk: the width, not a made-up
+    // scene field, is what the message must name
+    let csv = "# Width = 2\nx,y,radius,fixed\n0.5,0,0.5,1\n1.5,0,0.5,1\n1.0,0.85,0.48,0\n";
+    let d = dir_with("narrow", "w2.csv", csv);
+    refuse(&d, &["info", "w2.csv"], &["w2.csv", "width is 2", "2.5"]);
+}

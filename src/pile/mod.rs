@@ -29,7 +29,7 @@ pub use import::{
 pub use io::{FORMAT, VERSION, read_pile, read_pile_with, write_csv, write_pile};
 pub use load::{LoadError, Loaded, MAX_FILE_BYTES, MAX_SPEC_BYTES, load, load_as, read_text};
 pub use scene::{
-    DEFAULT_FINISH_FROM, DEFAULT_IMPLICIT_TOLERANCE, Dynamics, Finish, IMPLICIT_MIN_K_N, Init, Integration, MAX_STEPS, Scene,
-    SceneError,
+    DEFAULT_FINISH_FROM, DEFAULT_IMPLICIT_TOLERANCE, Dynamics, Finish, IMPLICIT_MIN_K_N, Init,
+    Integration, MAX_STEPS, Scene, SceneError,
 };
 pub use types::{Body, Contact, Disk, FinishInfo, Pile, RunInfo};
