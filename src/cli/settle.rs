@@ -99,7 +99,7 @@ pub struct Args {
     /// else explicit]. Newtonian scenes use velocity Verlet.
     #[arg(long, value_enum)]
     integrator: Option<IntegratorArg>,
-    /// Local position error allowed per implicit step, sigma0 [default: 1e-3].
+    /// Local position error allowed per implicit step, sigma0 [default: 3e-4].
     #[arg(long)]
     implicit_tol: Option<f64>,
     /// Output pile file.

@@ -16,7 +16,7 @@ use crate::stiffness::{Component, DofMap, FixedPattern, Prestress, StiffnessPara
 pub struct ImplicitParams {
     /// Local position error allowed per step, sigma0: the backward-Euler
     /// error $\frac{dt}{2}|v_{n+1} - v_n|$ of every disk (rotations as the
-    /// arc $R\,\Delta\theta$). Default 1e-3 sigma0.
+    /// arc $R\,\Delta\theta$). Default 3e-4 sigma0 ([`crate::pile::DEFAULT_IMPLICIT_TOLERANCE`]).
     pub tolerance: Real,
     /// Largest step: the check interval of the stop rule, so the
     /// kinetic-energy checks keep their spacing (default 0.5).
@@ -32,7 +32,7 @@ pub struct ImplicitParams {
 impl Default for ImplicitParams {
     fn default() -> Self {
         Self {
-            tolerance: 1e-3,
+            tolerance: crate::pile::DEFAULT_IMPLICIT_TOLERANCE,
             dt_max: 0.5,
             dt_min: 1e-12,
             max_move: 0.04,

@@ -177,8 +177,12 @@ pub struct Scene {
     pub implicit_tol: Option<Real>,
 }
 
-/// Default [`Scene::implicit_tol`]: 1e-3 sigma0 per step.
-pub const DEFAULT_IMPLICIT_TOLERANCE: Real = 1e-3;
+/// Default [`Scene::implicit_tol`]: 3e-4 sigma0 per step. Measured on
+/// N = 400 frictionless viscous piles at k_n = 1e4, 10 seeds: mean z 4.0198
+/// +- 0.0055 at 1e-3 against 4.0020 +- 0.0033 explicit (2.8 standard errors
+/// of the difference apart), 4.0098 +- 0.0043 at 3e-4 (1.4), for about
+/// the same time.
+pub const DEFAULT_IMPLICIT_TOLERANCE: Real = 3e-4;
 
 impl Default for Scene {
     fn default() -> Self {
