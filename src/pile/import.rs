@@ -1138,7 +1138,7 @@ fn build(
         floor: &floor_lines,
     };
     let n = mobile_raw.len();
-    if !(width >= 2.5) {
+    if width.is_nan() || width < 2.5 {
         return Err(ImportError::Content(format!(
             "the strip width is {width} sigma0: isopile reads strips at least 2.5 sigma0 wide (its \
              scenes are at least 3 floor disks wide)"
