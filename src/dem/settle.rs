@@ -203,7 +203,7 @@ fn run<F: FrictionModel, I: Integrator>(
 
 /// Largest per-disk kinetic energy of `sys` (m0 g sigma0), or the first
 /// disk with a non-finite state or below the floor line.
-pub(crate) fn checked_max_kinetic_energy<F: FrictionModel, I: Integrator>(
+pub fn checked_max_kinetic_energy<F: FrictionModel, I: Integrator>(
     sys: &System<F>,
     integrator: &I,
     time: Real,

@@ -3,7 +3,10 @@
 
 use faer::Mat;
 
-use crate::dem::{Integrator, Progress, RunSummary, SettleError, StopRule, System, Viscous};
+use crate::dem::{
+    Integrator, Progress, RunSummary, SettleError, StopRule, System, Viscous,
+    checked_max_kinetic_energy,
+};
 use crate::geometry::contact_geometry;
 use crate::law::{Friction, FrictionModel};
 use crate::math::{Real, Vec2};
@@ -646,21 +649,7 @@ pub fn settle_implicit<F: FrictionModel>(
         sys.compute_forces(0.0);
         if time >= next_check {
             next_check = time + rule.check_interval;
-            let mut max_ke: Real = 0.0;
-            for i in 0..n {
-                let w = F::value(sys.spin[i]);
-                let ke =
-                    0.5 * sys.mass[i] * sys.vel[i].norm_squared() + 0.5 * sys.inertia(i) * w * w;
-                if !ke.is_finite() || !sys.pos[i].y.is_finite() {
-                    return Err(SettleError::Unstable {
-                        time,
-                        disk: i,
-                        what: "non-finite velocity or position",
-                        dt,
-                    });
-                }
-                max_ke = max_ke.max(ke);
-            }
+            let max_ke = checked_max_kinetic_energy(sys, &Viscous { gamma }, time, dt)?;
             passed = if max_ke < stop_ke { passed + 1 } else { 0 };
             progress(&Progress {
                 time,
