@@ -29,7 +29,7 @@ pub use push::{
     MAX_PUSH, PushError, PushOutcome, PushParams, RampShape, Reference, StopReason, slow_push,
 };
 pub use settle::{
-    Progress, RunSummary, SKIN, SettleError, Settled, StopRule, checked_max_kinetic_energy, freeze,
-    settle, settle_system, settle_system_from,
+    Progress, RunSummary, SKIN, SettleError, Settled, StopCheck, StopRule,
+    checked_max_kinetic_energy, freeze, settle, settle_system, settle_system_from,
 };
 pub use system::{Integrator, Newtonian, System, Viscous};

@@ -264,37 +264,76 @@ pub fn settle_system_from<F: FrictionModel, I: Integrator>(
 ) -> Result<RunSummary, SettleError> {
     let check_steps = ((rule.check_interval / dt).round() as u64).max(1);
     let mut steps = steps_done;
-    let mut passed = 0u32;
+    let mut check = StopCheck::new(rule, stop_ke, max_time);
     loop {
         integrator.steps(sys, dt, check_steps);
         steps += check_steps;
         let time = steps as Real * dt;
         let max_ke = checked_max_kinetic_energy(sys, integrator, time, dt)?;
-        passed = if max_ke < stop_ke { passed + 1 } else { 0 };
+        if let Some(end) = check.record(time, steps, max_ke, progress) {
+            return end;
+        }
+    }
+}
+
+/// The stop rule applied check by check: counts the checks in a row whose
+/// largest kinetic energy is below `stop_ke`, reports each to `progress`,
+/// and ends the run when enough have passed or `max_time` is reached.
+pub struct StopCheck<'a> {
+    rule: &'a StopRule,
+    stop_ke: Real,
+    max_time: Real,
+    passed: u32,
+}
+
+impl<'a> StopCheck<'a> {
+    /// No check passed yet.
+    pub fn new(rule: &'a StopRule, stop_ke: Real, max_time: Real) -> Self {
+        Self {
+            rule,
+            stop_ke,
+            max_time,
+            passed: 0,
+        }
+    }
+
+    /// A check at `time` after `steps` steps with largest per-disk
+    /// kinetic energy `max_ke` (m0 g sigma0): `Some` with the run's end
+    /// (settled, or not within `max_time`), `None` to go on.
+    pub fn record(
+        &mut self,
+        time: Real,
+        steps: u64,
+        max_ke: Real,
+        progress: &mut dyn FnMut(&Progress),
+    ) -> Option<Result<RunSummary, SettleError>> {
+        self.passed = if max_ke < self.stop_ke {
+            self.passed + 1
+        } else {
+            0
+        };
         progress(&Progress {
             time,
             steps,
             max_kinetic_energy: max_ke,
-            stop_ke,
-            max_time,
-            checks_passed: (passed, rule.checks_in_a_row),
+            stop_ke: self.stop_ke,
+            max_time: self.max_time,
+            checks_passed: (self.passed, self.rule.checks_in_a_row),
         });
-        if passed >= rule.checks_in_a_row {
-            return Ok(RunSummary {
+        if self.passed >= self.rule.checks_in_a_row {
+            return Some(Ok(RunSummary {
                 steps,
                 time,
                 max_kinetic_energy: max_ke,
-            });
+            }));
         }
-        if time >= max_time {
-            return Err(SettleError::NotSettled {
-                max_time,
-                time,
-                steps,
-                max_kinetic: max_ke,
-                stop_ke,
-            });
-        }
+        (time >= self.max_time).then_some(Err(SettleError::NotSettled {
+            max_time: self.max_time,
+            time,
+            steps,
+            max_kinetic: max_ke,
+            stop_ke: self.stop_ke,
+        }))
     }
 }
 

@@ -4,7 +4,7 @@
 use faer::Mat;
 
 use crate::dem::{
-    Integrator, Progress, RunSummary, SettleError, StopRule, System, Viscous,
+    Integrator, Progress, RunSummary, SettleError, StopCheck, StopRule, System, Viscous,
     checked_max_kinetic_energy,
 };
 use crate::geometry::contact_geometry;
@@ -521,7 +521,7 @@ pub fn settle_implicit<F: FrictionModel>(
     let mut w_old: Vec<Real> = sys.spin.iter().map(|&w| F::value(w)).collect();
     let mut guess: Vec<Real> = Vec::new();
     let mut next_check = time + rule.check_interval;
-    let mut passed = 0u32;
+    let mut check = StopCheck::new(rule, stop_ke, max_time);
     sys.skin = IMPLICIT_SKIN;
     sys.rebuild_neighbours();
     sys.compute_forces(0.0);
@@ -650,30 +650,8 @@ pub fn settle_implicit<F: FrictionModel>(
         if time >= next_check {
             next_check = time + rule.check_interval;
             let max_ke = checked_max_kinetic_energy(sys, &Viscous { gamma }, time, dt)?;
-            passed = if max_ke < stop_ke { passed + 1 } else { 0 };
-            progress(&Progress {
-                time,
-                steps,
-                max_kinetic_energy: max_ke,
-                stop_ke,
-                max_time,
-                checks_passed: (passed, rule.checks_in_a_row),
-            });
-            if passed >= rule.checks_in_a_row {
-                return Ok(RunSummary {
-                    steps,
-                    time,
-                    max_kinetic_energy: max_ke,
-                });
-            }
-            if time >= max_time {
-                return Err(SettleError::NotSettled {
-                    max_time,
-                    time,
-                    steps,
-                    max_kinetic: max_ke,
-                    stop_ke,
-                });
+            if let Some(end) = check.record(time, steps, max_ke, progress) {
+                return end;
             }
         }
     }
