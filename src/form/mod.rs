@@ -103,17 +103,11 @@ pub fn settle(
     let floor = floor_disks(scene.width);
     let gamma = scene.drag();
     let viscous = Viscous { gamma };
-    let implicit_of = |_: Viscous| Stepper::<Viscous>::Implicit {
-        gamma,
-        params: ImplicitParams {
-            tolerance: scene
-                .implicit_tol
-                .unwrap_or(crate::pile::DEFAULT_IMPLICIT_TOLERANCE),
-            ..ImplicitParams::default()
-        },
+    let stepped = |stepper, progress: &mut dyn FnMut(&Progress)| {
+        by_friction(scene, stepper, &mobile, &floor, rule, progress)
     };
-    match (scene.friction, scene.dynamics, implicit) {
-        (Friction::Frictionless, Dynamics::Newtonian, _) => run::<Frictionless, _>(
+    match (scene.dynamics, implicit) {
+        (Dynamics::Newtonian, _) => by_friction(
             scene,
             Stepper::Explicit(Newtonian),
             &mobile,
@@ -121,36 +115,36 @@ pub fn settle(
             rule,
             progress,
         ),
-        (Friction::Frictional, Dynamics::Newtonian, _) => run::<Frictional, _>(
-            scene,
-            Stepper::Explicit(Newtonian),
-            &mobile,
-            &floor,
-            rule,
+        (Dynamics::Viscous, false) => stepped(Stepper::Explicit(viscous), progress),
+        (Dynamics::Viscous, true) => stepped(
+            Stepper::Implicit {
+                gamma,
+                params: ImplicitParams {
+                    tolerance: scene
+                        .implicit_tol
+                        .unwrap_or(crate::pile::DEFAULT_IMPLICIT_TOLERANCE),
+                    ..ImplicitParams::default()
+                },
+            },
             progress,
         ),
-        (Friction::Frictionless, Dynamics::Viscous, false) => run::<Frictionless, _>(
-            scene,
-            Stepper::Explicit(viscous),
-            &mobile,
-            &floor,
-            rule,
-            progress,
-        ),
-        (Friction::Frictional, Dynamics::Viscous, false) => run::<Frictional, _>(
-            scene,
-            Stepper::Explicit(viscous),
-            &mobile,
-            &floor,
-            rule,
-            progress,
-        ),
-        (Friction::Frictionless, Dynamics::Viscous, true) => {
-            run::<Frictionless, _>(scene, implicit_of(viscous), &mobile, &floor, rule, progress)
+    }
+}
+
+/// [`run`] with the friction model of `scene`, resolved at compile time.
+fn by_friction<I: Integrator>(
+    scene: &Scene,
+    stepper: Stepper<I>,
+    mobile: &[Disk],
+    floor: &[Disk],
+    rule: &StopRule,
+    progress: &mut dyn FnMut(&Progress),
+) -> Result<Settled, SettleError> {
+    match scene.friction {
+        Friction::Frictionless => {
+            run::<Frictionless, I>(scene, stepper, mobile, floor, rule, progress)
         }
-        (Friction::Frictional, Dynamics::Viscous, true) => {
-            run::<Frictional, _>(scene, implicit_of(viscous), &mobile, &floor, rule, progress)
-        }
+        Friction::Frictional => run::<Frictional, I>(scene, stepper, mobile, floor, rule, progress),
     }
 }
 
