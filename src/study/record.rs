@@ -52,6 +52,10 @@ pub struct SettleRecord {
     pub time: Real,
     /// Largest per-disk kinetic energy at the stop, m0 g sigma0.
     pub max_kinetic_energy: Real,
+    /// The quasi-static finish, as in the pile file's `run.finish` (`null`
+    /// for `finish = "none"`, and in records written before it existed).
+    #[serde(default)]
+    pub finish: Option<crate::pile::FinishInfo>,
 }
 
 /// The counting report of one pile (PHYSICS.md § Reports).

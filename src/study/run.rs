@@ -229,6 +229,7 @@ pub fn measure(r: &Realization, dir: &Path, threads: usize) -> Result<(Record, C
         steps: pile.run.steps,
         time: pile.run.time,
         max_kinetic_energy: pile.run.max_kinetic_energy,
+        finish: pile.run.finish.clone(),
     });
     if r.save_pile {
         let path = store::piles_dir(dir).join(pile_file_name(&r.key));
