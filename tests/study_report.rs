@@ -232,6 +232,7 @@ fn records(spec: &StudySpec, with_maps: bool) -> Vec<Record> {
                         model,
                         tangential,
                         sites: vec![0, 1, 2, 3],
+                        center_site: Some(3),
                         d_y: vec![10.0, 12.0, 11.0, 13.0 + r.scene.seed as f64],
                         relative_residual: Some(1e-15),
                         maps: with_maps.then(|| maps(1.0 + k.log10(), 3 + r.scene.seed as usize)),
@@ -347,6 +348,33 @@ fn study_report_writes_every_file_and_recovers_table1() {
         fig6.contains(&format!(",{},", (47.0 / 4.0 + 48.0 / 4.0) / 2.0)),
         "{fig6}"
     );
+    // and beside it the centre site alone (site 3: 13 + seed), the paper's
+    // push: mean 14.5, standard error 0.5 over the two piles
+    let mut lines = fig6.lines();
+    let head: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let col = |name: &str| head.iter().position(|h| *h == name).unwrap();
+    let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
+    let centre: Vec<(f64, f64, usize)> = rows
+        .iter()
+        .filter(|r| r[col("realizations")] == "2")
+        .map(|r| {
+            (
+                r[col("d_y_center_mean")].parse().unwrap(),
+                r[col("d_y_center_se")].parse().unwrap(),
+                r[col("center_realizations")].parse().unwrap(),
+            )
+        })
+        .collect();
+    assert!(!centre.is_empty(), "{fig6}");
+    for (m, se, n) in centre {
+        assert_eq!(n, 2);
+        assert!(
+            (m - 14.5).abs() < 1e-12 && (se - 0.5).abs() < 1e-12,
+            "{fig6}"
+        );
+    }
+    assert!(md.contains("Sum rule"), "{md}");
+    assert!(md.contains("N = "), "{md}");
 }
 
 #[test]

@@ -38,6 +38,7 @@ mod color;
 mod figure;
 pub mod kinds;
 mod picture;
+pub mod text;
 
 pub use color::LogScale;
 pub use figure::{

@@ -119,6 +119,11 @@ pub struct ResponseRecord {
     pub tangential: bool,
     /// Push sites (floor disk indices).
     pub sites: Vec<u32>,
+    /// The pile's centre site ([`crate::response::center_site`]), the one
+    /// the paper pushes: Fig. 6 averages its $D_y$ beside the all-site mean
+    /// (`None` in records written before it was kept).
+    #[serde(default)]
+    pub center_site: Option<u32>,
     /// $D_y = \sum_i |d_{iy}|$ per site, in the order of `sites`.
     pub d_y: Vec<Real>,
     /// Largest relative residual of the solves (`None` if the solve failed).

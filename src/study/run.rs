@@ -355,6 +355,7 @@ fn respond(
         },
         ..ResponseParams::default()
     };
+    let center_site = Some(response::center_site(pile));
     match response::push_floor_disk(pile, &params) {
         Ok(resp) => {
             let maps = with_maps.then(|| response::maps(pile, &resp));
@@ -362,6 +363,7 @@ fn respond(
                 model,
                 tangential,
                 sites: resp.sites.clone(),
+                center_site,
                 d_y: resp.d_y.clone(),
                 relative_residual: Some(resp.diagnostics.relative_residual),
                 maps,
@@ -372,6 +374,7 @@ fn respond(
             model,
             tangential,
             sites: Vec::new(),
+            center_site,
             d_y: Vec::new(),
             relative_residual: None,
             maps: None,

@@ -187,6 +187,21 @@ impl ResponsePoint<'_> {
     }
 }
 
+impl ResponsePoint<'_> {
+    /// $D_y$ per realization at the pile's centre site alone (the paper's
+    /// push), for the records that name it among their sites.
+    pub fn d_y_center(&self) -> Vec<Real> {
+        self.responses
+            .iter()
+            .filter_map(|(_, r)| {
+                let c = r.center_site?;
+                let k = r.sites.iter().position(|&s| s == c)?;
+                r.d_y.get(k).copied()
+            })
+            .collect()
+    }
+}
+
 impl ResponseSeries<'_, '_> {
     /// Legend text, after the paper's Fig. 6 caption; the preparation is
     /// named when it is not the paper's (Newtonian, random).

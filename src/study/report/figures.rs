@@ -90,7 +90,7 @@ pub fn fig2(groups: &[&Group]) -> (XyFigure, Csv) {
         if !series.is_empty() {
             panels.push(Panel {
                 title: title.into(),
-                x: axis("k_n [m0 g / σ0]", true),
+                x: axis("k_n [m_0 g / σ_0]", true),
                 y: axis("z", false),
                 series,
                 legend: SeriesLabelPosition::UpperRight,
@@ -167,7 +167,7 @@ pub fn fig3(rows: &[&Row]) -> (XyFigure, Csv) {
         if !series.is_empty() {
             panels.push(Panel {
                 title: title.into(),
-                x: axis("k_n [m0 g / σ0]", true),
+                x: axis("k_n [m_0 g / σ_0]", true),
                 y: axis("z − z∞", true),
                 series,
                 legend: SeriesLabelPosition::UpperRight,
@@ -303,6 +303,20 @@ fn fig6_style(s: &ResponseSeries) -> (RGBColor, Mark) {
     }
 }
 
+/// Factor on $k_n$ that sets the centre-site points of Fig. 6 beside the
+/// all-site ones.
+const CENTER_NUDGE: Real = 1.15;
+
+/// The open mark of a series' centre-site points in Fig. 6.
+fn center_mark(s: &ResponseSeries) -> Mark {
+    match (s.group.frictional(), s.tangential) {
+        (false, false) => Mark::Circle,
+        (true, true) => Mark::Triangle,
+        (false, true) => Mark::Cross,
+        (true, false) => Mark::Plus,
+    }
+}
+
 /// Fig. 6: $D_y$ (mean over the push sites of a pile, then mean and
 /// standard error over piles) against $k_n$ (a, log-log) and against the
 /// mean $z$ of the piles (b, log y), for every response series: paper's
@@ -321,6 +335,9 @@ pub fn fig6(series: &[&ResponseSeries]) -> (XyFigure, Csv) {
         "sites_per_pile",
         "d_y_mean",
         "d_y_se",
+        "center_realizations",
+        "d_y_center_mean",
+        "d_y_center_se",
         "z_mean",
         "z_se",
     ]);
@@ -328,8 +345,17 @@ pub fn fig6(series: &[&ResponseSeries]) -> (XyFigure, Csv) {
     for s in series {
         let (color, mark) = fig6_style(s);
         let (mut pa, mut pb) = (Vec::new(), Vec::new());
+        let (mut ca, mut cb) = (Vec::new(), Vec::new());
         for p in &s.points {
             let d = p.d_y();
+            let c = p.d_y_center();
+            let se = |v: &[Real]| {
+                if v.is_empty() {
+                    f64::NAN
+                } else {
+                    standard_error(v)
+                }
+            };
             let sites = p.responses.first().map(|r| r.1.sites.len()).unwrap_or(0);
             csv.push(vec![
                 s.group.ensemble.name.clone(),
@@ -341,11 +367,10 @@ pub fn fig6(series: &[&ResponseSeries]) -> (XyFigure, Csv) {
                 p.failed.to_string(),
                 sites.to_string(),
                 num(mean(&d)),
-                num(if d.is_empty() {
-                    f64::NAN
-                } else {
-                    standard_error(&d)
-                }),
+                num(se(&d)),
+                c.len().to_string(),
+                num(mean(&c)),
+                num(se(&c)),
                 num(mean(&p.z)),
                 num(if p.z.is_empty() {
                     f64::NAN
@@ -353,6 +378,14 @@ pub fn fig6(series: &[&ResponseSeries]) -> (XyFigure, Csv) {
                     standard_error(&p.z)
                 }),
             ]);
+            // the centre site beside the all-site mean, nudged right so
+            // that the error bars stay apart (the CSV has the true k_n, z)
+            if !c.is_empty() && sites > 1 {
+                ca.push((p.k_n * CENTER_NUDGE, mean(&c), standard_error(&c)));
+                if !p.z.is_empty() {
+                    cb.push((mean(&p.z) + 0.01, mean(&c), standard_error(&c)));
+                }
+            }
             if d.is_empty() {
                 continue;
             }
@@ -361,22 +394,33 @@ pub fn fig6(series: &[&ResponseSeries]) -> (XyFigure, Csv) {
                 pb.push((mean(&p.z), mean(&d), standard_error(&d)));
             }
         }
-        let mk = |points| Series {
-            label: s.label(),
+        let all_sites = ca.is_empty();
+        let mk = |points, centre: bool| Series {
+            label: match (centre, all_sites) {
+                (true, _) => format!("{}, centre site", s.label()),
+                (false, true) => s.label(),
+                (false, false) => format!("{}, all sites", s.label()),
+            },
             color,
-            mark,
+            mark: if centre { center_mark(s) } else { mark },
             points,
             line: None,
             join: true,
         };
-        a.push(mk(pa));
+        a.push(mk(pa, false));
         if !pb.is_empty() {
-            b.push(mk(pb));
+            b.push(mk(pb, false));
+        }
+        if !ca.is_empty() {
+            a.push(mk(ca, true));
+        }
+        if !cb.is_empty() {
+            b.push(mk(cb, true));
         }
     }
     let mut panels = vec![Panel {
         title: "(a) D_y against k_n".into(),
-        x: axis("k_n [m0 g / σ0]", true),
+        x: axis("k_n [m_0 g / σ_0]", true),
         y: axis("D_y", true),
         series: a,
         legend: SeriesLabelPosition::UpperLeft,

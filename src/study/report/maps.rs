@@ -23,6 +23,7 @@ use super::fit::mean;
 use super::io::{Csv, num};
 use super::plot::log_label;
 use crate::draw::Figure;
+use crate::draw::text::{Align, draw_axis_titles, draw_label};
 use crate::math::Real;
 use crate::study::MapsRecord;
 
@@ -130,6 +131,47 @@ pub fn marching_squares(
         }
     }
     segs
+}
+
+/// [`marching_squares`] on a grid periodic in x (the strip of a pile):
+/// node column `nx` is column 0 again, so a contour crosses the boundary
+/// through the cells between the last column and the first. Coordinates
+/// are node indices, x in `0..=nx`; a point at x > nx - 1 belongs as much
+/// at x - nx.
+pub fn marching_squares_periodic(
+    values: &[Real],
+    nx: usize,
+    ny: usize,
+    level: Real,
+) -> Vec<[(Real, Real); 2]> {
+    if nx < 2 {
+        return marching_squares(values, nx, ny, level);
+    }
+    let wide: Vec<Real> = (0..ny)
+        .flat_map(|j| (0..=nx).map(move |i| values[j * nx + i % nx]))
+        .collect();
+    marching_squares(&wide, nx + 1, ny, level)
+}
+
+/// The part of segment `[a, b]` with `lo <= x <= hi`, if any.
+fn clip_x(a: (Real, Real), b: (Real, Real), lo: Real, hi: Real) -> Option<[(Real, Real); 2]> {
+    let (mut a, mut b) = (a, b);
+    if a.0 > b.0 {
+        std::mem::swap(&mut a, &mut b);
+    }
+    if b.0 < lo || a.0 > hi {
+        return None;
+    }
+    let at = |x: Real| {
+        if (b.0 - a.0).abs() < 1e-15 {
+            (x, a.1)
+        } else {
+            (x, a.1 + (b.1 - a.1) * (x - a.0) / (b.0 - a.0))
+        }
+    };
+    let a = if a.0 < lo { at(lo) } else { a };
+    let b = if b.0 > hi { at(hi) } else { b };
+    Some([a, b])
 }
 
 /// Colour scale of a heat map.
@@ -338,22 +380,31 @@ impl Figure for MapFigure {
             for (p, a) in row.panels.iter().zip(&areas) {
                 let Some(p) = p else { continue };
                 let x0 = p.x0;
-                let mut chart = ChartBuilder::on(a)
-                    .caption(&p.title, ("sans-serif", 14))
+                let (title_area, a) = a.split_vertically(22);
+                draw_label(
+                    &title_area,
+                    &p.title,
+                    (title_area.dim_in_pixel().0 as i32 / 2, 4),
+                    14.0,
+                    Align::Centre,
+                    false,
+                    &BLACK,
+                )?;
+                let mut chart = ChartBuilder::on(&a)
                     .margin(MARGIN)
+                    .margin_top(0)
                     .x_label_area_size(34)
                     .y_label_area_size(Y_AREA)
                     .build_cartesian_2d(x0..x0 + nx as Real, 0.0..ny as Real)?;
                 chart
                     .configure_mesh()
                     .disable_mesh()
-                    .x_desc("x − x_push [σ0]")
-                    .y_desc("y [σ0]")
                     .label_style(("sans-serif", 11))
-                    .axis_desc_style(("sans-serif", 12))
                     .x_label_formatter(&|v| format!("{v:.0}"))
                     .y_label_formatter(&|v| format!("{v:.0}"))
                     .draw()?;
+                let plot = chart.plotting_area().get_pixel_range();
+                draw_axis_titles(&a, &plot, "x − x_{push} [σ_0]", "y [σ_0]", 12.0)?;
                 let cells = (0..p.ny).flat_map(|iy| (0..p.nx).map(move |ix| (ix, iy)));
                 match &row.kind {
                     RowKind::Heat(scale) => {
@@ -385,10 +436,24 @@ impl Figure for MapFigure {
                         )?;
                         for (k, &l) in levels.iter().enumerate() {
                             let color = contour_color(k, levels.len());
-                            let segs = marching_squares(&p.values, p.nx, p.ny, l);
-                            chart.draw_series(segs.into_iter().map(|[a, b]| {
-                                // node (i, j) is the centre of bin (i, j)
-                                let t = |q: (Real, Real)| (x0 + q.0 + 0.5, q.1 + 0.5);
+                            // node (i, j) is the centre of bin (i, j); a map
+                            // that spans the strip (x0 = -nx/2) wraps around it
+                            let periodic = (p.x0 + 0.5 * p.nx as Real).abs() < 1e-9;
+                            let t = |q: (Real, Real)| (x0 + q.0 + 0.5, q.1 + 0.5);
+                            let lines: Vec<[(Real, Real); 2]> = if periodic {
+                                let n = p.nx as Real;
+                                marching_squares_periodic(&p.values, p.nx, p.ny, l)
+                                    .into_iter()
+                                    .flat_map(|[a, b]| {
+                                        [0.0, -n].into_iter().filter_map(move |s| {
+                                            clip_x((a.0 + s, a.1), (b.0 + s, b.1), -0.5, n - 0.5)
+                                        })
+                                    })
+                                    .collect()
+                            } else {
+                                marching_squares(&p.values, p.nx, p.ny, l)
+                            };
+                            chart.draw_series(lines.into_iter().map(|[a, b]| {
                                 PathElement::new(vec![t(a), t(b)], color.stroke_width(2))
                             }))?;
                         }
@@ -405,8 +470,17 @@ impl Figure for MapFigure {
                     };
                     let s = *scale;
                     let fmt = move |v: &Real| s.label(*v);
+                    let (cap, bar) = bar.split_vertically(24);
+                    draw_label(
+                        &cap,
+                        &row.label,
+                        (cap.dim_in_pixel().0 as i32 / 2, 2),
+                        13.0,
+                        Align::Centre,
+                        false,
+                        &BLACK,
+                    )?;
                     let mut chart = ChartBuilder::on(&bar)
-                        .caption(&row.label, ("sans-serif", 13))
                         .y_label_area_size(0)
                         .right_y_label_area_size(62)
                         .build_cartesian_2d(0.0..1.0, lo..hi)?
@@ -425,11 +499,7 @@ impl Figure for MapFigure {
                         .draw()?;
                 }
                 RowKind::Contour(levels) => {
-                    bar.draw(&Text::new(
-                        row.label.clone(),
-                        (0, 0),
-                        ("sans-serif", 13).into_font(),
-                    ))?;
+                    draw_label(&bar, &row.label, (0, 0), 13.0, Align::Start, false, &BLACK)?;
                     for (k, l) in levels.iter().enumerate() {
                         let y = 22 + 18 * k as i32;
                         let c = contour_color(k, levels.len());
@@ -611,7 +681,7 @@ pub fn fig7(sm: &[&SeriesMaps]) -> MapFigure {
         rows: sm
             .iter()
             .map(|s| MapRow {
-                label: "hat d_y".into(),
+                label: "d\u{302}_y".into(),
                 panels: row_panels(s, &cols, |k, z, m| panel(title(s, k, z, m), m, &m.d_y_hat)),
                 kind: RowKind::Heat(scale),
             })
@@ -707,6 +777,23 @@ mod tests {
                 assert!((d - 10.0).abs() < 0.1, "{p:?} at {d}");
             }
         }
+    }
+
+    #[test]
+    fn periodic_contours_cross_the_boundary() {
+        // a bump at column 0 of a 4-column periodic grid: its contour
+        // closes through the cells between column 3 and column 0
+        let nx = 4;
+        let ny = 3;
+        let mut v = vec![0.0; nx * ny];
+        v[nx] = 1.0; // node (0, 1)
+        let open = marching_squares(&v, nx, ny, 0.5);
+        let closed = marching_squares_periodic(&v, nx, ny, 0.5);
+        assert_eq!(open.len(), 2);
+        assert_eq!(closed.len(), 4);
+        assert!(closed.iter().flatten().any(|p| p.0 > 3.0));
+        let c = clip_x((3.0, 0.0), (4.0, 1.0), -0.5, 3.5).unwrap();
+        assert!((c[1].0 - 3.5).abs() < 1e-12 && (c[1].1 - 0.5).abs() < 1e-12);
     }
 
     #[test]

@@ -41,7 +41,7 @@ use self::fit::{mean, standard_error};
 use self::io::Csv;
 use super::record::pile_file_name;
 use super::store::{load_costs, piles_dir};
-use super::{CostRecord, Record, SavePiles, StudySpec};
+use super::{CostRecord, EnsembleSpec, Measure, Record, SavePiles, SiteSpec, StudySpec};
 use crate::draw::{Figure, save_figure};
 use crate::law::Friction;
 use crate::math::Real;
@@ -244,7 +244,8 @@ pub fn write_report_with(
                 &format!(
                     "Fig. 2 ({e}): mean z against k_n, frictionless (a) and frictional (b); \
                  marks + Newtonian lattice, × Newtonian random, * viscous lattice, □ viscous random; \
-                 error bars one standard error over seeds"
+                 error bars one standard error over seeds. {}",
+                    sizes(&gs)
                 ),
             )?;
             let rs: Vec<&table::Row> = rows
@@ -267,7 +268,8 @@ pub fn write_report_with(
                     &csv,
                     &format!(
                         "Fig. 3 ({e}): z − z_inf against k_n in log-log with each procedure's fitted \
-                     z_inf, and the fit A k_n^−alpha as a line (points with z ≤ z_inf are only in the CSV)"
+                     z_inf, and the fit A k_n^−alpha as a line (points with z ≤ z_inf are only in the CSV). {}",
+                        sizes(&gs)
                     ),
                 )?;
             }
@@ -296,14 +298,26 @@ pub fn write_report_with(
             "fig4",
             &fig,
             &csv,
-            "Fig. 4: distribution of zeta = |f_t|/f_n at the largest k_n with zeta data, per frictional \
+            &format!(
+                "Fig. 4: distribution of zeta = |f_t|/f_n at the largest k_n with zeta data, per frictional \
              procedure: fraction of contacts per bin (4 per decade), averaged over piles; \
-             + viscous random, □ Newtonian random (the paper's pair), * viscous lattice, × Newtonian lattice",
+             + viscous random, □ Newtonian random (the paper's pair), * viscous lattice, × Newtonian lattice. {}",
+                sizes(&zeta_groups)
+            ),
         )?;
     }
 
     // ---- Figs. 5-10: the responses
     let series = response_series(&all);
+    let response_groups: Vec<&Group> = {
+        let mut v: Vec<&Group> = Vec::new();
+        for s in &series {
+            if !v.iter().any(|g| std::ptr::eq(*g, s.group)) {
+                v.push(s.group);
+            }
+        }
+        v
+    };
     let (fig, csv) = figures::fig6(&series.iter().collect::<Vec<_>>());
     if series
         .iter()
@@ -319,9 +333,19 @@ pub fn write_report_with(
             "fig6",
             &fig,
             &csv,
-            "Fig. 6: D_y (mean over the push sites of a pile, then over piles; error bars one standard \
-             error over piles) against k_n (a) and against the piles' mean z (b): ⊙ frictionless piles, \
-             ■ frictional piles, □ frictional response of frictionless piles",
+            &format!(
+                "Fig. 6: D_y against k_n (a) and against the piles' mean z (b): ⊙ frictionless piles, \
+             ■ frictional piles, □ frictional response of frictionless piles, each the mean over the push \
+             sites of a pile, then over piles; the open marks beside them (○, △, ×, +; set 15 % to the \
+             right in k_n and 0.01 in z) are the centre site alone, the one the paper pushes, averaged \
+             over piles; error bars one standard error over piles. Sum rule: pushing every floor disk at \
+             once lifts the whole pile rigidly, so the sum over sites of d_iy is 1 for every disk and the \
+             all-site mean D_y is exactly N/L = {} whenever no disk moves down (and above N/L otherwise); \
+             the frictional response of frictionless piles sits there, so only the centre site tells its \
+             k_n dependence. {}",
+                sum_rule(&series),
+                sizes(&response_groups)
+            ),
         )?;
     }
     fig5(&mut sum, &mut figs, out_dir, results_dir, &all)?;
@@ -340,9 +364,12 @@ pub fn write_report_with(
             "fig7",
             &fig,
             &csv,
-            "Fig. 7: hat d_y(r) averaged over piles (and push sites), x relative to the push site, \
+            &format!(
+                "Fig. 7: hat d_y(r) averaged over piles (and push sites), x relative to the push site, \
              y from the floor, σ0 bins; one log colour scale (3 decades) for the whole figure; \
-             white bins hold no disk",
+             white bins hold no disk. {}",
+                sizes(&response_groups)
+            ),
         )?;
         let native = |frictional: bool| -> Vec<&maps::SeriesMaps> {
             sm.iter()
@@ -373,8 +400,9 @@ pub fn write_report_with(
                 &format!(
                     "Fig. {}: Delta(r) in {what} piles as two heat maps per k_n, Delta_x (upper row) and \
                  Delta_y (lower row), on diverging signed-log colour scales (red positive, blue negative, \
-                 3 decades)",
-                    &name[3..]
+                 3 decades). {}",
+                    &name[3..],
+                    sizes(&response_groups)
                 ),
             )?;
         }
@@ -393,9 +421,11 @@ pub fn write_report_with(
                 &fig,
                 &csv,
                 &format!(
-                    "Fig. 10: contour lines of Delta_y at {:?} (marching squares on the bin centres), \
-                 frictionless (upper) and frictional (lower) piles; grey: bins that hold disks",
-                    maps::CONTOUR_LEVELS
+                    "Fig. 10: contour lines of Delta_y at {:?} (marching squares on the bin centres, \
+                 wrapped across the periodic boundary), frictionless (upper) and frictional (lower) piles; \
+                 grey: bins that hold disks. {}",
+                    maps::CONTOUR_LEVELS,
+                    sizes(&response_groups)
                 ),
             )?;
         }
@@ -430,6 +460,20 @@ pub fn write_report_with(
     Ok(sum)
 }
 
+/// N/L of the response ensembles, as the sum rule's value of the all-site
+/// mean $D_y$ (one value, or each ensemble's).
+fn sum_rule(series: &[ResponseSeries]) -> String {
+    let mut v: Vec<String> = Vec::new();
+    for s in series {
+        let e = s.group.ensemble;
+        let t = format!("{}", e.n as Real / e.width as Real);
+        if !v.contains(&t) {
+            v.push(t);
+        }
+    }
+    v.join(" or ")
+}
+
 fn dedup<'a>(it: impl Iterator<Item = &'a str>) -> Vec<&'a str> {
     let mut v: Vec<&str> = Vec::new();
     for s in it {
@@ -438,6 +482,50 @@ fn dedup<'a>(it: impl Iterator<Item = &'a str>) -> Vec<&'a str> {
         }
     }
     v
+}
+
+/// What a figure page states about its data: per ensemble among `groups`,
+/// N, L, the seeds per point (as specified, and the piles the records
+/// hold, for a study still running) and, for one that pushes, the sites.
+fn sizes(groups: &[&Group]) -> String {
+    let mut seen: Vec<&EnsembleSpec> = Vec::new();
+    for g in groups {
+        if !seen.iter().any(|e| std::ptr::eq(*e, g.ensemble)) {
+            seen.push(g.ensemble);
+        }
+    }
+    seen.iter()
+        .map(|e| {
+            let piles: Vec<usize> = groups
+                .iter()
+                .filter(|g| std::ptr::eq(g.ensemble, *e))
+                .flat_map(|g| g.points.iter().map(|p| p.ok().count()))
+                .collect();
+            let (lo, hi) = (
+                piles.iter().copied().min().unwrap_or(0),
+                piles.iter().copied().max().unwrap_or(0),
+            );
+            let have = if lo == hi {
+                format!("{lo}")
+            } else {
+                format!("{lo}-{hi}")
+            };
+            let pushes =
+                e.measure.contains(&Measure::DY) || e.measure.contains(&Measure::Maps);
+            let sites = match (pushes, e.sites) {
+                (false, _) => String::new(),
+                (true, SiteSpec::All) => {
+                    format!(", every floor disk pushed in turn ({} sites per pile)", e.width)
+                }
+                (true, SiteSpec::Center) => ", the centre floor disk pushed".into(),
+            };
+            format!(
+                "{}: N = {}, L = {}, {} seed(s) per point ({have} settled pile(s) per point in these records){sites}",
+                e.name, e.n, e.width, e.seeds
+            )
+        })
+        .collect::<Vec<_>>()
+        .join("; ")
 }
 
 /// Save a figure (PNG, SVG) and its CSV, and index them.
@@ -471,6 +559,7 @@ fn fig5(
     all: &[Group],
 ) -> Result<()> {
     let mut panels = Vec::new();
+    let mut which = Vec::new();
     let mut csv = arrows::csv();
     for friction in [Friction::Frictionless, Friction::Frictional] {
         let mut gs: Vec<&Group> = all
@@ -508,6 +597,10 @@ fn fig5(
                 .map(|c| format!("{:.2}", c.z))
                 .unwrap_or("?".into())
         );
+        which.push(format!(
+            "{what}: N = {}, L = {}, seed {}",
+            g.ensemble.n, g.ensemble.width, r.seed
+        ));
         match arrows::ArrowPanel::from_file(&path, title) {
             Ok(p) => {
                 p.csv_rows(what, &mut csv);
@@ -525,9 +618,13 @@ fn fig5(
             "fig5",
             &fig,
             &csv,
-            "Fig. 5: response of one kept pile per friction (largest k_n kept) to the push of the centre \
+            &format!(
+                "Fig. 5: response of one kept pile per friction (largest k_n kept) to the push of the centre \
              floor disk (or the nearest one a mobile disk touches; red circle and arrow); fixed-length \
-             arrows along d_i, red |d_i| ≥ 1, green 0.5-1, black 0.1-0.5; disks below 0.1 unmarked",
+             arrows along d_i, red |d_i| ≥ 1, green 0.5-1, black 0.1-0.5; disks below 0.1 unmarked. \
+             One site of one pile each ({})",
+                which.join("; ")
+            ),
         )?;
     }
     Ok(())

@@ -10,6 +10,7 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 
 use crate::draw::Figure;
+use crate::draw::text::{Align, draw_axis_titles, draw_label, plain};
 
 /// A mark, as in the paper's captions.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -160,22 +161,162 @@ fn tr(v: f64, log: bool) -> Option<f64> {
     }
 }
 
-/// Tick label of a log axis at $\log_{10} x = v$.
+/// Tick label of a log axis at $\log_{10} x = v$: a round value (one
+/// significant digit, or 1.5) as a plain number between 0.01 and 999
+/// (`0.05`, `2`, `20`, `500`) and as `1e3`, `2e4` beyond; any other value
+/// to two significant digits.
 pub fn log_label(v: f64) -> String {
     let x = 10f64.powf(v);
-    if (v - v.round()).abs() < 1e-6 {
-        let k = v.round() as i32;
-        if (-2..=2).contains(&k) {
-            format!("{}", 10f64.powi(k))
+    let k = (v + 1e-9).floor() as i32;
+    let m = x / 10f64.powi(k);
+    let tenth = (m * 10.0).round() / 10.0;
+    let round =
+        (m - m.round()).abs() < 1e-6 || (tenth - 1.5).abs() < 1e-9 && (m - 1.5).abs() < 1e-6;
+    if round {
+        let m = if (m - 1.5).abs() < 1e-6 {
+            1.5
         } else {
+            m.round()
+        };
+        let decimals = if m.fract() != 0.0 { 1 } else { 0 };
+        if (-2..=2).contains(&k) {
+            let digits = ((decimals - k).max(0)) as usize;
+            format!("{x:.digits$}")
+        } else if m == 1.0 {
             format!("1e{k}")
+        } else {
+            format!("{m}e{k}")
         }
     } else {
-        let e = x.log10().floor() as i32;
-        let digits = (1 - e).max(0) as usize;
+        let digits = (1 - k).max(0) as usize;
         format!("{x:.digits$}")
     }
 }
+
+/// Tick marks of one axis.
+struct Ticks {
+    /// Labelled ticks (grid lines), in axis units ($\log_{10}$ on a log axis).
+    bold: Vec<f64>,
+    /// Unlabelled grid lines.
+    light: Vec<f64>,
+    /// Decimals of a linear axis's labels.
+    digits: usize,
+}
+
+/// Round ticks over `[lo, hi]`: on a log axis (`lo`, `hi` are
+/// $\log_{10}$) the decades when the axis spans more than 2.5 of them,
+/// else 1, 2, 5 times a power of ten (1, 2, 3, 5, 7 within one decade),
+/// with a light line at every integer multiple; on a linear axis
+/// multiples of 1, 2 or 5 times a power of ten, 4 to 10 of them.
+fn ticks(lo: f64, hi: f64, log: bool) -> Ticks {
+    let within = |v: f64| v >= lo - 1e-9 && v <= hi + 1e-9;
+    if log {
+        let span = hi - lo;
+        let mantissas: &[f64] = if span > 2.5 {
+            &[1.0]
+        } else if span > 0.8 {
+            &[1.0, 2.0, 5.0]
+        } else {
+            &[1.0, 1.5, 2.0, 3.0, 5.0, 7.0]
+        };
+        let (k0, k1) = (lo.floor() as i32 - 1, hi.ceil() as i32 + 1);
+        let mut bold = Vec::new();
+        let mut light = Vec::new();
+        for k in k0..=k1 {
+            for m in 1..10 {
+                let v = (m as f64).log10() + k as f64;
+                if !within(v) {
+                    continue;
+                }
+                if mantissas.contains(&(m as f64)) {
+                    bold.push(v);
+                } else if span <= 6.0 {
+                    light.push(v);
+                }
+            }
+            if mantissas.contains(&1.5) {
+                let v = 1.5f64.log10() + k as f64;
+                if within(v) {
+                    bold.push(v);
+                }
+            }
+        }
+        bold.sort_by(f64::total_cmp);
+        return Ticks {
+            bold,
+            light,
+            digits: 0,
+        };
+    }
+    let span = (hi - lo).max(1e-12);
+    let raw = span / 6.0;
+    let p = 10f64.powf(raw.log10().floor());
+    let (step, sub) = [(1.0, 5.0), (2.0, 4.0), (5.0, 5.0), (10.0, 5.0)]
+        .into_iter()
+        .find(|(m, _)| m * p >= raw * 0.999)
+        .map(|(m, sub)| (m * p, sub))
+        .unwrap_or((10.0 * p, 5.0));
+    let multiples = |d: f64| -> Vec<f64> {
+        let (a, b) = ((lo / d).ceil() as i64, (hi / d).floor() as i64);
+        (a..=b).map(|i| i as f64 * d).collect()
+    };
+    let bold = multiples(step);
+    let light = multiples(step / sub)
+        .into_iter()
+        .filter(|v| bold.iter().all(|b| (b - v).abs() > 1e-9 * step))
+        .collect();
+    Ticks {
+        bold,
+        light,
+        digits: (-(step.log10().floor()) as i64).max(0) as usize,
+    }
+}
+
+impl Ticks {
+    fn axis(&self, lo: f64, hi: f64) -> TickAxis {
+        TickAxis {
+            lo,
+            hi,
+            bold: self.bold.clone(),
+            light: self.light.clone(),
+        }
+    }
+}
+
+/// A linear axis over `lo..hi` whose grid lines are the given ticks
+/// (plotters' own `f64` axis picks its own).
+#[derive(Clone, Debug)]
+struct TickAxis {
+    lo: f64,
+    hi: f64,
+    bold: Vec<f64>,
+    light: Vec<f64>,
+}
+
+impl plotters::coord::ranged1d::Ranged for TickAxis {
+    type FormatOption = plotters::coord::ranged1d::DefaultFormatting;
+    type ValueType = f64;
+
+    fn map(&self, v: &f64, limit: (i32, i32)) -> i32 {
+        let t = (v - self.lo) / (self.hi - self.lo);
+        limit.0 + (t * (limit.1 - limit.0) as f64).round() as i32
+    }
+
+    fn key_points<H: plotters::coord::ranged1d::KeyPointHint>(&self, hint: H) -> Vec<f64> {
+        if hint.weight().allow_light_points() {
+            self.light.clone()
+        } else {
+            self.bold.clone()
+        }
+    }
+
+    fn range(&self) -> std::ops::Range<f64> {
+        self.lo..self.hi
+    }
+}
+
+/// Height of a panel's title line, px.
+const TITLE_H: u32 = 30;
 
 fn range(vals: impl Iterator<Item = f64>, log: bool) -> (f64, f64) {
     let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
@@ -245,47 +386,48 @@ impl Panel {
         ) {
             y1 += (y1 - y0) * 0.07 * self.series.len() as f64;
         }
-        // label a log axis at whole decades only when it spans more than one
-        let (dx, dy) = (x1 - x0, y1 - y0);
-        let digits = |span: f64| ((1.0 - span.log10().floor()).max(0.0) as usize).min(4);
-        let (x_digits, y_digits) = (digits(dx), digits(dy));
-        let mut chart = ChartBuilder::on(area)
-            .caption(&self.title, ("sans-serif", 17))
+        let (xt, yt) = (ticks(x0, x1, lx), ticks(y0, y1, ly));
+        let (x_digits, y_digits) = (xt.digits, yt.digits);
+        let (title_area, body) = area.split_vertically(TITLE_H);
+        draw_label(
+            &title_area,
+            &self.title,
+            (title_area.dim_in_pixel().0 as i32 / 2, 6),
+            17.0,
+            Align::Centre,
+            false,
+            &BLACK,
+        )?;
+        let mut chart = ChartBuilder::on(&body)
             .margin(12)
+            .margin_top(0)
             .x_label_area_size(42)
             .y_label_area_size(62)
-            .build_cartesian_2d(x0..x1, y0..y1)?;
-        let log_tick = |v: f64, span: f64| {
-            if span > 1.5 && (v - v.round()).abs() > 1e-6 {
-                String::new()
-            } else {
-                log_label(v)
-            }
-        };
+            .build_cartesian_2d(xt.axis(x0, x1), yt.axis(y0, y1))?;
         let fx = move |v: &f64| {
             if lx {
-                log_tick(*v, dx)
+                log_label(*v)
             } else {
                 format!("{v:.x_digits$}")
             }
         };
         let fy = move |v: &f64| {
             if ly {
-                log_tick(*v, dy)
+                log_label(*v)
             } else {
                 format!("{v:.y_digits$}")
             }
         };
         chart
             .configure_mesh()
-            .x_desc(&self.x.label)
-            .y_desc(&self.y.label)
             .x_label_formatter(&fx)
             .y_label_formatter(&fy)
             .label_style(("sans-serif", 13))
-            .axis_desc_style(("sans-serif", 15))
             .light_line_style(RGBColor(235, 235, 235))
             .draw()?;
+        // axis titles with real subscripts, centred on the plotting area
+        let plot = chart.plotting_area().get_pixel_range();
+        draw_axis_titles(&body, &plot, &self.x.label, &self.y.label, 15.0)?;
         let clip_y = |v: f64| tr(v, ly).unwrap_or(y0).clamp(y0, y1);
         for s in &self.series {
             let color = s.color;
@@ -328,7 +470,7 @@ impl Panel {
                         )
                     }),
             )?;
-            draw_marks!(chart, pts, s.mark, color, s.label.clone());
+            draw_marks!(chart, pts, s.mark, color, plain(&s.label));
         }
         if self.series.iter().any(|s| !s.label.is_empty()) {
             chart
@@ -373,7 +515,23 @@ mod tests {
         assert_eq!(log_label(2.0), "100");
         assert_eq!(log_label(6.0), "1e6");
         assert_eq!(log_label(0.0), "1");
-        assert_eq!(log_label(2f64.log10()), "2.0");
+        assert_eq!(log_label(2f64.log10()), "2");
+        assert_eq!(log_label(20f64.log10()), "20");
+        assert_eq!(log_label(0.05f64.log10()), "0.05");
+        assert_eq!(log_label(2e4f64.log10()), "2e4");
         assert_eq!(log_label(1.5), "32");
+    }
+
+    #[test]
+    fn log_ticks_are_round() {
+        let t = ticks(20f64.log10() - 0.05, 200f64.log10(), true);
+        let vals: Vec<String> = t.bold.iter().map(|&v| log_label(v)).collect();
+        assert_eq!(vals, ["20", "50", "100", "200"]);
+        let t = ticks(2.0, 6.0, true);
+        let vals: Vec<String> = t.bold.iter().map(|&v| log_label(v)).collect();
+        assert_eq!(vals, ["100", "1e3", "1e4", "1e5", "1e6"]);
+        let t = ticks(3.0, 4.4, false);
+        assert_eq!(t.bold.len(), 8);
+        assert!((t.bold[1] - 3.2).abs() < 1e-12 && t.digits == 1);
     }
 }
