@@ -207,7 +207,7 @@ struct Ticks {
 /// $\log_{10}$) the decades when the axis spans more than 2.5 of them,
 /// else 1, 2, 5 times a power of ten (1, 2, 3, 5, 7 within one decade),
 /// with a light line at every integer multiple; on a linear axis
-/// multiples of 1, 2 or 5 times a power of ten, 4 to 10 of them.
+/// multiples of 1, 2 or 5 times a power of ten, 4 to 9 of them.
 fn ticks(lo: f64, hi: f64, log: bool) -> Ticks {
     let within = |v: f64| v >= lo - 1e-9 && v <= hi + 1e-9;
     if log {
@@ -249,7 +249,7 @@ fn ticks(lo: f64, hi: f64, log: bool) -> Ticks {
         };
     }
     let span = (hi - lo).max(1e-12);
-    let raw = span / 6.0;
+    let raw = span / 8.0;
     let p = 10f64.powf(raw.log10().floor());
     let (step, sub) = [(1.0, 5.0), (2.0, 4.0), (5.0, 5.0), (10.0, 5.0)]
         .into_iter()
