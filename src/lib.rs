@@ -47,6 +47,50 @@
 //! assert!(r.d_y_sum().is_finite() && r.d_y_sum() > 0.0);
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
+//!
+//! Each stage is a library call; the `isopile` commands only parse, call
+//! and print. Counting the same pile (`isopile count`): coordination
+//! $z = (2N_{mm} + N_{mf})/N$, rattlers removed, and the Maxwell-Calladine
+//! count $N_{dof} - N_{con} = F - S$ with the exact rank:
+//!
+//! ```
+//! use isopile::count::{CountParams, count};
+//! use isopile::dem::{StopRule, settle};
+//! use isopile::pile::Scene;
+//!
+//! let scene = Scene { n: 12, width: 4, k_n: 1e3, seed: 3, ..Scene::default() };
+//! let pile = settle(&scene, &StopRule::default(), &mut |_| {})?.pile;
+//! let c = count(&pile, &CountParams::default())?;
+//! let (co, rg) = (&c.coordination, &c.rigidity);
+//! assert_eq!(co.z, (2 * co.n_mm + co.n_mf) as f64 / co.n as f64);
+//! // rank-nullity: floppy modes minus states of self-stress
+//! assert_eq!(
+//!     rg.n_dof as i64 - rg.n_con as i64,
+//!     rg.floppy_modes as i64 - rg.self_stress_states as i64
+//! );
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
+//!
+//! The independent check of the linear solve (`isopile push`): the same push
+//! in molecular dynamics, $|\delta r_0| = m_0/k_n$, relaxed, against $d$ of
+//! [`response::push_floor_disk`]:
+//!
+//! ```
+//! use isopile::dem::{PushParams, StopRule, settle, slow_push};
+//! use isopile::pile::Scene;
+//! use isopile::response::{ResponseParams, Site, push_floor_disk};
+//!
+//! let scene = Scene { n: 12, width: 4, k_n: 1e3, seed: 3, ..Scene::default() };
+//! let pile = settle(&scene, &StopRule::default(), &mut |_| {})?.pile;
+//! let site = 1;
+//! let md = slow_push(&pile, &PushParams::for_pile(&pile, site))?;
+//! let params = ResponseParams { site: Site::Index(site as u32), ..ResponseParams::default() };
+//! let linear = push_floor_disk(&pile, &params)?;
+//! // D_y = sum_i |d_iy| of the MD push against the linear solve
+//! let d_y_md: f64 = md.d.iter().map(|d| d.y.abs()).sum();
+//! assert!((d_y_md - linear.d_y_sum()).abs() < 1e-2 * linear.d_y_sum());
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
 #![warn(missing_docs)]
 
 pub mod count;
