@@ -135,301 +135,26 @@ pub fn write_report_with(
         .iter()
         .filter(|g| is_structure(g.ensemble, spec) && g.points.iter().any(|p| !p.z().is_empty()))
         .collect();
-    let mut figs = String::new();
-    writeln!(md, "## Table 1\n")?;
-    let rows = table::rows(&structure, opts.bootstrap_replicates, opts.seed);
-    if rows.is_empty() {
-        sum.not_measured.push(
-            "Table 1, Figs. 2 and 3: not measured by this spec (no ensemble counts z)".into(),
-        );
-        writeln!(md, "Not measured by this spec (no ensemble counts z).\n")?;
-    } else {
-        let t = table::markdown(&rows, opts.bootstrap_replicates);
-        sum.files
-            .push(table::csv(&rows).write(out_dir, "table1.csv")?);
-        crate::report::write_atomic(&out_dir.join("table1.md"), |w| {
-            w.write_all(format!("# Table 1: z - z_inf = A k_n^-alpha\n\n{t}").as_bytes())?;
-            Ok(())
-        })?;
-        sum.files.push("table1.md".into());
-        writeln!(
-            md,
-            "{t}\n[table1.csv](table1.csv), [table1.md](table1.md)\n"
-        )?;
-        writeln!(md, "### Table 1 against the paper\n")?;
-        for r in &rows {
-            if !r.note.is_empty() {
-                sum.notes.push(format!(
-                    "Table 1, {} {}: {}",
-                    r.ensemble, r.procedure, r.note
-                ));
-            }
-            let (Some(f), Some(b), Some(p)) = (r.fit, r.bootstrap, r.paper) else {
-                continue;
-            };
-            let sig = |d: Real, s: Real| {
-                if s > 1e-6 {
-                    format!(", {:.1} σ", d.abs() / s)
-                } else {
-                    String::new()
-                }
-            };
-            writeln!(
-                md,
-                "- {} ({}): z_inf {:.3} vs {:.2} ({:+.3}, {:+.1} %{}); alpha {:.3} vs {:.2} ({:+.3}{})",
-                r.procedure,
-                r.ensemble,
-                f.z_inf,
-                p.0,
-                f.z_inf - p.0,
-                100.0 * (f.z_inf - p.0) / p.0,
-                sig(f.z_inf - p.0, b.z_inf_sd),
-                f.alpha,
-                p.1,
-                f.alpha - p.1,
-                sig(f.alpha - p.1, b.alpha_sd),
-            )?;
-        }
-        writeln!(md)?;
-        write_isostatic_reference(&mut md, &structure, &rows)?;
-        let rows_p = table::rows_of(
-            &structure,
-            Coordination::ZPrime,
-            opts.bootstrap_replicates,
-            opts.seed,
-        );
-        let tp = table::markdown(&rows_p, opts.bootstrap_replicates);
-        sum.files
-            .push(table::csv(&rows_p).write(out_dir, "table1_zprime.csv")?);
-        crate::report::write_atomic(&out_dir.join("table1_zprime.md"), |w| {
-            w.write_all(
-                format!(
-                    "# Table 1 with z' = 2 (N_mm + N_mf) / N: z' - z'_inf = A k_n^-alpha\n\n{tp}"
-                )
-                .as_bytes(),
-            )?;
-            Ok(())
-        })?;
-        sum.files.push("table1_zprime.md".into());
-        writeln!(
-            md,
-            "### Table 1 with z' = 2 (N_mm + N_mf) / N\n\n\
-             The same fit for z', which counts a floor contact twice (as a constraint on one \
-             disk), so that an isostatic pile has z' = 4 (frictionless) or 3 (frictional) \
-             whatever its floor; the z_inf column is z'_inf here. The paper's values are \
-             repeated for reference; which count the paper used is not stated.\n\n{tp}\n\
-             [table1_zprime.csv](table1_zprime.csv), [table1_zprime.md](table1_zprime.md)\n"
-        )?;
-        let ensembles: Vec<&str> = dedup(structure.iter().map(|g| g.ensemble.name.as_str()));
-        for e in &ensembles {
-            let suffix = if ensembles.len() > 1 {
-                format!("_{e}")
-            } else {
-                String::new()
-            };
-            let gs: Vec<&Group> = structure
-                .iter()
-                .copied()
-                .filter(|g| g.ensemble.name == *e)
-                .collect();
-            let (fig, csv) = figures::fig2(&gs);
-            let name = format!("fig2{suffix}");
-            figure(
-                &mut sum,
-                &mut figs,
-                out_dir,
-                &name,
-                &fig,
-                &csv,
-                &format!(
-                    "Fig. 2 ({e}): mean z against k_n, frictionless (a) and frictional (b); \
-                 marks + Newtonian lattice, × Newtonian random, * viscous lattice, □ viscous random; \
-                 error bars one standard error over seeds. {}",
-                    sizes(&gs)
-                ),
-            )?;
-            let rs: Vec<&table::Row> = rows
-                .iter()
-                .filter(|r| r.ensemble == *e && r.fit.is_some())
-                .collect();
-            if rs.is_empty() {
-                sum.not_measured.push(format!(
-                    "Fig. 3 ({e}): no procedure has a fit (3 k_n values needed)"
-                ));
-            } else {
-                let (fig, csv) = figures::fig3(&rs);
-                let name = format!("fig3{suffix}");
-                figure(
-                    &mut sum,
-                    &mut figs,
-                    out_dir,
-                    &name,
-                    &fig,
-                    &csv,
-                    &format!(
-                        "Fig. 3 ({e}): z − z_inf against k_n in log-log with each procedure's fitted \
-                     z_inf, and the fit A k_n^−alpha as a line (points with z ≤ z_inf are only in the CSV). {}",
-                        sizes(&gs)
-                    ),
-                )?;
-            }
-        }
-    }
-    // Fig. 4
-    let zeta_groups: Vec<&Group> = {
-        let has = |g: &&Group| g.points.iter().any(|p| p.ok().any(|r| r.zeta.is_some()));
-        let s: Vec<&Group> = structure.iter().copied().filter(has).collect();
-        if s.is_empty() {
-            all.iter().filter(has).collect()
-        } else {
-            s
-        }
+    let mut o = Out {
+        dir: out_dir,
+        sum,
+        md,
+        figs: String::new(),
     };
-    let (fig, csv) = figures::fig4(&zeta_groups);
-    if fig.panels.is_empty() {
-        sum.not_measured.push(
-            "Fig. 4: not measured by this spec (no zeta histograms of frictional piles)".into(),
-        );
-    } else {
-        figure(
-            &mut sum,
-            &mut figs,
-            out_dir,
-            "fig4",
-            &fig,
-            &csv,
-            &format!(
-                "Fig. 4: distribution of zeta = |f_t|/f_n at the largest k_n with zeta data, per frictional \
-             procedure: fraction of contacts per bin (4 per decade), averaged over piles; \
-             + viscous random, □ Newtonian random (the paper's pair), * viscous lattice, × Newtonian lattice. {}",
-                sizes(&zeta_groups)
-            ),
-        )?;
-    }
-
-    // ---- Figs. 5-10: the responses
+    let rows = table1(&mut o, &structure, opts)?;
+    fig2_fig3(&mut o, &structure, &rows)?;
+    fig4(&mut o, &all, &structure)?;
     let series = response_series(&all);
-    let response_groups: Vec<&Group> = {
-        let mut v: Vec<&Group> = Vec::new();
-        for s in &series {
-            if !v.iter().any(|g| std::ptr::eq(*g, s.group)) {
-                v.push(s.group);
-            }
-        }
-        v
-    };
-    let (fig, csv) = figures::fig6(&series.iter().collect::<Vec<_>>());
-    if series
-        .iter()
-        .all(|s| s.points.iter().all(|p| p.d_y().is_empty()))
-    {
-        sum.not_measured
-            .push("Fig. 6: not measured by this spec (no responses)".into());
-    } else {
-        figure(
-            &mut sum,
-            &mut figs,
-            out_dir,
-            "fig6",
-            &fig,
-            &csv,
-            &format!(
-                "Fig. 6: D_y against k_n (a) and against the piles' mean z (b): ⊙ frictionless piles, \
-             ■ frictional piles, □ frictional response of frictionless piles, each the mean over the push \
-             sites of a pile, then over piles; the open marks beside them (○, △, ×, +; set 15 % to the \
-             right in k_n and 0.01 in z) are the centre site alone, the one the paper pushes, averaged \
-             over piles; error bars one standard error over piles. Sum rule: pushing every floor disk at \
-             once lifts the whole pile rigidly, so the sum over sites of d_iy is 1 for every disk and the \
-             all-site mean D_y is exactly N/L = {} whenever no disk moves down (and above N/L otherwise); \
-             the frictional response of frictionless piles sits there, so only the centre site tells its \
-             k_n dependence. {}",
-                sum_rule(&series),
-                sizes(&response_groups)
-            ),
-        )?;
-    }
-    fig5(&mut sum, &mut figs, out_dir, results_dir, &all)?;
-    let sm = maps::series_maps(&series);
-    if sm.is_empty() {
-        sum.not_measured
-            .push("Figs. 7, 8, 9, 10: not measured by this spec (no maps)".into());
-    } else {
-        let every: Vec<&maps::SeriesMaps> = sm.iter().collect();
-        let fig = maps::fig7(&every);
-        let csv = maps::maps_csv(&every, maps::Fields::DyHat);
-        figure(
-            &mut sum,
-            &mut figs,
-            out_dir,
-            "fig7",
-            &fig,
-            &csv,
-            &format!(
-                "Fig. 7: hat d_y(r) averaged over piles (and push sites), x relative to the push site, \
-             y from the floor, σ0 bins; one log colour scale (3 decades) for the whole figure; \
-             white bins hold no disk. {}",
-                sizes(&response_groups)
-            ),
-        )?;
-        let native = |frictional: bool| -> Vec<&maps::SeriesMaps> {
-            sm.iter()
-                .filter(|s| s.series.native() && s.series.group.frictional() == frictional)
-                .collect()
-        };
-        for (name, frictional, what) in [
-            ("fig8", false, "frictionless"),
-            ("fig9", true, "frictional"),
-        ] {
-            let s = native(frictional);
-            if s.is_empty() {
-                sum.not_measured.push(format!(
-                    "Fig. {}: not measured by this spec (no maps of {what} piles)",
-                    &name[3..]
-                ));
-                continue;
-            }
-            let fig = maps::fig_delta(&s);
-            let csv = maps::maps_csv(&s, maps::Fields::Delta);
-            figure(
-                &mut sum,
-                &mut figs,
-                out_dir,
-                name,
-                &fig,
-                &csv,
-                &format!(
-                    "Fig. {}: Delta(r) in {what} piles as two heat maps per k_n, Delta_x (upper row) and \
-                 Delta_y (lower row), on diverging signed-log colour scales (red positive, blue negative, \
-                 3 decades). {}",
-                    &name[3..],
-                    sizes(&response_groups)
-                ),
-            )?;
-        }
-        let s: Vec<&maps::SeriesMaps> = sm.iter().filter(|s| s.series.native()).collect();
-        if s.is_empty() {
-            sum.not_measured
-                .push("Fig. 10: not measured by this spec (no native maps)".into());
-        } else {
-            let fig = maps::fig10(&s);
-            let csv = maps::maps_csv(&s, maps::Fields::DeltaY);
-            figure(
-                &mut sum,
-                &mut figs,
-                out_dir,
-                "fig10",
-                &fig,
-                &csv,
-                &format!(
-                    "Fig. 10: contour lines of Delta_y at {:?} (marching squares on the bin centres, \
-                 wrapped across the periodic boundary), frictionless (upper) and frictional (lower) piles; \
-                 grey: bins that hold disks. {}",
-                    maps::CONTOUR_LEVELS,
-                    sizes(&response_groups)
-                ),
-            )?;
-        }
-    }
+    let response_groups = series_groups(&series);
+    fig6(&mut o, &series, &response_groups)?;
+    fig5(&mut o, results_dir, &all)?;
+    map_figures(&mut o, &series, &response_groups)?;
+    let Out {
+        mut sum,
+        mut md,
+        figs,
+        ..
+    } = o;
     response_z(&mut md, &series)?;
     differences(&mut md, &structure, &series, opts)?;
     writeln!(md, "## Figures\n\n{figs}")?;
@@ -529,21 +254,332 @@ fn sizes(groups: &[&Group]) -> String {
         .join("; ")
 }
 
-/// Save a figure (PNG, SVG) and its CSV, and index them.
-#[allow(clippy::too_many_arguments)]
-fn figure(
-    sum: &mut ReportSummary,
-    figs: &mut String,
-    out: &Path,
-    name: &str,
-    fig: &impl Figure,
-    csv: &Csv,
-    caption: &str,
-) -> Result<()> {
-    sum.files.extend(save_figure(fig, out, name)?);
-    sum.files.push(csv.write(out, &format!("{name}.csv"))?);
+/// Table 1 (and its z' twin) with the per-row comparison and the
+/// isostatic reference; the rows, for Fig. 3.
+fn table1(o: &mut Out, structure: &[&Group], opts: &ReportOptions) -> Result<Vec<table::Row>> {
+    writeln!(o.md, "## Table 1\n")?;
+    let rows = table::rows(structure, opts.bootstrap_replicates, opts.seed);
+    if rows.is_empty() {
+        o.sum.not_measured.push(
+            "Table 1, Figs. 2 and 3: not measured by this spec (no ensemble counts z)".into(),
+        );
+        writeln!(o.md, "Not measured by this spec (no ensemble counts z).\n")?;
+        return Ok(rows);
+    }
+    let t = table::markdown(&rows, opts.bootstrap_replicates);
+    o.sum
+        .files
+        .push(table::csv(&rows).write(o.dir, "table1.csv")?);
+    crate::report::write_atomic(&o.dir.join("table1.md"), |w| {
+        w.write_all(format!("# Table 1: z - z_inf = A k_n^-alpha\n\n{t}").as_bytes())?;
+        Ok(())
+    })?;
+    o.sum.files.push("table1.md".into());
     writeln!(
-        figs,
+        o.md,
+        "{t}\n[table1.csv](table1.csv), [table1.md](table1.md)\n"
+    )?;
+    writeln!(o.md, "### Table 1 against the paper\n")?;
+    for r in &rows {
+        if !r.note.is_empty() {
+            o.sum.notes.push(format!(
+                "Table 1, {} {}: {}",
+                r.ensemble, r.procedure, r.note
+            ));
+        }
+        let (Some(f), Some(b), Some(p)) = (r.fit, r.bootstrap, r.paper) else {
+            continue;
+        };
+        let sig = |d: Real, s: Real| {
+            if s > 1e-6 {
+                format!(", {:.1} σ", d.abs() / s)
+            } else {
+                String::new()
+            }
+        };
+        writeln!(
+            o.md,
+            "- {} ({}): z_inf {:.3} vs {:.2} ({:+.3}, {:+.1} %{}); alpha {:.3} vs {:.2} ({:+.3}{})",
+            r.procedure,
+            r.ensemble,
+            f.z_inf,
+            p.0,
+            f.z_inf - p.0,
+            100.0 * (f.z_inf - p.0) / p.0,
+            sig(f.z_inf - p.0, b.z_inf_sd),
+            f.alpha,
+            p.1,
+            f.alpha - p.1,
+            sig(f.alpha - p.1, b.alpha_sd),
+        )?;
+    }
+    writeln!(o.md)?;
+    write_isostatic_reference(&mut o.md, structure, &rows)?;
+    let rows_p = table::rows_of(
+        structure,
+        Coordination::ZPrime,
+        opts.bootstrap_replicates,
+        opts.seed,
+    );
+    let tp = table::markdown(&rows_p, opts.bootstrap_replicates);
+    o.sum
+        .files
+        .push(table::csv(&rows_p).write(o.dir, "table1_zprime.csv")?);
+    crate::report::write_atomic(&o.dir.join("table1_zprime.md"), |w| {
+        w.write_all(
+            format!("# Table 1 with z' = 2 (N_mm + N_mf) / N: z' - z'_inf = A k_n^-alpha\n\n{tp}")
+                .as_bytes(),
+        )?;
+        Ok(())
+    })?;
+    o.sum.files.push("table1_zprime.md".into());
+    writeln!(
+        o.md,
+        "### Table 1 with z' = 2 (N_mm + N_mf) / N\n\n\
+         The same fit for z', which counts a floor contact twice (as a constraint on one \
+         disk), so that an isostatic pile has z' = 4 (frictionless) or 3 (frictional) \
+         whatever its floor; the z_inf column is z'_inf here. The paper's values are \
+         repeated for reference; which count the paper used is not stated.\n\n{tp}\n\
+         [table1_zprime.csv](table1_zprime.csv), [table1_zprime.md](table1_zprime.md)\n"
+    )?;
+    Ok(rows)
+}
+
+/// Figs. 2 and 3, one pair per structure ensemble.
+fn fig2_fig3(o: &mut Out, structure: &[&Group], rows: &[table::Row]) -> Result<()> {
+    if rows.is_empty() {
+        return Ok(());
+    }
+    let ensembles: Vec<&str> = dedup(structure.iter().map(|g| g.ensemble.name.as_str()));
+    for e in &ensembles {
+        let suffix = if ensembles.len() > 1 {
+            format!("_{e}")
+        } else {
+            String::new()
+        };
+        let gs: Vec<&Group> = structure
+            .iter()
+            .copied()
+            .filter(|g| g.ensemble.name == *e)
+            .collect();
+        let (fig, csv) = figures::fig2(&gs);
+        let name = format!("fig2{suffix}");
+        figure(
+            o,
+            &name,
+            &fig,
+            &csv,
+            &format!(
+                "Fig. 2 ({e}): mean z against k_n, frictionless (a) and frictional (b); \
+             marks + Newtonian lattice, × Newtonian random, * viscous lattice, □ viscous random; \
+             error bars one standard error over seeds. {}",
+                sizes(&gs)
+            ),
+        )?;
+        let rs: Vec<&table::Row> = rows
+            .iter()
+            .filter(|r| r.ensemble == *e && r.fit.is_some())
+            .collect();
+        if rs.is_empty() {
+            o.sum.not_measured.push(format!(
+                "Fig. 3 ({e}): no procedure has a fit (3 k_n values needed)"
+            ));
+        } else {
+            let (fig, csv) = figures::fig3(&rs);
+            let name = format!("fig3{suffix}");
+            figure(
+                o,
+                &name,
+                &fig,
+                &csv,
+                &format!(
+                    "Fig. 3 ({e}): z − z_inf against k_n in log-log with each procedure's fitted \
+                 z_inf, and the fit A k_n^−alpha as a line (points with z ≤ z_inf are only in the CSV). {}",
+                    sizes(&gs)
+                ),
+            )?;
+        }
+    }
+    Ok(())
+}
+
+/// Fig. 4: the zeta histograms of the frictional structure piles (of any
+/// ensemble that has them, if no structure ensemble does).
+fn fig4(o: &mut Out, all: &[Group], structure: &[&Group]) -> Result<()> {
+    let zeta_groups: Vec<&Group> = {
+        let has = |g: &&Group| g.points.iter().any(|p| p.ok().any(|r| r.zeta.is_some()));
+        let s: Vec<&Group> = structure.iter().copied().filter(has).collect();
+        if s.is_empty() {
+            all.iter().filter(has).collect()
+        } else {
+            s
+        }
+    };
+    let (fig, csv) = figures::fig4(&zeta_groups);
+    if fig.panels.is_empty() {
+        o.sum.not_measured.push(
+            "Fig. 4: not measured by this spec (no zeta histograms of frictional piles)".into(),
+        );
+    } else {
+        figure(
+            o,
+            "fig4",
+            &fig,
+            &csv,
+            &format!(
+                "Fig. 4: distribution of zeta = |f_t|/f_n at the largest k_n with zeta data, per frictional \
+             procedure: fraction of contacts per bin (4 per decade), averaged over piles; \
+             + viscous random, □ Newtonian random (the paper's pair), * viscous lattice, × Newtonian lattice. {}",
+                sizes(&zeta_groups)
+            ),
+        )?;
+    }
+
+    Ok(())
+}
+
+/// Fig. 6: $D_y$ against $k_n$ and $z$, all sites and the centre site.
+fn fig6(o: &mut Out, series: &[ResponseSeries], response_groups: &[&Group]) -> Result<()> {
+    let (fig, csv) = figures::fig6(&series.iter().collect::<Vec<_>>());
+    if series
+        .iter()
+        .all(|s| s.points.iter().all(|p| p.d_y().is_empty()))
+    {
+        o.sum
+            .not_measured
+            .push("Fig. 6: not measured by this spec (no responses)".into());
+    } else {
+        figure(
+            o,
+            "fig6",
+            &fig,
+            &csv,
+            &format!(
+                "Fig. 6: D_y against k_n (a) and against the piles' mean z (b): ⊙ frictionless piles, \
+             ■ frictional piles, □ frictional response of frictionless piles, each the mean over the push \
+             sites of a pile, then over piles; the open marks beside them (○, △, ×, +; set 15 % to the \
+             right in k_n and 0.01 in z) are the centre site alone, the one the paper pushes, averaged \
+             over piles; error bars one standard error over piles. Sum rule: pushing every floor disk at \
+             once lifts the whole pile rigidly, so the sum over sites of d_iy is 1 for every disk and the \
+             all-site mean D_y is exactly N/L = {} whenever no disk moves down (and above N/L otherwise); \
+             the frictional response of frictionless piles sits there, so only the centre site tells its \
+             k_n dependence. {}",
+                sum_rule(series),
+                sizes(response_groups)
+            ),
+        )?;
+    }
+    Ok(())
+}
+
+/// Figs. 7-10: the maps of the response series that have them.
+fn map_figures(o: &mut Out, series: &[ResponseSeries], response_groups: &[&Group]) -> Result<()> {
+    let sm = maps::series_maps(series);
+    if sm.is_empty() {
+        o.sum
+            .not_measured
+            .push("Figs. 7, 8, 9, 10: not measured by this spec (no maps)".into());
+    } else {
+        let every: Vec<&maps::SeriesMaps> = sm.iter().collect();
+        let fig = maps::fig7(&every);
+        let csv = maps::maps_csv(&every, maps::Fields::DyHat);
+        figure(
+            o,
+            "fig7",
+            &fig,
+            &csv,
+            &format!(
+                "Fig. 7: hat d_y(r) averaged over piles (and push sites), x relative to the push site, \
+             y from the floor, σ0 bins; one log colour scale (3 decades) for the whole figure; \
+             white bins hold no disk. {}",
+                sizes(response_groups)
+            ),
+        )?;
+        let native = |frictional: bool| -> Vec<&maps::SeriesMaps> {
+            sm.iter()
+                .filter(|s| s.series.native() && s.series.group.frictional() == frictional)
+                .collect()
+        };
+        for (name, frictional, what) in [
+            ("fig8", false, "frictionless"),
+            ("fig9", true, "frictional"),
+        ] {
+            let s = native(frictional);
+            if s.is_empty() {
+                o.sum.not_measured.push(format!(
+                    "Fig. {}: not measured by this spec (no maps of {what} piles)",
+                    &name[3..]
+                ));
+                continue;
+            }
+            let fig = maps::fig_delta(&s);
+            let csv = maps::maps_csv(&s, maps::Fields::Delta);
+            figure(
+                o,
+                name,
+                &fig,
+                &csv,
+                &format!(
+                    "Fig. {}: Delta(r) in {what} piles as two heat maps per k_n, Delta_x (upper row) and \
+                 Delta_y (lower row), on diverging signed-log colour scales (red positive, blue negative, \
+                 3 decades). {}",
+                    &name[3..],
+                    sizes(response_groups)
+                ),
+            )?;
+        }
+        let s: Vec<&maps::SeriesMaps> = sm.iter().filter(|s| s.series.native()).collect();
+        if s.is_empty() {
+            o.sum
+                .not_measured
+                .push("Fig. 10: not measured by this spec (no native maps)".into());
+        } else {
+            let fig = maps::fig10(&s);
+            let csv = maps::maps_csv(&s, maps::Fields::DeltaY);
+            figure(
+                o,
+                "fig10",
+                &fig,
+                &csv,
+                &format!(
+                    "Fig. 10: contour lines of Delta_y at {:?} (marching squares on the bin centres, \
+                 wrapped across the periodic boundary), frictionless (upper) and frictional (lower) piles; \
+                 grey: bins that hold disks. {}",
+                    maps::CONTOUR_LEVELS,
+                    sizes(response_groups)
+                ),
+            )?;
+        }
+    }
+    Ok(())
+}
+
+/// The groups of the response series, each once, in order.
+fn series_groups<'g, 'a>(series: &[ResponseSeries<'g, 'a>]) -> Vec<&'g Group<'a>> {
+    let mut v: Vec<&Group> = Vec::new();
+    for s in series {
+        if !v.iter().any(|g| std::ptr::eq(*g, s.group)) {
+            v.push(s.group);
+        }
+    }
+    v
+}
+
+/// Where the report goes while it is written: the directory, the summary,
+/// `report.md` and its figure index.
+struct Out<'p> {
+    dir: &'p Path,
+    sum: ReportSummary,
+    md: String,
+    figs: String,
+}
+
+/// Save a figure (PNG, SVG) and its CSV, and index them.
+fn figure(o: &mut Out, name: &str, fig: &impl Figure, csv: &Csv, caption: &str) -> Result<()> {
+    o.sum.files.extend(save_figure(fig, o.dir, name)?);
+    o.sum.files.push(csv.write(o.dir, &format!("{name}.csv"))?);
+    writeln!(
+        o.figs,
         "### {name}\n\n![{name}]({name}.png)\n\n{caption}. [PNG]({name}.png) · [SVG]({name}.svg) · [CSV]({name}.csv)\n"
     )?;
     Ok(())
@@ -552,13 +588,7 @@ fn figure(
 /// Fig. 5 from the kept piles: per friction, the native series of a
 /// keeping ensemble (Newtonian random first), its largest $k_n$ with a
 /// pile file, lowest seed.
-fn fig5(
-    sum: &mut ReportSummary,
-    figs: &mut String,
-    out: &Path,
-    results: &Path,
-    all: &[Group],
-) -> Result<()> {
+fn fig5(o: &mut Out, results: &Path, all: &[Group]) -> Result<()> {
     let mut panels = Vec::new();
     let mut which = Vec::new();
     let mut csv = arrows::csv();
@@ -583,7 +613,8 @@ fn fig5(
             Friction::Frictional => "frictional",
         };
         let Some((g, k_n, r, path)) = found else {
-            sum.not_measured
+            o.sum
+                .not_measured
                 .push(format!("Fig. 5 ({what}): no kept {what} pile (save_piles)"));
             continue;
         };
@@ -607,15 +638,13 @@ fn fig5(
                 p.csv_rows(what, &mut csv);
                 panels.push(p);
             }
-            Err(e) => sum.notes.push(format!("Fig. 5 ({what}): {e:#}")),
+            Err(e) => o.sum.notes.push(format!("Fig. 5 ({what}): {e:#}")),
         }
     }
     if !panels.is_empty() {
         let fig = arrows::ArrowFigure { panels };
         figure(
-            sum,
-            figs,
-            out,
+            o,
             "fig5",
             &fig,
             &csv,
@@ -706,8 +735,33 @@ fn differences(
     series: &[ResponseSeries],
     opts: &ReportOptions,
 ) -> Result<()> {
-    use self::data::Coordination;
     writeln!(md, "## Differences from the paper\n")?;
+    differences_floor(md, structure, opts)?;
+    differences_k_n_1e3(md, structure, series)?;
+    differences_lattice(md, structure)?;
+    // alpha
+    writeln!(
+        md,
+        "**alpha.** The exponents are in the table above against the paper's; they depend on the k_n range \
+         and the seeds (the bootstrap spread is the error quoted), and frictional lattice-start ones on the \
+         plateau.\n"
+    )?;
+    // Fig. 5
+    writeln!(
+        md,
+        "**Fig. 5's drift.** The frictional pile's upper part moves sideways by 0.1-0.5 of the push. \
+         `isopile modes` on the bundled frictional k_n = 1e6 pile (README § Which modes carry the response) \
+         puts it in one soft extended mode, mostly horizontal translation, which carries 130 % of the drift \
+         (the rotational modes around it take 30 % back) and 2 % of |d|^2: physics of the packing, invisible \
+         in D_y.\n"
+    )?;
+    differences_fig6(md, series)
+}
+
+/// The floor: the paper's $z_\infty$ against our $z'_\infty$ (and $z_\infty$),
+/// with the exponents.
+fn differences_floor(md: &mut String, structure: &[&Group], opts: &ReportOptions) -> Result<()> {
+    use self::data::Coordination;
     // the floor: z against z'
     writeln!(
         md,
@@ -755,6 +809,17 @@ fn differences(
         )?;
     }
     writeln!(md)?;
+    Ok(())
+}
+
+/// $k_n = 10^3$: the paper's $z$ of its response piles against ours, and
+/// what the protocol study found.
+fn differences_k_n_1e3(
+    md: &mut String,
+    structure: &[&Group],
+    series: &[ResponseSeries],
+) -> Result<()> {
+    use self::data::Coordination;
     // k_n = 1e3, on the response piles (and the structure piles' Newtonian random rows)
     writeln!(
         md,
@@ -819,6 +884,12 @@ fn differences(
          π times 4.996 / 3.890. So the paper's k_n most likely carries a factor of about 2 against ours \
          (a spring per unit reduced mass, or two disk springs in series); the data do not decide which.\n"
     )?;
+    Ok(())
+}
+
+/// The lattice-start frictional piles: $z$ per $k_n$ beside the random
+/// start, and why it falls slowly.
+fn differences_lattice(md: &mut String, structure: &[&Group]) -> Result<()> {
     // the lattice-start frictional plateau
     let lattice: Vec<&&Group> = structure
         .iter()
@@ -854,22 +925,11 @@ fn differences(
         }
         writeln!(md)?;
     }
-    // alpha
-    writeln!(
-        md,
-        "**alpha.** The exponents are in the table above against the paper's; they depend on the k_n range \
-         and the seeds (the bootstrap spread is the error quoted), and frictional lattice-start ones on the \
-         plateau.\n"
-    )?;
-    // Fig. 5
-    writeln!(
-        md,
-        "**Fig. 5's drift.** The frictional pile's upper part moves sideways by 0.1-0.5 of the push. \
-         `isopile modes` on the bundled frictional k_n = 1e6 pile (README § Which modes carry the response) \
-         puts it in one soft extended mode, mostly horizontal translation, which carries 130 % of the drift \
-         (the rotational modes around it take 30 % back) and 2 % of |d|^2: physics of the packing, invisible \
-         in D_y.\n"
-    )?;
+    Ok(())
+}
+
+/// Fig. 6: the centre site against the all-site mean.
+fn differences_fig6(md: &mut String, series: &[ResponseSeries]) -> Result<()> {
     // Fig. 6 averaging
     let mut lines = Vec::new();
     for s in series {
