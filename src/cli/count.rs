@@ -9,26 +9,20 @@ use rayon::prelude::*;
 use serde_json::{Value, json};
 
 use isopile::count::{
-    CountParams, CountReport, Group, NUMERIC_MAX_DOF, NumericPolicy, RankMethod, Tangential, count,
-    summarize,
+    CountParams, CountReport, Group, NUMERIC_MAX_DOF, NumericPolicy, RankMethod, count, summarize,
 };
 use isopile::pile::Loaded;
 
-use super::import::ImportArgs;
-use super::util::{OutputSet, bundled_piles, load_pile_with, stdout, warn_if_not_static};
+use super::args::{
+    ImportArgs, TangentialArg, load_pile_with, piles_or_bundled, plain, warn_if_not_static,
+};
+use super::util::{OutputSet, stdout};
 
 #[derive(Clone, Copy, Debug, ValueEnum)]
 enum Format {
     Table,
     Json,
     Csv,
-}
-
-#[derive(Clone, Copy, Debug, ValueEnum)]
-enum TangentialArg {
-    Auto,
-    On,
-    Off,
 }
 
 #[derive(Clone, Copy, Debug, ValueEnum)]
@@ -47,7 +41,7 @@ pub struct Args {
     #[arg(long, value_enum, default_value = "table")]
     format: Format,
     /// Rotations and tangential constraints: auto = as the pile was made.
-    #[arg(long, value_enum, default_value = "auto")]
+    #[arg(long, default_value = "auto", value_parser = plain::<TangentialArg>())]
     tangential: TangentialArg,
     /// Numerical rank (dense SVD): auto = when N_dof <= --max-numeric-dof.
     #[arg(long, value_enum, default_value = "auto")]
@@ -70,17 +64,9 @@ struct Counted {
 }
 
 pub fn run(args: Args) -> Result<()> {
-    let paths = if args.piles.is_empty() {
-        bundled_piles()?
-    } else {
-        args.piles.clone()
-    };
+    let paths = piles_or_bundled(&args.piles)?;
     let params = CountParams {
-        tangential: match args.tangential {
-            TangentialArg::Auto => Tangential::Auto,
-            TangentialArg::On => Tangential::On,
-            TangentialArg::Off => Tangential::Off,
-        },
+        tangential: args.tangential.into(),
         numeric: match args.numeric {
             NumericArg::Auto => NumericPolicy::UpTo(args.max_numeric_dof),
             NumericArg::Always => NumericPolicy::Always,

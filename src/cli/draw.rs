@@ -10,9 +10,10 @@ use clap::ValueEnum;
 use isopile::draw::{DrawParams, MAX_MODE, MAX_WIDTH_PX, MIN_WIDTH_PX, Scale, What, draw_to_file};
 use isopile::response::Site;
 
-use super::import::ImportArgs;
-use super::respond::{ModelArgs, parse_site};
-use super::util::{load_pile_with, pile_or_default, stdout, warn_if_not_static};
+use super::args::{
+    ImportArgs, ModelArgs, load_pile_with, parse_site, pile_or_default, warn_if_not_static,
+};
+use super::util::stdout;
 
 #[derive(Clone, Copy, Debug, ValueEnum)]
 enum WhatArg {

@@ -10,12 +10,11 @@ use clap::ValueEnum;
 use isopile::network::{ContactNetwork, RattlerRule};
 use isopile::pile::write_csv;
 use isopile::report::{VtkField, write_mtx, write_mtx_vector, write_vtp};
-use isopile::response::{ResponseParams, Site, push_floor_disk, sites};
+use isopile::response::{ResponseParams, Site, push_floor_disk};
 use isopile::stiffness::assemble;
 
-use super::import::ImportArgs;
-use super::respond::{ModelArgs, parse_site};
-use super::util::{OutputSet, load_pile_with, pile_or_default, stdout};
+use super::args::{ImportArgs, ModelArgs, load_pile_with, one_site, parse_site, pile_or_default};
+use super::util::{OutputSet, stdout};
 
 #[derive(Clone, Copy, Debug, ValueEnum, PartialEq, Eq)]
 enum To {
@@ -52,14 +51,12 @@ pub fn run(args: Args) -> Result<()> {
     let loaded = load_pile_with(&path, &args.import)?;
     let pile = &loaded.pile;
     let stiffness = args.model.stiffness();
-    let site = match args.site {
-        Site::All => anyhow::bail!("--site all is not available for export: name one site"),
-        s => sites(pile, s)
-            .with_context(|| format!("pile {}", path.display()))?
-            .first()
-            .copied()
-            .context("no push site")?,
-    };
+    let site = one_site(
+        pile,
+        args.site,
+        &path,
+        "--site all is not available for export: name one site",
+    )?;
     // every file of the export, or none
     let mut set = OutputSet::new();
     set.dir(&args.out)?;

@@ -6,10 +6,10 @@ use std::path::PathBuf;
 use anyhow::Result;
 use clap::ValueEnum;
 
-use isopile::law::Friction;
-use isopile::pile::{FloorSelect, Frame, ImportFormat, ImportOptions, load_as, write_pile};
+use isopile::pile::{ImportFormat, load_as, write_pile};
 
-use super::util::{say_loaded, stdout, write_atomic};
+use super::args::{ImportArgs, say_loaded};
+use super::util::{stdout, write_atomic};
 
 #[derive(Clone, Copy, Debug, ValueEnum)]
 enum FormatArg {
@@ -17,59 +17,6 @@ enum FormatArg {
     LammpsDump,
     LammpsData,
     Csv,
-}
-
-/// How to read a pile file made elsewhere; every command that reads piles
-/// takes these flags.
-#[derive(clap::Args, Debug, Clone, Default)]
-pub struct ImportArgs {
-    /// LAMMPS files (or a CSV type column): atoms of this type are the fixed floor.
-    #[arg(long)]
-    pub floor_type: Option<i64>,
-    /// Disks whose centre lies below this height are the fixed floor.
-    #[arg(long, conflicts_with = "floor_type")]
-    pub floor_below: Option<f64>,
-    /// CSV files: width of the periodic strip (or a `# width=W` line).
-    #[arg(long = "import-width")]
-    pub width: Option<f64>,
-    /// Normal stiffness to store with an imported pile [default: 1e4].
-    #[arg(long = "import-kn")]
-    pub k_n: Option<f64>,
-    /// Friction of an imported pile's contacts [default: none].
-    #[arg(long = "import-friction", value_parser = ["none", "infinite"])]
-    pub friction: Option<String>,
-    /// Largest overlap accepted, as a fraction of the smaller radius, for
-    /// every reader (pile files too) [default: 1, the most any command accepts].
-    #[arg(long)]
-    pub max_overlap: Option<f64>,
-    /// LAMMPS dumps with several frames: `first`, `last` or a frame number
-    /// counted from 1 [default: last].
-    #[arg(long, value_parser = Frame::parse)]
-    pub frame: Option<Frame>,
-}
-
-impl ImportArgs {
-    /// The library options these flags give, checked.
-    pub fn options(&self) -> Result<ImportOptions> {
-        let d = ImportOptions::default();
-        let o = ImportOptions {
-            floor: match (self.floor_type, self.floor_below) {
-                (Some(t), _) => Some(FloorSelect::Type(t)),
-                (None, Some(y)) => Some(FloorSelect::Below(y)),
-                _ => None,
-            },
-            width: self.width,
-            k_n: self.k_n.unwrap_or(d.k_n),
-            friction: match self.friction.as_deref() {
-                Some("infinite") => Friction::Frictional,
-                _ => Friction::Frictionless,
-            },
-            max_overlap: self.max_overlap.unwrap_or(d.max_overlap),
-            frame: self.frame.unwrap_or(d.frame),
-        };
-        o.validate()?;
-        Ok(o)
-    }
 }
 
 /// Import a LAMMPS dump, LAMMPS data file or CSV file as a pile file.

@@ -5,8 +5,8 @@ use std::path::PathBuf;
 
 use anyhow::Result;
 
-use super::import::ImportArgs;
-use super::util::{bundled_piles, load_pile_with, stdout};
+use super::args::{ImportArgs, load_pile_with, piles_or_bundled};
+use super::util::stdout;
 
 /// Validate pile files (the checks every command makes) and print what
 /// each holds, the contacts counted from the geometry.
@@ -19,11 +19,7 @@ pub struct Args {
 }
 
 pub fn run(args: Args) -> Result<()> {
-    let paths = if args.piles.is_empty() {
-        bundled_piles()?
-    } else {
-        args.piles
-    };
+    let paths = piles_or_bundled(&args.piles)?;
     let piles = paths
         .iter()
         .map(|p| load_pile_with(p, &args.import))

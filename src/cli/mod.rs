@@ -16,6 +16,7 @@ macro_rules! say {
     }};
 }
 
+mod args;
 mod count;
 mod draw;
 mod export;

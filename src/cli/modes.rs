@@ -10,9 +10,10 @@ use isopile::modes::{EigenSolver, Mass, Modes, ModesParams, SolverUsed, soft_mod
 use isopile::report::write_modes;
 use isopile::response::Site;
 
-use super::import::ImportArgs;
-use super::respond::{Format, ModelArgs, parse_site};
-use super::util::{load_pile_with, pile_or_default, stdout, warn_if_not_static};
+use super::args::{
+    Format, ImportArgs, ModelArgs, load_pile_with, parse_site, pile_or_default, warn_if_not_static,
+};
+use super::util::stdout;
 
 #[derive(Clone, Copy, Debug, ValueEnum)]
 enum MassArg {

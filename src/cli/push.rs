@@ -9,12 +9,13 @@ use anyhow::{Context, Result, bail};
 
 use isopile::dem::{PushParams, RampShape, Reference, slow_push};
 use isopile::law::{ContactLaw, Friction};
-use isopile::response::{ResponseParams, Site, push_floor_disk, sites};
+use isopile::response::{ResponseParams, Site, push_floor_disk};
 use isopile::stiffness::Prestress;
 
-use super::import::ImportArgs;
-use super::respond::{Format, ModelArgs, parse_site};
-use super::util::{load_pile_with, pile_or_default, stdout};
+use super::args::{
+    Format, ImportArgs, ModelArgs, load_pile_with, one_site, parse_site, pile_or_default,
+};
+use super::util::stdout;
 
 /// Push a floor disk slowly in MD and compare with `isopile respond`.
 #[derive(clap::Args, Debug)]
@@ -89,14 +90,12 @@ pub fn run(args: Args) -> Result<()> {
     let loaded = load_pile_with(&path, &args.import)?;
     let pile = &loaded.pile;
     let eq = loaded.report.equilibrium;
-    if args.site == Site::All {
-        bail!("--site all is not available for the MD push: push one site at a time");
-    }
-    let site = sites(pile, args.site)
-        .with_context(|| format!("pile {}", path.display()))?
-        .first()
-        .copied()
-        .context("no push site")?;
+    let site = one_site(
+        pile,
+        args.site,
+        &path,
+        "--site all is not available for the MD push: push one site at a time",
+    )?;
     let stiffness = args.model.stiffness();
     let t = Instant::now();
     let lin = push_floor_disk(

@@ -4,68 +4,16 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail};
-use clap::ValueEnum;
 
 use isopile::network::Body;
 use isopile::pile::{Loaded, Pile};
 use isopile::response::{Maps, Response, ResponseParams, Site, maps, push_floor_disk};
 use isopile::solve::Method;
-use isopile::stiffness::{Prestress, StiffnessParams, Tangential};
 
-use super::import::ImportArgs;
-use super::util::{OutputSet, load_pile_with, pile_or_default, stdout, warn_if_not_static};
-
-#[derive(Clone, Copy, Debug, ValueEnum)]
-enum TangentialArg {
-    /// As the pile was made.
-    Auto,
-    /// Tangential springs everywhere (s = 0 on a frictionless pile).
-    On,
-    /// No tangential springs.
-    Off,
-}
-
-#[derive(Clone, Copy, Debug, ValueEnum)]
-enum OnOff {
-    On,
-    Off,
-}
-
-/// The mechanical model of a response: which parts of K are on.
-#[derive(clap::Args, Debug, Clone, Copy)]
-pub(super) struct ModelArgs {
-    /// Tangential springs: as the pile was made, on (s = 0 and k_t = 0.2 k_n
-    /// on a frictionless pile), or off.
-    #[arg(long, value_enum, default_value = "auto")]
-    tangential: TangentialArg,
-    /// Geometric (prestress) part of K.
-    #[arg(long, value_enum, default_value = "on")]
-    prestress: OnOff,
-}
-
-impl ModelArgs {
-    /// The library's stiffness parameters for these flags.
-    pub(super) fn stiffness(&self) -> StiffnessParams {
-        StiffnessParams {
-            tangential: match self.tangential {
-                TangentialArg::Auto => Tangential::Auto,
-                TangentialArg::On => Tangential::On,
-                TangentialArg::Off => Tangential::Off,
-            },
-            prestress: match self.prestress {
-                OnOff::On => Prestress::On,
-                OnOff::Off => Prestress::Off,
-            },
-        }
-    }
-}
-
-/// Output of respond and push: a table for people, json for scripts.
-#[derive(Clone, Copy, Debug, ValueEnum, PartialEq, Eq)]
-pub(super) enum Format {
-    Table,
-    Json,
-}
+use super::args::{
+    Format, ImportArgs, ModelArgs, load_pile_with, parse_site, pile_or_default, warn_if_not_static,
+};
+use super::util::{OutputSet, stdout};
 
 /// Solve the static response to a unit upward push of a floor disk.
 #[derive(clap::Args, Debug)]
@@ -87,17 +35,6 @@ pub struct Args {
     out: Option<PathBuf>,
     #[command(flatten)]
     import: ImportArgs,
-}
-
-pub(super) fn parse_site(s: &str) -> Result<Site, String> {
-    match s {
-        "center" | "centre" => Ok(Site::Center),
-        "all" => Ok(Site::All),
-        _ => s
-            .parse::<u32>()
-            .map(Site::Index)
-            .map_err(|_| format!("expected `center`, `all` or a floor disk index, got {s:?}")),
-    }
 }
 
 pub fn run(args: Args) -> Result<()> {

@@ -9,7 +9,7 @@ use clap::ValueEnum;
 use isopile::report::{write_atomic, write_mtx_dense};
 use isopile::solve::{Method, MtxSolveParams, Ordering, SolveParams, solve_matrix_market};
 
-use super::respond::Format;
+use super::args::Format;
 
 #[derive(Clone, Copy, Debug, ValueEnum)]
 enum OrderingArg {

@@ -10,13 +10,12 @@ use plotters::prelude::*;
 
 use isopile::dem::{PushError, PushParams, slow_push};
 use isopile::network::{ContactNetwork, RattlerRule};
-use isopile::response::{ResponseParams, Site, push_floor_disk, sites};
+use isopile::response::{ResponseParams, Site, push_floor_disk};
 use isopile::solve::{SolveParams, conjugate_gradient};
 use isopile::stiffness::{Component, StiffnessParams, assemble};
 
-use super::import::ImportArgs;
-use super::respond::parse_site;
-use super::util::{load_pile_with, pile_or_default, stdout};
+use super::args::{ImportArgs, load_pile_with, one_site, parse_site, pile_or_default};
+use super::util::stdout;
 
 /// Error against wall time of the direct solve (with and without
 /// refinement), conjugate gradients at tolerances 1e-4 to 1e-12, and the MD
@@ -126,14 +125,12 @@ pub fn run(args: Args) -> Result<()> {
     let path = pile_or_default(&args.pile);
     let loaded = load_pile_with(&path, &args.import)?;
     let pile = &loaded.pile;
-    if args.site == Site::All {
-        bail!("--site all is not available for tradeoff: name one site");
-    }
-    let site = sites(pile, args.site)
-        .with_context(|| format!("pile {}", path.display()))?
-        .first()
-        .copied()
-        .context("no push site")?;
+    let site = one_site(
+        pile,
+        args.site,
+        &path,
+        "--site all is not available for tradeoff: name one site",
+    )?;
     let mut rows = Vec::new();
     let translational = |d: &[[f64; 3]]| d.iter().map(|v| [v[0], v[1]]).collect::<Vec<_>>();
 

@@ -39,17 +39,10 @@ use crate::network::{Body, ContactNetwork, NetContact, NetworkError, RattlerRule
 use crate::pile::Pile;
 
 /// Whether the count gives disks a rotation and contacts a tangential
-/// constraint.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
-pub enum Tangential {
-    /// As the pile was made: on for frictional piles.
-    #[default]
-    Auto,
-    /// Always (3 dof per disk, 2 constraints per contact).
-    On,
-    /// Never (2 dof per disk, 1 constraint per contact).
-    Off,
-}
+/// constraint: the response's choice ([`crate::stiffness::Tangential`]), so
+/// the count and the stiffness of one model agree. `On`: 3 dof per disk, 2
+/// constraints per contact; `Off`: 2 dof per disk, 1 constraint per contact.
+pub use crate::stiffness::Tangential;
 
 /// When to compute the numerical rank.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

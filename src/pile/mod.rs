@@ -33,3 +33,7 @@ pub use scene::{
     Integration, MAX_STEPS, Scene, SceneError,
 };
 pub use types::{Body, Contact, Disk, FinishInfo, Pile, RunInfo};
+
+/// The friction a pile is made with (the contact law's, named here for the
+/// callers of the pile stage).
+pub use crate::law::Friction;

@@ -47,11 +47,15 @@
 
 use std::time::{Duration, Instant};
 
+/// The model knobs of a response (the stiffness stage's, named here so a
+/// caller of the response needs no other stage).
+pub use crate::stiffness::{Prestress, StiffnessParams, Tangential};
+
 use crate::math::{Real, min_image};
 use crate::network::{Body, ContactNetwork, NetworkError, RattlerRule};
 use crate::pile::Pile;
 use crate::solve::{self, Method, OnZeroPivot, PivotReport, SolveError, SolveParams};
-use crate::stiffness::{self, Component, DofMap, Prestress, StiffnessError, StiffnessParams};
+use crate::stiffness::{self, Component, DofMap, StiffnessError};
 
 /// Which floor disks are pushed.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]

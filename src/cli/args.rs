@@ -1,0 +1,226 @@
+//! The flags several subcommands share, defined once: the pile and how to
+//! read it, the mechanical model, the push site and the output format.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, Result};
+use clap::ValueEnum;
+
+use isopile::pile::{FloorSelect, Frame, Friction, ImportOptions, Loaded, Pile};
+use isopile::response::{Prestress, Site, StiffnessParams, Tangential, sites};
+
+/// How to read a pile file made elsewhere; every command that reads piles
+/// takes these flags.
+#[derive(clap::Args, Debug, Clone, Default)]
+pub struct ImportArgs {
+    /// LAMMPS files (or a CSV type column): atoms of this type are the fixed floor.
+    #[arg(long)]
+    pub floor_type: Option<i64>,
+    /// Disks whose centre lies below this height are the fixed floor.
+    #[arg(long, conflicts_with = "floor_type")]
+    pub floor_below: Option<f64>,
+    /// CSV files: width of the periodic strip (or a `# width=W` line).
+    #[arg(long = "import-width")]
+    pub width: Option<f64>,
+    /// Normal stiffness to store with an imported pile [default: 1e4].
+    #[arg(long = "import-kn")]
+    pub k_n: Option<f64>,
+    /// Friction of an imported pile's contacts [default: none].
+    #[arg(long = "import-friction", value_parser = ["none", "infinite"])]
+    pub friction: Option<String>,
+    /// Largest overlap accepted, as a fraction of the smaller radius, for
+    /// every reader (pile files too) [default: 1, the most any command accepts].
+    #[arg(long)]
+    pub max_overlap: Option<f64>,
+    /// LAMMPS dumps with several frames: `first`, `last` or a frame number
+    /// counted from 1 [default: last].
+    #[arg(long, value_parser = Frame::parse)]
+    pub frame: Option<Frame>,
+}
+
+impl ImportArgs {
+    /// The library options these flags give, checked.
+    pub fn options(&self) -> Result<ImportOptions> {
+        let d = ImportOptions::default();
+        let o = ImportOptions {
+            floor: match (self.floor_type, self.floor_below) {
+                (Some(t), _) => Some(FloorSelect::Type(t)),
+                (None, Some(y)) => Some(FloorSelect::Below(y)),
+                _ => None,
+            },
+            width: self.width,
+            k_n: self.k_n.unwrap_or(d.k_n),
+            friction: match self.friction.as_deref() {
+                Some("infinite") => Friction::Frictional,
+                _ => Friction::Frictionless,
+            },
+            max_overlap: self.max_overlap.unwrap_or(d.max_overlap),
+            frame: self.frame.unwrap_or(d.frame),
+        };
+        o.validate()?;
+        Ok(o)
+    }
+}
+
+/// `--tangential`: the library's [`Tangential`], as a flag.
+#[derive(Clone, Copy, Debug, ValueEnum)]
+pub enum TangentialArg {
+    /// As the pile was made.
+    Auto,
+    /// Tangential springs everywhere (s = 0 on a frictionless pile).
+    On,
+    /// No tangential springs.
+    Off,
+}
+
+impl From<TangentialArg> for Tangential {
+    fn from(t: TangentialArg) -> Self {
+        match t {
+            TangentialArg::Auto => Tangential::Auto,
+            TangentialArg::On => Tangential::On,
+            TangentialArg::Off => Tangential::Off,
+        }
+    }
+}
+
+#[derive(Clone, Copy, Debug, ValueEnum)]
+enum OnOff {
+    On,
+    Off,
+}
+
+/// The mechanical model of a response: which parts of K are on.
+#[derive(clap::Args, Debug, Clone, Copy)]
+pub struct ModelArgs {
+    /// Tangential springs: as the pile was made, on (s = 0 and k_t = 0.2 k_n
+    /// on a frictionless pile), or off.
+    #[arg(long, value_enum, default_value = "auto")]
+    tangential: TangentialArg,
+    /// Geometric (prestress) part of K.
+    #[arg(long, value_enum, default_value = "on")]
+    prestress: OnOff,
+}
+
+impl ModelArgs {
+    /// The library's stiffness parameters for these flags.
+    pub fn stiffness(&self) -> StiffnessParams {
+        StiffnessParams {
+            tangential: self.tangential.into(),
+            prestress: match self.prestress {
+                OnOff::On => Prestress::On,
+                OnOff::Off => Prestress::Off,
+            },
+        }
+    }
+}
+
+/// Output on stdout: a table for people, json for scripts.
+#[derive(Clone, Copy, Debug, ValueEnum, PartialEq, Eq)]
+pub enum Format {
+    Table,
+    Json,
+}
+
+/// `--site`: `center`, `all` or a floor disk index.
+pub fn parse_site(s: &str) -> Result<Site, String> {
+    match s {
+        "center" | "centre" => Ok(Site::Center),
+        "all" => Ok(Site::All),
+        _ => s
+            .parse::<u32>()
+            .map(Site::Index)
+            .map_err(|_| format!("expected `center`, `all` or a floor disk index, got {s:?}")),
+    }
+}
+
+/// The one floor disk `site` names on `pile`, for the commands that push
+/// one site at a time (`--site all` is refused with `all_refused`).
+pub fn one_site(pile: &Pile, site: Site, path: &Path, all_refused: &str) -> Result<u32> {
+    if site == Site::All {
+        anyhow::bail!("{all_refused}");
+    }
+    sites(pile, site)
+        .with_context(|| format!("pile {}", path.display()))?
+        .first()
+        .copied()
+        .context("no push site")
+}
+
+/// Read a pile in any format isopile reads (pile file, LAMMPS dump or data
+/// file, CSV) with the command's import flags; the reader's notes and
+/// warnings go to stderr, naming the file.
+pub fn load_pile_with(path: &Path, import: &ImportArgs) -> Result<Loaded> {
+    let opts = import.options()?;
+    let loaded = isopile::pile::load(path, &opts)?;
+    say_loaded(path, &loaded);
+    Ok(loaded)
+}
+
+/// Print a loaded pile's notes and warnings to stderr.
+pub fn say_loaded(path: &Path, loaded: &Loaded) {
+    for n in &loaded.notes {
+        say!("note: {}: {n}", path.display());
+    }
+    for w in &loaded.warnings {
+        say!("warning: {}: {w}", path.display());
+    }
+}
+
+/// Warn when a pile about to be analysed is not static (`respond`, `count`).
+pub fn warn_if_not_static(path: &Path, loaded: &Loaded) {
+    if let Some(w) = loaded.report.equilibrium.warning() {
+        say!("warning: {}: {w}", path.display());
+    }
+}
+
+/// Directory of the bundled data (`data/` of the source tree).
+fn data_dir() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("data")
+}
+
+/// The pile a command uses when none is given: the bundled frictionless
+/// k_n = 1e6 response pile.
+pub fn pile_or_default(pile: &Option<PathBuf>) -> PathBuf {
+    pile.clone()
+        .unwrap_or_else(|| data_dir().join("piles/response-frictionless-kn1e6.json"))
+}
+
+/// The piles of a command that reads several: those given, or the bundled
+/// piles, `data/piles/*.json`, sorted by name.
+pub fn piles_or_bundled(piles: &[PathBuf]) -> Result<Vec<PathBuf>> {
+    if !piles.is_empty() {
+        return Ok(piles.to_vec());
+    }
+    let dir = data_dir().join("piles");
+    let mut v: Vec<PathBuf> = std::fs::read_dir(&dir)
+        .with_context(|| {
+            format!(
+                "no pile files given, and reading the bundled piles in {} failed",
+                dir.display()
+            )
+        })?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.extension().is_some_and(|x| x == "json"))
+        .collect();
+    v.sort();
+    anyhow::ensure!(
+        !v.is_empty(),
+        "no pile files given, and there are no bundled piles in {}",
+        dir.display()
+    );
+    Ok(v)
+}
+
+/// A value parser for a flag's enum that lists its possible values without
+/// their docs (`[possible values: auto, on, off]`), for the flags whose help
+/// shows the values on one line.
+pub fn plain<E: ValueEnum + Clone + Send + Sync + 'static>()
+-> impl clap::builder::TypedValueParser<Value = E> {
+    use clap::builder::TypedValueParser;
+    let values = E::value_variants()
+        .iter()
+        .filter_map(|v| v.to_possible_value())
+        .map(|p| p.help(None::<&'static str>));
+    clap::builder::PossibleValuesParser::new(values)
+        .map(|s| E::from_str(&s, false).expect("a possible value"))
+}
