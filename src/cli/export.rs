@@ -7,11 +7,9 @@ use std::path::PathBuf;
 use anyhow::{Context, Result};
 use clap::ValueEnum;
 
-use isopile::network::{ContactNetwork, RattlerRule};
 use isopile::pile::write_csv;
 use isopile::report::{VtkField, write_mtx, write_mtx_vector, write_vtp};
-use isopile::response::{ResponseParams, Site, push_floor_disk};
-use isopile::stiffness::assemble;
+use isopile::response::{ResponseError, ResponseParams, Site, push_floor_disk, stiffness_system};
 
 use super::args::{ImportArgs, ModelArgs, load_pile_with, one_site, parse_site, pile_or_default};
 use super::util::{OutputSet, stdout};
@@ -62,16 +60,12 @@ pub fn run(args: Args) -> Result<()> {
     set.dir(&args.out)?;
     match args.to {
         To::Mtx => {
-            let frictional = stiffness.frictional(pile.scene.friction);
-            let rule = if frictional {
-                RattlerRule::Frictional
-            } else {
-                RattlerRule::Frictionless
-            };
-            let network = ContactNetwork::from_pile(pile, rule)
-                .with_context(|| format!("contact network of {}", path.display()))?;
-            let k = assemble(&network, &pile.law, pile.scene.friction, &stiffness)
-                .with_context(|| format!("stiffness of {}", path.display()))?;
+            let k = stiffness_system(pile, &stiffness).map_err(|e| match e {
+                ResponseError::Network(_) => {
+                    anyhow::Error::new(e).context(format!("contact network of {}", path.display()))
+                }
+                e => anyhow::Error::new(e).context(format!("stiffness of {}", path.display())),
+            })?;
             let note = format!(
                 "isopile {} export of {}\ntangential {}, prestress {}, k_n = {:e}, k_t = {:e}\nsolve K_ff d = rhs; rhs = -K_fb e_y for floor disk {site}; D_y = sum |d_y| (see dofs.csv)",
                 env!("CARGO_PKG_VERSION"),

@@ -8,9 +8,7 @@ use std::time::Instant;
 use anyhow::{Context, Result, bail};
 
 use isopile::dem::{PushParams, RampShape, Reference, slow_push};
-use isopile::law::{ContactLaw, Friction};
-use isopile::response::{ResponseParams, Site, push_floor_disk};
-use isopile::stiffness::Prestress;
+use isopile::response::{Prestress, ResponseParams, Site, compare, push_floor_disk, translational};
 
 use super::args::{
     Format, ImportArgs, ModelArgs, load_pile_with, one_site, parse_site, pile_or_default,
@@ -152,58 +150,27 @@ pub fn run(args: Args) -> Result<()> {
         );
     }
     let frictional = stiffness.frictional(pile.scene.friction);
-    p.friction = if frictional {
-        Friction::Frictional
-    } else {
-        Friction::Frictionless
-    };
-    let k_t = stiffness.k_t(pile.scene.friction, pile.law.k_n, pile.law.k_t);
-    p.law = if frictional && pile.scene.friction == Friction::Frictionless {
-        // frictional response of a frictionless pile: the paper's frictional
-        // law (tangential damping as the normal one when Newtonian)
-        ContactLaw {
-            k_t,
-            gamma_t: pile.law.gamma_n,
-            ..pile.law
-        }
-    } else {
-        ContactLaw { k_t, ..pile.law }
-    };
+    (p.friction, p.law) = stiffness.dynamic_law(pile.scene.friction, &pile.law);
     let t = Instant::now();
     let md = slow_push(pile, &p).with_context(|| format!("MD push of pile {}", path.display()))?;
     let md_seconds = t.elapsed().as_secs_f64();
 
     let d_lin = lin.d.first().context("no response")?;
-    let (mut num, mut den, mut worst) = (0.0f64, 0.0f64, (0.0f64, 0usize));
-    for (i, (a, b)) in md.d.iter().zip(d_lin).enumerate() {
-        let e = ((a.x - b[0]).powi(2) + (a.y - b[1]).powi(2)).sqrt();
-        num += e * e;
-        den += b[0] * b[0] + b[1] * b[1];
-        if e > worst.0 {
-            worst = (e, i);
-        }
-    }
-    // NOTE: a push site that touches no mobile disk has d = 0 and D_y = 0 in
-    // the linear solve; the errors are then absolute, never 0/0.
-    let untouched = den == 0.0;
-    if untouched {
+    let d_md: Vec<[f64; 2]> = md.d.iter().map(|v| [v.x, v.y]).collect();
+    let cmp = compare(&d_md, &translational(d_lin));
+    if cmp.absolute {
         say!(
             "note: floor disk {site} touches no mobile disk: the linear response is zero, so the \
              errors reported are absolute"
         );
     }
-    let rel_d = if untouched {
-        num.sqrt()
-    } else {
-        (num / den).sqrt()
-    };
-    let (dy_md, dy_lin) = (md.d_y_sum(), lin.d_y_sum());
-    let kind = if untouched { "absolute" } else { "relative" };
-    let rel_dy = if dy_lin == 0.0 {
-        (dy_md - dy_lin).abs()
-    } else {
-        (dy_md - dy_lin).abs() / dy_lin.abs()
-    };
+    let (rel_d, rel_dy, worst) = (
+        cmp.error_d,
+        cmp.error_d_y,
+        (cmp.max_disk_error, cmp.max_disk),
+    );
+    let (dy_md, dy_lin) = (cmp.d_y, cmp.d_y_reference);
+    let kind = if cmp.absolute { "absolute" } else { "relative" };
     let changed = md.opened.len() + md.closed.len();
     let mut w = stdout();
     match args.format {

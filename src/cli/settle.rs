@@ -10,8 +10,7 @@ use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 
 use isopile::dem::{Progress, StopRule};
 use isopile::form::settle;
-use isopile::law::Friction;
-use isopile::pile::{Dynamics, Finish, Init, Integration, Scene, write_csv, write_pile};
+use isopile::pile::{Dynamics, Finish, Friction, Init, Integration, Scene, write_csv, write_pile};
 
 use super::util::{OutputSet, stdout};
 

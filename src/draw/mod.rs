@@ -53,7 +53,7 @@ use anyhow::Context;
 use crate::count::{CountError, CountParams, NumericPolicy, Tangential, count};
 use crate::math::Real;
 use crate::modes::{ModesError, ModesParams, soft_modes};
-use crate::network::{ContactNetwork, NetworkError, RattlerRule};
+use crate::network::{ContactNetwork, NetworkError};
 use crate::pile::Pile;
 use crate::response::{ResponseError, ResponseParams, Site, center_site, push_floor_disk, sites};
 use crate::stiffness::StiffnessParams;
@@ -308,12 +308,7 @@ pub fn draw(pile: &Pile, params: &DrawParams) -> Result<Drawing, DrawError> {
         sites(pile, params.site).map_err(DrawError::Site)?;
     }
     let frictional = params.stiffness.frictional(pile.scene.friction);
-    let rule = if frictional {
-        RattlerRule::Frictional
-    } else {
-        RattlerRule::Frictionless
-    };
-    let net = ContactNetwork::from_pile(pile, rule)?;
+    let net = ContactNetwork::from_pile(pile, params.stiffness.rattler_rule(pile.scene.friction))?;
     let title = kinds::title(pile, &net, &params.label);
     let mut warnings = Vec::new();
     let mut site = None;

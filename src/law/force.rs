@@ -44,6 +44,19 @@ impl ContactLaw {
         }
     }
 
+    /// The paper's frictional law for the frictional response of a
+    /// frictionless pile (Fig. 6, open squares): this law with tangential
+    /// springs of stiffness `k_t` (m0 g/sigma0; the paper's is $0.2 k_n$)
+    /// and tangential damping as the normal one, $\gamma_t = \gamma_n$
+    /// (m0 sqrt(g/sigma0)), the frictional Newtonian law's choice.
+    pub fn frictional_response(self, k_t: Real) -> Self {
+        Self {
+            k_t,
+            gamma_t: self.gamma_n,
+            ..self
+        }
+    }
+
     /// The same springs without contact damping (the viscous equation's law,
     /// and the static law the stiffness matrix linearizes).
     pub fn undamped(self) -> Self {

@@ -52,7 +52,7 @@ use faer::sparse::{SparseColMat, Triplet};
 use faer::{Mat, Side};
 
 use crate::math::Real;
-use crate::network::{ContactNetwork, NetworkError, RattlerRule};
+use crate::network::{ContactNetwork, NetworkError};
 use crate::pile::Pile;
 use crate::response::{ResponseParams, Site, push_floor_disk, sites};
 use crate::solve::{self, SolveError, SolveParams};
@@ -383,13 +383,7 @@ pub fn soft_modes(pile: &Pile, params: &ModesParams) -> Result<Modes, ModesError
     };
     let t = Instant::now();
     let friction = pile.scene.friction;
-    let frictional = params.stiffness.frictional(friction);
-    let rule = if frictional {
-        RattlerRule::Frictional
-    } else {
-        RattlerRule::Frictionless
-    };
-    let network = ContactNetwork::from_pile(pile, rule)?;
+    let network = ContactNetwork::from_pile(pile, params.stiffness.rattler_rule(friction))?;
     let k = stiffness::assemble(&network, &pile.law, friction, &params.stiffness)?;
     let (ks, asymmetry) = symmetric_part(&k.ff, k.symmetric)?;
     let n = k.dofs.n_dof();

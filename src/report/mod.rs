@@ -9,13 +9,19 @@
 //! font.
 
 mod atomic;
+mod count;
 mod font;
 mod modes;
 mod mtx;
+mod response;
+mod tradeoff;
 mod vtk;
 
 pub use atomic::{OutputSet, write_atomic, write_atomic_path};
+pub use count::{Counted, count_json, count_table, write_count_csv, write_count_files};
 pub use font::register_font;
 pub use modes::write_modes;
 pub use mtx::{write_mtx, write_mtx_dense, write_mtx_vector};
+pub use response::{response_json, response_table, write_response_files};
+pub use tradeoff::plot_tradeoff;
 pub use vtk::{VtkField, write_vtp};

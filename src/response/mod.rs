@@ -47,14 +47,23 @@
 
 use std::time::{Duration, Instant};
 
+mod compare;
+mod tradeoff;
+
+pub use compare::{Comparison, compare, translational};
+pub use tradeoff::{TradeoffError, TradeoffParams, TradeoffRow, tradeoff};
+
 /// The model knobs of a response (the stiffness stage's, named here so a
 /// caller of the response needs no other stage).
 pub use crate::stiffness::{Prestress, StiffnessParams, Tangential};
 
+/// The types of a [`Response`]'s fields from the earlier stages.
+pub use crate::{network::Body, solve::Method};
+
 use crate::math::{Real, min_image};
-use crate::network::{Body, ContactNetwork, NetworkError, RattlerRule};
+use crate::network::{ContactNetwork, NetworkError};
 use crate::pile::Pile;
-use crate::solve::{self, Method, OnZeroPivot, PivotReport, SolveError, SolveParams};
+use crate::solve::{self, OnZeroPivot, PivotReport, SolveError, SolveParams};
 use crate::stiffness::{self, Component, DofMap, StiffnessError};
 
 /// Which floor disks are pushed.
@@ -237,6 +246,20 @@ impl Response {
     }
 }
 
+/// The stiffness system of `pile` under the model `params`: the contact
+/// network with the rattler rule of the model's degrees of freedom, and
+/// $K_{ff}$, $K_{fb}$ assembled from it ([`stiffness::assemble`]), as
+/// [`push_floor_disk`] solves it (for `isopile export` and the CG rows of
+/// [`tradeoff`]).
+pub fn stiffness_system(
+    pile: &Pile,
+    params: &StiffnessParams,
+) -> Result<stiffness::Stiffness, ResponseError> {
+    let friction = pile.scene.friction;
+    let network = ContactNetwork::from_pile(pile, params.rattler_rule(friction))?;
+    Ok(stiffness::assemble(&network, &pile.law, friction, params)?)
+}
+
 /// The centre push site: the floor disk nearest $x = L/2$, ties to the
 /// lower k (PHYSICS.md § Static linear response).
 pub fn center_site(pile: &Pile) -> u32 {
@@ -268,16 +291,10 @@ pub fn sites(pile: &Pile, site: Site) -> Result<Vec<u32>, ResponseError> {
 pub fn push_floor_disk(pile: &Pile, params: &ResponseParams) -> Result<Response, ResponseError> {
     let sites = sites(pile, params.site)?;
     let friction = pile.scene.friction;
-    let frictional = params.stiffness.frictional(friction);
     let mut timings = Timings::default();
 
     let t = Instant::now();
-    let rule = if frictional {
-        RattlerRule::Frictional
-    } else {
-        RattlerRule::Frictionless
-    };
-    let network = ContactNetwork::from_pile(pile, rule)?;
+    let network = ContactNetwork::from_pile(pile, params.stiffness.rattler_rule(friction))?;
     timings.network = t.elapsed();
 
     let t = Instant::now();

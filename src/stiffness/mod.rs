@@ -24,8 +24,9 @@ pub use block::{ElementBlock, contact_block, geometric_block, material_block};
 pub use dof::{Component, DofMap};
 pub use pattern::FixedPattern;
 
-use crate::law::Friction;
+use crate::law::{ContactLaw, Friction};
 use crate::math::Real;
+use crate::network::RattlerRule;
 
 /// Whether the response carries tangential springs (and rotations).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -69,6 +70,36 @@ impl StiffnessParams {
             Tangential::Auto => friction == Friction::Frictional,
             Tangential::On => true,
             Tangential::Off => false,
+        }
+    }
+
+    /// The rattler rule that goes with the degrees of freedom of this
+    /// model on a pile made with `friction`: the frictional rule (3 dof per
+    /// disk) with tangential springs, else the frictionless one.
+    pub fn rattler_rule(&self, friction: Friction) -> RattlerRule {
+        if self.frictional(friction) {
+            RattlerRule::Frictional
+        } else {
+            RattlerRule::Frictionless
+        }
+    }
+
+    /// The friction model and contact law a dynamic simulation of this
+    /// model integrates on a pile made with `friction` and `law` (the MD
+    /// push that checks the response): tangential springs with the $k_t$ of
+    /// [`k_t`](Self::k_t) when the model has them, and on a frictionless
+    /// pile the paper's frictional law
+    /// ([`ContactLaw::frictional_response`]). The MD always has the
+    /// geometric part, whatever `prestress` says.
+    pub fn dynamic_law(&self, friction: Friction, law: &ContactLaw) -> (Friction, ContactLaw) {
+        let frictional = self.frictional(friction);
+        let k_t = self.k_t(friction, law.k_n, law.k_t);
+        if frictional && friction == Friction::Frictionless {
+            (Friction::Frictional, law.frictional_response(k_t))
+        } else if frictional {
+            (Friction::Frictional, ContactLaw { k_t, ..*law })
+        } else {
+            (Friction::Frictionless, ContactLaw { k_t, ..*law })
         }
     }
 

@@ -1,0 +1,75 @@
+//! The accuracy-against-time plot of `isopile tradeoff`.
+
+use std::path::Path;
+
+use anyhow::Result;
+use plotters::prelude::*;
+
+use super::{register_font, write_atomic_path};
+use crate::response::TradeoffRow;
+
+/// Draw the rows of [`crate::response::tradeoff`] as a log-log PNG at
+/// `png`: wall time (s) against the relative L2 error of d, one series per
+/// method (direct, CG, MD); errors below 1e-16 are drawn at 1e-16. `name`
+/// (the pile's file name) goes into the caption.
+pub fn plot_tradeoff(png: &Path, name: &str, rows: &[TradeoffRow]) -> Result<()> {
+    register_font()?;
+    let floor = 1e-16;
+    let pts: Vec<(&str, f64, f64)> = rows
+        .iter()
+        .filter(|r| r.error_d.is_finite())
+        .map(|r| (r.method, r.seconds.max(1e-6), r.error_d.max(floor)))
+        .collect();
+    let (t0, t1) = pts
+        .iter()
+        .fold((f64::MAX, f64::MIN), |(a, b), p| (a.min(p.1), b.max(p.1)));
+    write_atomic_path(png, ".png", |tmp| {
+        let root = BitMapBackend::new(tmp, (900, 600)).into_drawing_area();
+        root.fill(&WHITE)?;
+        let mut chart = ChartBuilder::on(&root)
+            .caption(format!("accuracy against time: {name}"), ("sans-serif", 22))
+            .margin(15)
+            .x_label_area_size(45)
+            .y_label_area_size(70)
+            .build_cartesian_2d(
+                (t0 / 3.0..t1 * 3.0).log_scale(),
+                (floor / 2.0..2.0).log_scale(),
+            )?;
+        chart
+            .configure_mesh()
+            .x_desc("wall time (s)")
+            .y_desc("relative L2 error of d (1e-16: exact)")
+            .label_style(("sans-serif", 15))
+            .x_label_formatter(&|v| format!("{v:.0e}"))
+            .y_label_formatter(&|v| format!("{v:.0e}"))
+            .draw()?;
+        let colors = [("direct", BLUE), ("CG", RED), ("MD", GREEN)];
+        for (prefix, color) in colors {
+            let series: Vec<(f64, f64)> = pts
+                .iter()
+                .filter(|p| p.0.contains(prefix))
+                .map(|p| (p.1, p.2))
+                .collect();
+            if series.is_empty() {
+                continue;
+            }
+            chart
+                .draw_series(
+                    series
+                        .iter()
+                        .map(|&(x, y)| Circle::new((x, y), 6, color.filled())),
+                )?
+                .label(prefix)
+                .legend(move |(x, y)| Circle::new((x, y), 6, color.filled()));
+            chart.draw_series(LineSeries::new(series, color))?;
+        }
+        chart
+            .configure_series_labels()
+            .background_style(WHITE)
+            .border_style(BLACK)
+            .label_font(("sans-serif", 15))
+            .draw()?;
+        root.present()?;
+        Ok(())
+    })
+}

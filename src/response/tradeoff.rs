@@ -1,0 +1,197 @@
+//! What accuracy costs in time: every way isopile has to get the response
+//! of one push site, timed, with its error against the refined direct solve
+//! (`isopile tradeoff`).
+
+use std::time::Instant;
+
+use super::{
+    ResponseError, ResponseParams, Site, compare, push_floor_disk, stiffness_system, translational,
+};
+use crate::dem::{PushError, PushParams, slow_push};
+use crate::math::Real;
+use crate::pile::Pile;
+use crate::solve::{SolveParams, conjugate_gradient};
+use crate::stiffness::{Component, StiffnessParams};
+
+/// Tolerances of the conjugate-gradient rows, $\|r\| \le tol\,\|b\|$.
+pub const CG_TOLERANCES: [Real; 5] = [1e-4, 1e-6, 1e-8, 1e-10, 1e-12];
+
+/// Knobs of [`tradeoff`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct TradeoffParams {
+    /// Stop thresholds of the MD rows (m0 g sigma0), one row each; empty:
+    /// no MD rows. A threshold below the pile's round-off floor never holds
+    /// and runs to `md_max_time`.
+    pub md_stop_ke: Vec<Real>,
+    /// Guard on each MD relaxation's simulated time (sqrt(sigma0/g)).
+    pub md_max_time: Real,
+    /// MD push in units of $m_0/k_n$ (the paper's push is 1).
+    pub push: Real,
+}
+
+impl Default for TradeoffParams {
+    fn default() -> Self {
+        Self {
+            md_stop_ke: vec![1e-9, 1e-12, 1e-15, 1e-18, 1e-21],
+            md_max_time: 5000.0,
+            push: 1.0,
+        }
+    }
+}
+
+/// One way of getting the response, and what it cost.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TradeoffRow {
+    /// `direct LDL^T`, `direct LU`, `CG (Jacobi)` or `MD push`.
+    pub method: &'static str,
+    /// Its setting and what it did, in words.
+    pub knob: String,
+    /// [`Comparison::error_d`](super::Comparison::error_d) against the
+    /// refined direct solve (NaN when the row has no answer).
+    pub error_d: Real,
+    /// [`Comparison::error_d_y`](super::Comparison::error_d_y), likewise.
+    pub error_d_y: Real,
+    /// Wall time (s).
+    pub seconds: Real,
+    /// Why a row has no answer (an MD run that did not settle).
+    pub note: Option<String>,
+}
+
+/// Why the table could not be made.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum TradeoffError {
+    /// The reference, the refined direct solve, failed.
+    #[error(transparent)]
+    Reference(ResponseError),
+    /// Another direct solve or the assembly for CG failed.
+    #[error(transparent)]
+    Response(#[from] ResponseError),
+    /// The MD push parameters are refused.
+    #[error(transparent)]
+    Push(PushError),
+}
+
+/// Every row of the table for the push of floor disk `site`: the direct
+/// solve refined (the reference) and unrefined, conjugate gradients on the
+/// same $K_{ff}$ at [`CG_TOLERANCES`] (symmetric $K$ only), and the MD push
+/// at each of `params.md_stop_ke`. Errors are those of [`compare`].
+pub fn tradeoff(
+    pile: &Pile,
+    site: u32,
+    params: &TradeoffParams,
+) -> Result<Vec<TradeoffRow>, TradeoffError> {
+    let mut rows = Vec::new();
+    let row = |method, knob, e: Option<super::Comparison>, seconds| TradeoffRow {
+        method,
+        knob,
+        error_d: e.map_or(
+            Real::NAN,
+            |e| if e.absolute { Real::NAN } else { e.error_d },
+        ),
+        error_d_y: e.map_or(
+            Real::NAN,
+            |e| {
+                if e.absolute { Real::NAN } else { e.error_d_y }
+            },
+        ),
+        seconds,
+        note: None,
+    };
+
+    let direct = ResponseParams {
+        site: Site::Index(site),
+        ..Default::default()
+    };
+    let t = Instant::now();
+    let reference = push_floor_disk(pile, &direct).map_err(TradeoffError::Reference)?;
+    let ref_seconds = t.elapsed().as_secs_f64();
+    let d_ref = translational(&reference.d[0]);
+    let method = if reference.diagnostics.symmetric {
+        "direct LDL^T"
+    } else {
+        "direct LU"
+    };
+    let knob = format!("refined ({} steps)", reference.diagnostics.refinement_steps);
+    let exact = compare(&d_ref, &d_ref);
+    rows.push(TradeoffRow {
+        error_d: 0.0,
+        error_d_y: 0.0,
+        ..row(method, knob, Some(exact), ref_seconds)
+    });
+    let unrefined = ResponseParams {
+        solve: SolveParams {
+            max_refinement: 0,
+            ..Default::default()
+        },
+        ..direct
+    };
+    let t = Instant::now();
+    let r = push_floor_disk(pile, &unrefined)?;
+    let s = t.elapsed().as_secs_f64();
+    let e = compare(&translational(&r.d[0]), &d_ref);
+    rows.push(row(method, "no refinement".into(), Some(e), s));
+
+    // conjugate gradients on the same K (symmetric case)
+    if reference.diagnostics.symmetric {
+        for tol in CG_TOLERANCES {
+            let t = Instant::now();
+            let k = stiffness_system(pile, &StiffnessParams::default())?;
+            let b = k.push_rhs(site);
+            let out = conjugate_gradient(&k.ff, &b, tol, 20 * b.len());
+            let s = t.elapsed().as_secs_f64();
+            let d: Vec<[Real; 2]> = (0..pile.mobile.len() as u32)
+                .map(
+                    |i| match (k.dofs.dof(i, Component::Ux), k.dofs.dof(i, Component::Uy)) {
+                        (Some(a), Some(b)) => [out.x[a], out.x[b]],
+                        _ => [0.0, 0.0],
+                    },
+                )
+                .collect();
+            let knob = format!(
+                "tol {tol:.0e}: {} iterations{}",
+                out.iterations,
+                if out.converged { "" } else { ", NOT converged" }
+            );
+            rows.push(row("CG (Jacobi)", knob, Some(compare(&d, &d_ref)), s));
+        }
+    }
+
+    // the MD push
+    for &stop in &params.md_stop_ke {
+        let mut p = PushParams::for_pile(pile, site as usize);
+        p.push = params.push / pile.law.k_n;
+        p.stop_ke = stop;
+        p.max_time = params.md_max_time;
+        let t = Instant::now();
+        let md = match slow_push(pile, &p) {
+            Ok(md) => md,
+            Err(e @ (PushError::Invalid { .. } | PushError::Limit { .. })) => {
+                return Err(TradeoffError::Push(e));
+            }
+            Err(e) => {
+                // NOTE: a threshold below the pile's round-off floor never
+                // holds; report the row instead of failing the table.
+                let knob = format!("stop_ke {stop:.0e}: did not settle");
+                rows.push(TradeoffRow {
+                    note: Some(format!("MD push at stop_ke {stop:.0e}: {e}")),
+                    ..row("MD push", knob, None, t.elapsed().as_secs_f64())
+                });
+                continue;
+            }
+        };
+        let s = t.elapsed().as_secs_f64();
+        let d: Vec<[Real; 2]> = md.d.iter().map(|v| [v.x, v.y]).collect();
+        let changed = md.opened.len() + md.closed.len();
+        let knob = format!(
+            "stop_ke {stop:.0e}{}",
+            if changed > 0 {
+                format!(", {changed} contacts changed")
+            } else {
+                String::new()
+            }
+        );
+        rows.push(row("MD push", knob, Some(compare(&d, &d_ref)), s));
+    }
+    Ok(rows)
+}
