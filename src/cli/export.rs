@@ -8,7 +8,7 @@ use anyhow::{Context, Result};
 use clap::ValueEnum;
 
 use isopile::pile::write_csv;
-use isopile::report::{VtkField, write_mtx, write_mtx_vector, write_vtp};
+use isopile::report::{VtkField, write_system, write_vtp};
 use isopile::response::{ResponseError, ResponseParams, Site, push_floor_disk, stiffness_system};
 
 use super::args::{ImportArgs, ModelArgs, load_pile_with, one_site, parse_site, pile_or_default};
@@ -66,35 +66,7 @@ pub fn run(args: Args) -> Result<()> {
                 }
                 e => anyhow::Error::new(e).context(format!("stiffness of {}", path.display())),
             })?;
-            let note = format!(
-                "isopile {} export of {}\ntangential {}, prestress {}, k_n = {:e}, k_t = {:e}\nsolve K_ff d = rhs; rhs = -K_fb e_y for floor disk {site}; D_y = sum |d_y| (see dofs.csv)",
-                env!("CARGO_PKG_VERSION"),
-                path.display(),
-                if k.frictional { "on" } else { "off" },
-                if k.prestress { "on" } else { "off" },
-                k.k_n,
-                k.k_t
-            );
-            let rhs = k.push_rhs(site);
-            let files = [("K_ff.mtx", 0), ("K_fb.mtx", 1), ("rhs.mtx", 2)];
-            for (name, what) in files {
-                set.file(&args.out.join(name), |w| {
-                    match what {
-                        0 => write_mtx(&k.ff, &note, w)?,
-                        1 => write_mtx(&k.fb, &note, w)?,
-                        _ => write_mtx_vector(&rhs, &note, w)?,
-                    }
-                    Ok(())
-                })?;
-            }
-            set.file(&args.out.join("dofs.csv"), |w| {
-                writeln!(w, "dof,disk,component")?;
-                for q in 0..k.dofs.n_dof() {
-                    let (i, c) = k.dofs.owner(q);
-                    writeln!(w, "{q},{i},{}", c.as_str())?;
-                }
-                Ok(())
-            })?;
+            write_system(&mut set, &args.out, &k, &path.display().to_string(), site)?;
         }
         To::Vtk => {
             let r = push_floor_disk(

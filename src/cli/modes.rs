@@ -6,8 +6,8 @@ use std::path::PathBuf;
 use anyhow::{Context, Result};
 use clap::ValueEnum;
 
-use isopile::modes::{EigenSolver, Mass, Modes, ModesParams, SolverUsed, soft_modes};
-use isopile::report::write_modes;
+use isopile::modes::{EigenSolver, Mass, ModesParams, soft_modes};
+use isopile::report::{modes_json, modes_table, write_modes};
 use isopile::response::Site;
 
 use super::args::{
@@ -91,134 +91,9 @@ pub fn run(args: Args) -> Result<()> {
     }
     let mut w = stdout();
     match args.format {
-        Format::Json => print_json(&mut w, &path, &m)?,
-        Format::Table => print_table(&mut w, &path, &m)?,
+        Format::Json => modes_json(&mut w, &path, &m)?,
+        Format::Table => modes_table(&mut w, &path, &m)?,
     }
     w.flush()?;
-    Ok(())
-}
-
-fn solver_name(m: &Modes) -> String {
-    match m.solver {
-        SolverUsed::Dense => "dense self-adjoint eigendecomposition (faer)".into(),
-        SolverUsed::Lanczos {
-            shift,
-            restarts,
-            matvecs,
-            below_check,
-        } => format!(
-            "shift-invert Lanczos, sigma = {shift:.3e}, {restarts} restart(s), {matvecs} solves, Sylvester count {below_check}"
-        ),
-    }
-}
-
-fn print_table(w: &mut impl Write, path: &std::path::Path, m: &Modes) -> Result<()> {
-    writeln!(w, "pile        {}", path.display())?;
-    writeln!(
-        w,
-        "problem     {}, {} dofs, tangential {}, prestress {}{}",
-        match m.mass {
-            Mass::On => "K v = omega^2 M v",
-            Mass::Off => "K v = lambda v",
-        },
-        m.n_dof,
-        if m.frictional { "on" } else { "off" },
-        if m.prestress { "on" } else { "off" },
-        if m.symmetric {
-            String::new()
-        } else {
-            format!(
-                ", K unsymmetric: modes of (K + K^T)/2 (asymmetry {:.2e})",
-                m.asymmetry
-            )
-        }
-    )?;
-    writeln!(w, "solver      {}", solver_name(m))?;
-    let count = |v: Option<usize>| v.map_or("unknown".to_string(), |v| v.to_string());
-    writeln!(
-        w,
-        "spectrum    negative {}, zero {} (|lambda| <= 1e-10 lambda_scale, lambda_scale = {:.3e})",
-        count(m.spectrum_negative),
-        count(m.spectrum_zero),
-        m.lambda_scale
-    )?;
-    match &m.push {
-        Ok(p) => writeln!(
-            w,
-            "push        site {}, |d|_M = {:.4e}; these {} modes carry {:.4} of it",
-            p.site,
-            p.norm,
-            m.modes.len(),
-            p.captured
-        )?,
-        Err(e) => writeln!(w, "push        no response ({e})")?,
-    }
-    writeln!(
-        w,
-        "{:>4}  {:>13}  {:>9}  {:>8}  {:>6}  {:>6}  {:>6}  {:>9}  {:>8}",
-        "mode", "eigenvalue", "kind", "partic.", "x", "y", "theta", "push", "residual"
-    )?;
-    for (k, mode) in m.modes.iter().enumerate() {
-        writeln!(
-            w,
-            "{k:>4}  {:>13.6e}  {:>9}  {:>8.4}  {:>6.3}  {:>6.3}  {:>6.3}  {:>9}  {:>8.1e}",
-            mode.eigenvalue,
-            mode.kind.as_str(),
-            mode.participation,
-            mode.share[0],
-            mode.share[1],
-            mode.share[2],
-            mode.push_overlap
-                .map_or("-".to_string(), |v| format!("{v:.3e}")),
-            mode.residual
-        )?;
-    }
-    Ok(())
-}
-
-fn print_json(w: &mut impl Write, path: &std::path::Path, m: &Modes) -> Result<()> {
-    use serde_json::json;
-    let (solver, lanczos) = match m.solver {
-        SolverUsed::Dense => ("dense", json!(null)),
-        SolverUsed::Lanczos {
-            shift,
-            restarts,
-            matvecs,
-            below_check,
-        } => (
-            "lanczos",
-            json!({"shift": shift, "restarts": restarts, "solves": matvecs, "sylvester_below_check": below_check}),
-        ),
-    };
-    let v = json!({
-        "pile": path.display().to_string(),
-        "mass": m.mass == Mass::On,
-        "n_dof": m.n_dof,
-        "tangential": m.frictional,
-        "prestress": m.prestress,
-        "symmetric": m.symmetric,
-        "asymmetry": m.asymmetry,
-        "solver": solver,
-        "lanczos": lanczos,
-        "lambda_scale": m.lambda_scale,
-        "spectrum_negative": m.spectrum_negative,
-        "spectrum_zero": m.spectrum_zero,
-        "eigenvalues": m.modes.iter().map(|x| x.eigenvalue).collect::<Vec<_>>(),
-        "kind": m.modes.iter().map(|x| x.kind.as_str()).collect::<Vec<_>>(),
-        "participation": m.modes.iter().map(|x| x.participation).collect::<Vec<_>>(),
-        "share_x": m.modes.iter().map(|x| x.share[0]).collect::<Vec<_>>(),
-        "share_y": m.modes.iter().map(|x| x.share[1]).collect::<Vec<_>>(),
-        "share_theta": m.modes.iter().map(|x| x.share[2]).collect::<Vec<_>>(),
-        "push_overlap": m.modes.iter().map(|x| x.push_overlap).collect::<Vec<_>>(),
-        "push_coefficient": m.modes.iter().map(|x| x.push_coefficient).collect::<Vec<_>>(),
-        "residual": m.modes.iter().map(|x| x.residual).collect::<Vec<_>>(),
-        "push_site": m.push.as_ref().ok().map(|p| p.site),
-        "push_captured": m.push.as_ref().ok().map(|p| p.captured),
-        "push_error": m.push.as_ref().err(),
-        "dos": m.dos.as_ref().map(|d| json!({"edges": d.edges, "counts": d.counts, "zero": d.n_zero, "negative": d.n_negative})),
-        "rattlers": m.rattlers.len(),
-    });
-    serde_json::to_writer_pretty(&mut *w, &v)?;
-    writeln!(w)?;
     Ok(())
 }

@@ -11,6 +11,7 @@ use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use isopile::dem::{Progress, StopRule};
 use isopile::form::settle;
 use isopile::pile::{Dynamics, Finish, Friction, Init, Integration, Scene, write_csv, write_pile};
+use isopile::report::settle_summary;
 
 use super::util::{OutputSet, stdout};
 
@@ -282,62 +283,7 @@ pub fn run(args: Args) -> Result<()> {
     }
     set.commit()?;
     let mut out = stdout();
-    let n_mf = pile.contacts.iter().filter(|c| c.floor).count();
-    let n_mm = pile.contacts.len() - n_mf;
-    writeln!(out, "pile        {}", args.output.display())?;
-    writeln!(
-        out,
-        "procedure   {} (seed {}, k_n = {:e})",
-        scene.procedure(),
-        scene.seed,
-        scene.k_n
-    )?;
-    writeln!(
-        out,
-        "N           {}  (L = {})",
-        pile.mobile.len(),
-        scene.width
-    )?;
-    writeln!(out, "contacts    N_mm = {n_mm}, N_mf = {n_mf}")?;
-    writeln!(
-        out,
-        "z           {:.4}  = (2 N_mm + N_mf) / N",
-        pile.coordination()
-    )?;
-    writeln!(
-        out,
-        "settled     t = {:.2} in {} steps (dt = {:.3e}), max KE = {:.2e}",
-        pile.run.time, pile.run.steps, pile.run.dt, pile.run.max_kinetic_energy
-    )?;
-    match &pile.run.finish {
-        Some(f) if f.method == "newton" => writeln!(
-            out,
-            "finish      Newton from KE < {:.0e}: {} iteration(s), residual {:.1e} m0 g{}",
-            f.from_ke,
-            f.iterations,
-            f.residual.unwrap_or(f64::NAN),
-            if f.retries > 0 {
-                format!(
-                    " ({} earlier attempt(s) did not hold; the DEM went on)",
-                    f.retries
-                )
-            } else {
-                String::new()
-            }
-        )?,
-        Some(f) => writeln!(
-            out,
-            "finish      none held ({} attempt(s) down to KE < {:.0e}); the DEM settled alone",
-            f.retries, f.from_ke
-        )?,
-        None => writeln!(out, "finish      none (the DEM alone)")?,
-    }
-    writeln!(
-        out,
-        "wall time   {:.2} s  ({:.3e} particle-steps/s)",
-        wall,
-        pile.run.steps as f64 * n / wall
-    )?;
+    settle_summary(&mut out, &args.output, &scene, pile, wall)?;
     out.flush()?;
     Ok(())
 }

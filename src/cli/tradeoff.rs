@@ -7,7 +7,7 @@ use std::time::Instant;
 
 use anyhow::{Result, bail};
 
-use isopile::report::plot_tradeoff;
+use isopile::report::{plot_tradeoff, tradeoff_table};
 use isopile::response::{Site, TradeoffError, TradeoffParams, tradeoff};
 
 use super::args::{ImportArgs, load_pile_with, one_site, parse_site, pile_or_default};
@@ -128,34 +128,7 @@ pub fn run(args: Args) -> Result<()> {
         say!("note: {note}");
     }
     let mut out = stdout();
-    writeln!(
-        out,
-        "pile    {}  (site {site}, errors against the refined direct solve)",
-        path.display()
-    )?;
-    writeln!(
-        out,
-        "{:<14} {:<42} {:>12} {:>12} {:>12}",
-        "method", "knob", "error d", "error D_y", "seconds"
-    )?;
-    let sci = |v: f64| {
-        if v.is_finite() {
-            format!("{v:.2e}")
-        } else {
-            "n/a".to_string()
-        }
-    };
-    for r in &rows {
-        writeln!(
-            out,
-            "{:<14} {:<42} {:>12} {:>12} {:>12.4}",
-            r.method,
-            r.knob,
-            sci(r.error_d),
-            sci(r.error_d_y),
-            r.seconds
-        )?;
-    }
+    tradeoff_table(&mut out, &path, site, &rows)?;
     if args.settle {
         writeln!(
             out,

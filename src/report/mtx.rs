@@ -58,3 +58,46 @@ pub fn write_mtx_dense(
     }
     Ok(())
 }
+
+/// The stiffness system of `isopile export --to mtx` into `set`, in `dir`:
+/// `K_ff.mtx`, `K_fb.mtx` and `rhs.mtx` $= -K_{fb} e_y$ for floor disk
+/// `site` (Matrix Market, each with a comment naming the pile `label` and
+/// the model), and `dofs.csv` (`dof, disk, component`).
+pub fn write_system(
+    set: &mut super::OutputSet,
+    dir: &std::path::Path,
+    k: &crate::stiffness::Stiffness,
+    label: &str,
+    site: u32,
+) -> anyhow::Result<()> {
+    let note = format!(
+        "isopile {} export of {}\ntangential {}, prestress {}, k_n = {:e}, k_t = {:e}\nsolve K_ff d = rhs; rhs = -K_fb e_y for floor disk {site}; D_y = sum |d_y| (see dofs.csv)",
+        env!("CARGO_PKG_VERSION"),
+        label,
+        if k.frictional { "on" } else { "off" },
+        if k.prestress { "on" } else { "off" },
+        k.k_n,
+        k.k_t
+    );
+    let rhs = k.push_rhs(site);
+    let files = [("K_ff.mtx", 0), ("K_fb.mtx", 1), ("rhs.mtx", 2)];
+    for (name, what) in files {
+        set.file(&dir.join(name), |w| {
+            match what {
+                0 => write_mtx(&k.ff, &note, w)?,
+                1 => write_mtx(&k.fb, &note, w)?,
+                _ => write_mtx_vector(&rhs, &note, w)?,
+            }
+            Ok(())
+        })?;
+    }
+    set.file(&dir.join("dofs.csv"), |w| {
+        writeln!(w, "dof,disk,component")?;
+        for q in 0..k.dofs.n_dof() {
+            let (i, c) = k.dofs.owner(q);
+            writeln!(w, "{q},{i},{}", c.as_str())?;
+        }
+        Ok(())
+    })?;
+    Ok(())
+}

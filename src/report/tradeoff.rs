@@ -1,5 +1,7 @@
-//! The accuracy-against-time plot of `isopile tradeoff`.
+//! The report of `isopile tradeoff`: its table and its accuracy-against-time
+//! plot.
 
+use std::io::Write;
 use std::path::Path;
 
 use anyhow::Result;
@@ -7,6 +9,46 @@ use plotters::prelude::*;
 
 use super::{register_font, write_atomic_path};
 use crate::response::TradeoffRow;
+
+/// The table of `isopile tradeoff`: one line per row of
+/// [`crate::response::tradeoff`] for the push of floor disk `site` of the
+/// pile at `path`; an error that is not a number reads `n/a`.
+pub fn tradeoff_table(
+    w: &mut impl Write,
+    path: &Path,
+    site: u32,
+    rows: &[TradeoffRow],
+) -> Result<()> {
+    writeln!(
+        w,
+        "pile    {}  (site {site}, errors against the refined direct solve)",
+        path.display()
+    )?;
+    writeln!(
+        w,
+        "{:<14} {:<42} {:>12} {:>12} {:>12}",
+        "method", "knob", "error d", "error D_y", "seconds"
+    )?;
+    let sci = |v: f64| {
+        if v.is_finite() {
+            format!("{v:.2e}")
+        } else {
+            "n/a".to_string()
+        }
+    };
+    for r in rows {
+        writeln!(
+            w,
+            "{:<14} {:<42} {:>12} {:>12} {:>12.4}",
+            r.method,
+            r.knob,
+            sci(r.error_d),
+            sci(r.error_d_y),
+            r.seconds
+        )?;
+    }
+    Ok(())
+}
 
 /// Draw the rows of [`crate::response::tradeoff`] as a log-log PNG at
 /// `png`: wall time (s) against the relative L2 error of d, one series per

@@ -51,7 +51,7 @@ mod compare;
 mod tradeoff;
 
 pub use compare::{Comparison, compare, translational};
-pub use tradeoff::{TradeoffError, TradeoffParams, TradeoffRow, tradeoff};
+pub use tradeoff::{CG_TOLERANCES, TradeoffError, TradeoffParams, TradeoffRow, tradeoff};
 
 /// The model knobs of a response (the stiffness stage's, named here so a
 /// caller of the response needs no other stage).

@@ -1,0 +1,88 @@
+//! The report of `isopile solve`: its table and its JSON document.
+
+use std::io::Write;
+use std::path::Path;
+
+use anyhow::Result;
+
+use crate::solve::{Method, MtxSolve};
+
+fn factorization(s: &MtxSolve) -> &'static str {
+    match s.method {
+        Method::Ldlt if s.llt => "llt",
+        Method::Ldlt => "ldlt",
+        Method::Lu => "lu",
+    }
+}
+
+/// The JSON document of `isopile solve --format json` for the solve `s`
+/// of the matrix at `matrix` on `threads` threads.
+pub fn solve_json(w: &mut impl Write, matrix: &Path, threads: u32, s: &MtxSolve) -> Result<()> {
+    let factorization = factorization(s);
+    let v = serde_json::json!({
+        "matrix": matrix.display().to_string(),
+        "n": s.n,
+        "nnz_a": s.nnz_a,
+        "nnz_l": s.nnz_l,
+        "factorization": factorization,
+        "symmetric": s.symmetric,
+        "ordering": s.ordering,
+        "kind": s.kind,
+        "repeat": s.runs.len(),
+        "threads": threads,
+        "analyze_s": s.analyze_s,
+        "factor_s": s.factor_s,
+        "solve_s": s.solve_s,
+        "runs": s.runs,
+        "relative_residual": s.relative_residual,
+        "initial_residual": s.initial_residual,
+        "refinement_steps": s.refinement_steps,
+        "negative_pivots": s.pivots.n_negative,
+        "error_vs_ones": s.error_vs_ones,
+    });
+    serde_json::to_writer_pretty(&mut *w, &v)?;
+    writeln!(w)?;
+    Ok(())
+}
+
+/// The table of `isopile solve` for the solve `s` of the matrix at `matrix`.
+pub fn solve_table(w: &mut impl Write, matrix: &Path, s: &MtxSolve) -> Result<()> {
+    let factorization = factorization(s);
+    writeln!(w, "matrix             {}", matrix.display())?;
+    writeln!(w, "n                  {}", s.n)?;
+    writeln!(w, "nnz_a              {}", s.nnz_a)?;
+    match s.nnz_l {
+        Some(v) => writeln!(w, "nnz_l              {v}")?,
+        None => writeln!(w, "nnz_l              n/a (LU)")?,
+    }
+    writeln!(
+        w,
+        "factorization      {factorization} ({}, {})",
+        if s.symmetric {
+            "symmetric"
+        } else {
+            "unsymmetric"
+        },
+        s.kind
+    )?;
+    writeln!(w, "ordering           {}", s.ordering)?;
+    writeln!(w, "analyze_s          {:.6}", s.analyze_s)?;
+    writeln!(w, "factor_s           {:.6}", s.factor_s)?;
+    writeln!(w, "solve_s            {:.6}", s.solve_s)?;
+    writeln!(
+        w,
+        "relative_residual  {:.3e} (after {} refinement step(s), {:.3e} before)",
+        s.relative_residual, s.refinement_steps, s.initial_residual
+    )?;
+    if let Some(e) = s.error_vs_ones {
+        writeln!(w, "rhs                b = A 1; max |x - 1| = {e:.3e}")?;
+    }
+    if s.pivots.n_negative > 0 {
+        writeln!(
+            w,
+            "note               A is indefinite: {} negative pivot(s)",
+            s.pivots.n_negative
+        )?;
+    }
+    Ok(())
+}
