@@ -7,6 +7,7 @@ use anyhow::Result;
 use clap::ValueEnum;
 
 use isopile::pile::{ImportFormat, load_as, write_pile};
+use isopile::report::import_summary;
 
 use super::args::{ImportArgs, say_loaded};
 use super::util::{stdout, write_atomic};
@@ -45,39 +46,8 @@ pub fn run(args: Args) -> Result<()> {
     say_loaded(&args.file, &loaded);
     let pile = &loaded.pile;
     write_atomic(&args.output, |w| Ok(write_pile(pile, w)?))?;
-    let r = &loaded.report;
     let mut out = stdout();
-    writeln!(out, "pile        {}", args.output.display())?;
-    writeln!(out, "from        {}", args.file.display())?;
-    writeln!(
-        out,
-        "N           {} mobile, {} floor disks, width {}",
-        pile.mobile.len(),
-        pile.floor.len(),
-        pile.width
-    )?;
-    writeln!(
-        out,
-        "contacts    N_mm = {}, N_mf = {} (recomputed from geometry)",
-        r.n_mm, r.n_mf
-    )?;
-    writeln!(out, "z           {:.4}", r.z)?;
-    writeln!(
-        out,
-        "balance     largest force imbalance {:.2e} m0 g, torque {:.2e} m0 g sigma0",
-        r.equilibrium.max_force, r.equilibrium.max_torque
-    )?;
-    if loaded.imported.is_some() {
-        writeln!(
-            out,
-            "note        tangential springs start at zero: the file carries no contact history"
-        )?;
-    } else {
-        writeln!(
-            out,
-            "note        a pile file: checked, and written with its contacts and springs"
-        )?;
-    }
+    import_summary(&mut out, &args.output, &args.file, &loaded)?;
     out.flush()?;
     Ok(())
 }

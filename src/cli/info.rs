@@ -5,6 +5,8 @@ use std::path::PathBuf;
 
 use anyhow::Result;
 
+use isopile::report::info_table;
+
 use super::args::{ImportArgs, load_pile_with, piles_or_bundled};
 use super::util::stdout;
 
@@ -25,32 +27,7 @@ pub fn run(args: Args) -> Result<()> {
         .map(|p| load_pile_with(p, &args.import))
         .collect::<Result<Vec<_>>>()?;
     let mut out = stdout();
-    writeln!(
-        out,
-        "{:<48} {:>5} {:>4} {:>8} {:<32} {:>6} {:>6} {:>7} {:>10} {:>10}",
-        "pile", "N", "L", "k_n", "procedure", "N_mm", "N_mf", "z", "max KE", "imbalance"
-    )?;
-    for (path, l) in paths.iter().zip(&piles) {
-        let (p, r) = (&l.pile, &l.report);
-        writeln!(
-            out,
-            "{:<48} {:>5} {:>4} {:>8.0e} {:<32} {:>6} {:>6} {:>7.4} {:>10.2e} {:>10.2e}",
-            path.display(),
-            p.mobile.len(),
-            p.width,
-            p.law.k_n,
-            p.scene.procedure(),
-            r.n_mm,
-            r.n_mf,
-            r.z,
-            p.run.max_kinetic_energy,
-            r.equilibrium.max_force.max(r.equilibrium.max_torque)
-        )?;
-    }
-    writeln!(
-        out,
-        "(contacts and z from the positions; imbalance: largest net force or torque on a mobile disk, m0 g)"
-    )?;
+    info_table(&mut out, &paths, &piles)?;
     out.flush()?;
     Ok(())
 }

@@ -13,6 +13,7 @@ mod count;
 mod font;
 mod modes;
 mod mtx;
+mod pile;
 mod push;
 mod response;
 mod settle;
@@ -25,6 +26,7 @@ pub use count::{Counted, count_json, count_table, write_count_csv, write_count_f
 pub use font::register_font;
 pub use modes::{modes_json, modes_table, write_modes};
 pub use mtx::{write_mtx, write_mtx_dense, write_mtx_vector, write_system};
+pub use pile::{import_summary, info_table};
 pub use push::{PushReport, push_json, push_table};
 pub use response::{response_json, response_table, write_response_files};
 pub use settle::settle_summary;

@@ -1,0 +1,84 @@
+//! The summaries `isopile info` and `isopile import` print for piles read.
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+use anyhow::Result;
+
+use crate::pile::Loaded;
+
+/// The table of `isopile info`: one row per pile (N, L, k_n, procedure,
+/// contacts and z from the positions, max KE, imbalance).
+pub fn info_table(w: &mut impl Write, paths: &[PathBuf], piles: &[Loaded]) -> Result<()> {
+    writeln!(
+        w,
+        "{:<48} {:>5} {:>4} {:>8} {:<32} {:>6} {:>6} {:>7} {:>10} {:>10}",
+        "pile", "N", "L", "k_n", "procedure", "N_mm", "N_mf", "z", "max KE", "imbalance"
+    )?;
+    for (path, l) in paths.iter().zip(piles) {
+        let (p, r) = (&l.pile, &l.report);
+        writeln!(
+            w,
+            "{:<48} {:>5} {:>4} {:>8.0e} {:<32} {:>6} {:>6} {:>7.4} {:>10.2e} {:>10.2e}",
+            path.display(),
+            p.mobile.len(),
+            p.width,
+            p.law.k_n,
+            p.scene.procedure(),
+            r.n_mm,
+            r.n_mf,
+            r.z,
+            p.run.max_kinetic_energy,
+            r.equilibrium.max_force.max(r.equilibrium.max_torque)
+        )?;
+    }
+    writeln!(
+        w,
+        "(contacts and z from the positions; imbalance: largest net force or torque on a mobile disk, m0 g)"
+    )?;
+    Ok(())
+}
+
+/// What `isopile import` prints for the pile `loaded` read from `file` and
+/// written to `output`.
+pub fn import_summary(
+    w: &mut impl Write,
+    output: &Path,
+    file: &Path,
+    loaded: &Loaded,
+) -> Result<()> {
+    let pile = &loaded.pile;
+    let r = &loaded.report;
+    writeln!(w, "pile        {}", output.display())?;
+    writeln!(w, "from        {}", file.display())?;
+    writeln!(
+        w,
+        "N           {} mobile, {} floor disks, width {}",
+        pile.mobile.len(),
+        pile.floor.len(),
+        pile.width
+    )?;
+    writeln!(
+        w,
+        "contacts    N_mm = {}, N_mf = {} (recomputed from geometry)",
+        r.n_mm, r.n_mf
+    )?;
+    writeln!(w, "z           {:.4}", r.z)?;
+    writeln!(
+        w,
+        "balance     largest force imbalance {:.2e} m0 g, torque {:.2e} m0 g sigma0",
+        r.equilibrium.max_force, r.equilibrium.max_torque
+    )?;
+    if loaded.imported.is_some() {
+        writeln!(
+            w,
+            "note        tangential springs start at zero: the file carries no contact history"
+        )?;
+    } else {
+        writeln!(
+            w,
+            "note        a pile file: checked, and written with its contacts and springs"
+        )?;
+    }
+    Ok(())
+}
