@@ -1,0 +1,158 @@
+//! The pattern-only stage: fill-reducing ordering and symbolic
+//! factorization, once per pattern ([`analyze`]).
+
+use std::time::{Duration, Instant};
+
+use faer::Side;
+use faer::sparse::SparseColMatRef;
+use faer::sparse::linalg::SupernodalThreshold;
+use faer::sparse::linalg::cholesky::{
+    CholeskySymbolicParams, SymbolicCholesky, SymbolicCholeskyRaw, SymmetricOrdering,
+    factorize_symbolic_cholesky,
+};
+use faer::sparse::linalg::solvers::SymbolicLu;
+
+use super::{Method, Ordering, SolveError, Supernodal, ordering};
+use crate::math::Real;
+
+/// The symbolic factorization of one method: which one is a type, so an
+/// analysis cannot hold both or neither.
+// NOTE: one per analysis, held for many factorizations: the size of the
+// larger variant costs nothing, and boxing it would add an indirection.
+#[allow(clippy::large_enum_variant)]
+pub(super) enum Symbolic {
+    /// Of $LDL^\top$ (symmetric $K$).
+    Ldlt(SymbolicCholesky<usize>),
+    /// Of $LU$ (unsymmetric $K$).
+    Lu(SymbolicLu<usize>),
+}
+
+/// The pattern-only stage: ordering and symbolic factorization.
+pub struct Analysis {
+    pub(super) symbolic: Symbolic,
+    pub(super) ordering: Ordering,
+    n: usize,
+    /// Wall time of the analysis.
+    pub time: Duration,
+}
+
+impl Analysis {
+    /// Which factorization this analysis prepares.
+    pub fn method(&self) -> Method {
+        match self.symbolic {
+            Symbolic::Ldlt(_) => Method::Ldlt,
+            Symbolic::Lu(_) => Method::Lu,
+        }
+    }
+
+    /// The symbolic $LDL^\top$, if that is the method.
+    pub(super) fn chol(&self) -> Option<&SymbolicCholesky<usize>> {
+        match &self.symbolic {
+            Symbolic::Ldlt(c) => Some(c),
+            Symbolic::Lu(_) => None,
+        }
+    }
+
+    /// Dimension of $K$.
+    pub fn n(&self) -> usize {
+        self.n
+    }
+
+    /// Storage of the Cholesky factor $L$ (explicit zeros of supernodes
+    /// included); `None` for LU.
+    pub fn nnz_l(&self) -> Option<usize> {
+        self.chol().map(|c| c.len_val())
+    }
+
+    /// `simplicial` or `supernodal` for $LDL^\top$.
+    pub fn kind(&self) -> &'static str {
+        match self.chol() {
+            Some(c) => match c.raw() {
+                SymbolicCholeskyRaw::Simplicial(_) => "simplicial",
+                SymbolicCholeskyRaw::Supernodal(_) => "supernodal",
+            },
+            None => "supernodal/simplicial (faer LU)",
+        }
+    }
+
+    /// The ordering used.
+    pub fn ordering(&self) -> &'static str {
+        match self.method() {
+            Method::Ldlt => self.ordering.as_str(),
+            Method::Lu => "COLAMD",
+        }
+    }
+}
+
+/// Ordering and symbolic factorization of `k` (only its pattern is read):
+/// $LDL^\top$ when `symmetric`, else $LU$.
+pub fn analyze(
+    k: SparseColMatRef<'_, usize, Real>,
+    symmetric: bool,
+) -> Result<Analysis, SolveError> {
+    analyze_with(k, symmetric, Supernodal::default())
+}
+
+/// [`analyze`] with the choice of simplicial or supernodal $LDL^\top$
+/// (ordering [`Ordering::Auto`]).
+pub fn analyze_with(
+    k: SparseColMatRef<'_, usize, Real>,
+    symmetric: bool,
+    supernodal: Supernodal,
+) -> Result<Analysis, SolveError> {
+    analyze_ordered(k, symmetric, supernodal, Ordering::Auto)
+}
+
+/// [`analyze`] with the choice of simplicial or supernodal $LDL^\top$
+/// and of the fill-reducing ordering ([`ordering`]; $LU$ always uses
+/// COLAMD).
+pub fn analyze_ordered(
+    k: SparseColMatRef<'_, usize, Real>,
+    symmetric: bool,
+    supernodal: Supernodal,
+    ordering: Ordering,
+) -> Result<Analysis, SolveError> {
+    let start = Instant::now();
+    let ordering = ordering.resolve(k.nrows());
+    let n = k.nrows();
+    assert_eq!(n, k.ncols(), "K must be square");
+    let faer_err = |e: &dyn std::fmt::Debug| SolveError::Faer(format!("{e:?}"));
+    let symbolic = if symmetric {
+        let threshold = match supernodal {
+            Supernodal::Auto => SupernodalThreshold::AUTO,
+            Supernodal::Always => SupernodalThreshold::FORCE_SUPERNODAL,
+            Supernodal::Never => SupernodalThreshold::FORCE_SIMPLICIAL,
+        };
+        let sp = CholeskySymbolicParams {
+            supernodal_flop_ratio_threshold: threshold,
+            ..Default::default()
+        };
+        let s = match ordering {
+            Ordering::NestedDissection => {
+                let fwd = ordering::order(k.symbolic(), ordering)?;
+                let mut inv = vec![0; n];
+                for (step, &dof) in fwd.iter().enumerate() {
+                    inv[dof] = step;
+                }
+                let perm = faer::perm::PermRef::new_checked(&fwd, &inv, n);
+                factorize_symbolic_cholesky(
+                    k.symbolic(),
+                    Side::Lower,
+                    SymmetricOrdering::Custom(perm),
+                    sp,
+                )
+            }
+            _ => factorize_symbolic_cholesky(k.symbolic(), Side::Lower, SymmetricOrdering::Amd, sp),
+        }
+        .map_err(|e| faer_err(&e))?;
+        Symbolic::Ldlt(s)
+    } else {
+        Symbolic::Lu(SymbolicLu::try_new(k.symbolic()).map_err(|e| faer_err(&e))?)
+    };
+    Ok(Analysis {
+        symbolic,
+        ordering,
+        n,
+        time: start.elapsed(),
+    })
+}

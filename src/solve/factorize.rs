@@ -1,0 +1,385 @@
+//! The numeric stage: one factorization per set of values ([`factorize`]),
+//! its pivots, and the zero mode behind a zero pivot ([`null_vector`]).
+
+use std::time::{Duration, Instant};
+
+use faer::dyn_stack::{MemBuffer, MemStack};
+use faer::sparse::SparseColMatRef;
+use faer::sparse::linalg::cholesky::{
+    LdltRef, LltRef, SymbolicCholesky, SymbolicCholeskyRaw, simplicial::SimplicialLdltRef,
+    supernodal::SupernodalLdltRef,
+};
+use faer::sparse::linalg::solvers::Lu;
+use faer::{Conj, MatMut, Par, Side};
+
+use super::analyze::Symbolic;
+use super::{
+    Analysis, Cholesky, Method, OnZeroPivot, SolveError, SolveParams, Supernodal, analyze_with,
+};
+use crate::math::Real;
+
+/// What the pivots of an $LDL^\top$ factorization say.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct PivotReport {
+    /// Pivots with $|d_k| \le$ `pivot_tol` $K_{kk}$.
+    pub n_zero: usize,
+    /// The dof of the first of them, in elimination order.
+    pub first_zero: Option<usize>,
+    /// Clearly negative pivots: $K$ is indefinite (the configuration is
+    /// unstable under its prestress).
+    pub n_negative: usize,
+    /// The dof of the first of them.
+    pub first_negative: Option<usize>,
+    /// Smallest $|d_k| / K_{kk}$.
+    pub min_ratio: Real,
+}
+
+/// A numeric factorization, ready to solve.
+pub struct Factor<'a> {
+    analysis: &'a Analysis,
+    par: Par,
+    /// The values hold $L$ of $LL^\top$ (not $LDL^\top$).
+    llt: bool,
+    pub(super) l_values: Vec<Real>,
+    lu: Option<Lu<usize, Real>>,
+    /// The pivot report ($LDL^\top$ only; empty for LU).
+    pub pivots: PivotReport,
+    /// Wall time of the numeric factorization.
+    pub time: Duration,
+}
+
+/// Numeric factorization of `k` on the pattern analysed in `analysis`.
+///
+/// For $LDL^\top$ the pivots are read and zero pivots are an error
+/// ([`SolveError::Singular`]); negative pivots are reported in
+/// [`Factor::pivots`]. Runs on `params.threads` threads (default one).
+pub fn factorize<'a>(
+    analysis: &'a Analysis,
+    k: SparseColMatRef<'_, usize, Real>,
+    params: &SolveParams,
+) -> Result<Factor<'a>, SolveError> {
+    let start = Instant::now();
+    let par = params.par();
+    if let Symbolic::Ldlt(sym) = &analysis.symbolic {
+        let mut l_values = vec![0.0; sym.len_val()];
+        if params.cholesky == Cholesky::LltFirst {
+            let mut mem =
+                MemBuffer::new(sym.factorize_numeric_llt_scratch::<Real>(par, Default::default()));
+            let ok = sym
+                .factorize_numeric_llt::<Real>(
+                    &mut l_values,
+                    k,
+                    Side::Lower,
+                    Default::default(),
+                    par,
+                    MemStack::new(&mut mem),
+                    Default::default(),
+                )
+                .is_ok();
+            if ok {
+                return Ok(Factor {
+                    analysis,
+                    par,
+                    llt: true,
+                    l_values,
+                    lu: None,
+                    pivots: PivotReport {
+                        min_ratio: Real::NAN,
+                        ..Default::default()
+                    },
+                    time: start.elapsed(),
+                });
+            }
+        }
+        let mut mem =
+            MemBuffer::new(sym.factorize_numeric_ldlt_scratch::<Real>(par, Default::default()));
+        // NOTE: a ZeroPivot error (exact zero or NaN pivot) is a singular K
+        // too; it is reported the same way as a round-off zero pivot.
+        let res = sym.factorize_numeric_ldlt::<Real>(
+            &mut l_values,
+            k,
+            Side::Lower,
+            Default::default(),
+            par,
+            MemStack::new(&mut mem),
+            Default::default(),
+        );
+        let n = analysis.n();
+        if let Err(e) = res {
+            // NOTE: faer reports the pivot as a 1-based count of the steps
+            // done (`index = k + 1` for elimination step k).
+            let step = match e {
+                faer::linalg::cholesky::ldlt::factor::LdltError::ZeroPivot { index } => {
+                    index.saturating_sub(1).min(n - 1)
+                }
+            };
+            let first = sym.perm().map(|p| p.arrays().0[step]).unwrap_or(step);
+            return Err(SolveError::Singular {
+                count: 1,
+                n,
+                first,
+                tol: params.pivot_tol,
+            });
+        }
+        let time = start.elapsed();
+        let pivots = pivot_report(sym, &l_values, k, params.pivot_tol);
+        if pivots.n_zero > 0 && params.on_zero_pivot == OnZeroPivot::Fail {
+            return Err(SolveError::Singular {
+                count: pivots.n_zero,
+                n,
+                first: pivots.first_zero.unwrap_or(0),
+                tol: params.pivot_tol,
+            });
+        }
+        Ok(Factor {
+            analysis,
+            par,
+            llt: false,
+            l_values,
+            lu: None,
+            pivots,
+            time,
+        })
+    } else {
+        let Symbolic::Lu(sym) = &analysis.symbolic else {
+            unreachable!("an analysis is LDL^T or LU")
+        };
+        let lu = Lu::try_new_with_symbolic(sym.clone(), k).map_err(|e| match e {
+            faer::sparse::linalg::LuError::SymbolicSingular { index } => SolveError::Singular {
+                count: 1,
+                n: analysis.n(),
+                first: index,
+                tol: 0.0,
+            },
+            e => SolveError::Faer(format!("{e:?}")),
+        })?;
+        Ok(Factor {
+            analysis,
+            par,
+            llt: false,
+            l_values: Vec::new(),
+            lu: Some(lu),
+            pivots: PivotReport::default(),
+            time: start.elapsed(),
+        })
+    }
+}
+
+/// A zero mode of a symmetric $K$ found from its first zero pivot.
+#[derive(Clone, Debug, PartialEq)]
+pub struct NullVector {
+    /// $v$ with $K v \approx 0$, in the dof numbering of $K$, scaled to a
+    /// largest component of 1.
+    pub v: Vec<Real>,
+    /// The dof whose pivot was zero.
+    pub pivot_dof: usize,
+    /// $\|K v\|_2 / (\max_k |K_{kk}| \, \|v\|_2)$: small for a true zero mode.
+    pub relative_residual: Real,
+}
+
+/// The zero mode behind the first zero pivot of a symmetric $K$, for
+/// naming the disks that carry it.
+///
+/// With $K = P^\top L D L^\top P$ and a zero pivot $d_k$ at elimination
+/// step k, $v = P^\top L^{-\top} e_k$ gives $K v = P^\top L D e_k = d_k P^\top L
+/// e_k \approx 0$. The back substitution only reads the columns of L
+/// before step k, which the zero pivot has not yet spoiled. Uses a
+/// simplicial factorization (its L is one sparse matrix); meant for the
+/// error path. `None` if no pivot is zero.
+pub fn null_vector(k: SparseColMatRef<'_, usize, Real>, pivot_tol: Real) -> Option<NullVector> {
+    let a = analyze_with(k, true, Supernodal::Never).ok()?;
+    let sym = a.chol()?;
+    let SymbolicCholeskyRaw::Simplicial(ss) = sym.raw() else {
+        return None;
+    };
+    let mut l_values = vec![0.0; sym.len_val()];
+    let par = Par::Seq;
+    let mut mem =
+        MemBuffer::new(sym.factorize_numeric_ldlt_scratch::<Real>(par, Default::default()));
+    let res = sym
+        .factorize_numeric_ldlt::<Real>(
+            &mut l_values,
+            k,
+            Side::Lower,
+            Default::default(),
+            par,
+            MemStack::new(&mut mem),
+            Default::default(),
+        )
+        .map(|_| ());
+    let n = a.n();
+    let fwd: Vec<usize> = match sym.perm() {
+        Some(p) => p.arrays().0.to_vec(),
+        None => (0..n).collect(),
+    };
+    let diag = diagonal(k);
+    let d = ldlt_pivots(sym, &l_values);
+    let step = match res {
+        // an exact zero (or NaN) pivot stops faer at that step
+        Err(faer::linalg::cholesky::ldlt::factor::LdltError::ZeroPivot { index }) => {
+            index.saturating_sub(1).min(n.saturating_sub(1))
+        }
+        Ok(_) => (0..n).find(|&s| {
+            let kk = diag[fwd[s]].abs();
+            !d[s].is_finite() || kk == 0.0 || d[s].abs() <= pivot_tol * kk
+        })?,
+    };
+    // L^T x = e_step by back substitution (unit lower L, CSC, diagonal
+    // slot holding D).
+    let (cp, ri) = (ss.col_ptr(), ss.row_idx());
+    let vals = SimplicialLdltRef::new(ss, &l_values).values();
+    let mut x = vec![0.0; n];
+    x[step] = 1.0;
+    for j in (0..step).rev() {
+        let mut acc = 0.0;
+        for p in cp[j]..cp[j + 1] {
+            let i = ri[p];
+            if i > j && i <= step {
+                acc += vals[p] * x[i];
+            }
+        }
+        x[j] = -acc;
+    }
+    let mut v = vec![0.0; n];
+    for (s, &xs) in x.iter().enumerate() {
+        v[fwd[s]] = xs;
+    }
+    let big = v.iter().fold(0.0, |m: Real, x| m.max(x.abs()));
+    if !(big.is_finite() && big > 0.0) {
+        return None;
+    }
+    v.iter_mut().for_each(|x| *x /= big);
+    let kv = mul_ref(k, &v);
+    let k_max = diag.iter().fold(0.0, |m: Real, x| m.max(x.abs()));
+    let norm = |u: &[Real]| u.iter().map(|x| x * x).sum::<Real>().sqrt();
+    Some(NullVector {
+        relative_residual: norm(&kv) / (k_max * norm(&v)).max(Real::MIN_POSITIVE),
+        v,
+        pivot_dof: fwd[step],
+    })
+}
+
+pub(super) fn mul_ref(k: SparseColMatRef<'_, usize, Real>, x: &[Real]) -> Vec<Real> {
+    let mut y = vec![0.0; k.nrows()];
+    for (j, &xj) in x.iter().enumerate() {
+        for (&i, &v) in k.row_idx_of_col_raw(j).iter().zip(k.val_of_col(j)) {
+            y[i] += v * xj;
+        }
+    }
+    y
+}
+
+/// The pivots $d_k$ of an $LDL^\top$ factor, in elimination order.
+pub(super) fn ldlt_pivots(sym: &SymbolicCholesky<usize>, l_values: &[Real]) -> Vec<Real> {
+    match sym.raw() {
+        SymbolicCholeskyRaw::Simplicial(s) => {
+            let l = SimplicialLdltRef::new(s, l_values);
+            let (cp, ri) = (s.col_ptr(), s.row_idx());
+            let vals = l.values();
+            (0..s.ncols())
+                .map(|j| {
+                    let range = cp[j]..cp[j + 1];
+                    let pos = ri[range.clone()]
+                        .iter()
+                        .position(|&r| r == j)
+                        .expect("diagonal stored");
+                    vals[range.start + pos]
+                })
+                .collect()
+        }
+        SymbolicCholeskyRaw::Supernodal(s) => {
+            let l = SupernodalLdltRef::new(s, l_values);
+            let mut d = Vec::with_capacity(s.ncols());
+            for sn in 0..s.n_supernodes() {
+                let v = l.supernode(sn).val();
+                let ncols = v.ncols();
+                for c in 0..ncols {
+                    d.push(v[(c, c)]);
+                }
+            }
+            d
+        }
+    }
+}
+
+fn pivot_report(
+    sym: &SymbolicCholesky<usize>,
+    l_values: &[Real],
+    k: SparseColMatRef<'_, usize, Real>,
+    tol: Real,
+) -> PivotReport {
+    let d = ldlt_pivots(sym, l_values);
+    let n = d.len();
+    let fwd: Vec<usize> = match sym.perm() {
+        Some(p) => p.arrays().0.to_vec(),
+        None => (0..n).collect(),
+    };
+    let diag = diagonal(k);
+    let mut r = PivotReport {
+        min_ratio: Real::INFINITY,
+        ..Default::default()
+    };
+    for (step, &dk) in d.iter().enumerate() {
+        let dof = fwd[step];
+        let kk = diag[dof].abs();
+        let ratio = if kk > 0.0 { dk.abs() / kk } else { 0.0 };
+        r.min_ratio = r.min_ratio.min(ratio);
+        if !dk.is_finite() || ratio <= tol {
+            r.n_zero += 1;
+            r.first_zero.get_or_insert(dof);
+        } else if dk < 0.0 {
+            r.n_negative += 1;
+            r.first_negative.get_or_insert(dof);
+        }
+    }
+    r
+}
+
+/// The diagonal of `k`.
+pub fn diagonal(k: SparseColMatRef<'_, usize, Real>) -> Vec<Real> {
+    (0..k.ncols())
+        .map(|j| {
+            k.row_idx_of_col_raw(j)
+                .iter()
+                .zip(k.val_of_col(j))
+                .filter(|&(&i, _)| i == j)
+                .map(|(_, &v)| v)
+                .sum()
+        })
+        .collect()
+}
+
+impl Factor<'_> {
+    /// Which factorization this is.
+    pub fn method(&self) -> Method {
+        self.analysis.method()
+    }
+
+    /// Whether a symmetric $K$ was factorized as $LL^\top$
+    /// ([`Cholesky::LltFirst`] succeeded).
+    pub fn is_llt(&self) -> bool {
+        self.llt
+    }
+
+    /// Overwrite `rhs` (n x m, one right-hand side per column) with
+    /// $K^{-1}$ `rhs`.
+    pub fn solve_in_place(&self, rhs: MatMut<'_, Real>) {
+        let par = self.par;
+        if let Some(sym) = self.analysis.chol() {
+            let mut mem = MemBuffer::new(sym.solve_in_place_scratch::<Real>(rhs.ncols(), par));
+            if self.llt {
+                let llt = LltRef::new(sym, &self.l_values);
+                llt.solve_in_place_with_conj(Conj::No, rhs, par, MemStack::new(&mut mem));
+            } else {
+                let ldlt = LdltRef::new(sym, &self.l_values);
+                ldlt.solve_in_place_with_conj(Conj::No, rhs, par, MemStack::new(&mut mem));
+            }
+        } else {
+            use faer::linalg::solvers::SolveCore;
+            self.lu
+                .as_ref()
+                .expect("LU factor")
+                .solve_in_place_with_conj(Conj::No, rhs);
+        }
+    }
+}
