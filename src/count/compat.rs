@@ -17,32 +17,9 @@ use faer::Mat;
 use crate::math::Real;
 use crate::network::{Body, NetContact};
 
-/// Which degrees of freedom and constraints the count uses.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Dofs {
-    /// $(u_x, u_y)$ per disk, one constraint per contact.
-    Frictionless,
-    /// $(u_x, u_y, \theta)$ per disk, two constraints per contact.
-    Frictional,
-}
-
-impl Dofs {
-    /// Degrees of freedom per disk.
-    pub fn per_disk(self) -> usize {
-        match self {
-            Dofs::Frictionless => 2,
-            Dofs::Frictional => 3,
-        }
-    }
-
-    /// Constraints per contact.
-    pub fn per_contact(self) -> usize {
-        match self {
-            Dofs::Frictionless => 1,
-            Dofs::Frictional => 2,
-        }
-    }
-}
+/// Which degrees of freedom and constraints the count uses: the model's
+/// ([`crate::stiffness::Dofs`]).
+pub use crate::stiffness::Dofs;
 
 /// Dense compatibility matrix: rows constraints, columns degrees of freedom.
 ///

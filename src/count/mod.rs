@@ -35,7 +35,7 @@ use std::collections::HashMap;
 
 use crate::law::Friction;
 use crate::math::{Real, wrap_x};
-use crate::network::{Body, ContactNetwork, NetContact, NetworkError, RattlerRule};
+use crate::network::{Body, ContactNetwork, NetContact, NetworkError};
 use crate::pile::Pile;
 
 /// Whether the count gives disks a rotation and contacts a tangential
@@ -260,15 +260,8 @@ pub struct CountReport {
 
 /// Count a pile: coordination, rattlers, rank, clusters and $\zeta$.
 pub fn count(pile: &Pile, params: &CountParams) -> Result<CountReport, CountError> {
-    let dofs = match (params.tangential, pile.scene.friction) {
-        (Tangential::On, _) | (Tangential::Auto, Friction::Frictional) => Dofs::Frictional,
-        (Tangential::Off, _) | (Tangential::Auto, Friction::Frictionless) => Dofs::Frictionless,
-    };
-    let rule = match dofs {
-        Dofs::Frictionless => RattlerRule::Frictionless,
-        Dofs::Frictional => RattlerRule::Frictional,
-    };
-    let mut net = ContactNetwork::from_pile(pile, rule)?;
+    let dofs = params.tangential.dofs(pile.scene.friction);
+    let mut net = ContactNetwork::from_pile(pile, dofs.rattler_rule())?;
     if !params.remove_rattlers {
         net.rattler.iter_mut().for_each(|r| *r = false);
     }

@@ -42,6 +42,57 @@ pub enum Tangential {
     Off,
 }
 
+/// The resolved model: which degrees of freedom a disk has and which
+/// constraints a contact makes, and so which rattler rule and stiffness
+/// terms go with them. Built once from the pile's friction and the user's
+/// [`Tangential`] ([`Tangential::dofs`]); the stiffness, the response and
+/// the count all read their choice from it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Dofs {
+    /// $(u_x, u_y)$ per disk, one constraint per contact.
+    Frictionless,
+    /// $(u_x, u_y, \theta)$ per disk, two constraints per contact.
+    Frictional,
+}
+
+impl Dofs {
+    /// Degrees of freedom per disk.
+    pub fn per_disk(self) -> usize {
+        match self {
+            Dofs::Frictionless => 2,
+            Dofs::Frictional => 3,
+        }
+    }
+
+    /// Constraints per contact.
+    pub fn per_contact(self) -> usize {
+        match self {
+            Dofs::Frictionless => 1,
+            Dofs::Frictional => 2,
+        }
+    }
+
+    /// The rattler rule of these degrees of freedom: a disk is a rattler
+    /// when its contacts cannot hold it with 2 (or 3) degrees of freedom.
+    pub fn rattler_rule(self) -> RattlerRule {
+        match self {
+            Dofs::Frictionless => RattlerRule::Frictionless,
+            Dofs::Frictional => RattlerRule::Frictional,
+        }
+    }
+}
+
+impl Tangential {
+    /// The degrees of freedom of this choice on a pile made with
+    /// `friction`: `Auto` follows the pile, `On` and `Off` override it.
+    pub fn dofs(self, friction: Friction) -> Dofs {
+        match (self, friction) {
+            (Tangential::On, _) | (Tangential::Auto, Friction::Frictional) => Dofs::Frictional,
+            (Tangential::Off, _) | (Tangential::Auto, Friction::Frictionless) => Dofs::Frictionless,
+        }
+    }
+}
+
 /// Whether the geometric (prestress) part of $K$ is included.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum Prestress {
@@ -66,22 +117,14 @@ impl StiffnessParams {
     /// Whether the response has tangential springs, for a pile made with
     /// `friction`.
     pub fn frictional(&self, friction: Friction) -> bool {
-        match self.tangential {
-            Tangential::Auto => friction == Friction::Frictional,
-            Tangential::On => true,
-            Tangential::Off => false,
-        }
+        self.tangential.dofs(friction) == Dofs::Frictional
     }
 
     /// The rattler rule that goes with the degrees of freedom of this
     /// model on a pile made with `friction`: the frictional rule (3 dof per
     /// disk) with tangential springs, else the frictionless one.
     pub fn rattler_rule(&self, friction: Friction) -> RattlerRule {
-        if self.frictional(friction) {
-            RattlerRule::Frictional
-        } else {
-            RattlerRule::Frictionless
-        }
+        self.tangential.dofs(friction).rattler_rule()
     }
 
     /// The friction model and contact law a dynamic simulation of this
