@@ -7,15 +7,12 @@ use std::path::PathBuf;
 use anyhow::{Context, Result};
 use clap::ValueEnum;
 
-use isopile::network::{ContactNetwork, RattlerRule};
 use isopile::pile::write_csv;
-use isopile::report::{VtkField, write_mtx, write_mtx_vector, write_vtp};
-use isopile::response::{ResponseParams, Site, push_floor_disk, sites};
-use isopile::stiffness::assemble;
+use isopile::report::{VtkField, write_system, write_vtp};
+use isopile::response::{ResponseError, ResponseParams, Site, push_floor_disk, stiffness_system};
 
-use super::import::ImportArgs;
-use super::respond::{ModelArgs, parse_site};
-use super::util::{OutputSet, load_pile_with, pile_or_default, stdout};
+use super::args::{ImportArgs, ModelArgs, load_pile_with, one_site, parse_site, pile_or_default};
+use super::util::{OutputSet, stdout};
 
 #[derive(Clone, Copy, Debug, ValueEnum, PartialEq, Eq)]
 enum To {
@@ -52,58 +49,24 @@ pub fn run(args: Args) -> Result<()> {
     let loaded = load_pile_with(&path, &args.import)?;
     let pile = &loaded.pile;
     let stiffness = args.model.stiffness();
-    let site = match args.site {
-        Site::All => anyhow::bail!("--site all is not available for export: name one site"),
-        s => sites(pile, s)
-            .with_context(|| format!("pile {}", path.display()))?
-            .first()
-            .copied()
-            .context("no push site")?,
-    };
+    let site = one_site(
+        pile,
+        args.site,
+        &path,
+        "--site all is not available for export: name one site",
+    )?;
     // every file of the export, or none
     let mut set = OutputSet::new();
     set.dir(&args.out)?;
     match args.to {
         To::Mtx => {
-            let frictional = stiffness.frictional(pile.scene.friction);
-            let rule = if frictional {
-                RattlerRule::Frictional
-            } else {
-                RattlerRule::Frictionless
-            };
-            let network = ContactNetwork::from_pile(pile, rule)
-                .with_context(|| format!("contact network of {}", path.display()))?;
-            let k = assemble(&network, &pile.law, pile.scene.friction, &stiffness)
-                .with_context(|| format!("stiffness of {}", path.display()))?;
-            let note = format!(
-                "isopile {} export of {}\ntangential {}, prestress {}, k_n = {:e}, k_t = {:e}\nsolve K_ff d = rhs; rhs = -K_fb e_y for floor disk {site}; D_y = sum |d_y| (see dofs.csv)",
-                env!("CARGO_PKG_VERSION"),
-                path.display(),
-                if k.frictional { "on" } else { "off" },
-                if k.prestress { "on" } else { "off" },
-                k.k_n,
-                k.k_t
-            );
-            let rhs = k.push_rhs(site);
-            let files = [("K_ff.mtx", 0), ("K_fb.mtx", 1), ("rhs.mtx", 2)];
-            for (name, what) in files {
-                set.file(&args.out.join(name), |w| {
-                    match what {
-                        0 => write_mtx(&k.ff, &note, w)?,
-                        1 => write_mtx(&k.fb, &note, w)?,
-                        _ => write_mtx_vector(&rhs, &note, w)?,
-                    }
-                    Ok(())
-                })?;
-            }
-            set.file(&args.out.join("dofs.csv"), |w| {
-                writeln!(w, "dof,disk,component")?;
-                for q in 0..k.dofs.n_dof() {
-                    let (i, c) = k.dofs.owner(q);
-                    writeln!(w, "{q},{i},{}", c.as_str())?;
+            let k = stiffness_system(pile, &stiffness).map_err(|e| match e {
+                ResponseError::Network(_) => {
+                    anyhow::Error::new(e).context(format!("contact network of {}", path.display()))
                 }
-                Ok(())
+                e => anyhow::Error::new(e).context(format!("stiffness of {}", path.display())),
             })?;
+            write_system(&mut set, &args.out, &k, &path.display().to_string(), site)?;
         }
         To::Vtk => {
             let r = push_floor_disk(

@@ -35,21 +35,14 @@ use std::collections::HashMap;
 
 use crate::law::Friction;
 use crate::math::{Real, wrap_x};
-use crate::network::{Body, ContactNetwork, NetContact, NetworkError, RattlerRule};
+use crate::network::{Body, ContactNetwork, NetContact, NetworkError};
 use crate::pile::Pile;
 
 /// Whether the count gives disks a rotation and contacts a tangential
-/// constraint.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
-pub enum Tangential {
-    /// As the pile was made: on for frictional piles.
-    #[default]
-    Auto,
-    /// Always (3 dof per disk, 2 constraints per contact).
-    On,
-    /// Never (2 dof per disk, 1 constraint per contact).
-    Off,
-}
+/// constraint: the response's choice ([`crate::stiffness::Tangential`]), so
+/// the count and the stiffness of one model agree. `On`: 3 dof per disk, 2
+/// constraints per contact; `Off`: 2 dof per disk, 1 constraint per contact.
+pub use crate::stiffness::Tangential;
 
 /// When to compute the numerical rank.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -267,15 +260,8 @@ pub struct CountReport {
 
 /// Count a pile: coordination, rattlers, rank, clusters and $\zeta$.
 pub fn count(pile: &Pile, params: &CountParams) -> Result<CountReport, CountError> {
-    let dofs = match (params.tangential, pile.scene.friction) {
-        (Tangential::On, _) | (Tangential::Auto, Friction::Frictional) => Dofs::Frictional,
-        (Tangential::Off, _) | (Tangential::Auto, Friction::Frictionless) => Dofs::Frictionless,
-    };
-    let rule = match dofs {
-        Dofs::Frictionless => RattlerRule::Frictionless,
-        Dofs::Frictional => RattlerRule::Frictional,
-    };
-    let mut net = ContactNetwork::from_pile(pile, rule)?;
+    let dofs = params.tangential.dofs(pile.scene.friction);
+    let mut net = ContactNetwork::from_pile(pile, dofs.rattler_rule())?;
     if !params.remove_rattlers {
         net.rattler.iter_mut().for_each(|r| *r = false);
     }

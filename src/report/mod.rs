@@ -9,13 +9,27 @@
 //! font.
 
 mod atomic;
+mod count;
 mod font;
 mod modes;
 mod mtx;
+mod pile;
+mod push;
+mod response;
+mod settle;
+mod solve;
+mod tradeoff;
 mod vtk;
 
 pub use atomic::{OutputSet, write_atomic, write_atomic_path};
+pub use count::{Counted, count_json, count_table, write_count_csv, write_count_files};
 pub use font::register_font;
-pub use modes::write_modes;
-pub use mtx::{write_mtx, write_mtx_dense, write_mtx_vector};
+pub use modes::{modes_json, modes_table, write_modes};
+pub use mtx::{write_mtx, write_mtx_dense, write_mtx_vector, write_system};
+pub use pile::{import_summary, info_table};
+pub use push::{PushReport, push_json, push_table};
+pub use response::{response_json, response_table, write_response_files};
+pub use settle::settle_summary;
+pub use solve::{solve_json, solve_table};
+pub use tradeoff::{plot_tradeoff, tradeoff_table};
 pub use vtk::{VtkField, write_vtp};
