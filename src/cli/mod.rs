@@ -111,7 +111,8 @@ pub fn run() -> i32 {
 
 /// Whether a failure is a closed stdout (`| head`): an io error of kind
 /// broken pipe anywhere in the chain, also inside the serde_json and csv
-/// errors that wrap the writes of JSON and CSV reports.
+/// errors that wrap the writes of JSON and CSV reports, and inside the
+/// library's typed errors (which show an inner error as their own).
 fn is_broken_pipe(e: &anyhow::Error) -> bool {
     use std::io::ErrorKind::BrokenPipe;
     e.chain().any(|c| {
@@ -124,5 +125,9 @@ fn is_broken_pipe(e: &anyhow::Error) -> bool {
                     csv::ErrorKind::Io(io) => io.kind() == BrokenPipe,
                     _ => false,
                 })
+            || c.downcast_ref::<isopile::report::WriteError>()
+                .is_some_and(|x| x.io_kind() == Some(BrokenPipe))
+            || c.downcast_ref::<isopile::draw::DrawError>()
+                .is_some_and(|x| x.io_kind() == Some(BrokenPipe))
     })
 }

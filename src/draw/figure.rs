@@ -4,7 +4,9 @@
 
 use std::path::Path;
 
-use anyhow::Result;
+use super::DrawError;
+
+type Result<T, E = DrawError> = std::result::Result<T, E>;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
@@ -85,11 +87,13 @@ pub fn render_png(fig: &impl Figure) -> Result<Vec<u8>> {
 /// pile picture of a few flat colours is 3 to 10 times smaller than the
 /// image crate's default encoding.
 pub fn encode_png(rgb: &[u8], w: u32, h: u32) -> Result<Vec<u8>> {
-    anyhow::ensure!(
-        rgb.len() == w as usize * h as usize * 3,
-        "an RGB buffer of {} bytes is not {w} x {h} px",
-        rgb.len()
-    );
+    if rgb.len() != w as usize * h as usize * 3 {
+        return Err(DrawError::Buffer {
+            len: rgb.len(),
+            w,
+            h,
+        });
+    }
     let mut palette: std::collections::HashMap<[u8; 3], u8> = Default::default();
     let mut indices = Vec::with_capacity(rgb.len() / 3);
     for p in rgb.chunks_exact(3) {
@@ -139,11 +143,11 @@ pub fn write_figure(fig: &impl Figure, path: &Path, format: PictureFormat) -> Re
     match format {
         PictureFormat::Png => {
             let png = render_png(fig)?;
-            write_atomic(path, |w| Ok(w.write_all(&png)?))
+            Ok(write_atomic(path, |w| Ok(w.write_all(&png)?))?)
         }
         PictureFormat::Svg => {
             let svg = render_svg(fig)?;
-            write_atomic(path, |w| Ok(w.write_all(svg.as_bytes())?))
+            Ok(write_atomic(path, |w| Ok(w.write_all(svg.as_bytes())?))?)
         }
     }
 }

@@ -49,7 +49,7 @@ pub use picture::{Arrow, DiskMark, LegendItem, Panel, Picture, Segment};
 
 use std::path::{Path, PathBuf};
 
-use anyhow::Context;
+use crate::report::WriteError;
 
 use crate::count::{CountError, CountParams, NumericPolicy, Tangential, count};
 use crate::math::Real;
@@ -232,6 +232,56 @@ pub enum DrawError {
     /// The modes could not be computed (message as for `Count`).
     #[error("the modes: {0}")]
     Modes(ModesError),
+    /// A plotters backend failed (its message: plotters' error types are
+    /// generic over the backend).
+    #[error("{0}")]
+    Plot(String),
+    /// A buffer handed to [`encode_png`] does not hold `3 w h` bytes.
+    #[error("an RGB buffer of {len} bytes is not {w} x {h} px")]
+    Buffer {
+        /// Its length (bytes).
+        len: usize,
+        /// Width (px).
+        w: u32,
+        /// Height (px).
+        h: u32,
+    },
+    /// The PNG encoder failed.
+    #[error(transparent)]
+    Png(#[from] png::EncodingError),
+    /// Writing a picture file failed (the output's checks, the font, the
+    /// file itself).
+    #[error(transparent)]
+    Write(#[from] WriteError),
+    /// Drawing or writing the picture file `path` failed; `source` says why.
+    #[error("writing the picture {}", path.display())]
+    Picture {
+        /// The picture file.
+        path: PathBuf,
+        /// Why.
+        #[source]
+        source: Box<DrawError>,
+    },
+}
+
+impl DrawError {
+    /// The kind of the I/O error behind this one, if there is one
+    /// ([`WriteError::io_kind`]).
+    pub fn io_kind(&self) -> Option<std::io::ErrorKind> {
+        match self {
+            DrawError::Write(e) => e.io_kind(),
+            DrawError::Picture { source, .. } => source.io_kind(),
+            _ => None,
+        }
+    }
+}
+
+impl<E: std::error::Error + Send + Sync> From<plotters::drawing::DrawingAreaErrorKind<E>>
+    for DrawError
+{
+    fn from(e: plotters::drawing::DrawingAreaErrorKind<E>) -> Self {
+        DrawError::Plot(e.to_string())
+    }
 }
 
 /// What a picture shows, in numbers (for the caller's report and tests).
@@ -507,18 +557,19 @@ pub fn check_size(picture: &Picture, format: PictureFormat) -> Result<(u32, u32)
 /// [`draw`] `pile` and write the picture to `path` (PNG or SVG by its
 /// extension), atomically: the output is checked first (format, directory,
 /// size), then drawn, then renamed into place.
-pub fn draw_to_file(pile: &Pile, params: &DrawParams, path: &Path) -> anyhow::Result<Drawn> {
+pub fn draw_to_file(pile: &Pile, params: &DrawParams, path: &Path) -> Result<Drawn, DrawError> {
     let format = check_output(path)?;
     if !(MIN_WIDTH_PX..=MAX_WIDTH_PX).contains(&params.width_px) {
         return Err(DrawError::Width {
             width: params.width_px,
-        }
-        .into());
+        });
     }
     let drawing = draw(pile, params)?;
     let size = check_size(&drawing.picture, format)?;
-    write_figure(&drawing.picture, path, format)
-        .with_context(|| format!("writing the picture {}", path.display()))?;
+    write_figure(&drawing.picture, path, format).map_err(|e| DrawError::Picture {
+        path: path.to_path_buf(),
+        source: Box::new(e),
+    })?;
     Ok(Drawn {
         path: path.to_path_buf(),
         format,

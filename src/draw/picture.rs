@@ -14,7 +14,9 @@
 //! with `<line>`, `<rect>`, `<circle>`, `<polygon>` and `<text>` only, so
 //! the pile's elements can be counted.
 
-use anyhow::Result;
+use super::DrawError;
+
+type Result<T, E = DrawError> = std::result::Result<T, E>;
 use plotters::coord::Shift;
 use plotters::element::{Drawable, PointCollection};
 use plotters::prelude::*;

@@ -9,7 +9,9 @@
 //! Unicode subscript letters where they exist (`k_n` -> `kₙ`) and the
 //! markup dropped where they do not (`D_y` -> `Dy`).
 
-use anyhow::Result;
+use super::DrawError;
+
+type Result<T, E = DrawError> = std::result::Result<T, E>;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::FontTransform;

@@ -26,7 +26,9 @@ use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
 
-use anyhow::{Context, Result, bail};
+use super::error::{IoAt, WriteError};
+
+type Result<T, E = WriteError> = std::result::Result<T, E>;
 
 /// Write a file atomically: into a temporary file beside it, then rename,
 /// so a failure never leaves a half-written output (see the module doc for
@@ -89,22 +91,20 @@ fn resolve(path: &Path) -> Result<Target> {
                     .filter(|d| !d.as_os_str().is_empty())
                     .unwrap_or(Path::new("."));
                 if !dir.is_dir() {
-                    bail!(
-                        "output {}: the directory {} does not exist",
-                        path.display(),
-                        dir.display()
-                    );
+                    return Err(WriteError::NoDirectory {
+                        path: path.to_path_buf(),
+                        dir: dir.to_path_buf(),
+                    });
                 }
                 return Ok(Target::Regular(normalized(&p)));
             }
             Err(e) => {
-                return Err(e).with_context(|| format!("output {}", path.display()));
+                return Err(WriteError::path("output", path, e));
             }
         };
         let ft = meta.file_type();
         if ft.is_symlink() {
-            let to = std::fs::read_link(&p)
-                .with_context(|| format!("reading the link {}", p.display()))?;
+            let to = std::fs::read_link(&p).io_at("reading the link", &p)?;
             p = if to.is_absolute() {
                 to
             } else {
@@ -116,30 +116,21 @@ fn resolve(path: &Path) -> Result<Target> {
             return Ok(Target::Regular(normalized(&p)));
         }
         if ft.is_dir() {
-            bail!("output {} is a directory; give a file name", path.display());
+            return Err(WriteError::IsDirectory(path.to_path_buf()));
         }
         #[cfg(unix)]
         {
             use std::os::unix::fs::FileTypeExt;
             if ft.is_socket() {
-                bail!(
-                    "output {} is a socket; isopile cannot write to it",
-                    path.display()
-                );
+                return Err(WriteError::Socket(path.to_path_buf()));
             }
             if ft.is_block_device() {
-                bail!(
-                    "output {} is a block device; isopile refuses to write to it",
-                    path.display()
-                );
+                return Err(WriteError::BlockDevice(path.to_path_buf()));
             }
         }
         return Ok(Target::Special(p));
     }
-    bail!(
-        "output {}: too many levels of symbolic links",
-        path.display()
-    )
+    Err(WriteError::LinkLoop(path.to_path_buf()))
 }
 
 /// A regular target as one path per file: its directory canonical, so two
@@ -167,9 +158,9 @@ fn open_special(p: &Path) -> Result<File> {
             .open(p)
             .map_err(|e| {
                 if e.raw_os_error() == Some(libc::ENXIO) {
-                    anyhow::anyhow!("no process is reading the FIFO {}", p.display())
+                    WriteError::NoReader(p.to_path_buf())
                 } else {
-                    anyhow::Error::new(e).context(format!("opening {}", p.display()))
+                    WriteError::path("opening", p, e)
                 }
             })?;
         // Back to blocking writes now that the reader is known to exist.
@@ -187,10 +178,7 @@ fn open_special(p: &Path) -> Result<File> {
     }
     #[cfg(not(unix))]
     {
-        OpenOptions::new()
-            .write(true)
-            .open(p)
-            .with_context(|| format!("opening {}", p.display()))
+        OpenOptions::new().write(true).open(p).io_at("opening", p)
     }
 }
 
@@ -242,10 +230,7 @@ impl OutputSet {
     /// call creates are removed again if the set does not commit.
     pub fn dir(&mut self, dir: &Path) -> Result<()> {
         if dir.exists() && !dir.is_dir() {
-            bail!(
-                "output directory {} is a file, not a directory",
-                dir.display()
-            );
+            return Err(WriteError::DirIsFile(dir.to_path_buf()));
         }
         let mut missing = Vec::new();
         let mut d = dir.to_path_buf();
@@ -257,8 +242,7 @@ impl OutputSet {
             }
         }
         for m in missing.iter().rev() {
-            std::fs::create_dir(m)
-                .with_context(|| format!("creating output directory {}", m.display()))?;
+            std::fs::create_dir(m).io_at("creating output directory", m)?;
             cleanup::register(m, true);
             self.created_dirs.push(m.clone());
         }
@@ -267,12 +251,10 @@ impl OutputSet {
 
     fn check_new(&self, path: &Path, target: &Target) -> Result<()> {
         if let Some(s) = self.staged.iter().find(|s| &s.target == target) {
-            bail!(
-                "output {} is written twice in one command (also as {}): give the outputs \
-                 different paths",
-                path.display(),
-                s.named.display()
-            );
+            return Err(WriteError::Twice {
+                path: path.to_path_buf(),
+                also: s.named.clone(),
+            });
         }
         Ok(())
     }
@@ -287,7 +269,7 @@ impl OutputSet {
         self.check_new(path, &target)?;
         if !matches!(target, Target::Regular(_)) {
             let mut bytes = Vec::new();
-            body(&mut bytes).with_context(|| format!("writing {}", path.display()))?;
+            body(&mut bytes).map_err(|e| e.writing(path))?;
             self.staged.push(Staged {
                 named: path.to_path_buf(),
                 target,
@@ -296,7 +278,7 @@ impl OutputSet {
             return Ok(());
         }
         self.stage_file(path, target, "", |tmp| {
-            let f = File::create(tmp).with_context(|| format!("creating {}", tmp.display()))?;
+            let f = File::create(tmp).io_at("creating", tmp)?;
             let mut w = BufWriter::new(f);
             body(&mut w)?;
             w.flush()?;
@@ -327,7 +309,7 @@ impl OutputSet {
     ) -> Result<()> {
         let name = path
             .file_name()
-            .with_context(|| format!("output path {} has no file name", path.display()))?
+            .ok_or_else(|| WriteError::NoFileName(path.to_path_buf()))?
             .to_string_lossy()
             .into_owned();
         let dir = match &target {
@@ -356,7 +338,7 @@ impl OutputSet {
             Err(e) => {
                 let _ = std::fs::remove_file(&tmp);
                 cleanup::unregister(&tmp);
-                Err(e).with_context(|| format!("writing {}", path.display()))
+                Err(e.writing(path))
             }
         }
     }
@@ -396,7 +378,7 @@ impl OutputSet {
                 }
                 Ok(())
             })();
-            written.with_context(|| format!("writing {}", s.named.display()))?;
+            written.map_err(|e| e.writing(&s.named))?;
         }
         let mut done: Vec<(PathBuf, Option<PathBuf>)> = Vec::new();
         let mut result = Ok(());
@@ -412,8 +394,7 @@ impl OutputSet {
                     let name = target.file_name().unwrap_or_default().to_string_lossy();
                     let b = temp_name(dir, &name, "bak", "");
                     if let Err(e) = std::fs::rename(target, &b) {
-                        result = Err(anyhow::Error::new(e)
-                            .context(format!("replacing {}", s.named.display())));
+                        result = Err(WriteError::path("replacing", &s.named, e));
                         break;
                     }
                     Some(b)
@@ -424,11 +405,11 @@ impl OutputSet {
                 if let Some(b) = &backup {
                     let _ = std::fs::rename(b, target);
                 }
-                result = Err(anyhow::Error::new(e).context(format!(
-                    "renaming {} to {}",
-                    tmp.display(),
-                    s.named.display()
-                )));
+                result = Err(WriteError::Rename {
+                    from: tmp.clone(),
+                    to: s.named.clone(),
+                    source: e,
+                });
                 break;
             }
             cleanup::unregister(tmp);
@@ -640,7 +621,9 @@ mod tests {
         set.dir(&d.join("sub/deeper")).unwrap();
         set.file(&d.join("a.txt"), |w| Ok(w.write_all(b"new a")?))
             .unwrap();
-        let e = set.file(&d.join("sub/deeper/b.txt"), |_| bail!("disk full"));
+        let e = set.file(&d.join("sub/deeper/b.txt"), |_| {
+            Err(std::io::Error::other("disk full").into())
+        });
         assert!(e.is_err());
         drop(set);
         assert_eq!(listing(&d), vec!["a.txt"]);

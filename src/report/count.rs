@@ -4,7 +4,9 @@
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
-use anyhow::Result;
+use super::WriteError;
+
+type Result<T, E = WriteError> = std::result::Result<T, E>;
 use serde_json::{Value, json};
 
 use super::OutputSet;

@@ -1,13 +1,13 @@
 //! The one font of every picture isopile draws.
 
-use anyhow::Result;
+use super::WriteError;
 use plotters::style::FontStyle;
 
 /// Register the embedded DejaVu Sans (`assets/DejaVuSans.ttf`) as plotters'
 /// `sans-serif`, once per process: no system fonts, no fontconfig, so a
 /// picture looks the same on every machine. Every drawing routine calls it
 /// before it measures or draws text.
-pub fn register_font() -> Result<()> {
+pub fn register_font() -> Result<(), WriteError> {
     static ONCE: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
     let ok = *ONCE.get_or_init(|| {
         plotters::style::register_font(
@@ -17,6 +17,5 @@ pub fn register_font() -> Result<()> {
         )
         .is_ok()
     });
-    anyhow::ensure!(ok, "the embedded font is not a valid TrueType font");
-    Ok(())
+    if ok { Ok(()) } else { Err(WriteError::Font) }
 }

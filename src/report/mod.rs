@@ -10,6 +10,7 @@
 
 mod atomic;
 mod count;
+mod error;
 mod font;
 mod modes;
 mod mtx;
@@ -23,6 +24,7 @@ mod vtk;
 
 pub use atomic::{OutputSet, write_atomic, write_atomic_path};
 pub use count::{Counted, count_json, count_table, write_count_csv, write_count_files};
+pub use error::{BoxError, WriteError};
 pub use font::register_font;
 pub use modes::{modes_json, modes_table, write_modes};
 pub use mtx::{write_mtx, write_mtx_dense, write_mtx_vector, write_system};

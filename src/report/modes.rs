@@ -1,7 +1,9 @@
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
-use anyhow::Result;
+use super::WriteError;
+
+type Result<T, E = WriteError> = std::result::Result<T, E>;
 use plotters::prelude::*;
 
 use super::{OutputSet, VtkField, register_font, write_vtp};

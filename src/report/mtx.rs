@@ -69,7 +69,7 @@ pub fn write_system(
     k: &crate::stiffness::Stiffness,
     label: &str,
     site: u32,
-) -> anyhow::Result<()> {
+) -> Result<(), super::WriteError> {
     let note = format!(
         "isopile {} export of {}\ntangential {}, prestress {}, k_n = {:e}, k_t = {:e}\nsolve K_ff d = rhs; rhs = -K_fb e_y for floor disk {site}; D_y = sum |d_y| (see dofs.csv)",
         env!("CARGO_PKG_VERSION"),

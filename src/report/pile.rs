@@ -3,7 +3,9 @@
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
-use anyhow::Result;
+use super::WriteError;
+
+type Result<T, E = WriteError> = std::result::Result<T, E>;
 
 use crate::pile::Loaded;
 

@@ -3,7 +3,9 @@
 use std::io::Write;
 use std::path::Path;
 
-use anyhow::Result;
+use super::WriteError;
+
+type Result<T, E = WriteError> = std::result::Result<T, E>;
 
 use crate::dem::{PushOutcome, PushParams, Reference, StopReason};
 use crate::pile::{Equilibrium, Pile};

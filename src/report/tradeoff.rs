@@ -4,7 +4,9 @@
 use std::io::Write;
 use std::path::Path;
 
-use anyhow::Result;
+use super::WriteError;
+
+type Result<T, E = WriteError> = std::result::Result<T, E>;
 use plotters::prelude::*;
 
 use super::{register_font, write_atomic_path};

@@ -134,7 +134,8 @@ pub fn write_jsonl<T: Serialize>(path: &Path, values: &[T]) -> Result<()> {
             w.write_all(b"\n")?;
         }
         Ok(())
-    })
+    })?;
+    Ok(())
 }
 
 /// Open a JSON-lines file for appending (created if missing).

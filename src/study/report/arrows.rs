@@ -125,7 +125,10 @@ impl Figure for ArrowFigure {
         self.picture().size()
     }
 
-    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<()>
+    fn draw<DB: DrawingBackend>(
+        &self,
+        root: &DrawingArea<DB, Shift>,
+    ) -> Result<(), crate::draw::DrawError>
     where
         DB::ErrorType: 'static,
     {

@@ -365,7 +365,10 @@ impl Figure for MapFigure {
         )
     }
 
-    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<()>
+    fn draw<DB: DrawingBackend>(
+        &self,
+        root: &DrawingArea<DB, Shift>,
+    ) -> Result<(), crate::draw::DrawError>
     where
         DB::ErrorType: 'static,
     {
