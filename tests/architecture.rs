@@ -119,3 +119,25 @@ fn the_cli_uses_only_the_stage_facades() {
         }
     }
 }
+
+/// The library reports typed errors (`report::WriteError`, `draw::DrawError`,
+/// `study::StudyError`, the stages' own): anyhow, which erases the type, is
+/// for the CLI alone.
+#[test]
+fn only_the_cli_uses_anyhow() {
+    let src = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("src");
+    let mut all = Vec::new();
+    files(&src, &mut all);
+    let lib: Vec<_> = all
+        .iter()
+        .filter(|f| !f.starts_with(src.join("cli")) && !f.ends_with("main.rs"))
+        .collect();
+    assert!(lib.len() > 20, "found only {} library files", lib.len());
+    for f in lib {
+        assert!(
+            !std::fs::read_to_string(f).unwrap().contains("anyhow"),
+            "{} mentions anyhow: library code returns typed errors",
+            f.display()
+        );
+    }
+}

@@ -129,5 +129,7 @@ fn is_broken_pipe(e: &anyhow::Error) -> bool {
                 .is_some_and(|x| x.io_kind() == Some(BrokenPipe))
             || c.downcast_ref::<isopile::draw::DrawError>()
                 .is_some_and(|x| x.io_kind() == Some(BrokenPipe))
+            || c.downcast_ref::<isopile::study::StudyError>()
+                .is_some_and(|x| x.io_kind() == Some(BrokenPipe))
     })
 }

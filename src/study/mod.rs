@@ -8,12 +8,14 @@
 //! [`store::merge`] joins the shards. [`report`] turns the records into
 //! Table 1, the figures and the CSV behind them.
 
+pub mod error;
 pub mod record;
 pub mod report;
 pub mod run;
 pub mod spec;
 pub mod store;
 
+pub use error::{StudyError, chain};
 pub use record::{
     CostRecord, CountRecord, MapsRecord, Record, ResponseRecord, SettleRecord, ZetaRecord,
     pile_file_name,

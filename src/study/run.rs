@@ -6,7 +6,9 @@ use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 use std::time::Instant;
 
-use anyhow::{Context, Result};
+use super::error::StudyError;
+
+type Result<T, E = StudyError> = std::result::Result<T, E>;
 use rayon::prelude::*;
 
 use super::record::{
@@ -122,7 +124,7 @@ pub fn run(
     });
     if todo.iter().any(|r| r.save_pile) {
         let p = store::piles_dir(&opts.dir);
-        std::fs::create_dir_all(&p).with_context(|| format!("creating {}", p.display()))?;
+        std::fs::create_dir_all(&p).map_err(StudyError::io("creating", &p))?;
     }
     let rec_path = store::records_path(&opts.dir, opts.shard);
     let cost_path = store::costs_path(&opts.dir, opts.shard);
@@ -138,7 +140,7 @@ pub fn run(
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()
-        .context("starting the worker threads")?;
+        .map_err(StudyError::Threads)?;
     let threads = pool.current_num_threads();
     pool.install(|| {
         todo.par_iter().try_for_each(|r| -> Result<()> {

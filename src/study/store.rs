@@ -20,7 +20,9 @@ use std::fs::{File, OpenOptions};
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
-use anyhow::{Context, Result, bail};
+use super::error::StudyError;
+
+type Result<T, E = StudyError> = std::result::Result<T, E>;
 use serde::Serialize;
 use serde::de::DeserializeOwned;
 
@@ -92,8 +94,7 @@ pub fn piles_dir(dir: &Path) -> PathBuf {
 /// line (no newline, or not valid JSON) was dropped. A bad line anywhere
 /// else is an error naming the file and line.
 pub fn read_jsonl<T: DeserializeOwned>(path: &Path) -> Result<(Vec<T>, bool)> {
-    let text =
-        std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+    let text = std::fs::read_to_string(path).map_err(StudyError::io("reading", path))?;
     let complete = text.ends_with('\n') || text.is_empty();
     let lines: Vec<&str> = text.lines().collect();
     let mut out = Vec::with_capacity(lines.len());
@@ -107,11 +108,13 @@ pub fn read_jsonl<T: DeserializeOwned>(path: &Path) -> Result<(Vec<T>, bool)> {
             Ok(v) if !last || complete => out.push(v),
             Ok(_) => torn = true,
             Err(_) if last => torn = true,
-            Err(e) => bail!(
-                "{}: line {}: not a valid record: {e}",
-                path.display(),
-                k + 1
-            ),
+            Err(error) => {
+                return Err(StudyError::BadLine {
+                    path: path.to_path_buf(),
+                    line: k + 1,
+                    error,
+                });
+            }
         }
     }
     Ok((out, torn))
@@ -123,7 +126,7 @@ pub fn append_jsonl<T: Serialize>(file: &mut File, path: &Path, value: &T) -> Re
     line.push('\n');
     file.write_all(line.as_bytes())
         .and_then(|()| file.sync_data())
-        .with_context(|| format!("appending to {}", path.display()))
+        .map_err(StudyError::io("appending to", path))
 }
 
 /// Rewrite a JSON-lines file atomically with `values`.
@@ -144,7 +147,10 @@ pub fn open_append(path: &Path) -> Result<File> {
         .create(true)
         .append(true)
         .open(path)
-        .with_context(|| format!("opening {} for appending", path.display()))
+        .map_err(|source| StudyError::OpenAppend {
+            path: path.to_path_buf(),
+            source,
+        })
 }
 
 /// Every records file in `dir` (unsharded and shards), sorted by name.
@@ -157,7 +163,7 @@ fn files_like(dir: &Path, stem: &str) -> Result<Vec<PathBuf>> {
     let entries = match std::fs::read_dir(dir) {
         Ok(e) => e,
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(v),
-        Err(e) => return Err(e).with_context(|| format!("reading directory {}", dir.display())),
+        Err(e) => return Err(StudyError::io("reading directory", dir)(e)),
     };
     for e in entries {
         let p = e?.path();
@@ -190,13 +196,11 @@ fn insert_records(
     for r in records {
         if let Some((old, old_path)) = by_key.get(&r.key) {
             if *old != r {
-                bail!(
-                    "realization {} is in {} and in {} with different results; \
-                     were they made by different isopile versions?",
-                    r.key,
-                    old_path.display(),
-                    path.display()
-                );
+                return Err(StudyError::Conflict {
+                    key: r.key,
+                    first: old_path.clone(),
+                    second: path.to_path_buf(),
+                });
             }
             continue;
         }
@@ -226,14 +230,17 @@ pub fn load_costs(dir: &Path) -> Result<Vec<CostRecord>> {
 /// The spec stored in a results directory.
 pub fn load_spec(dir: &Path) -> Result<StudySpec> {
     let path = dir.join("spec.toml");
-    let text = crate::pile::read_text(&path, crate::pile::MAX_SPEC_BYTES).with_context(|| {
-        format!(
-            "reading {} (is {} a study results directory?)",
-            path.display(),
-            dir.display()
-        )
+    let text = crate::pile::read_text(&path, crate::pile::MAX_SPEC_BYTES).map_err(|source| {
+        StudyError::NoSpec {
+            path: path.clone(),
+            dir: dir.to_path_buf(),
+            source,
+        }
     })?;
-    StudySpec::from_toml(&text).with_context(|| format!("in {}", path.display()))
+    StudySpec::from_toml(&text).map_err(|source| StudyError::Spec {
+        path,
+        source: Box::new(source),
+    })
 }
 
 /// Make `dir` ready for a run of `spec` (text `spec_text`): create it, store
@@ -249,21 +256,14 @@ pub fn prepare(
     resume: bool,
 ) -> Result<std::collections::BTreeSet<String>> {
     if dir.exists() && !dir.is_dir() {
-        bail!(
-            "results directory {} is a file; choose another --out",
-            dir.display()
-        );
+        return Err(StudyError::ResultsIsFile(dir.to_path_buf()));
     }
-    std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    std::fs::create_dir_all(dir).map_err(StudyError::io("creating", dir))?;
     let spec_path = dir.join("spec.toml");
     if spec_path.exists() {
         let stored = load_spec(dir)?;
         if stored != *spec {
-            bail!(
-                "{} holds a different study (its spec.toml differs from this spec); \
-                 choose another --out",
-                dir.display()
-            );
+            return Err(StudyError::DifferentSpec(dir.to_path_buf()));
         }
     } else {
         write_atomic(&spec_path, |w| Ok(w.write_all(spec_text.as_bytes())?))?;
@@ -272,12 +272,10 @@ pub fn prepare(
     if own.exists() {
         let (records, torn) = read_jsonl::<Record>(&own)?;
         if !resume && !records.is_empty() {
-            bail!(
-                "{} already holds {} finished realization(s); pass --resume to continue \
-                 the study, or choose another --out",
-                own.display(),
-                records.len()
-            );
+            return Err(StudyError::NotResumed {
+                path: own,
+                count: records.len(),
+            });
         }
         if torn {
             write_jsonl(&own, &records)?;
@@ -323,14 +321,14 @@ fn same_dir(a: &Path, b: &Path) -> bool {
 /// study's spec beside another's records, never over unrelated files.
 fn check_merge_target(out: &Path, inputs: &[PathBuf], spec: &StudySpec) -> Result<()> {
     if out.exists() && !out.is_dir() {
-        bail!("merge target {} is a file, not a directory", out.display());
+        return Err(StudyError::MergeIntoFile(out.to_path_buf()));
     }
     if !out.is_dir() {
         return Ok(());
     }
     let same = same_dir;
     let names: Vec<String> = std::fs::read_dir(out)
-        .with_context(|| format!("reading directory {}", out.display()))?
+        .map_err(StudyError::io("reading directory", out))?
         .filter_map(|e| e.ok())
         .map(|e| e.file_name().to_string_lossy().into_owned())
         .collect();
@@ -338,19 +336,11 @@ fn check_merge_target(out: &Path, inputs: &[PathBuf], spec: &StudySpec) -> Resul
         return Ok(());
     }
     if !names.iter().any(|n| n == "spec.toml") {
-        bail!(
-            "merge target {} is not empty and holds no study (no spec.toml): refusing to merge \
-             into it; choose an empty or new --out",
-            out.display()
-        );
+        return Err(StudyError::MergeIntoNonStudy(out.to_path_buf()));
     }
     let stored = load_spec(out)?;
     if stored != *spec {
-        bail!(
-            "merge target {} holds a different study (its spec.toml differs from the shards'): \
-             refusing to merge into it; choose an empty or new --out",
-            out.display()
-        );
+        return Err(StudyError::MergeIntoOtherStudy(out.to_path_buf()));
     }
     let study_file = |n: &str| {
         n == "spec.toml"
@@ -359,11 +349,10 @@ fn check_merge_target(out: &Path, inputs: &[PathBuf], spec: &StudySpec) -> Resul
             || ((n.starts_with("records.") || n.starts_with("costs.")) && n.ends_with(".jsonl"))
     };
     if let Some(n) = names.iter().find(|n| !study_file(n)) {
-        bail!(
-            "merge target {} holds {n}, which is not part of a study results directory: refusing \
-             to merge into it; choose an empty or new --out",
-            out.display()
-        );
+        return Err(StudyError::MergeIntoForeign {
+            dir: out.to_path_buf(),
+            name: n.clone(),
+        });
     }
     Ok(())
 }
@@ -385,7 +374,7 @@ pub struct MergeSummary {
 /// same spec. `out` may be one of the inputs.
 pub fn merge(inputs: &[PathBuf], out: &Path) -> Result<MergeSummary> {
     if inputs.is_empty() {
-        bail!("study merge needs at least one results directory");
+        return Err(StudyError::MergeNothing);
     }
     let spec = load_spec(&inputs[0])?;
     check_merge_target(out, inputs, &spec)?;
@@ -398,17 +387,16 @@ pub fn merge(inputs: &[PathBuf], out: &Path) -> Result<MergeSummary> {
     let inputs = &inputs[..];
     let spec_path = inputs[0].join("spec.toml");
     let spec_text = crate::pile::read_text(&spec_path, crate::pile::MAX_SPEC_BYTES)
-        .with_context(|| format!("reading {}", spec_path.display()))?;
+        .map_err(StudyError::io("reading", &spec_path))?;
     let mut by_key = BTreeMap::new();
     let mut costs = BTreeMap::new();
     for dir in inputs {
         let s = load_spec(dir)?;
         if s != spec {
-            bail!(
-                "{} and {} hold different studies (their spec.toml differ)",
-                inputs[0].display(),
-                dir.display()
-            );
+            return Err(StudyError::MergeDifferent {
+                first: inputs[0].clone(),
+                other: dir.clone(),
+            });
         }
         for path in record_files(dir)? {
             let (records, _) = read_jsonl::<Record>(&path)?;
@@ -418,7 +406,7 @@ pub fn merge(inputs: &[PathBuf], out: &Path) -> Result<MergeSummary> {
             costs.insert(c.key.clone(), c);
         }
     }
-    std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
+    std::fs::create_dir_all(out).map_err(StudyError::io("creating", out))?;
     let dst = piles_dir(out);
     for dir in inputs {
         let src = piles_dir(dir);
@@ -435,7 +423,11 @@ pub fn merge(inputs: &[PathBuf], out: &Path) -> Result<MergeSummary> {
                     w.write_all(&std::fs::read(&p)?)?;
                     Ok(())
                 })
-                .with_context(|| format!("copying {} to {}", p.display(), target.display()))?;
+                .map_err(|source| StudyError::Copy {
+                    from: p.clone(),
+                    to: target.clone(),
+                    source,
+                })?;
             }
         }
     }

@@ -11,7 +11,9 @@
 
 use std::path::Path;
 
-use anyhow::{Context, Result};
+use crate::study::StudyError;
+
+type Result<T, E = StudyError> = std::result::Result<T, E>;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
@@ -39,16 +41,21 @@ impl ArrowPanel {
     /// Read the pile file at `path` and solve its native response at
     /// [`push_site`].
     pub fn from_file(path: &Path, title: String) -> Result<ArrowPanel> {
-        let f = std::fs::File::open(path).with_context(|| format!("opening {}", path.display()))?;
-        let pile = read_pile(std::io::BufReader::new(f))
-            .with_context(|| format!("reading pile file {}", path.display()))?;
-        let site = push_site(&pile).context("no mobile disk touches the floor")?;
+        let f = std::fs::File::open(path).map_err(StudyError::io("opening", path))?;
+        let pile = read_pile(std::io::BufReader::new(f)).map_err(|source| StudyError::Pile {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        let site = push_site(&pile).ok_or(StudyError::NoSite)?;
         let params = ResponseParams {
             site: Site::Index(site),
             ..Default::default()
         };
-        let r = push_floor_disk(&pile, &params)
-            .with_context(|| format!("response of {} at site {site}", path.display()))?;
+        let r = push_floor_disk(&pile, &params).map_err(|source| StudyError::Response {
+            path: path.to_path_buf(),
+            site,
+            source,
+        })?;
         let d = r.d[0].iter().map(|v| [v[0], v[1]]).collect();
         Ok(ArrowPanel {
             title: format!("{title}, site {site}"),

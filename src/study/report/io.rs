@@ -5,7 +5,9 @@
 
 use std::path::Path;
 
-use anyhow::Result;
+use crate::study::StudyError;
+
+type Result<T, E = StudyError> = std::result::Result<T, E>;
 
 pub use crate::report::write_atomic;
 

@@ -13,7 +13,9 @@
 //! arrows: the field spans decades, and arrows long enough to see near the
 //! push hide everything else.
 
-use anyhow::Result;
+use crate::study::StudyError;
+
+type Result<T, E = StudyError> = std::result::Result<T, E>;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 

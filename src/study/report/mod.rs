@@ -32,7 +32,9 @@ pub mod table;
 use std::fmt::Write as _;
 use std::path::Path;
 
-use anyhow::{Context, Result};
+use crate::study::StudyError;
+
+type Result<T, E = StudyError> = std::result::Result<T, E>;
 
 use self::data::{
     Coordination, Group, ResponseSeries, groups, is_structure, response_series, same_k_n,
@@ -109,7 +111,7 @@ pub fn write_report_with(
     opts: &ReportOptions,
 ) -> Result<ReportSummary> {
     register_font()?;
-    std::fs::create_dir_all(out_dir).with_context(|| format!("creating {}", out_dir.display()))?;
+    std::fs::create_dir_all(out_dir).map_err(StudyError::io("creating", out_dir))?;
     let mut sum = ReportSummary::default();
     let (all, unmatched) = groups(spec, records);
     if unmatched > 0 {
@@ -638,7 +640,10 @@ fn fig5(o: &mut Out, results: &Path, all: &[Group]) -> Result<()> {
                 p.csv_rows(what, &mut csv);
                 panels.push(p);
             }
-            Err(e) => o.sum.notes.push(format!("Fig. 5 ({what}): {e:#}")),
+            Err(e) => o
+                .sum
+                .notes
+                .push(format!("Fig. 5 ({what}): {}", crate::study::chain(&e))),
         }
     }
     if !panels.is_empty() {
@@ -1058,7 +1063,7 @@ fn write_isostatic_reference(
     md: &mut String,
     groups: &[&Group],
     rows: &[table::Row],
-) -> anyhow::Result<()> {
+) -> Result<()> {
     writeln!(
         md,
         "### Isostatic reference\n\n\

@@ -5,7 +5,9 @@
 //! the tick labels written back as the values, so that one code path
 //! serves every combination of axes.
 
-use anyhow::Result;
+use crate::study::StudyError;
+
+type Result<T, E = StudyError> = std::result::Result<T, E>;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
