@@ -23,6 +23,6 @@ pub use record::{
 pub use run::{Event, RunOptions, RunSummary, run};
 pub use spec::{
     EnsembleSpec, Measure, Procedure, Realization, ResponseModel, SavePiles, SiteSpec, SpecError,
-    StudySpec,
+    StudySpec, UnknownProcedure,
 };
-pub use store::{MergeSummary, Shard, merge};
+pub use store::{MergeSummary, Shard, ShardError, merge};

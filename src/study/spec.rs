@@ -353,7 +353,7 @@ impl StudySpec {
             let procs = e.resolved_procedures().map_err(|p| {
                 bad(
                     "procedures",
-                    format!("{p:?}"),
+                    format!("{:?}", p.0),
                     "must be `all` or names like newtonian-random-frictionless",
                 )
             })?;
@@ -454,15 +454,21 @@ impl StudySpec {
     }
 }
 
+/// A procedure name of a spec that names no [`Procedure`] (nor `all`).
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+#[error("unknown procedure {0:?}")]
+pub struct UnknownProcedure(pub String);
+
 impl EnsembleSpec {
-    /// The procedures, `all` expanded; `Err(name)` for an unknown name.
-    pub fn resolved_procedures(&self) -> Result<Vec<Procedure>, String> {
+    /// The procedures, `all` expanded; an error naming the first unknown
+    /// name.
+    pub fn resolved_procedures(&self) -> Result<Vec<Procedure>, UnknownProcedure> {
         let mut v = Vec::new();
         for name in &self.procedures {
             if name == "all" {
                 v.extend(Procedure::all());
             } else {
-                v.push(Procedure::parse(name).ok_or_else(|| name.clone())?);
+                v.push(Procedure::parse(name).ok_or_else(|| UnknownProcedure(name.clone()))?);
             }
         }
         Ok(v)

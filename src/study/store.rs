@@ -41,20 +41,21 @@ pub struct Shard {
 
 impl Shard {
     /// Parse `i/n` with 1 <= i <= n.
-    pub fn parse(s: &str) -> Result<Shard, String> {
+    pub fn parse(s: &str) -> Result<Shard, ShardError> {
         let (a, b) = s
             .split_once('/')
-            .ok_or_else(|| format!("shard `{s}` must be i/n, e.g. 1/4"))?;
-        let number: usize = a
-            .trim()
-            .parse()
-            .map_err(|_| format!("shard `{s}`: `{a}` is not a whole number"))?;
-        let count: usize = b
-            .trim()
-            .parse()
-            .map_err(|_| format!("shard `{s}`: `{b}` is not a whole number"))?;
+            .ok_or_else(|| ShardError::Syntax(s.to_string()))?;
+        let number = |part: &str| {
+            part.trim()
+                .parse::<usize>()
+                .map_err(|_| ShardError::NotANumber {
+                    shard: s.to_string(),
+                    part: part.to_string(),
+                })
+        };
+        let (number, count) = (number(a)?, number(b)?);
         if count == 0 || number == 0 || number > count {
-            return Err(format!("shard `{s}` must have 1 <= i <= n"));
+            return Err(ShardError::Range(s.to_string()));
         }
         Ok(Shard { number, count })
     }
@@ -67,6 +68,25 @@ impl Shard {
     fn suffix(&self) -> String {
         format!("shard-{}-of-{}", self.number, self.count)
     }
+}
+
+/// Why a `--shard` value is not `i/n` with 1 <= i <= n.
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+pub enum ShardError {
+    /// Not of the form `i/n`.
+    #[error("shard `{0}` must be i/n, e.g. 1/4")]
+    Syntax(String),
+    /// `i` or `n` is not a whole number.
+    #[error("shard `{shard}`: `{part}` is not a whole number")]
+    NotANumber {
+        /// The value given.
+        shard: String,
+        /// The part that is not a number.
+        part: String,
+    },
+    /// Not 1 <= i <= n.
+    #[error("shard `{0}` must have 1 <= i <= n")]
+    Range(String),
 }
 
 /// Records file of a run (`records.jsonl`, or the shard's).
