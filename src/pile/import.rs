@@ -98,19 +98,23 @@ pub enum Frame {
 
 impl Frame {
     /// Parse `first`, `last` or a frame number counted from 1.
-    pub fn parse(s: &str) -> Result<Frame, String> {
+    pub fn parse(s: &str) -> Result<Frame, BadFrame> {
         match s {
             "first" => Ok(Frame::First),
             "last" => Ok(Frame::Last),
             _ => match s.parse::<usize>() {
                 Ok(k) if k >= 1 => Ok(Frame::Index(k)),
-                _ => Err(format!(
-                    "expected `first`, `last` or a frame number counted from 1, got {s:?}"
-                )),
+                _ => Err(BadFrame(s.to_string())),
             },
         }
     }
 }
+
+/// A `--frame` value that is not `first`, `last` or a frame number counted
+/// from 1.
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+#[error("expected `first`, `last` or a frame number counted from 1, got {0:?}")]
+pub struct BadFrame(pub String);
 
 /// How to import.
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -24,7 +24,7 @@ pub use check::{
     PileReport, PileWarning, RADIUS_RANGE, Touching, check, touching_pairs,
 };
 pub use import::{
-    FloorSelect, Frame, ImportError, ImportFormat, ImportOptions, Imported, import_pile,
+    BadFrame, FloorSelect, Frame, ImportError, ImportFormat, ImportOptions, Imported, import_pile,
 };
 pub use io::{FORMAT, VERSION, read_pile, read_pile_with, write_csv, write_pile};
 pub use load::{LoadError, Loaded, MAX_FILE_BYTES, MAX_SPEC_BYTES, load, load_as, read_text};
