@@ -5,7 +5,9 @@
 //! the tick labels written back as the values, so that one code path
 //! serves every combination of axes.
 
-use anyhow::Result;
+use crate::study::StudyError;
+
+type Result<T, E = StudyError> = std::result::Result<T, E>;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
@@ -339,7 +341,10 @@ fn range(vals: impl Iterator<Item = f64>, log: bool) -> (f64, f64) {
 }
 
 impl Panel {
-    fn draw<DB: DrawingBackend>(&self, area: &DrawingArea<DB, Shift>) -> Result<()>
+    fn draw<DB: DrawingBackend>(
+        &self,
+        area: &DrawingArea<DB, Shift>,
+    ) -> Result<(), crate::draw::DrawError>
     where
         DB::ErrorType: 'static,
     {
@@ -493,7 +498,10 @@ impl Figure for XyFigure {
         )
     }
 
-    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<()>
+    fn draw<DB: DrawingBackend>(
+        &self,
+        root: &DrawingArea<DB, Shift>,
+    ) -> Result<(), crate::draw::DrawError>
     where
         DB::ErrorType: 'static,
     {
