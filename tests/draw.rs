@@ -6,42 +6,18 @@
 //! the study report's Fig. 5 laid out by the same code.
 
 use std::path::Path;
-use std::sync::OnceLock;
 
 use isopile::count::{CountParams, NumericPolicy, Tangential, count};
-use isopile::dem::{StopRule, settle};
 use isopile::draw::{DrawParams, What, class, draw, push_site};
 use isopile::law::Friction;
 use isopile::math::wrap_x;
 use isopile::modes::{ModesParams, soft_modes};
 use isopile::network::{ContactNetwork, NetContact, RattlerRule};
-use isopile::pile::{Pile, Scene, write_pile};
+use isopile::pile::{Pile, write_pile};
 use isopile::response::{ResponseParams, Site, center_site, push_floor_disk};
 use isopile::study::report::arrows::{ArrowFigure, ArrowPanel};
 
 use crate::util::*;
-
-/// Small settled piles, made once per test binary: (frictionless,
-/// frictional), N = 60, L = 8, k_n = 1e3.
-fn settled() -> &'static (Pile, Pile) {
-    static PILES: OnceLock<(Pile, Pile)> = OnceLock::new();
-    PILES.get_or_init(|| {
-        let make = |friction| {
-            let scene = Scene {
-                n: 60,
-                width: 8,
-                k_n: 1e3,
-                friction,
-                seed: 2,
-                ..Scene::default()
-            };
-            settle(&scene, &StopRule::default(), &mut |_| {})
-                .expect("settles")
-                .pile
-        };
-        (make(Friction::Frictionless), make(Friction::Frictional))
-    })
-}
 
 fn write_pile_file(d: &Dir, name: &str, pile: &Pile) -> String {
     let mut buf = Vec::new();

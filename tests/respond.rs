@@ -72,28 +72,6 @@ fn params(t: Tangential, p: Prestress, site: Site) -> ResponseParams {
     }
 }
 
-/// Small settled piles, made once per test binary: (frictionless,
-/// frictional), N = 60, L = 8, k_n = 1e3.
-fn settled() -> &'static (Pile, Pile) {
-    static PILES: OnceLock<(Pile, Pile)> = OnceLock::new();
-    PILES.get_or_init(|| {
-        let make = |friction| {
-            let scene = Scene {
-                n: 60,
-                width: 8,
-                k_n: 1e3,
-                friction,
-                seed: 2,
-                ..Scene::default()
-            };
-            settle(&scene, &StopRule::default(), &mut |_| {})
-                .expect("settles")
-                .pile
-        };
-        (make(Friction::Frictionless), make(Friction::Frictional))
-    })
-}
-
 #[test]
 fn one_disk_on_two_floor_disks_moves_as_the_kinematics_says() {
     // Disk of radius 0.5 in the pocket between floor disks 1 and 2, both

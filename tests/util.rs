@@ -82,3 +82,30 @@ pub fn assert_error(o: &Output, needles: &[&str]) {
 pub fn data(p: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("data").join(p)
 }
+
+/// Small settled piles, made once per test binary (shared by the respond
+/// and draw tests): (frictionless,
+/// frictional), N = 60, L = 8, k_n = 1e3.
+pub fn settled() -> &'static (isopile::pile::Pile, isopile::pile::Pile) {
+    static PILES: std::sync::OnceLock<(isopile::pile::Pile, isopile::pile::Pile)> =
+        std::sync::OnceLock::new();
+    PILES.get_or_init(|| {
+        let make = |friction| {
+            let scene = isopile::pile::Scene {
+                n: 60,
+                width: 8,
+                k_n: 1e3,
+                friction,
+                seed: 2,
+                ..isopile::pile::Scene::default()
+            };
+            isopile::dem::settle(&scene, &isopile::dem::StopRule::default(), &mut |_| {})
+                .expect("settles")
+                .pile
+        };
+        (
+            make(isopile::pile::Friction::Frictionless),
+            make(isopile::pile::Friction::Frictional),
+        )
+    })
+}
