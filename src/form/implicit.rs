@@ -1,7 +1,15 @@
 //! The viscous equation $\gamma\,\dot x = F$ by backward Euler with an
 //! adaptive step: collective motion resolved, stiff contact modes not.
 
-use faer::Mat;
+use faer::dyn_stack::{MemBuffer, MemStack};
+use faer::sparse::linalg::SupernodalThreshold;
+use faer::sparse::linalg::cholesky::{
+    CholeskySymbolicParams, LdltRef, SymbolicCholesky, SymmetricOrdering,
+    factorize_symbolic_cholesky,
+};
+use faer::sparse::linalg::solvers::{Lu, SymbolicLu};
+use faer::sparse::{Pair, SparseColMatRef, SymbolicSparseColMat};
+use faer::{Conj, Mat, MatMut, Par, Side};
 
 use crate::dem::{
     Integrator, Progress, RunSummary, SettleError, StopCheck, StopRule, System, Viscous,
@@ -11,8 +19,9 @@ use crate::geometry::contact_geometry;
 use crate::law::{Friction, FrictionModel};
 use crate::math::{Real, Vec2};
 use crate::network::{Body, ContactNetwork, NetContact, RattlerRule};
-use crate::solve::{self, Analysis, Factor, OnZeroPivot, Ordering, SolveParams, Supernodal};
-use crate::stiffness::{Component, DofMap, FixedPattern, Prestress, StiffnessParams, Tangential};
+use crate::stiffness::{
+    Component, DofMap, FixedPattern, Prestress, StiffnessParams, Tangential, contact_block,
+};
 
 /// Knobs of the implicit viscous step.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -57,6 +66,35 @@ const EXPLICIT_BELOW: Real = 4.0;
 /// The first run of explicit steps, and the longest.
 const MIN_BURST: u64 = 2_000;
 const MAX_BURST: u64 = 256_000;
+
+/// Counters of an implicit run, printed to stderr at its end when the
+/// environment variable `ISOPILE_IMPLICIT_STATS` is set (diagnostics).
+#[derive(Clone, Copy, Debug, Default)]
+struct Stats {
+    accepted: u64,
+    rejected_error: u64,
+    rejected_too_long: u64,
+    rejected_newton: u64,
+    bursts: u64,
+    analyses: u64,
+    factorizations: u64,
+    solves: u64,
+    newton_iterations: u64,
+    prediction_rounds: u64,
+    force_evaluations: u64,
+}
+
+thread_local! {
+    static STATS: std::cell::Cell<Stats> = std::cell::Cell::new(Stats::default());
+}
+
+fn count(f: impl FnOnce(&mut Stats)) {
+    STATS.with(|c| {
+        let mut s = c.get();
+        f(&mut s);
+        c.set(s);
+    });
+}
 
 /// The contact network of a system as it is: every touching pair (from
 /// its neighbour list) with its spring, no rattler removed (the viscous
@@ -129,6 +167,7 @@ fn stepped<F: FrictionModel>(
         s.spin[i] = F::spin_from(dth[i] / dt);
     }
     s.compute_forces(dt);
+    count(|c| c.force_evaluations += 1);
     s
 }
 
@@ -149,12 +188,61 @@ fn residual<F: FrictionModel>(
         .collect()
 }
 
+/// The symbolic analysis of J on a pattern: $LDL^\top$ (AMD, supernodal)
+/// when J is symmetric, else $LU$ (COLAMD).
+enum Symbolic {
+    /// J is assembled straight into its lower triangle in AMD order and
+    /// factorized with the identity ordering, so no factorization permutes
+    /// it again.
+    Ldlt {
+        symbolic: SymbolicCholesky<usize>,
+        /// The pattern of the permuted lower triangle.
+        lower: SymbolicSparseColMat<usize>,
+        /// `fwd[k]`: the dof eliminated k-th.
+        fwd: Vec<usize>,
+        /// Each pair's key (as [`pair_key`]) and the offset of its entries
+        /// in `dest`, sorted by key.
+        slots: Vec<(u64, usize)>,
+        /// Where each local entry (p, q) of a pair's block (in the order of
+        /// [`LOCALS_MOBILE`] or [`LOCALS_FLOOR`]) lands in the values of
+        /// `lower`; `usize::MAX` for one in the upper triangle.
+        dest: Vec<usize>,
+        /// Where each dof's diagonal entry lands.
+        diag: Vec<usize>,
+    },
+    Lu(SymbolicLu<usize>),
+}
+
+/// A pair as one sortable number: i, then j (floor disks after mobile).
+fn pair_key(i: u32, j: Body) -> u64 {
+    let j = match j {
+        Body::Mobile(j) => u64::from(j),
+        Body::Floor(j) => (1 << 31) + u64::from(j),
+    };
+    (u64::from(i) << 32) | j
+}
+
+/// The local entries (p, q) of a frictionless contact block (0, 1 disk i;
+/// 3, 4 disk j) that land in J, against a mobile and a floor disk j.
+const LOCALS_MOBILE: [(usize, usize); 16] = {
+    let idx = [0, 1, 3, 4];
+    let mut out = [(0, 0); 16];
+    let mut k = 0;
+    while k < 16 {
+        out[k] = (idx[k / 4], idx[k % 4]);
+        k += 1;
+    }
+    out
+};
+const LOCALS_FLOOR: [(usize, usize); 4] = [(0, 0), (0, 1), (1, 0), (1, 1)];
+
 /// The sparsity of $J = D/dt + K$ for the current neighbour list (every
 /// pair that can touch before the list is rebuilt) and its symbolic
-/// analysis, so each Newton iteration only refills values and refactors.
+/// analysis, so each factorization only refills values.
 struct Pattern {
+    /// The assembly of the LU case (the symmetric one assembles itself).
     fixed: FixedPattern,
-    analysis: Analysis,
+    symbolic: Symbolic,
     /// `System::rebuilds` of the list it was made from.
     list: u64,
 }
@@ -174,17 +262,105 @@ impl Pattern {
                 (i, j)
             })
             .collect();
+        count(|c| c.analyses += 1);
         let fixed = FixedPattern::new(dofs.clone(), &pairs).ok()?;
         let ones = vec![1.0; dofs.n_dof()];
         let empty = fixed.fill(&[], &s.law, F::FRICTION, &stiff(Prestress::On), &ones)?;
         // frictional K with prestress is not symmetric (f_t != 0): LU
-        let symmetric = F::FRICTION == Friction::Frictionless;
-        let analysis =
-            solve::analyze_ordered(empty.as_ref(), symmetric, Supernodal::Always, Ordering::Amd)
-                .ok()?;
+        let symbolic = if F::FRICTION == Friction::Frictionless && dofs.per_disk() == 2 {
+            let params = || CholeskySymbolicParams {
+                supernodal_flop_ratio_threshold: SupernodalThreshold::FORCE_SUPERNODAL,
+                ..Default::default()
+            };
+            let amd = factorize_symbolic_cholesky(
+                empty.symbolic(),
+                Side::Lower,
+                SymmetricOrdering::Amd,
+                params(),
+            )
+            .ok()?;
+            let n_dof = dofs.n_dof();
+            let (fwd, inv) = match amd.perm() {
+                Some(p) => {
+                    let (f, i) = p.arrays();
+                    (f.to_vec(), i.to_vec())
+                }
+                None => ((0..n_dof).collect(), (0..n_dof).collect()),
+            };
+            // every entry of the blocks and the diagonal, permuted; the
+            // upper ones dropped
+            let entry = |a: u32, pa: usize, b: u32, pb: usize| -> Option<(usize, usize)> {
+                let comp = [Component::Ux, Component::Uy];
+                let r = inv[dofs.dof(a, comp[pa % 3])?];
+                let c = inv[dofs.dof(b, comp[pb % 3])?];
+                (r >= c).then_some((r, c))
+            };
+            let mut slots: Vec<(u64, usize)> = Vec::with_capacity(pairs.len());
+            let mut local: Vec<Option<(usize, usize)>> = Vec::new();
+            for &(i, j) in &pairs {
+                slots.push((pair_key(i, j), local.len()));
+                match j {
+                    Body::Mobile(j) => {
+                        for &(p, q) in &LOCALS_MOBILE {
+                            let who = |r: usize| if r < 3 { i } else { j };
+                            local.push(entry(who(p), p, who(q), q));
+                        }
+                    }
+                    Body::Floor(_) => {
+                        for &(p, q) in &LOCALS_FLOOR {
+                            local.push(entry(i, p, i, q));
+                        }
+                    }
+                }
+            }
+            slots.sort_by_key(|e| e.0);
+            slots.dedup_by_key(|e| e.0);
+            let mut idx: Vec<Pair<usize, usize>> = local
+                .iter()
+                .flatten()
+                .map(|&(r, c)| Pair::new(r, c))
+                .collect();
+            idx.extend((0..n_dof).map(|k| Pair::new(k, k)));
+            let (lower, _) = SymbolicSparseColMat::try_new_from_indices(n_dof, n_dof, &idx).ok()?;
+            let at = |(r, c): (usize, usize)| -> Option<usize> {
+                let (start, end) = (lower.col_ptr()[c], lower.col_ptr()[c + 1]);
+                let rows = &lower.row_idx()[start..end];
+                rows.binary_search(&r).ok().map(|k| start + k)
+            };
+            let dest: Vec<usize> = local
+                .iter()
+                .map(|e| e.map_or(Some(usize::MAX), at))
+                .collect::<Option<_>>()?;
+            let diag: Vec<usize> = (0..n_dof)
+                .map(|q| at((inv[q], inv[q])))
+                .collect::<Option<_>>()?;
+            // NOTE: with the identity ordering faer's analysis reads its
+            // argument as the upper triangle, whatever the side
+            let upper_idx: Vec<Pair<usize, usize>> =
+                idx.iter().map(|p| Pair::new(p.col, p.row)).collect();
+            let (upper, _) =
+                SymbolicSparseColMat::try_new_from_indices(n_dof, n_dof, &upper_idx).ok()?;
+            let symbolic = factorize_symbolic_cholesky(
+                upper.as_ref(),
+                Side::Upper,
+                SymmetricOrdering::Identity,
+                params(),
+            )
+            .ok()?;
+            Symbolic::Ldlt {
+                symbolic,
+                lower,
+                fwd,
+                slots,
+                dest,
+                diag,
+            }
+        } else {
+            Symbolic::Lu(SymbolicLu::try_new(empty.symbolic()).ok()?)
+        };
         Some(Self {
             fixed,
-            analysis,
+            symbolic,
             list: s.rebuilds,
         })
     }
@@ -198,18 +374,67 @@ fn stiff(prestress: Prestress) -> StiffnessParams {
     }
 }
 
+/// The numeric factorization of J.
+enum Numeric {
+    /// The values of L and D, on [`Symbolic::Ldlt`].
+    Ldlt(Vec<Real>),
+    Lu(Lu<usize, Real>),
+}
+
+/// A factorization of $J = D/dt + K$ on a [`Pattern`].
+struct Lin {
+    numeric: Numeric,
+}
+
+impl Lin {
+    /// Overwrite `rhs` with $J^{-1}$ `rhs`.
+    fn solve(&self, pat: &Pattern, rhs: MatMut<'_, Real>) {
+        count(|c| c.solves += rhs.ncols() as u64);
+        match (&pat.symbolic, &self.numeric) {
+            (
+                Symbolic::Ldlt {
+                    symbolic: sym, fwd, ..
+                },
+                Numeric::Ldlt(l),
+            ) => {
+                let mut rhs = rhs;
+                let mut perm =
+                    Mat::<Real>::from_fn(rhs.nrows(), rhs.ncols(), |r, c| rhs[(fwd[r], c)]);
+                let mut mem =
+                    MemBuffer::new(sym.solve_in_place_scratch::<Real>(perm.ncols(), Par::Seq));
+                LdltRef::new(sym, l).solve_in_place_with_conj(
+                    Conj::No,
+                    perm.as_mut(),
+                    Par::Seq,
+                    MemStack::new(&mut mem),
+                );
+                for c in 0..perm.ncols() {
+                    for (r, &f) in fwd.iter().enumerate() {
+                        rhs[(f, c)] = perm[(r, c)];
+                    }
+                }
+            }
+            (_, Numeric::Lu(lu)) => {
+                use faer::linalg::solvers::SolveCore;
+                lu.solve_in_place_with_conj(Conj::No, rhs);
+            }
+            (Symbolic::Lu(_), Numeric::Ldlt(_)) => unreachable!("an LDLT factor on an LU pattern"),
+        }
+    }
+}
+
 /// Assemble and factorize $J = D/dt + K$ at the state `s` on `pat`
 /// (material and, with `prestress`, geometric part of K at its contacts,
 /// and at the `extra` pairs that are not touching yet).
-fn jacobian<'a, F: FrictionModel>(
+fn jacobian<F: FrictionModel>(
     s: &System<F>,
     dofs: &DofMap,
-    pat: &'a Pattern,
+    pat: &Pattern,
     gamma: Real,
     dt: Real,
     prestress: Prestress,
     extra: &[NetContact],
-) -> Option<Factor<'a>> {
+) -> Option<Lin> {
     let mut net = network_of(s);
     net.contacts.extend_from_slice(extra);
     let d: Vec<Real> = (0..dofs.n_dof())
@@ -218,14 +443,66 @@ fn jacobian<'a, F: FrictionModel>(
             gamma * component(s, i as usize, c).1 / dt
         })
         .collect();
-    let j = pat
-        .fixed
-        .fill(&net.contacts, &s.law, F::FRICTION, &stiff(prestress), &d)?;
-    let params = SolveParams {
-        on_zero_pivot: OnZeroPivot::Report,
-        ..SolveParams::default()
+    count(|c| c.factorizations += 1);
+    let numeric = match &pat.symbolic {
+        Symbolic::Ldlt {
+            symbolic: sym,
+            lower,
+            slots,
+            dest,
+            diag,
+            ..
+        } => {
+            let params = stiff(prestress);
+            let k_t = params.k_t(F::FRICTION, s.law.k_n, s.law.k_t);
+            let mut vals = vec![0.0; lower.row_idx().len()];
+            for c in &net.contacts {
+                let at = slots[slots
+                    .binary_search_by_key(&pair_key(c.i, c.j), |e| e.0)
+                    .ok()?]
+                .1;
+                let block = contact_block(&c.geom, 0.0, s.law.k_n, k_t, prestress == Prestress::On);
+                let locals: &[(usize, usize)] = match c.j {
+                    Body::Mobile(_) => &LOCALS_MOBILE,
+                    Body::Floor(_) => &LOCALS_FLOOR,
+                };
+                for (k, &(p, q)) in locals.iter().enumerate() {
+                    let to = dest[at + k];
+                    if to != usize::MAX {
+                        vals[to] += block[p][q];
+                    }
+                }
+            }
+            for (q, &v) in d.iter().enumerate() {
+                vals[diag[q]] += v;
+            }
+            let j = SparseColMatRef::new(lower.as_ref(), &vals);
+            let mut l = vec![0.0; sym.len_val()];
+            let mut mem = MemBuffer::new(
+                sym.factorize_numeric_ldlt_scratch::<Real>(Par::Seq, Default::default()),
+            );
+            // NOTE: only an exact zero or a NaN pivot fails; the direction
+            // it gives is checked (finite, downhill) by the caller
+            sym.factorize_numeric_ldlt::<Real>(
+                &mut l,
+                j,
+                Side::Lower,
+                Default::default(),
+                Par::Seq,
+                MemStack::new(&mut mem),
+                Default::default(),
+            )
+            .ok()?;
+            Numeric::Ldlt(l)
+        }
+        Symbolic::Lu(sym) => {
+            let j = pat
+                .fixed
+                .fill(&net.contacts, &s.law, F::FRICTION, &stiff(prestress), &d)?;
+            Numeric::Lu(Lu::try_new_with_symbolic(sym.clone(), j.as_ref()).ok()?)
+        }
     };
-    solve::factorize(&pat.analysis, j.as_ref(), &params).ok()
+    Some(Lin { numeric })
 }
 
 /// The pairs that touch in `st` but not in `s`, with their geometry in
@@ -346,6 +623,7 @@ fn be_step<F: FrictionModel>(
     let mut refused: Vec<NetContact> = Vec::new();
     let mut last_extra: Vec<NetContact> = Vec::new();
     for it in 0..p.max_newton {
+        count(|c| c.newton_iterations += 1);
         if !last_extra.is_empty() {
             let now = s.touching();
             let n = s.n_mobile as u32;
@@ -398,7 +676,7 @@ fn be_step<F: FrictionModel>(
                     }
                 }
             }
-            f.solve_in_place(b.as_mut());
+            f.solve(pat, b.as_mut());
             let b: Vec<Real> = (0..g.len()).map(|q| b[(q, 0)]).collect();
             let slope: Real = b.iter().zip(&g).map(|(b, g)| b * g).sum();
             b.iter().all(|x| x.is_finite()).then_some((b, slope))
@@ -422,6 +700,7 @@ fn be_step<F: FrictionModel>(
                 break;
             }
             extra.extend(new);
+            count(|c| c.prediction_rounds += 1);
             match plain(&extra) {
                 Some((b2, s2)) if s2 < 0.0 => (b, slope) = (b2, s2),
                 _ => break,
@@ -575,12 +854,14 @@ pub fn settle_implicit<F: FrictionModel>(
             let step = match outcome {
                 Ok(step) => Some(step),
                 Err(Reject::TooLong(err)) => {
+                    count(|c| c.rejected_too_long += 1);
                     dt *= (0.9 * params.tolerance / err).clamp(0.1, 0.9);
                     rejected = true;
                     guess.clear();
                     continue 'steps;
                 }
                 Err(Reject::Newton) if 0.5 * dt >= EXPLICIT_BELOW * dt0 => {
+                    count(|c| c.rejected_newton += 1);
                     dt *= 0.5;
                     guess.clear();
                     continue 'steps;
@@ -592,6 +873,7 @@ pub fn settle_implicit<F: FrictionModel>(
                 // infinite-friction contact's tangential force jumps to zero
                 // as it opens, so G is not continuous there): explicit steps
                 // for a while, twice as long each time in a row
+                count(|c| c.bursts += 1);
                 Viscous { gamma }.steps(sys, dt0, burst);
                 steps += burst;
                 time += burst as Real * dt0;
@@ -611,6 +893,7 @@ pub fn settle_implicit<F: FrictionModel>(
             // local error: the change of the drift rate over the step
             let err = local_error(&s, &v_old, &w_old, dt);
             if err > params.tolerance && dt > params.dt_min {
+                count(|c| c.rejected_error += 1);
                 // where a disk lands its drift rate jumps whatever the step, so
                 // the error is first order in dt there: shorten in proportion
                 dt *= (0.9 * params.tolerance / err).clamp(0.1, 0.9);
@@ -620,6 +903,7 @@ pub fn settle_implicit<F: FrictionModel>(
                 continue 'steps;
             }
             *sys = s;
+            count(|c| c.accepted += 1);
             steps += 1;
             time += dt;
             for i in 0..n {
@@ -651,6 +935,9 @@ pub fn settle_implicit<F: FrictionModel>(
             next_check = time + rule.check_interval;
             let max_ke = checked_max_kinetic_energy(sys, &Viscous { gamma }, time, dt)?;
             if let Some(end) = check.record(time, steps, max_ke, progress) {
+                if std::env::var_os("ISOPILE_IMPLICIT_STATS").is_some() {
+                    eprintln!("implicit: {:?}", STATS.with(|c| c.take()));
+                }
                 return end;
             }
         }
@@ -716,7 +1003,7 @@ mod tests {
                 .map(|(a, b)| (a - b) / (2.0 * h))
                 .collect();
             let mut b = Mat::from_fn(jv.len(), 1, |r, _| jv[r]);
-            jac.solve_in_place(b.as_mut());
+            jac.solve(&pat, b.as_mut());
             let err = (0..dir.len())
                 .map(|q| (b[(q, 0)] - dir[q]).abs())
                 .fold(0.0, Real::max);
