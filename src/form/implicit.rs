@@ -190,6 +190,8 @@ fn residual<F: FrictionModel>(
 
 /// The symbolic analysis of J on a pattern: $LDL^\top$ (AMD, supernodal)
 /// when J is symmetric, else $LU$ (COLAMD).
+// one of each per pattern or factorization: the size does not matter
+#[allow(clippy::large_enum_variant)]
 enum Symbolic {
     /// J is assembled straight into its lower triangle in AMD order and
     /// factorized with the identity ordering, so no factorization permutes
@@ -375,6 +377,7 @@ fn stiff(prestress: Prestress) -> StiffnessParams {
 }
 
 /// The numeric factorization of J.
+#[allow(clippy::large_enum_variant)]
 enum Numeric {
     /// The values of L and D, on [`Symbolic::Ldlt`].
     Ldlt(Vec<Real>),
