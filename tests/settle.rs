@@ -117,3 +117,35 @@ fn implicit_and_explicit_viscous_settles_end_at_rest() {
         z[1]
     );
 }
+
+/// The adaptive implicit step grows while disks fall freely: a free disk's
+/// drift rate is constant, so its local error is round-off, and the step
+/// controller must not read two round-off errors as a reason to shrink
+/// (before the error floor it held this scene at dt ~ 1e-5 for 140 000
+/// steps). The explicit step needs t / (0.08 gamma/k_n), about 7e5 steps,
+/// for the same simulated time; the implicit one a few thousand.
+#[test]
+fn the_implicit_step_is_not_held_short_by_round_off_errors() {
+    use isopile::dem::StopRule;
+    use isopile::pile::{Dynamics, Integration, Scene};
+    let scene = Scene {
+        n: 100,
+        width: 10,
+        k_n: 1e5,
+        dynamics: Dynamics::Viscous,
+        seed: 1,
+        integrator: Integration::Implicit,
+        ..Scene::default()
+    };
+    let run = isopile::form::settle(&scene, &StopRule::default(), &mut |_| {})
+        .unwrap()
+        .pile
+        .run;
+    let explicit_steps = run.time / scene.dt.unwrap_or(0.08 * scene.drag() / scene.k_n);
+    assert!(
+        run.steps < 10_000 && (run.steps as f64) < explicit_steps / 50.0,
+        "{} implicit steps over t = {} (explicit: {explicit_steps:.0})",
+        run.steps,
+        run.time
+    );
+}

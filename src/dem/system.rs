@@ -542,23 +542,18 @@ impl<F: FrictionModel> System<F> {
     /// numbering: `(i, j, s)`, i < j. Anchored systems use the overlap of
     /// the force routine.
     pub fn touching(&self) -> Vec<(u32, u32, Real)> {
-        let touch = |k: usize, p: &Pair<F::Spring>| {
-            let (i, j) = (p.i as usize, p.j as usize);
-            match &self.frame {
-                Some(f) => anchored_overlap(&f.pairs[k], f.disp[i] - f.disp[j]).2 > 0.0,
-                None => {
-                    let (dx, _) = crate::math::min_image(self.pos[i].x - self.pos[j].x, self.width);
-                    let dy = self.pos[i].y - self.pos[j].y;
-                    let sum = self.radius[i] + self.radius[j];
-                    dx * dx + dy * dy < sum * sum
-                }
-            }
-        };
-        let mut out = self
-            .pairs
+        let mut out = self.touching_in_list_order();
+        out.sort_unstable_by_key(|&(i, j, _)| (i, j));
+        out
+    }
+
+    /// [`System::touching`] in the order of the neighbour list (mobile
+    /// pairs, then floor pairs), unsorted.
+    pub fn touching_in_list_order(&self) -> Vec<(u32, u32, Real)> {
+        self.pairs
             .iter()
             .enumerate()
-            .filter(|(k, p)| touch(*k, p))
+            .filter(|&(k, _)| self.pair_touches(k))
             .map(|(k, p)| {
                 let s = match &self.frame {
                     Some(f) => spring_sum::<F>(f.pairs[k].s0, p.s),
@@ -566,9 +561,29 @@ impl<F: FrictionModel> System<F> {
                 };
                 (p.i, p.j, F::spring_value(s))
             })
-            .collect::<Vec<_>>();
-        out.sort_unstable_by_key(|&(i, j, _)| (i, j));
-        out
+            .collect()
+    }
+
+    /// The pairs of the neighbour list as (i, j), in list order (the
+    /// indices of [`System::pair_touches`]).
+    pub fn listed_pairs(&self) -> impl ExactSizeIterator<Item = (u32, u32)> + '_ {
+        self.pairs.iter().map(|p| (p.i, p.j))
+    }
+
+    /// Whether the `k`-th pair of the neighbour list overlaps now
+    /// (delta > 0), as [`System::touching`] decides it.
+    pub fn pair_touches(&self, k: usize) -> bool {
+        let p = &self.pairs[k];
+        let (i, j) = (p.i as usize, p.j as usize);
+        match &self.frame {
+            Some(f) => anchored_overlap(&f.pairs[k], f.disp[i] - f.disp[j]).2 > 0.0,
+            None => {
+                let (dx, _) = crate::math::min_image(self.pos[i].x - self.pos[j].x, self.width);
+                let dy = self.pos[i].y - self.pos[j].y;
+                let sum = self.radius[i] + self.radius[j];
+                dx * dx + dy * dy < sum * sum
+            }
+        }
     }
 
     /// Total energy: kinetic + gravitational + spring (normal and tangential)

@@ -68,17 +68,24 @@ const TOO_LONG: Real = 2.0;
 /// The step-size controller: the next step is
 /// $dt\,s\,(\epsilon/e_n)^{a}\,(e_{n-1}/\epsilon)^{b}$ for the local errors
 /// $e_n$, $e_{n-1}$ of this and the last step and the tolerance
-/// $\epsilon$, clamped to [`SHRINK_MIN`, `GROW_MAX`]: a PI controller
+/// $\epsilon$, each error at least [`ERROR_FLOOR`] $\epsilon$, the factor
+/// clamped to [`SHRINK_MIN`, `GROW_MAX`]: a PI controller
 /// (Gustafsson's, a = 0.7/2, b = 0.4/2 for a first-order method), which
 /// rejects fewer steps than the plain $(\epsilon/e_n)^{1/2}$ rule where
 /// disks land and the error is first order in dt. Measured on N = 400,
-/// k_n = 1e5, seeds 1-3: 1 230 rejected of 7 800 attempts against 2 100 of
-/// 7 000, 22 % less CPU.
+/// k_n = 1e5, seeds 1-3: 11 % of the attempts rejected against 23 %, 15 %
+/// less CPU.
 const SAFETY: Real = 0.9;
 const PI_A: Real = 0.35;
 const PI_B: Real = 0.2;
 const GROW_MAX: Real = 1.5;
 const SHRINK_MIN: Real = 0.2;
+/// The smallest local error the controller sees, in units of the
+/// tolerance: a falling disk's drift rate is constant, so its error is
+/// round-off (1e-22 and below), and the ratio of two such errors would
+/// shrink the step for nothing (it held N = 100 k_n = 1e5 at dt ~ 1e-5
+/// for 140 000 steps before this floor).
+const ERROR_FLOOR: Real = 1e-4;
 
 /// Below this many explicit steps `dt0` a step Newton cannot converge on
 /// is replaced by explicit steps.
@@ -122,7 +129,7 @@ fn count(f: impl FnOnce(&mut Stats)) {
 fn network_of<F: FrictionModel>(s: &System<F>) -> ContactNetwork {
     let n = s.n_mobile;
     let contacts = s
-        .touching()
+        .touching_in_list_order()
         .into_iter()
         .filter_map(|(i, j, sv)| {
             let (iu, ju) = (i as usize, j as usize);
@@ -537,11 +544,12 @@ fn predicted<F: FrictionModel>(
     known: &[NetContact],
 ) -> Vec<NetContact> {
     let n = s.n_mobile as u32;
-    let now: std::collections::HashSet<(u32, u32)> =
-        s.touching().into_iter().map(|(i, j, _)| (i, j)).collect();
-    st.touching()
-        .into_iter()
-        .filter(|&(i, j, _)| !now.contains(&(i, j)))
+    // `st` is `s` moved, on the same neighbour list: compare pair by pair
+    debug_assert_eq!(s.listed_pairs().len(), st.listed_pairs().len());
+    st.listed_pairs()
+        .enumerate()
+        .filter(|&(k, _)| st.pair_touches(k) && !s.pair_touches(k))
+        .map(|(_, (i, j))| (i, j, ()))
         .filter_map(|(i, j, _)| {
             let body = if j < n {
                 Body::Mobile(j)
@@ -935,16 +943,9 @@ pub fn settle_implicit<F: FrictionModel>(
                 v_old[i] = sys.vel[i];
                 w_old[i] = F::value(sys.spin[i]);
             }
-            let grow = if err > 0.0 {
-                let history = if err_prev > 0.0 {
-                    (err_prev / params.tolerance).powf(PI_B)
-                } else {
-                    1.0
-                };
-                (SAFETY * (params.tolerance / err).powf(PI_A) * history).clamp(SHRINK_MIN, GROW_MAX)
-            } else {
-                GROW_MAX
-            };
+            let e = (err / params.tolerance).max(ERROR_FLOOR);
+            let e_prev = (err_prev / params.tolerance).max(ERROR_FLOOR);
+            let grow = (SAFETY * e.powf(-PI_A) * e_prev.powf(PI_B)).clamp(SHRINK_MIN, GROW_MAX);
             err_prev = err;
             // no growth right after a rejection (the step that was too long)
             let grow = if rejected { grow.min(1.0) } else { grow };
