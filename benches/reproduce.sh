@@ -32,6 +32,10 @@ done
 }
 
 (cd "$ROOT" && cargo build --release --quiet --bin isopile)
+# the binary cargo just built, under CARGO_TARGET_DIR when it is set
+TARGET="${CARGO_TARGET_DIR:-target}"
+[[ "$TARGET" = /* ]] || TARGET="$ROOT/$TARGET"
+BIN="$TARGET/release/isopile"
 WORK="$(mktemp -d "${TMPDIR:-/tmp}/isopile-reproduce.XXXXXX")"
 trap 'rm -rf "$WORK"' EXIT
 
@@ -39,7 +43,7 @@ ARGS=(study "$DIR/spec.toml" --out "$WORK/run" --quiet)
 [[ -n "$JOBS" ]] && ARGS+=(--jobs "$JOBS")
 [[ -n "$LIMIT" ]] && ARGS+=(--limit "$LIMIT")
 t0=$(date +%s)
-"$ROOT/target/release/isopile" "${ARGS[@]}"
+"$BIN" "${ARGS[@]}"
 t1=$(date +%s)
 
 want="$DIR/records.jsonl"
