@@ -62,54 +62,24 @@ impl ImportArgs {
     }
 }
 
-/// `--tangential`: the library's [`Tangential`], as a flag.
-#[derive(Clone, Copy, Debug, ValueEnum)]
-pub enum TangentialArg {
-    /// As the pile was made.
-    Auto,
-    /// Tangential springs everywhere (s = 0 on a frictionless pile).
-    On,
-    /// No tangential springs.
-    Off,
-}
-
-impl From<TangentialArg> for Tangential {
-    fn from(t: TangentialArg) -> Self {
-        match t {
-            TangentialArg::Auto => Tangential::Auto,
-            TangentialArg::On => Tangential::On,
-            TangentialArg::Off => Tangential::Off,
-        }
-    }
-}
-
-#[derive(Clone, Copy, Debug, ValueEnum)]
-enum OnOff {
-    On,
-    Off,
-}
-
 /// The mechanical model of a response: which parts of K are on.
 #[derive(clap::Args, Debug, Clone, Copy)]
 pub struct ModelArgs {
     /// Tangential springs: as the pile was made, on (s = 0 and k_t = 0.2 k_n
     /// on a frictionless pile), or off.
     #[arg(long, value_enum, default_value = "auto")]
-    tangential: TangentialArg,
+    tangential: Tangential,
     /// Geometric (prestress) part of K.
     #[arg(long, value_enum, default_value = "on")]
-    prestress: OnOff,
+    prestress: Prestress,
 }
 
 impl ModelArgs {
     /// The library's stiffness parameters for these flags.
     pub fn stiffness(&self) -> StiffnessParams {
         StiffnessParams {
-            tangential: self.tangential.into(),
-            prestress: match self.prestress {
-                OnOff::On => Prestress::On,
-                OnOff::Off => Prestress::Off,
-            },
+            tangential: self.tangential,
+            prestress: self.prestress,
         }
     }
 }

@@ -7,12 +7,10 @@ use anyhow::{Context, Result};
 use clap::ValueEnum;
 use rayon::prelude::*;
 
-use isopile::count::{CountParams, NUMERIC_MAX_DOF, NumericPolicy, count, summarize};
+use isopile::count::{CountParams, NUMERIC_MAX_DOF, NumericPolicy, Tangential, count, summarize};
 use isopile::report::{Counted, count_json, count_table, write_count_csv, write_count_files};
 
-use super::args::{
-    ImportArgs, TangentialArg, load_pile_with, piles_or_bundled, plain, warn_if_not_static,
-};
+use super::args::{ImportArgs, load_pile_with, piles_or_bundled, plain, warn_if_not_static};
 use super::util::stdout;
 
 #[derive(Clone, Copy, Debug, ValueEnum)]
@@ -38,8 +36,8 @@ pub struct Args {
     #[arg(long, value_enum, default_value = "table")]
     format: Format,
     /// Rotations and tangential constraints: auto = as the pile was made.
-    #[arg(long, default_value = "auto", value_parser = plain::<TangentialArg>())]
-    tangential: TangentialArg,
+    #[arg(long, default_value = "auto", value_parser = plain::<Tangential>())]
+    tangential: Tangential,
     /// Numerical rank (dense SVD): auto = when N_dof <= --max-numeric-dof.
     #[arg(long, value_enum, default_value = "auto")]
     numeric: NumericArg,
@@ -57,7 +55,7 @@ pub struct Args {
 pub fn run(args: Args) -> Result<()> {
     let paths = piles_or_bundled(&args.piles)?;
     let params = CountParams {
-        tangential: args.tangential.into(),
+        tangential: args.tangential,
         numeric: match args.numeric {
             NumericArg::Auto => NumericPolicy::UpTo(args.max_numeric_dof),
             NumericArg::Always => NumericPolicy::Always,

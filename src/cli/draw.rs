@@ -5,7 +5,6 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result};
-use clap::ValueEnum;
 
 use isopile::draw::{DrawParams, MAX_MODE, MAX_WIDTH_PX, MIN_WIDTH_PX, Scale, What, draw_to_file};
 use isopile::response::Site;
@@ -15,30 +14,6 @@ use super::args::{
 };
 use super::util::stdout;
 
-#[derive(Clone, Copy, Debug, ValueEnum)]
-enum WhatArg {
-    /// Force chains: a segment per contact, width in proportion to f_n (colour zeta if frictional).
-    Forces,
-    /// Arrows of d_i for the push of --site (paper Fig. 5).
-    Response,
-    /// Rattlers hatched over the contact network.
-    Rattlers,
-    /// Rigid clusters of the pebble game coloured, rattlers hatched.
-    Clusters,
-    /// zeta = |f_t|/f_n on every contact (frictional piles).
-    Zeta,
-    /// The displacement field of soft mode --mode.
-    Mode,
-}
-
-#[derive(Clone, Copy, Debug, ValueEnum)]
-enum ScaleArg {
-    /// The paper's classes: red |d| >= 1, green 0.5-1, black 0.1-0.5.
-    Classes,
-    /// A logarithmic colour scale of |d| from 0.01.
-    Continuous,
-}
-
 /// Draw a pile: force chains, its response, rattlers, rigid clusters, zeta or a soft mode.
 #[derive(clap::Args, Debug)]
 pub struct Args {
@@ -47,7 +22,7 @@ pub struct Args {
     pile: Option<PathBuf>,
     /// What to draw.
     #[arg(long, value_enum, default_value = "forces")]
-    what: WhatArg,
+    what: What,
     /// Push site of `--what response` (and of a mode's push overlap):
     /// `center` (the centre floor disk, or for a response the nearest one a
     /// mobile disk touches) or a floor disk index.
@@ -60,7 +35,7 @@ pub struct Args {
     model: ModelArgs,
     /// Colours of the response arrows.
     #[arg(long, value_enum, default_value = "classes")]
-    scale: ScaleArg,
+    scale: Scale,
     /// Output picture, .png or .svg [default: PILE-WHAT.png in the current directory].
     #[arg(short = 'o', long)]
     output: Option<PathBuf>,
@@ -77,14 +52,7 @@ pub fn run(args: Args) -> Result<()> {
     let path = pile_or_default(&args.pile);
     let loaded = load_pile_with(&path, &args.import).context("loading the pile")?;
     warn_if_not_static(&path, &loaded);
-    let what = match args.what {
-        WhatArg::Forces => What::Forces,
-        WhatArg::Response => What::Response,
-        WhatArg::Rattlers => What::Rattlers,
-        WhatArg::Clusters => What::Clusters,
-        WhatArg::Zeta => What::Zeta,
-        WhatArg::Mode => What::Mode,
-    };
+    let what = args.what;
     let out = args
         .output
         .clone()
@@ -94,10 +62,7 @@ pub fn run(args: Args) -> Result<()> {
         site: args.site,
         mode: args.mode as usize,
         stiffness: args.model.stiffness(),
-        scale: match args.scale {
-            ScaleArg::Classes => Scale::Classes,
-            ScaleArg::Continuous => Scale::Continuous,
-        },
+        scale: args.scale,
         width_px: args.width_px,
         label: path.display().to_string(),
     };

@@ -4,7 +4,6 @@ use std::io::Write;
 use std::path::PathBuf;
 
 use anyhow::{Context, Result};
-use clap::ValueEnum;
 
 use isopile::modes::{EigenSolver, Mass, ModesParams, soft_modes};
 use isopile::report::{modes_json, modes_table, write_modes};
@@ -14,24 +13,6 @@ use super::args::{
     Format, ImportArgs, ModelArgs, load_pile_with, parse_site, pile_or_default, warn_if_not_static,
 };
 use super::util::stdout;
-
-#[derive(Clone, Copy, Debug, ValueEnum)]
-enum MassArg {
-    /// K v = omega^2 M v (masses and moments of inertia).
-    On,
-    /// K v = lambda v.
-    Off,
-}
-
-#[derive(Clone, Copy, Debug, ValueEnum)]
-enum SolverArg {
-    /// Dense up to 2500 dofs, shift-invert Lanczos above.
-    Auto,
-    /// Dense self-adjoint eigendecomposition (all eigenpairs).
-    Dense,
-    /// Shift-invert Lanczos on the sparse factorization.
-    Lanczos,
-}
 
 /// The lowest eigenpairs of a pile's stiffness, and which carry the push.
 #[derive(clap::Args, Debug)]
@@ -43,10 +24,10 @@ pub struct Args {
     count: u32,
     /// Mass matrix: vibration modes (on) or stiffness modes (off).
     #[arg(long, value_enum, default_value = "on")]
-    mass: MassArg,
+    mass: Mass,
     /// Eigensolver.
     #[arg(long, value_enum, default_value = "auto")]
-    solver: SolverArg,
+    solver: EigenSolver,
     /// Push site whose response d the modes are compared with (`center` or
     /// a floor disk index).
     #[arg(long, default_value = "center", value_parser = parse_site)]
@@ -71,15 +52,8 @@ pub fn run(args: Args) -> Result<()> {
     let pile = loaded.pile;
     let params = ModesParams {
         count: args.count as usize,
-        mass: match args.mass {
-            MassArg::On => Mass::On,
-            MassArg::Off => Mass::Off,
-        },
-        solver: match args.solver {
-            SolverArg::Auto => EigenSolver::Auto,
-            SolverArg::Dense => EigenSolver::Dense,
-            SolverArg::Lanczos => EigenSolver::Lanczos,
-        },
+        mass: args.mass,
+        solver: args.solver,
         stiffness: args.model.stiffness(),
         site: args.site,
         ..Default::default()

@@ -3,22 +3,11 @@
 use std::path::PathBuf;
 
 use anyhow::Result;
-use clap::ValueEnum;
 
 use isopile::report::{solve_json, solve_table, write_atomic, write_mtx_dense};
 use isopile::solve::{MtxSolveParams, Ordering, SolveParams, solve_matrix_market};
 
 use super::args::Format;
-
-#[derive(Clone, Copy, Debug, ValueEnum)]
-enum OrderingArg {
-    /// AMD below 150000 dofs, METIS nested dissection above.
-    Auto,
-    /// Approximate minimum degree.
-    Amd,
-    /// METIS nested dissection.
-    Nd,
-}
 
 /// Solve A x = b for a Matrix Market matrix A and report the times.
 #[derive(clap::Args, Debug)]
@@ -30,7 +19,7 @@ pub struct Args {
     rhs: Option<PathBuf>,
     /// Fill-reducing ordering of the LDL^T (LU always uses COLAMD).
     #[arg(long, value_enum, default_value = "auto")]
-    ordering: OrderingArg,
+    ordering: Ordering,
     /// Repeat analysis, factorization and solve; report the medians.
     #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..=1000))]
     repeat: u32,
@@ -48,11 +37,7 @@ pub struct Args {
 pub fn run(args: Args) -> Result<()> {
     let params = MtxSolveParams {
         solve: SolveParams {
-            ordering: match args.ordering {
-                OrderingArg::Auto => Ordering::Auto,
-                OrderingArg::Amd => Ordering::Amd,
-                OrderingArg::Nd => Ordering::NestedDissection,
-            },
+            ordering: args.ordering,
             threads: args.threads as usize,
             ..MtxSolveParams::default().solve
         },

@@ -27,14 +27,16 @@ pub fn class(d: Real) -> Option<usize> {
     }
 }
 
-/// How the arrows of a response are coloured.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+/// How the arrows of a response are coloured (`isopile draw --scale`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum)]
 pub enum Scale {
     /// The paper's three classes (Fig. 5): red $|d| \ge 1$, green
     /// $0.5 \le |d| < 1$, black $0.1 \le |d| < 0.5$; no arrow below 0.1.
     #[default]
+    #[value(help = "The paper's classes: red |d| >= 1, green 0.5-1, black 0.1-0.5")]
     Classes,
     /// A logarithmic colour scale of $|d|$ from [`D_MIN`]; no arrow below it.
+    #[value(help = "A logarithmic colour scale of |d| from 0.01")]
     Continuous,
 }
 

@@ -59,22 +59,29 @@ use crate::pile::Pile;
 use crate::response::{ResponseError, ResponseParams, Site, center_site, push_floor_disk, sites};
 use crate::stiffness::StiffnessParams;
 
-/// What a picture shows.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+/// What a picture shows. As a flag (`isopile draw --what`), each value's
+/// help is its `value(help)`: plain text, no math.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum)]
 pub enum What {
     /// Force chains: every contact a segment of width in proportion to
     /// $f_n = k_n \delta$, coloured by $\zeta$ on frictional piles.
     #[default]
+    #[value(
+        help = "Force chains: a segment per contact, width in proportion to f_n (colour zeta if frictional)"
+    )]
     Forces,
     /// The arrows of $d_i$ for one push site (paper Fig. 5).
+    #[value(help = "Arrows of d_i for the push of --site (paper Fig. 5)")]
     Response,
     /// Rattlers hatched over the contact network.
     Rattlers,
     /// Rigid clusters of the pebble game coloured, rattlers hatched.
     Clusters,
     /// $\zeta = |f_t| / f_n$ on every contact (frictional piles).
+    #[value(help = "zeta = |f_t|/f_n on every contact (frictional piles)")]
     Zeta,
     /// The displacement field of one soft mode.
+    #[value(help = "The displacement field of soft mode --mode")]
     Mode,
 }
 

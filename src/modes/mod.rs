@@ -58,21 +58,25 @@ use crate::response::{ResponseParams, Site, push_floor_disk, sites};
 use crate::solve::{self, SolveError, SolveParams};
 use crate::stiffness::{self, Component, DofMap, StiffnessError, StiffnessParams};
 
-/// Whether the disks' inertia enters the eigenproblem.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+/// Whether the disks' inertia enters the eigenproblem (`isopile modes
+/// --mass`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum)]
 pub enum Mass {
     /// $K v = \omega^2 M v$ (vibration modes).
     #[default]
+    #[value(help = "K v = omega^2 M v (masses and moments of inertia)")]
     On,
     /// $K v = \lambda v$ (stiffness modes).
+    #[value(help = "K v = lambda v")]
     Off,
 }
 
-/// Which eigensolver.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+/// Which eigensolver (`isopile modes --solver`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum)]
 pub enum EigenSolver {
     /// Dense up to [`DENSE_MAX_DOFS`] dofs, Lanczos above.
     #[default]
+    #[value(help = "Dense up to 2500 dofs, shift-invert Lanczos above")]
     Auto,
     /// Dense self-adjoint eigendecomposition (all eigenpairs).
     Dense,

@@ -24,15 +24,19 @@
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::sparse::SymbolicSparseColMatRef;
 
-/// Which fill-reducing ordering the symbolic analysis uses.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+/// Which fill-reducing ordering the symbolic analysis uses (`isopile solve
+/// --ordering`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum)]
 pub enum Ordering {
     /// AMD below [`ND_MIN_DOFS`] dofs, nested dissection from there on.
     #[default]
+    #[value(help = "AMD below 150000 dofs, METIS nested dissection above")]
     Auto,
     /// Approximate minimum degree on the compressed graph.
+    #[value(help = "Approximate minimum degree")]
     Amd,
     /// METIS nested dissection on the compressed graph, postordered.
+    #[value(name = "nd", help = "METIS nested dissection")]
     NestedDissection,
 }
 

@@ -28,17 +28,21 @@ use crate::law::{ContactLaw, Friction};
 use crate::math::Real;
 use crate::network::RattlerRule;
 
-/// Whether the response carries tangential springs (and rotations).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+/// Whether the response carries tangential springs (and rotations); the
+/// `--tangential` flag of the commands.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum)]
 pub enum Tangential {
     /// As the pile was made: springs if and only if the pile is frictional.
     #[default]
+    #[value(help = "As the pile was made")]
     Auto,
     /// Tangential springs at every contact. On a frictionless pile the
     /// springs start at $s = 0$ with $k_t = 0.2 k_n$: the paper's
     /// "frictional response of frictionless piles" (Fig. 6, open squares).
+    #[value(help = "Tangential springs everywhere (s = 0 on a frictionless pile)")]
     On,
     /// No tangential springs, no rotations (frictionless response).
+    #[value(help = "No tangential springs")]
     Off,
 }
 
@@ -93,13 +97,16 @@ impl Tangential {
     }
 }
 
-/// Whether the geometric (prestress) part of $K$ is included.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+/// Whether the geometric (prestress) part of $K$ is included; the
+/// `--prestress` flag (its values listed without help).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum)]
 pub enum Prestress {
     /// Material plus geometric part: the exact tangent of the DEM's law.
     #[default]
+    #[value(help = None::<&str>)]
     On,
     /// Material part only, $k_n b_n b_n^\top + k_t b_t b_t^\top$.
+    #[value(help = None::<&str>)]
     Off,
 }
 
