@@ -7,9 +7,11 @@ use anyhow::{Context, Result, bail};
 use clap::Subcommand;
 use indicatif::{ProgressBar, ProgressStyle};
 
-use isopile::study::report::write_report;
-use isopile::study::store::{load_records, load_spec};
-use isopile::study::{Event, RunOptions, Shard, StudySpec, merge, run};
+use isopile::study::report::report_results;
+use isopile::study::{
+    Event, RunOptions, Shard, StudySpec, merge, run, write_merge_summary, write_plan,
+    write_run_summary,
+};
 
 use super::util::stdout;
 
@@ -87,31 +89,16 @@ pub fn run_cli(a: Args) -> Result<()> {
     match a.command {
         Some(StudyCommand::Merge(m)) => {
             let s = merge(&m.dirs, &m.out)?;
-            writeln!(
-                out,
-                "merged {} realization(s) into {} ({} missing, {} kept piles)",
-                s.records,
-                m.out.display(),
-                s.missing,
-                s.piles
-            )?;
-            Ok(())
+            Ok(write_merge_summary(&mut out, &s, &m.out)?)
         }
         Some(StudyCommand::Report(r)) => {
-            let spec = load_spec(&r.dir)?;
-            let records = load_records(&r.dir)?;
-            if records.is_empty() {
-                bail!("{} holds no finished realizations", r.dir.display());
-            }
-            let dir = r.out.unwrap_or_else(|| r.dir.join("report"));
-            std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
-            let s = write_report(&spec, &records, &r.dir, &dir)?;
+            let done = report_results(&r.dir, r.out.as_deref())?;
             writeln!(
                 out,
                 "report of {} realization(s): {} file(s) in {}",
-                records.len(),
-                s.files.len(),
-                dir.display()
+                done.records,
+                done.summary.files.len(),
+                done.dir.display()
             )?;
             Ok(())
         }
@@ -133,31 +120,7 @@ fn run_study(a: RunArgs, out: &mut impl Write) -> Result<()> {
         .out
         .unwrap_or_else(|| PathBuf::from("results").join(&spec.name));
     if a.dry_run {
-        let all = spec.realizations();
-        for e in &spec.ensembles {
-            let n = all.iter().filter(|r| r.ensemble == e.name).count();
-            writeln!(
-                out,
-                "{:<12} {:>6} realizations (N = {}, L = {}, {} k_n value(s), {} seed(s))",
-                e.name,
-                n,
-                e.n,
-                e.width,
-                e.k_n.len(),
-                e.seeds
-            )?;
-        }
-        let mine = all
-            .iter()
-            .filter(|r| a.shard.is_none_or(|s| s.contains(r.index)))
-            .count();
-        writeln!(
-            out,
-            "{mine} of {} realizations in this run, into {}",
-            all.len(),
-            dir.display()
-        )?;
-        return Ok(());
+        return Ok(write_plan(out, &spec, a.shard, &dir)?);
     }
     let jobs = a
         .jobs
@@ -205,25 +168,5 @@ fn run_study(a: RunArgs, out: &mut impl Write) -> Result<()> {
         }
     });
     bar.finish_and_clear();
-    let s = summary?;
-    writeln!(
-        out,
-        "{} realization(s) finished ({} with errors), {} already done, {} of {} pending; \
-         {:.1} s wall, {:.1} s summed over realizations on {} thread(s)",
-        s.finished,
-        s.failed,
-        s.skipped,
-        s.total - s.skipped - s.finished,
-        s.total,
-        s.wall_seconds,
-        s.cpu_seconds,
-        jobs
-    )?;
-    writeln!(
-        out,
-        "results in {}; report: isopile study report {}",
-        dir.display(),
-        dir.display()
-    )?;
-    Ok(())
+    Ok(write_run_summary(out, &summary?, jobs, &dir)?)
 }

@@ -104,6 +104,9 @@ pub enum StudyError {
         /// Records it holds.
         count: usize,
     },
+    /// `study report` of a results directory that holds no record yet.
+    #[error("{} holds no finished realizations", .0.display())]
+    NoRecords(PathBuf),
     /// The merge target is a file.
     #[error("merge target {} is a file, not a directory", .0.display())]
     MergeIntoFile(PathBuf),

@@ -14,6 +14,7 @@ pub mod report;
 pub mod run;
 pub mod spec;
 pub mod store;
+pub mod text;
 
 pub use error::{StudyError, chain};
 pub use record::{
@@ -26,3 +27,4 @@ pub use spec::{
     StudySpec, UnknownProcedure,
 };
 pub use store::{MergeSummary, Shard, ShardError, merge};
+pub use text::{write_merge_summary, write_plan, write_run_summary};

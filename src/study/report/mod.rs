@@ -102,6 +102,35 @@ pub fn write_report(
     )
 }
 
+/// What [`report_results`] did.
+#[derive(Clone, Debug)]
+pub struct Reported {
+    /// Records the report was made of.
+    pub records: usize,
+    /// Where it went.
+    pub dir: std::path::PathBuf,
+    /// What it wrote.
+    pub summary: ReportSummary,
+}
+
+/// `isopile study report`: the report of the results directory `dir` (its
+/// spec and records) into `out`, by default `dir/report`. A directory that
+/// holds no finished realization yet is refused.
+pub fn report_results(dir: &Path, out: Option<&Path>) -> Result<Reported> {
+    let spec = super::store::load_spec(dir)?;
+    let records = super::store::load_records(dir)?;
+    if records.is_empty() {
+        return Err(StudyError::NoRecords(dir.to_path_buf()));
+    }
+    let out = out.map_or_else(|| dir.join("report"), Path::to_path_buf);
+    let summary = write_report(&spec, &records, dir, &out)?;
+    Ok(Reported {
+        records: records.len(),
+        dir: out,
+        summary,
+    })
+}
+
 /// [`write_report`] with options.
 pub fn write_report_with(
     spec: &StudySpec,
