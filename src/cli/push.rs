@@ -2,13 +2,12 @@
 //! solve on the same pile.
 
 use std::path::PathBuf;
-use std::time::Instant;
 
-use anyhow::{Context, Result, bail};
+use anyhow::{Result, anyhow};
 
-use isopile::dem::{PushParams, RampShape, Reference, slow_push};
+use isopile::dem::{PushParams, RampShape, Reference};
 use isopile::report::{PushReport, push_json, push_table};
-use isopile::response::{Prestress, ResponseParams, Site, compare, push_floor_disk, translational};
+use isopile::response::{MdCheckError, Prestress, Site, md_check};
 
 use super::args::{
     Format, ImportArgs, ModelArgs, load_pile_with, one_site, parse_site, pile_or_default,
@@ -94,19 +93,6 @@ pub fn run(args: Args) -> Result<()> {
         &path,
         "--site all is not available for the MD push: push one site at a time",
     )?;
-    let stiffness = args.model.stiffness();
-    let t = Instant::now();
-    let lin = push_floor_disk(
-        pile,
-        &ResponseParams {
-            stiffness,
-            site: Site::Index(site),
-            ..Default::default()
-        },
-    )
-    .with_context(|| format!("linear response of pile {}", path.display()))?;
-    let linear_seconds = t.elapsed().as_secs_f64();
-
     let mut p = PushParams::for_pile(pile, site as usize);
     p.push = args.push.unwrap_or(1.0 / pile.law.k_n);
     p.ramp = args.ramp;
@@ -125,40 +111,18 @@ pub fn run(args: Args) -> Result<()> {
     if let Some(dt) = args.dt {
         p.dt = dt;
     }
-    let k_n = pile.law.k_n;
-    if p.push.is_finite() && p.push > 0.0 && p.push * k_n < 1e-12 {
-        bail!(
-            "--push {:?}: its force k_n push = {:.1e} m0 g is below the round-off of the contact \
-             forces (about 1e-12 m0 g); push at least {:.1e} sigma0",
-            p.push,
-            p.push * k_n,
-            1e-12 / k_n
-        );
-    }
-    // PHYSICS.md: the leftover motion at the stop threshold sets a position
-    // error, about the amplitude of a contact spring holding that energy
-    let leftover = (2.0 * p.stop_ke / k_n).sqrt();
-    if p.push.is_finite() && leftover > 1e-2 * p.push {
-        say!(
-            "warning: at --stop-ke {:e} the pile's leftover motion, about sqrt(2 stop_ke/k_n) = \
-             {leftover:.1e} sigma0, is not small against the push {:.1e}: expect an error of d \
-             of about {:.0e}; lower --stop-ke to about {:.0e}",
-            p.stop_ke,
-            p.push,
-            leftover / p.push,
-            0.5 * k_n * (1e-2 * p.push).powi(2)
-        );
-    }
-    let frictional = stiffness.frictional(pile.scene.friction);
-    (p.friction, p.law) = stiffness.dynamic_law(pile.scene.friction, &pile.law);
-    let t = Instant::now();
-    let md = slow_push(pile, &p).with_context(|| format!("MD push of pile {}", path.display()))?;
-    let md_seconds = t.elapsed().as_secs_f64();
-
-    let d_lin = lin.d.first().context("no response")?;
-    let d_md: Vec<[f64; 2]> = md.d.iter().map(|v| [v.x, v.y]).collect();
-    let cmp = compare(&d_md, &translational(d_lin));
-    if cmp.absolute {
+    let stiffness = args.model.stiffness();
+    let checked = md_check(pile, stiffness, p, &mut |w| say!("warning: {w}")).map_err(|e| {
+        let pile = path.display();
+        match e {
+            MdCheckError::Linear(e) => {
+                anyhow!(e).context(format!("linear response of pile {pile}"))
+            }
+            MdCheckError::Push(e) => anyhow!(e).context(format!("MD push of pile {pile}")),
+            e => e.into(),
+        }
+    })?;
+    if checked.comparison.absolute {
         say!(
             "note: floor disk {site} touches no mobile disk: the linear response is zero, so the \
              errors reported are absolute"
@@ -169,13 +133,13 @@ pub fn run(args: Args) -> Result<()> {
         site,
         pile,
         equilibrium: &eq,
-        params: &p,
-        md: &md,
-        comparison: &cmp,
-        frictional,
+        params: &checked.params,
+        md: &checked.md,
+        comparison: &checked.comparison,
+        frictional: checked.frictional,
         prestress: stiffness.prestress == Prestress::On,
-        md_seconds,
-        linear_seconds,
+        md_seconds: checked.md_seconds,
+        linear_seconds: checked.linear_seconds,
     };
     let mut w = stdout();
     match args.format {

@@ -3,12 +3,11 @@
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
-use std::time::Instant;
 
 use anyhow::{Result, bail};
 
-use isopile::report::{plot_tradeoff, tradeoff_table};
-use isopile::response::{Site, TradeoffError, TradeoffParams, tradeoff};
+use isopile::report::{plot_tradeoff, tradeoff_settle_header, tradeoff_settle_row, tradeoff_table};
+use isopile::response::{SETTLE_STOPS, Site, TradeoffError, TradeoffParams, resettle, tradeoff};
 
 use super::args::{ImportArgs, load_pile_with, one_site, parse_site, pile_or_default};
 use super::util::stdout;
@@ -52,28 +51,9 @@ pub struct Args {
     import: ImportArgs,
 }
 
-/// Refuse options that would make meaningless rows, before any work.
-fn check_options(args: &Args) -> Result<()> {
-    for &s in &args.md_stop_ke {
-        if !(s.is_finite() && s > 0.0 && s <= 1.0) {
-            bail!(
-                "--md-stop-ke: every threshold must be positive and at most 1 m0 g sigma0, got {s:?}"
-            );
-        }
-    }
-    if !(args.push.is_finite() && args.push > 0.0) {
-        bail!(
-            "--push must be positive and finite (units of m0/k_n), got {:?}",
-            args.push
-        );
-    }
-    if !(args.md_max_time.is_finite() && args.md_max_time > 0.0) {
-        bail!(
-            "--md-max-time must be positive and finite, got {:?}",
-            args.md_max_time
-        );
-    }
-    if let Some(p) = &args.plot {
+/// `--plot` must name a PNG in a directory that exists, before any work.
+fn check_plot(plot: &Option<PathBuf>) -> Result<()> {
+    if let Some(p) = plot {
         if p.extension().and_then(|e| e.to_str()) != Some("png") {
             bail!(
                 "--plot {}: the plot is a PNG; give a file name ending in .png",
@@ -96,7 +76,16 @@ fn check_options(args: &Args) -> Result<()> {
 }
 
 pub fn run(args: Args) -> Result<()> {
-    check_options(&args)?;
+    let mut params = TradeoffParams {
+        md_stop_ke: args.md_stop_ke.clone(),
+        md_max_time: args.md_max_time,
+        push: args.push,
+    };
+    params.validate()?;
+    check_plot(&args.plot)?;
+    if args.no_md {
+        params.md_stop_ke.clear();
+    }
     let path = pile_or_default(&args.pile);
     let loaded = load_pile_with(&path, &args.import)?;
     let pile = &loaded.pile;
@@ -106,15 +95,6 @@ pub fn run(args: Args) -> Result<()> {
         &path,
         "--site all is not available for tradeoff: name one site",
     )?;
-    let params = TradeoffParams {
-        md_stop_ke: if args.no_md {
-            Vec::new()
-        } else {
-            args.md_stop_ke.clone()
-        },
-        md_max_time: args.md_max_time,
-        push: args.push,
-    };
     let rows = tradeoff(pile, site, &params).map_err(|e| match e {
         TradeoffError::Reference(e) => {
             anyhow::Error::new(e).context(format!("response of {}", path.display()))
@@ -130,32 +110,9 @@ pub fn run(args: Args) -> Result<()> {
     let mut out = stdout();
     tradeoff_table(&mut out, &path, site, &rows)?;
     if args.settle {
-        writeln!(
-            out,
-            "\nsettling {} from scratch (seed {}):",
-            pile.scene.procedure(),
-            pile.scene.seed
-        )?;
-        writeln!(
-            out,
-            "{:<10} {:>8} {:>12} {:>10}",
-            "stop_ke", "z", "sim. time", "seconds"
-        )?;
-        for stop in [1e-9, 1e-11, 1e-13, 1e-15] {
-            let scene = isopile::pile::Scene {
-                stop_ke: stop,
-                ..pile.scene.clone()
-            };
-            let t = Instant::now();
-            let s = isopile::dem::settle(&scene, &isopile::dem::StopRule::default(), &mut |_| {})?;
-            writeln!(
-                out,
-                "{:<10.0e} {:>8.4} {:>12.1} {:>10.2}",
-                stop,
-                s.pile.coordination(),
-                s.pile.run.time,
-                t.elapsed().as_secs_f64()
-            )?;
+        tradeoff_settle_header(&mut out, pile)?;
+        for stop in SETTLE_STOPS {
+            tradeoff_settle_row(&mut out, &resettle(&pile.scene, stop)?)?;
         }
     }
     if let Some(png) = &args.plot {

@@ -33,5 +33,5 @@ pub use push::{PushReport, push_json, push_table};
 pub use response::{response_json, response_table, write_response_files};
 pub use settle::settle_summary;
 pub use solve::{solve_json, solve_table};
-pub use tradeoff::{plot_tradeoff, tradeoff_table};
+pub use tradeoff::{plot_tradeoff, tradeoff_settle_header, tradeoff_settle_row, tradeoff_table};
 pub use vtk::{VtkField, write_vtp};

@@ -10,7 +10,8 @@ type Result<T, E = WriteError> = std::result::Result<T, E>;
 use plotters::prelude::*;
 
 use super::{register_font, write_atomic_path};
-use crate::response::TradeoffRow;
+use crate::pile::Pile;
+use crate::response::{SettleRow, TradeoffRow};
 
 /// The table of `isopile tradeoff`: one line per row of
 /// [`crate::response::tradeoff`] for the push of floor disk `site` of the
@@ -49,6 +50,32 @@ pub fn tradeoff_table(
             r.seconds
         )?;
     }
+    Ok(())
+}
+
+/// The header of the rows of `isopile tradeoff --settle` on `pile`.
+pub fn tradeoff_settle_header(w: &mut impl Write, pile: &Pile) -> Result<()> {
+    writeln!(
+        w,
+        "\nsettling {} from scratch (seed {}):",
+        pile.scene.procedure(),
+        pile.scene.seed
+    )?;
+    writeln!(
+        w,
+        "{:<10} {:>8} {:>12} {:>10}",
+        "stop_ke", "z", "sim. time", "seconds"
+    )?;
+    Ok(())
+}
+
+/// One row of `isopile tradeoff --settle`.
+pub fn tradeoff_settle_row(w: &mut impl Write, r: &SettleRow) -> Result<()> {
+    writeln!(
+        w,
+        "{:<10.0e} {:>8.4} {:>12.1} {:>10.2}",
+        r.stop_ke, r.z, r.sim_time, r.seconds
+    )?;
     Ok(())
 }
 

@@ -48,10 +48,15 @@
 use std::time::{Duration, Instant};
 
 mod compare;
+mod md_check;
 mod tradeoff;
 
 pub use compare::{Comparison, compare, translational};
-pub use tradeoff::{CG_TOLERANCES, TradeoffError, TradeoffParams, TradeoffRow, tradeoff};
+pub use md_check::{MIN_PUSH_FORCE, MdCheck, MdCheckError, md_check};
+pub use tradeoff::{
+    CG_TOLERANCES, SETTLE_STOPS, SettleRow, TradeoffError, TradeoffParams, TradeoffRow, resettle,
+    tradeoff,
+};
 
 /// The model knobs of a response (the stiffness stage's, named here so a
 /// caller of the response needs no other stage).

@@ -5,11 +5,12 @@
 use std::time::Instant;
 
 use super::{
-    ResponseError, ResponseParams, Site, compare, push_floor_disk, stiffness_system, translational,
+    Comparison, ResponseError, ResponseParams, Site, compare, push_floor_disk, stiffness_system,
+    translational,
 };
-use crate::dem::{PushError, PushParams, slow_push};
+use crate::dem::{PushError, PushParams, SettleError, StopRule, settle, slow_push};
 use crate::math::Real;
-use crate::pile::Pile;
+use crate::pile::{Pile, Scene};
 use crate::solve::{SolveParams, conjugate_gradient};
 use crate::stiffness::{Component, StiffnessParams};
 
@@ -27,6 +28,26 @@ pub struct TradeoffParams {
     pub md_max_time: Real,
     /// MD push in units of $m_0/k_n$ (the paper's push is 1).
     pub push: Real,
+}
+
+impl TradeoffParams {
+    /// Refuse knobs that would make meaningless rows, before any work.
+    pub fn validate(&self) -> Result<(), TradeoffError> {
+        if let Some(&s) = self
+            .md_stop_ke
+            .iter()
+            .find(|&&s| !(s.is_finite() && s > 0.0 && s <= 1.0))
+        {
+            return Err(TradeoffError::StopKe(s));
+        }
+        if !(self.push.is_finite() && self.push > 0.0) {
+            return Err(TradeoffError::PushSize(self.push));
+        }
+        if !(self.md_max_time.is_finite() && self.md_max_time > 0.0) {
+            return Err(TradeoffError::MaxTime(self.md_max_time));
+        }
+        Ok(())
+    }
 }
 
 impl Default for TradeoffParams {
@@ -70,6 +91,49 @@ pub enum TradeoffError {
     /// The MD push parameters are refused.
     #[error(transparent)]
     Push(PushError),
+    /// A stop threshold of the MD rows is not in (0, 1].
+    #[error("--md-stop-ke: every threshold must be positive and at most 1 m0 g sigma0, got {0:?}")]
+    StopKe(Real),
+    /// The MD push is not positive and finite.
+    #[error("--push must be positive and finite (units of m0/k_n), got {0:?}")]
+    PushSize(Real),
+    /// The MD time guard is not positive and finite.
+    #[error("--md-max-time must be positive and finite, got {0:?}")]
+    MaxTime(Real),
+}
+
+/// Stop thresholds (m0 g sigma0) of `isopile tradeoff --settle`.
+pub const SETTLE_STOPS: [Real; 4] = [1e-9, 1e-11, 1e-13, 1e-15];
+
+/// A pile settled again from scratch at one stop threshold
+/// ([`resettle`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SettleRow {
+    /// The stop threshold (m0 g sigma0).
+    pub stop_ke: Real,
+    /// Coordination number $z$ of the pile it made.
+    pub z: Real,
+    /// Simulated time of the settle.
+    pub sim_time: Real,
+    /// Wall time (s).
+    pub seconds: Real,
+}
+
+/// Settle `scene` from scratch to `stop_ke` (the DEM alone, default stop
+/// rule): what the threshold costs and what $z$ it gives.
+pub fn resettle(scene: &Scene, stop_ke: Real) -> Result<SettleRow, SettleError> {
+    let scene = Scene {
+        stop_ke,
+        ..scene.clone()
+    };
+    let t = Instant::now();
+    let s = settle(&scene, &StopRule::default(), &mut |_| {})?;
+    Ok(SettleRow {
+        stop_ke,
+        z: s.pile.coordination(),
+        sim_time: s.pile.run.time,
+        seconds: t.elapsed().as_secs_f64(),
+    })
 }
 
 /// Every row of the table for the push of floor disk `site`: the direct
@@ -82,23 +146,6 @@ pub fn tradeoff(
     params: &TradeoffParams,
 ) -> Result<Vec<TradeoffRow>, TradeoffError> {
     let mut rows = Vec::new();
-    let row = |method, knob, e: Option<super::Comparison>, seconds| TradeoffRow {
-        method,
-        knob,
-        error_d: e.map_or(
-            Real::NAN,
-            |e| if e.absolute { Real::NAN } else { e.error_d },
-        ),
-        error_d_y: e.map_or(
-            Real::NAN,
-            |e| {
-                if e.absolute { Real::NAN } else { e.error_d_y }
-            },
-        ),
-        seconds,
-        note: None,
-    };
-
     let direct = ResponseParams {
         site: Site::Index(site),
         ..Default::default()
@@ -134,30 +181,69 @@ pub fn tradeoff(
 
     // conjugate gradients on the same K (symmetric case)
     if reference.diagnostics.symmetric {
-        for tol in CG_TOLERANCES {
-            let t = Instant::now();
-            let k = stiffness_system(pile, &StiffnessParams::default())?;
-            let b = k.push_rhs(site);
-            let out = conjugate_gradient(&k.ff, &b, tol, 20 * b.len());
-            let s = t.elapsed().as_secs_f64();
-            let d: Vec<[Real; 2]> = (0..pile.mobile.len() as u32)
-                .map(
-                    |i| match (k.dofs.dof(i, Component::Ux), k.dofs.dof(i, Component::Uy)) {
-                        (Some(a), Some(b)) => [out.x[a], out.x[b]],
-                        _ => [0.0, 0.0],
-                    },
-                )
-                .collect();
-            let knob = format!(
-                "tol {tol:.0e}: {} iterations{}",
-                out.iterations,
-                if out.converged { "" } else { ", NOT converged" }
-            );
-            rows.push(row("CG (Jacobi)", knob, Some(compare(&d, &d_ref)), s));
-        }
+        cg_rows(pile, site, &d_ref, &mut rows)?;
     }
+    md_rows(pile, site, params, &d_ref, &mut rows)?;
+    Ok(rows)
+}
 
-    // the MD push
+/// A row of the table: the errors of `e` (NaN without an answer, or
+/// against a zero reference).
+fn row(method: &'static str, knob: String, e: Option<Comparison>, seconds: Real) -> TradeoffRow {
+    let of = |f: fn(&Comparison) -> Real| {
+        e.map_or(Real::NAN, |e| if e.absolute { Real::NAN } else { f(&e) })
+    };
+    TradeoffRow {
+        method,
+        knob,
+        error_d: of(|e| e.error_d),
+        error_d_y: of(|e| e.error_d_y),
+        seconds,
+        note: None,
+    }
+}
+
+/// The conjugate-gradient rows: Jacobi CG on the assembled $K_{ff}$ at
+/// each of [`CG_TOLERANCES`], against `d_ref`.
+fn cg_rows(
+    pile: &Pile,
+    site: u32,
+    d_ref: &[[Real; 2]],
+    rows: &mut Vec<TradeoffRow>,
+) -> Result<(), TradeoffError> {
+    for tol in CG_TOLERANCES {
+        let t = Instant::now();
+        let k = stiffness_system(pile, &StiffnessParams::default())?;
+        let b = k.push_rhs(site);
+        let out = conjugate_gradient(&k.ff, &b, tol, 20 * b.len());
+        let s = t.elapsed().as_secs_f64();
+        let d: Vec<[Real; 2]> = (0..pile.mobile.len() as u32)
+            .map(
+                |i| match (k.dofs.dof(i, Component::Ux), k.dofs.dof(i, Component::Uy)) {
+                    (Some(a), Some(b)) => [out.x[a], out.x[b]],
+                    _ => [0.0, 0.0],
+                },
+            )
+            .collect();
+        let knob = format!(
+            "tol {tol:.0e}: {} iterations{}",
+            out.iterations,
+            if out.converged { "" } else { ", NOT converged" }
+        );
+        rows.push(row("CG (Jacobi)", knob, Some(compare(&d, d_ref)), s));
+    }
+    Ok(())
+}
+
+/// The MD rows: the push at each of `params.md_stop_ke`, against `d_ref`;
+/// a run that does not settle is a row with a note.
+fn md_rows(
+    pile: &Pile,
+    site: u32,
+    params: &TradeoffParams,
+    d_ref: &[[Real; 2]],
+    rows: &mut Vec<TradeoffRow>,
+) -> Result<(), TradeoffError> {
     for &stop in &params.md_stop_ke {
         let mut p = PushParams::for_pile(pile, site as usize);
         p.push = params.push / pile.law.k_n;
@@ -191,7 +277,7 @@ pub fn tradeoff(
                 String::new()
             }
         );
-        rows.push(row("MD push", knob, Some(compare(&d, &d_ref)), s));
+        rows.push(row("MD push", knob, Some(compare(&d, d_ref)), s));
     }
-    Ok(rows)
+    Ok(())
 }

@@ -1,0 +1,121 @@
+//! The MD push of one floor disk checked against the linear response of
+//! the same pile (`isopile push`).
+
+use std::time::Instant;
+
+use super::{
+    Comparison, ResponseError, ResponseParams, Site, compare, push_floor_disk, translational,
+};
+use crate::dem::{PushError, PushOutcome, PushParams, slow_push};
+use crate::math::Real;
+use crate::pile::Pile;
+use crate::stiffness::StiffnessParams;
+
+/// Smallest push force $k_n |\delta r_0|$ (m0 g) the MD can tell from the
+/// round-off of its contact forces.
+pub const MIN_PUSH_FORCE: Real = 1e-12;
+
+/// What [`md_check`] found: the MD push, the linear response of the same
+/// site, and how far apart they are.
+#[derive(Clone, Debug)]
+pub struct MdCheck {
+    /// The push the MD simulated: the caller's, with the friction and law
+    /// of the model ([`StiffnessParams::dynamic_law`]).
+    pub params: PushParams,
+    /// What the MD did.
+    pub md: PushOutcome,
+    /// The MD's $d$ against the linear $d$ ([`compare`]).
+    pub comparison: Comparison,
+    /// The response has tangential springs.
+    pub frictional: bool,
+    /// Wall time of the MD (s).
+    pub md_seconds: f64,
+    /// Wall time of the linear solve (s).
+    pub linear_seconds: f64,
+}
+
+/// Why the check could not be made.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum MdCheckError {
+    /// The linear response failed.
+    #[error(transparent)]
+    Linear(ResponseError),
+    /// The push is too small for the MD to resolve.
+    #[error(
+        "--push {push:?}: its force k_n push = {:.1e} m0 g is below the round-off of the contact \
+         forces (about 1e-12 m0 g); push at least {:.1e} sigma0",
+        push * k_n,
+        MIN_PUSH_FORCE / k_n
+    )]
+    TooSmall {
+        /// The push (sigma0).
+        push: Real,
+        /// The pile's normal stiffness.
+        k_n: Real,
+    },
+    /// The MD push failed.
+    #[error(transparent)]
+    Push(PushError),
+    /// The linear solve returned no field.
+    #[error("no response")]
+    NoResponse,
+}
+
+/// Push floor disk `params.site` of `pile` slowly in MD (`params`, its
+/// friction and law replaced by the model's) and compare the displacement
+/// field with the linear response under `stiffness`. `warn` hears, before
+/// the MD runs, when the leftover motion at `params.stop_ke` is not small
+/// against the push.
+pub fn md_check(
+    pile: &Pile,
+    stiffness: StiffnessParams,
+    mut params: PushParams,
+    warn: &mut dyn FnMut(String),
+) -> Result<MdCheck, MdCheckError> {
+    let t = Instant::now();
+    let lin = push_floor_disk(
+        pile,
+        &ResponseParams {
+            stiffness,
+            site: Site::Index(params.site as u32),
+            ..Default::default()
+        },
+    )
+    .map_err(MdCheckError::Linear)?;
+    let linear_seconds = t.elapsed().as_secs_f64();
+    let (p, k_n) = (&params, pile.law.k_n);
+    if p.push.is_finite() && p.push > 0.0 && p.push * k_n < MIN_PUSH_FORCE {
+        return Err(MdCheckError::TooSmall { push: p.push, k_n });
+    }
+    // PHYSICS.md: the leftover motion at the stop threshold sets a position
+    // error, about the amplitude of a contact spring holding that energy
+    let leftover = (2.0 * p.stop_ke / k_n).sqrt();
+    if p.push.is_finite() && leftover > 1e-2 * p.push {
+        warn(format!(
+            "at --stop-ke {:e} the pile's leftover motion, about sqrt(2 stop_ke/k_n) = \
+             {leftover:.1e} sigma0, is not small against the push {:.1e}: expect an error of d \
+             of about {:.0e}; lower --stop-ke to about {:.0e}",
+            p.stop_ke,
+            p.push,
+            leftover / p.push,
+            0.5 * k_n * (1e-2 * p.push).powi(2)
+        ));
+    }
+    let frictional = stiffness.frictional(pile.scene.friction);
+    (params.friction, params.law) = stiffness.dynamic_law(pile.scene.friction, &pile.law);
+    let t = Instant::now();
+    let md = slow_push(pile, &params).map_err(MdCheckError::Push)?;
+    let md_seconds = t.elapsed().as_secs_f64();
+    let d_lin = lin.d.first().ok_or(MdCheckError::NoResponse)?;
+    let d_md: Vec<[Real; 2]> = md.d.iter().map(|v| [v.x, v.y]).collect();
+    let comparison = compare(&d_md, &translational(d_lin));
+    Ok(MdCheck {
+        params,
+        md,
+        comparison,
+        frictional,
+        md_seconds,
+        linear_seconds,
+    })
+}
