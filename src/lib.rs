@@ -109,3 +109,27 @@ pub mod response;
 pub mod solve;
 pub mod stiffness;
 pub mod study;
+
+/// Whether `e` is a closed pipe (`isopile respond | head`): an io error of
+/// kind broken pipe, also inside the serde_json and csv errors that wrap
+/// the writes of JSON and CSV reports, and inside the library's typed
+/// errors (which show an inner error as their own). Test every error of a
+/// chain: a report written to a pipe the reader closed is not a failure.
+pub fn is_broken_pipe(e: &(dyn std::error::Error + 'static)) -> bool {
+    use std::io::ErrorKind::BrokenPipe;
+    e.downcast_ref::<std::io::Error>()
+        .is_some_and(|io| io.kind() == BrokenPipe)
+        || e.downcast_ref::<serde_json::Error>()
+            .is_some_and(|j| j.io_error_kind() == Some(BrokenPipe))
+        || e.downcast_ref::<csv::Error>()
+            .is_some_and(|x| match x.kind() {
+                csv::ErrorKind::Io(io) => io.kind() == BrokenPipe,
+                _ => false,
+            })
+        || e.downcast_ref::<report::WriteError>()
+            .is_some_and(|x| x.io_kind() == Some(BrokenPipe))
+        || e.downcast_ref::<draw::DrawError>()
+            .is_some_and(|x| x.io_kind() == Some(BrokenPipe))
+        || e.downcast_ref::<study::StudyError>()
+            .is_some_and(|x| x.io_kind() == Some(BrokenPipe))
+}

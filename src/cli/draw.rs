@@ -68,27 +68,11 @@ pub fn run(args: Args) -> Result<()> {
     };
     let drawn = draw_to_file(&loaded.pile, &params, &out)
         .with_context(|| format!("drawing {} of pile {}", what.as_str(), path.display()))?;
-    let s = &drawn.summary;
-    for w in &s.warnings {
+    for w in &drawn.summary.warnings {
         say!("warning: {}: {w}", path.display());
     }
     let mut w = stdout();
-    writeln!(
-        w,
-        "picture     {} ({}, {} x {} px)",
-        drawn.path.display(),
-        drawn.format.as_str(),
-        drawn.size.0,
-        drawn.size.1
-    )?;
-    writeln!(w, "pile        {}", path.display())?;
-    writeln!(w, "what        {}", s.description)?;
-    writeln!(
-        w,
-        "drawn       {} disks, {} contact segments (+{} copies across the periodic boundary), \
-         {} arrows, {} hatched disks",
-        s.disks, s.segments, s.segment_copies, s.arrows, s.hatched.0
-    )?;
+    drawn.write_summary(&mut w, &path)?;
     w.flush()?;
     Ok(())
 }

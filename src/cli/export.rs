@@ -7,8 +7,7 @@ use std::path::PathBuf;
 use anyhow::{Context, Result};
 use clap::ValueEnum;
 
-use isopile::pile::write_csv;
-use isopile::report::{VtkField, write_system, write_vtp};
+use isopile::report::{stage_pile_csv, stage_response_vtp, write_system};
 use isopile::response::{ResponseError, ResponseParams, Site, push_floor_disk, stiffness_system};
 
 use super::args::{ImportArgs, ModelArgs, load_pile_with, one_site, parse_site, pile_or_default};
@@ -78,27 +77,9 @@ pub fn run(args: Args) -> Result<()> {
                 },
             )
             .with_context(|| format!("response of pile {}", path.display()))?;
-            let d: Vec<[f64; 2]> = r.d[0].iter().map(|v| [v[0], v[1]]).collect();
-            set.file(&args.out.join("pile.vtp"), |w| {
-                Ok(write_vtp(
-                    pile,
-                    &[VtkField {
-                        name: "d",
-                        values: &d,
-                    }],
-                    w,
-                )?)
-            })?;
+            stage_response_vtp(&mut set, &args.out, pile, &r)?;
         }
-        To::Csv => {
-            let mut contacts = Vec::new();
-            set.file(&args.out.join("disks.csv"), |w| {
-                Ok(write_csv(pile, w, &mut contacts)?)
-            })?;
-            set.file(&args.out.join("contacts.csv"), |w| {
-                Ok(w.write_all(&contacts)?)
-            })?;
-        }
+        To::Csv => stage_pile_csv(&mut set, &args.out, pile)?,
     }
     let written = set.commit()?;
     let mut out = stdout();

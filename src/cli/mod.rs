@@ -109,27 +109,8 @@ pub fn run() -> i32 {
     }
 }
 
-/// Whether a failure is a closed stdout (`| head`): an io error of kind
-/// broken pipe anywhere in the chain, also inside the serde_json and csv
-/// errors that wrap the writes of JSON and CSV reports, and inside the
-/// library's typed errors (which show an inner error as their own).
+/// Whether a failure is a closed stdout (`| head`): any error of the chain
+/// ([`isopile::is_broken_pipe`]).
 fn is_broken_pipe(e: &anyhow::Error) -> bool {
-    use std::io::ErrorKind::BrokenPipe;
-    e.chain().any(|c| {
-        c.downcast_ref::<std::io::Error>()
-            .is_some_and(|io| io.kind() == BrokenPipe)
-            || c.downcast_ref::<serde_json::Error>()
-                .is_some_and(|j| j.io_error_kind() == Some(BrokenPipe))
-            || c.downcast_ref::<csv::Error>()
-                .is_some_and(|x| match x.kind() {
-                    csv::ErrorKind::Io(io) => io.kind() == BrokenPipe,
-                    _ => false,
-                })
-            || c.downcast_ref::<isopile::report::WriteError>()
-                .is_some_and(|x| x.io_kind() == Some(BrokenPipe))
-            || c.downcast_ref::<isopile::draw::DrawError>()
-                .is_some_and(|x| x.io_kind() == Some(BrokenPipe))
-            || c.downcast_ref::<isopile::study::StudyError>()
-                .is_some_and(|x| x.io_kind() == Some(BrokenPipe))
-    })
+    e.chain().any(isopile::is_broken_pipe)
 }

@@ -133,13 +133,8 @@ pub fn run(args: Args) -> Result<()> {
         site,
         pile,
         equilibrium: &eq,
-        params: &checked.params,
-        md: &checked.md,
-        comparison: &checked.comparison,
-        frictional: checked.frictional,
+        check: &checked,
         prestress: stiffness.prestress == Prestress::On,
-        md_seconds: checked.md_seconds,
-        linear_seconds: checked.linear_seconds,
     };
     let mut w = stdout();
     match args.format {

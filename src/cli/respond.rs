@@ -5,7 +5,7 @@ use std::path::PathBuf;
 
 use anyhow::{Context, Result, bail};
 
-use isopile::report::{response_json, response_table, write_response_files};
+use isopile::report::{response_json, response_notes, response_table, write_response_files};
 use isopile::response::{ResponseParams, Site, maps, push_floor_disk};
 
 use super::args::{
@@ -56,27 +56,8 @@ pub fn run(args: Args) -> Result<()> {
     if !r.d_y.iter().all(|v| v.is_finite()) {
         bail!("response of pile {}: D_y is not finite", path.display());
     }
-    if let [site] = r.sites[..] {
-        if r.d_y[0] == 0.0 {
-            say!(
-                "note: floor disk {site} touches no mobile disk (or only rattlers), so its push moves \
-                 nothing and D_y = 0; try another --site, or --site all"
-            );
-        }
-    }
-    let p = &r.diagnostics.pivots;
-    if p.n_negative > 0 {
-        let what = p.first_negative.map(|q| {
-            let (i, c) = r.dofs.owner(q);
-            format!(" (the first at {} of mobile disk {i})", c.as_str())
-        });
-        say!(
-            "warning: the stiffness matrix is indefinite: {} negative pivot(s){}; the pile is \
-             unstable under its prestress, so its linear response is not a static response \
-             (compare with --prestress off)",
-            p.n_negative,
-            what.unwrap_or_default()
-        );
+    for line in response_notes(&r) {
+        say!("{line}");
     }
     if let Some(dir) = &args.out {
         let m = maps(pile, &r);

@@ -2,11 +2,13 @@
 //! has to get the response of a pile.
 
 use std::io::Write;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
-use anyhow::{Result, bail};
+use anyhow::Result;
 
-use isopile::report::{plot_tradeoff, tradeoff_settle_header, tradeoff_settle_row, tradeoff_table};
+use isopile::report::{
+    check_plot_path, plot_tradeoff, tradeoff_settle_header, tradeoff_settle_row, tradeoff_table,
+};
 use isopile::response::{SETTLE_STOPS, Site, TradeoffError, TradeoffParams, resettle, tradeoff};
 
 use super::args::{ImportArgs, load_pile_with, one_site, parse_site, pile_or_default};
@@ -51,30 +53,6 @@ pub struct Args {
     import: ImportArgs,
 }
 
-/// `--plot` must name a PNG in a directory that exists, before any work.
-fn check_plot(plot: &Option<PathBuf>) -> Result<()> {
-    if let Some(p) = plot {
-        if p.extension().and_then(|e| e.to_str()) != Some("png") {
-            bail!(
-                "--plot {}: the plot is a PNG; give a file name ending in .png",
-                p.display()
-            );
-        }
-        let dir = p
-            .parent()
-            .filter(|d| !d.as_os_str().is_empty())
-            .unwrap_or(Path::new("."));
-        if !dir.is_dir() {
-            bail!(
-                "--plot {}: the directory {} does not exist",
-                p.display(),
-                dir.display()
-            );
-        }
-    }
-    Ok(())
-}
-
 pub fn run(args: Args) -> Result<()> {
     let mut params = TradeoffParams {
         md_stop_ke: args.md_stop_ke.clone(),
@@ -82,7 +60,9 @@ pub fn run(args: Args) -> Result<()> {
         push: args.push,
     };
     params.validate()?;
-    check_plot(&args.plot)?;
+    if let Some(png) = &args.plot {
+        check_plot_path(png)?;
+    }
     if args.no_md {
         params.md_stop_ke.clear();
     }

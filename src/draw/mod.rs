@@ -524,6 +524,31 @@ pub struct Drawn {
     pub summary: Summary,
 }
 
+impl Drawn {
+    /// The lines `isopile draw` prints for the picture of the pile file
+    /// `pile`: where it went, its size, what it shows and how much was
+    /// drawn.
+    pub fn write_summary(&self, w: &mut impl std::io::Write, pile: &Path) -> std::io::Result<()> {
+        let s = &self.summary;
+        writeln!(
+            w,
+            "picture     {} ({}, {} x {} px)",
+            self.path.display(),
+            self.format.as_str(),
+            self.size.0,
+            self.size.1
+        )?;
+        writeln!(w, "pile        {}", pile.display())?;
+        writeln!(w, "what        {}", s.description)?;
+        writeln!(
+            w,
+            "drawn       {} disks, {} contact segments (+{} copies across the periodic boundary), \
+             {} arrows, {} hatched disks",
+            s.disks, s.segments, s.segment_copies, s.arrows, s.hatched.0
+        )
+    }
+}
+
 /// Check that `path` can take a picture: a `.png` or `.svg` name in a
 /// directory that exists. Returns the format.
 pub fn check_output(path: &Path) -> Result<PictureFormat, DrawError> {

@@ -60,6 +60,32 @@ pub enum WriteError {
     /// An output directory names an existing file.
     #[error("output directory {} is a file, not a directory", .0.display())]
     DirIsFile(PathBuf),
+    /// The directory a flag names for outputs is a file.
+    #[error("{flag} {}: is a file, not a directory", path.display())]
+    FlagDirIsFile {
+        /// The flag (`--csv`).
+        flag: &'static str,
+        /// The file it names.
+        path: PathBuf,
+    },
+    /// A plot a flag names is not a `.png` file name.
+    #[error("{flag} {}: the plot is a PNG; give a file name ending in .png", path.display())]
+    NotPng {
+        /// The flag (`--plot`).
+        flag: &'static str,
+        /// The path it names.
+        path: PathBuf,
+    },
+    /// The directory of an output a flag names does not exist.
+    #[error("{flag} {}: the directory {} does not exist", path.display(), dir.display())]
+    FlagNoDirectory {
+        /// The flag (`--plot`).
+        flag: &'static str,
+        /// The output.
+        path: PathBuf,
+        /// Its missing directory.
+        dir: PathBuf,
+    },
     /// One command names the same output twice.
     #[error(
         "output {} is written twice in one command (also as {}): give the outputs different paths",

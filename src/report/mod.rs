@@ -28,10 +28,12 @@ pub use error::{BoxError, WriteError};
 pub use font::register_font;
 pub use modes::{modes_json, modes_table, write_modes};
 pub use mtx::{write_mtx, write_mtx_dense, write_mtx_vector, write_system};
-pub use pile::{import_summary, info_table};
+pub use pile::{PILE_TABLES, import_summary, info_table, stage_pile_csv, stage_response_vtp};
 pub use push::{PushReport, push_json, push_table};
-pub use response::{response_json, response_table, write_response_files};
-pub use settle::settle_summary;
+pub use response::{response_json, response_notes, response_table, write_response_files};
+pub use settle::{settle_preflight, settle_progress, settle_summary, write_settled};
 pub use solve::{solve_json, solve_table};
-pub use tradeoff::{plot_tradeoff, tradeoff_settle_header, tradeoff_settle_row, tradeoff_table};
+pub use tradeoff::{
+    check_plot_path, plot_tradeoff, tradeoff_settle_header, tradeoff_settle_row, tradeoff_table,
+};
 pub use vtk::{VtkField, write_vtp};

@@ -7,7 +7,44 @@ use super::WriteError;
 
 type Result<T, E = WriteError> = std::result::Result<T, E>;
 
-use crate::pile::Loaded;
+use super::{OutputSet, VtkField, write_vtp};
+use crate::pile::{Loaded, Pile, write_csv};
+use crate::response::{Response, translational};
+
+/// The file names of a pile's CSV tables ([`stage_pile_csv`]).
+pub const PILE_TABLES: [&str; 2] = ["disks.csv", "contacts.csv"];
+
+/// Stage `dir/disks.csv` and `dir/contacts.csv` ([`write_csv`]) in `set`
+/// (`isopile settle --csv`, `isopile export --to csv`).
+pub fn stage_pile_csv(set: &mut OutputSet, dir: &Path, pile: &Pile) -> Result<()> {
+    let mut contacts = Vec::new();
+    set.file(&dir.join(PILE_TABLES[0]), |w| {
+        Ok(write_csv(pile, w, &mut contacts)?)
+    })?;
+    set.file(&dir.join(PILE_TABLES[1]), |w| Ok(w.write_all(&contacts)?))
+}
+
+/// Stage `dir/pile.vtp` in `set`: the pile, its contacts with forces, and
+/// the response `d` of its first site as the point field `d` ([`write_vtp`];
+/// `isopile export --to vtk`).
+pub fn stage_response_vtp(
+    set: &mut OutputSet,
+    dir: &Path,
+    pile: &Pile,
+    r: &Response,
+) -> Result<()> {
+    let d = translational(&r.d[0]);
+    set.file(&dir.join("pile.vtp"), |w| {
+        Ok(write_vtp(
+            pile,
+            &[VtkField {
+                name: "d",
+                values: &d,
+            }],
+            w,
+        )?)
+    })
+}
 
 /// The table of `isopile info`: one row per pile (N, L, k_n, procedure,
 /// contacts and z from the positions, max KE, imbalance).

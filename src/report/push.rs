@@ -7,9 +7,9 @@ use super::WriteError;
 
 type Result<T, E = WriteError> = std::result::Result<T, E>;
 
-use crate::dem::{PushOutcome, PushParams, Reference, StopReason};
+use crate::dem::{Reference, StopReason};
 use crate::pile::{Equilibrium, Pile};
-use crate::response::Comparison;
+use crate::response::MdCheck;
 
 /// What `isopile push` reports: the pile, the push, its outcome and its
 /// [`Comparison`] with the linear response.
@@ -23,29 +23,24 @@ pub struct PushReport<'a> {
     pub pile: &'a Pile,
     /// Its force and torque balance before the push.
     pub equilibrium: &'a Equilibrium,
-    /// The push simulated.
-    pub params: &'a PushParams,
-    /// What the MD did.
-    pub md: &'a PushOutcome,
-    /// The MD's d against the linear d.
-    pub comparison: &'a Comparison,
-    /// Tangential springs on.
-    pub frictional: bool,
+    /// The push simulated, what the MD did, and its $d$ against the
+    /// linear $d$.
+    pub check: &'a MdCheck,
     /// The linear solve's geometric part on.
     pub prestress: bool,
-    /// Wall time of the MD (s).
-    pub md_seconds: f64,
-    /// Wall time of the linear solve (s).
-    pub linear_seconds: f64,
 }
 
 /// The JSON document of `isopile push --format json`.
 pub fn push_json(w: &mut impl Write, r: &PushReport) -> Result<()> {
-    let (path, site, eq, p, md) = (r.path, r.site, r.equilibrium, r.params, r.md);
-    let c = r.comparison;
+    let (path, site, eq, p, md) = (r.path, r.site, r.equilibrium, &r.check.params, &r.check.md);
+    let c = &r.check.comparison;
     let (rel_d, rel_dy, worst) = (c.error_d, c.error_d_y, (c.max_disk_error, c.max_disk));
     let (dy_md, dy_lin) = (c.d_y, c.d_y_reference);
-    let (frictional, md_seconds, linear_seconds) = (r.frictional, r.md_seconds, r.linear_seconds);
+    let (frictional, md_seconds, linear_seconds) = (
+        r.check.frictional,
+        r.check.md_seconds,
+        r.check.linear_seconds,
+    );
     let changed = md.opened.len() + md.closed.len();
     let v = serde_json::json!({
         "pile": path.display().to_string(),
@@ -85,11 +80,15 @@ pub fn push_json(w: &mut impl Write, r: &PushReport) -> Result<()> {
 
 /// The table of `isopile push`.
 pub fn push_table(w: &mut impl Write, r: &PushReport) -> Result<()> {
-    let (path, site, pile, eq, p, md) = (r.path, r.site, r.pile, r.equilibrium, r.params, r.md);
-    let c = r.comparison;
+    let (path, site, pile, eq) = (r.path, r.site, r.pile, r.equilibrium);
+    let (p, md, c) = (&r.check.params, &r.check.md, &r.check.comparison);
     let (rel_d, rel_dy, worst) = (c.error_d, c.error_d_y, (c.max_disk_error, c.max_disk));
     let (dy_md, dy_lin) = (c.d_y, c.d_y_reference);
-    let (frictional, md_seconds, linear_seconds) = (r.frictional, r.md_seconds, r.linear_seconds);
+    let (frictional, md_seconds, linear_seconds) = (
+        r.check.frictional,
+        r.check.md_seconds,
+        r.check.linear_seconds,
+    );
     let changed = md.opened.len() + md.closed.len();
     let kind = if c.absolute { "absolute" } else { "relative" };
     writeln!(w, "pile          {}", path.display())?;

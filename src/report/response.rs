@@ -12,6 +12,36 @@ use super::OutputSet;
 use crate::pile::{Loaded, Pile};
 use crate::response::{Body, Maps, Method, Response};
 
+/// The lines `isopile respond` prints on stderr about a response `r`: a
+/// note when the one site pushed moves nothing, and a warning when $K$ is
+/// indefinite (negative pivots: unstable under its prestress).
+pub fn response_notes(r: &Response) -> Vec<String> {
+    let mut lines = Vec::new();
+    if let [site] = r.sites[..] {
+        if r.d_y[0] == 0.0 {
+            lines.push(format!(
+                "note: floor disk {site} touches no mobile disk (or only rattlers), so its push moves \
+                 nothing and D_y = 0; try another --site, or --site all"
+            ));
+        }
+    }
+    let p = &r.diagnostics.pivots;
+    if p.n_negative > 0 {
+        let what = p.first_negative.map(|q| {
+            let (i, c) = r.dofs.owner(q);
+            format!(" (the first at {} of mobile disk {i})", c.as_str())
+        });
+        lines.push(format!(
+            "warning: the stiffness matrix is indefinite: {} negative pivot(s){}; the pile is \
+             unstable under its prestress, so its linear response is not a static response \
+             (compare with --prestress off)",
+            p.n_negative,
+            what.unwrap_or_default()
+        ));
+    }
+    lines
+}
+
 /// Write the response `r` of `pile` and its maps `m` into `dir`: `d.csv`
 /// (`id, x, y, d_x, d_y, d_theta`, with a leading `site` column for several
 /// sites) and `maps.csv` (`x, y, d_y_hat, delta_x, delta_y, disks` per

@@ -1,13 +1,91 @@
 //! The summary `isopile settle` prints for the pile it made.
 
 use std::io::Write;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use super::WriteError;
 
 type Result<T, E = WriteError> = std::result::Result<T, E>;
 
-use crate::pile::{Pile, Scene};
+use super::OutputSet;
+use super::pile::{PILE_TABLES, stage_pile_csv};
+use crate::dem::Progress;
+use crate::pile::{Pile, Scene, write_pile};
+
+/// Before minutes of settling: refuse a pile file `output` and a `--csv`
+/// directory that cannot be written, and an `output` that is one of the
+/// CSV tables.
+pub fn settle_preflight(output: &Path, csv: Option<&Path>) -> Result<()> {
+    let parent = output
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
+    if !parent.is_dir() {
+        return Err(WriteError::NoDirectory {
+            path: output.to_path_buf(),
+            dir: parent.to_path_buf(),
+        });
+    }
+    if output.is_dir() {
+        return Err(WriteError::IsDirectory(output.to_path_buf()));
+    }
+    if let Some(dir) = csv {
+        if dir.exists() && !dir.is_dir() {
+            return Err(WriteError::FlagDirIsFile {
+                flag: "--csv",
+                path: dir.to_path_buf(),
+            });
+        }
+        // the same file as a table: refused now, not after the settle
+        let place = |p: &Path| {
+            let parent = p
+                .parent()
+                .filter(|q| !q.as_os_str().is_empty())
+                .unwrap_or(Path::new("."));
+            (
+                parent.canonicalize().ok(),
+                p.file_name().map(|f| f.to_owned()),
+            )
+        };
+        for table in PILE_TABLES {
+            let t = dir.join(table);
+            if place(output) == place(&t) && place(output).0.is_some() {
+                return Err(WriteError::Twice {
+                    path: output.to_path_buf(),
+                    also: t,
+                });
+            }
+        }
+    }
+    Ok(())
+}
+
+/// The progress line of `isopile settle` at `p`, `rate` particle-steps per
+/// second.
+pub fn settle_progress(p: &Progress, rate: f64) -> String {
+    format!(
+        "t = {:.1} / {}  max KE = {:.2e} (stop < {:.0e}, {}/{} checks)  {:.2e} particle-steps/s",
+        p.time,
+        p.max_time,
+        p.max_kinetic_energy,
+        p.stop_ke,
+        p.checks_passed.0,
+        p.checks_passed.1,
+        rate
+    )
+}
+
+/// The pile file `output` of a settled `pile` and, with a `csv`
+/// directory, its CSV tables there: all of them or none.
+pub fn write_settled(output: &Path, csv: Option<&Path>, pile: &Pile) -> Result<Vec<PathBuf>> {
+    let mut set = OutputSet::new();
+    set.file(output, |w| Ok(write_pile(pile, w)?))?;
+    if let Some(dir) = csv {
+        set.dir(dir)?;
+        stage_pile_csv(&mut set, dir, pile)?;
+    }
+    set.commit()
+}
 
 /// The lines `isopile settle` prints: the pile file `output`, the scene,
 /// the contacts and z, how the settle ran and ended, and its wall time

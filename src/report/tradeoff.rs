@@ -79,6 +79,24 @@ pub fn tradeoff_settle_row(w: &mut impl Write, r: &SettleRow) -> Result<()> {
     Ok(())
 }
 
+/// Before any work: the plot `png` of `isopile tradeoff --plot` must be a
+/// `.png` name in a directory that exists.
+pub fn check_plot_path(png: &Path) -> Result<()> {
+    let (flag, path) = ("--plot", png.to_path_buf());
+    if png.extension().and_then(|e| e.to_str()) != Some("png") {
+        return Err(WriteError::NotPng { flag, path });
+    }
+    let dir = png
+        .parent()
+        .filter(|d| !d.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
+    if !dir.is_dir() {
+        let dir = dir.to_path_buf();
+        return Err(WriteError::FlagNoDirectory { flag, path, dir });
+    }
+    Ok(())
+}
+
 /// Draw the rows of [`crate::response::tradeoff`] as a log-log PNG at
 /// `png`: wall time (s) against the relative L2 error of d, one series per
 /// method (direct, CG, MD); errors below 1e-16 are drawn at 1e-16. `name`
