@@ -6,7 +6,8 @@ use std::path::{Path, PathBuf};
 use anyhow::{Context, Result};
 use clap::ValueEnum;
 
-use isopile::pile::{FloorSelect, Frame, Friction, ImportOptions, Loaded, Pile};
+pub use isopile::pile::piles_or_bundled;
+use isopile::pile::{FloorSelect, Frame, Friction, ImportOptions, Loaded, Pile, default_pile};
 use isopile::response::{Prestress, Site, StiffnessParams, Tangential, sites};
 
 /// How to read a pile file made elsewhere; every command that reads piles
@@ -26,8 +27,8 @@ pub struct ImportArgs {
     #[arg(long = "import-kn")]
     pub k_n: Option<f64>,
     /// Friction of an imported pile's contacts [default: none].
-    #[arg(long = "import-friction", value_parser = ["none", "infinite"])]
-    pub friction: Option<String>,
+    #[arg(long = "import-friction", value_enum)]
+    pub friction: Option<Friction>,
     /// Largest overlap accepted, as a fraction of the smaller radius, for
     /// every reader (pile files too) [default: 1, the most any command accepts].
     #[arg(long)]
@@ -50,10 +51,7 @@ impl ImportArgs {
             },
             width: self.width,
             k_n: self.k_n.unwrap_or(d.k_n),
-            friction: match self.friction.as_deref() {
-                Some("infinite") => Friction::Frictional,
-                _ => Friction::Frictionless,
-            },
+            friction: self.friction.unwrap_or(Friction::Frictionless),
             max_overlap: self.max_overlap.unwrap_or(d.max_overlap),
             frame: self.frame.unwrap_or(d.frame),
         };
@@ -143,42 +141,9 @@ pub fn warn_if_not_static(path: &Path, loaded: &Loaded) {
     }
 }
 
-/// Directory of the bundled data (`data/` of the source tree).
-fn data_dir() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("data")
-}
-
-/// The pile a command uses when none is given: the bundled frictionless
-/// k_n = 1e6 response pile.
+/// The pile a command uses when none is given ([`default_pile`]).
 pub fn pile_or_default(pile: &Option<PathBuf>) -> PathBuf {
-    pile.clone()
-        .unwrap_or_else(|| data_dir().join("piles/response-frictionless-kn1e6.json"))
-}
-
-/// The piles of a command that reads several: those given, or the bundled
-/// piles, `data/piles/*.json`, sorted by name.
-pub fn piles_or_bundled(piles: &[PathBuf]) -> Result<Vec<PathBuf>> {
-    if !piles.is_empty() {
-        return Ok(piles.to_vec());
-    }
-    let dir = data_dir().join("piles");
-    let mut v: Vec<PathBuf> = std::fs::read_dir(&dir)
-        .with_context(|| {
-            format!(
-                "no pile files given, and reading the bundled piles in {} failed",
-                dir.display()
-            )
-        })?
-        .filter_map(|e| e.ok().map(|e| e.path()))
-        .filter(|p| p.extension().is_some_and(|x| x == "json"))
-        .collect();
-    v.sort();
-    anyhow::ensure!(
-        !v.is_empty(),
-        "no pile files given, and there are no bundled piles in {}",
-        dir.display()
-    );
-    Ok(v)
+    pile.clone().unwrap_or_else(default_pile)
 }
 
 /// A value parser for a flag's enum that lists its possible values without

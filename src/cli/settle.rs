@@ -1,7 +1,7 @@
 //! `isopile settle`: make a pile from a scene.
 
 use std::io::Write;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result};
@@ -10,16 +10,10 @@ use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 
 use isopile::dem::{Progress, StopRule};
 use isopile::form::settle;
-use isopile::pile::{Dynamics, Finish, Friction, Init, Integration, Scene, write_csv, write_pile};
-use isopile::report::settle_summary;
+use isopile::pile::{Dynamics, Finish, Friction, Init, Integration, Scene, read_scene};
+use isopile::report::{settle_preflight, settle_progress, settle_summary, write_settled};
 
-use super::util::{OutputSet, stdout};
-
-#[derive(Clone, Copy, Debug, ValueEnum)]
-enum FrictionArg {
-    None,
-    Infinite,
-}
+use super::util::stdout;
 
 #[derive(Clone, Copy, Debug, ValueEnum)]
 enum DynamicsArg {
@@ -68,7 +62,7 @@ pub struct Args {
     kn: Option<f64>,
     /// Friction: none, or infinite (tangential spring, no slip) [default: none].
     #[arg(long, value_enum)]
-    friction: Option<FrictionArg>,
+    friction: Option<Friction>,
     /// Equation of motion [default: newtonian].
     #[arg(long, value_enum)]
     dynamics: Option<DynamicsArg>,
@@ -116,12 +110,7 @@ pub struct Args {
 impl Args {
     fn scene(&self) -> Result<Scene> {
         let mut scene = match &self.scene {
-            Some(path) => {
-                let text = isopile::pile::read_text(path, isopile::pile::MAX_SPEC_BYTES)
-                    .with_context(|| format!("reading scene file {}", path.display()))?;
-                toml::from_str::<Scene>(&text)
-                    .with_context(|| format!("reading scene file {}", path.display()))?
-            }
+            Some(path) => read_scene(path)?,
             None => Scene::default(),
         };
         if let Some(v) = self.n {
@@ -134,10 +123,7 @@ impl Args {
             scene.k_n = v;
         }
         if let Some(v) = self.friction {
-            scene.friction = match v {
-                FrictionArg::None => Friction::Frictionless,
-                FrictionArg::Infinite => Friction::Frictional,
-            };
+            scene.friction = v;
         }
         if let Some(v) = self.dynamics {
             scene.dynamics = match v {
@@ -192,58 +178,9 @@ impl Args {
     }
 }
 
-/// Before minutes of settling: refuse outputs that cannot be written.
-fn preflight(output: &Path, csv: Option<&Path>) -> Result<()> {
-    let parent = output
-        .parent()
-        .filter(|p| !p.as_os_str().is_empty())
-        .unwrap_or(Path::new("."));
-    if !parent.is_dir() {
-        anyhow::bail!(
-            "output {}: the directory {} does not exist",
-            output.display(),
-            parent.display()
-        );
-    }
-    if output.is_dir() {
-        anyhow::bail!(
-            "output {} is a directory; give a file name",
-            output.display()
-        );
-    }
-    if let Some(dir) = csv {
-        if dir.exists() && !dir.is_dir() {
-            anyhow::bail!("--csv {}: is a file, not a directory", dir.display());
-        }
-        // the same file as a table: refused now, not after the settle
-        let place = |p: &Path| {
-            let parent = p
-                .parent()
-                .filter(|q| !q.as_os_str().is_empty())
-                .unwrap_or(Path::new("."));
-            (
-                parent.canonicalize().ok(),
-                p.file_name().map(|f| f.to_owned()),
-            )
-        };
-        for table in ["disks.csv", "contacts.csv"] {
-            let t = dir.join(table);
-            if place(output) == place(&t) && place(output).0.is_some() {
-                anyhow::bail!(
-                    "output {} is written twice in one command (also as {}): give the outputs \
-                     different paths",
-                    output.display(),
-                    t.display()
-                );
-            }
-        }
-    }
-    Ok(())
-}
-
 pub fn run(args: Args) -> Result<()> {
     let scene = args.scene()?;
-    preflight(&args.output, args.csv.as_deref())?;
+    settle_preflight(&args.output, args.csv.as_deref())?;
     let bar = if args.quiet {
         ProgressBar::hidden()
     } else {
@@ -259,10 +196,7 @@ pub fn run(args: Args) -> Result<()> {
     let start = Instant::now();
     let mut callback = |p: &Progress| {
         let rate = p.steps as f64 * n / start.elapsed().as_secs_f64().max(1e-9);
-        bar.set_message(format!(
-            "t = {:.1} / {}  max KE = {:.2e} (stop < {:.0e}, {}/{} checks)  {:.2e} particle-steps/s",
-            p.time, p.max_time, p.max_kinetic_energy, p.stop_ke, p.checks_passed.0, p.checks_passed.1, rate
-        ));
+        bar.set_message(settle_progress(p, rate));
     };
     let settled = settle(&scene, &StopRule::default(), &mut callback);
     bar.finish_and_clear();
@@ -270,18 +204,7 @@ pub fn run(args: Args) -> Result<()> {
         settled.with_context(|| format!("settling {} (seed {})", scene.procedure(), scene.seed))?;
     let wall = start.elapsed().as_secs_f64();
     let pile = &settled.pile;
-    // the pile file and its CSV tables, all or none
-    let mut set = OutputSet::new();
-    set.file(&args.output, |w| Ok(write_pile(pile, w)?))?;
-    if let Some(dir) = &args.csv {
-        set.dir(dir)?;
-        let mut contacts = Vec::new();
-        set.file(&dir.join("disks.csv"), |w| {
-            Ok(write_csv(pile, w, &mut contacts)?)
-        })?;
-        set.file(&dir.join("contacts.csv"), |w| Ok(w.write_all(&contacts)?))?;
-    }
-    set.commit()?;
+    write_settled(&args.output, args.csv.as_deref(), pile)?;
     let mut out = stdout();
     settle_summary(&mut out, &args.output, &scene, pile, wall)?;
     out.flush()?;

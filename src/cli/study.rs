@@ -3,14 +3,14 @@
 use std::io::Write;
 use std::path::PathBuf;
 
-use anyhow::{Context, Result, bail};
+use anyhow::{Result, bail};
 use clap::Subcommand;
 use indicatif::{ProgressBar, ProgressStyle};
 
 use isopile::study::report::report_results;
 use isopile::study::{
-    Event, RunOptions, Shard, StudySpec, merge, run, write_merge_summary, write_plan,
-    write_run_summary,
+    Event, RunOptions, Shard, StudySpec, merge, record_warnings, run, write_merge_summary,
+    write_plan, write_run_summary,
 };
 
 use super::util::stdout;
@@ -112,10 +112,7 @@ fn run_study(a: RunArgs, out: &mut impl Write) -> Result<()> {
     let Some(path) = a.spec else {
         bail!("isopile study needs a spec file, e.g. data/studies/quick.toml");
     };
-    let text = isopile::pile::read_text(&path, isopile::pile::MAX_SPEC_BYTES)
-        .with_context(|| format!("reading study spec {}", path.display()))?;
-    let spec =
-        StudySpec::from_toml(&text).with_context(|| format!("in study spec {}", path.display()))?;
+    let (spec, text) = StudySpec::read(&path)?;
     let dir = a
         .out
         .unwrap_or_else(|| PathBuf::from("results").join(&spec.name));
@@ -157,13 +154,8 @@ fn run_study(a: RunArgs, out: &mut impl Write) -> Result<()> {
         Event::Finished { record, cost } => {
             bar.inc(1);
             bar.set_message(format!("{} ({:.1} s)", record.key, cost.settle_seconds));
-            if let Some(err) = &record.error {
-                bar.println(format!("warning: {}: {err}", record.key));
-            }
-            for r in &record.responses {
-                if let Some(err) = &r.error {
-                    bar.println(format!("warning: {} response: {err}", record.key));
-                }
+            for w in record_warnings(record) {
+                bar.println(w);
             }
         }
     });

@@ -5,14 +5,29 @@ use crate::geometry::ContactGeometry;
 use crate::math::{Real, Vec2};
 
 /// Whether contacts carry a tangential spring (infinite friction coefficient)
-/// or not. In scene files: `"none"` or `"infinite"`.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize, PartialOrd, Ord)]
+/// or not. In scene files and flags (`--friction`): `"none"` or
+/// `"infinite"`.
+#[derive(
+    Clone,
+    Copy,
+    Debug,
+    PartialEq,
+    Eq,
+    Hash,
+    Serialize,
+    Deserialize,
+    PartialOrd,
+    Ord,
+    clap::ValueEnum,
+)]
 pub enum Friction {
     /// No tangential force, no rotational degree of freedom.
     #[serde(rename = "none")]
+    #[value(name = "none", help = None::<&str>)]
     Frictionless,
     /// Tangential spring with no slip threshold (paper Sec. 2).
     #[serde(rename = "infinite")]
+    #[value(name = "infinite", help = None::<&str>)]
     Frictional,
 }
 

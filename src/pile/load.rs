@@ -6,6 +6,7 @@ use std::path::{Path, PathBuf};
 use super::check::{CheckOptions, PileError, PileReport};
 use super::import::{ImportError, ImportFormat, ImportOptions, import_pile};
 use super::io::read_pile_with;
+use super::scene::Scene;
 use super::types::Pile;
 
 /// A pile read by [`load`], with what its reader has to say.
@@ -188,4 +189,92 @@ pub fn load_as(
         notes: im.notes,
         warnings: im.warnings,
     })
+}
+
+/// Why a scene file could not be read.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum SceneFileError {
+    /// The file could not be read.
+    #[error("reading scene file {}", path.display())]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// The cause.
+        #[source]
+        source: std::io::Error,
+    },
+    /// The file is no valid scene (TOML).
+    #[error("reading scene file {}", path.display())]
+    Toml {
+        /// The file.
+        path: PathBuf,
+        /// The cause.
+        #[source]
+        source: toml::de::Error,
+    },
+}
+
+/// Read the scene file (TOML, the keys of [`Scene`]) at `path`, at most
+/// [`MAX_SPEC_BYTES`]; not validated, so flags may still change it.
+pub fn read_scene(path: &Path) -> Result<Scene, SceneFileError> {
+    let text = read_text(path, MAX_SPEC_BYTES).map_err(|source| SceneFileError::Io {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    toml::from_str::<Scene>(&text).map_err(|source| SceneFileError::Toml {
+        path: path.to_path_buf(),
+        source,
+    })
+}
+
+/// The directory of the bundled piles, `data/piles` of the source tree.
+pub fn bundled_dir() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("data/piles")
+}
+
+/// The pile a command uses when none is given: the bundled frictionless
+/// k_n = 1e6 response pile.
+pub fn default_pile() -> PathBuf {
+    bundled_dir().join("response-frictionless-kn1e6.json")
+}
+
+/// Why the bundled piles could not be listed.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum BundledError {
+    /// The directory could not be read.
+    #[error("no pile files given, and reading the bundled piles in {} failed", dir.display())]
+    Io {
+        /// The directory.
+        dir: PathBuf,
+        /// The cause.
+        #[source]
+        source: std::io::Error,
+    },
+    /// The directory holds no pile file.
+    #[error("no pile files given, and there are no bundled piles in {}", .0.display())]
+    Empty(PathBuf),
+}
+
+/// The piles of a command that reads several: `given`, or when none is
+/// given the bundled piles, `data/piles/*.json`, sorted by name.
+pub fn piles_or_bundled(given: &[PathBuf]) -> Result<Vec<PathBuf>, BundledError> {
+    if !given.is_empty() {
+        return Ok(given.to_vec());
+    }
+    let dir = bundled_dir();
+    let mut v: Vec<PathBuf> = std::fs::read_dir(&dir)
+        .map_err(|source| BundledError::Io {
+            dir: dir.clone(),
+            source,
+        })?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.extension().is_some_and(|x| x == "json"))
+        .collect();
+    v.sort();
+    if v.is_empty() {
+        return Err(BundledError::Empty(dir));
+    }
+    Ok(v)
 }

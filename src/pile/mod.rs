@@ -27,7 +27,10 @@ pub use import::{
     BadFrame, FloorSelect, Frame, ImportError, ImportFormat, ImportOptions, Imported, import_pile,
 };
 pub use io::{FORMAT, VERSION, read_pile, read_pile_with, write_csv, write_pile};
-pub use load::{LoadError, Loaded, MAX_FILE_BYTES, MAX_SPEC_BYTES, load, load_as, read_text};
+pub use load::{
+    BundledError, LoadError, Loaded, MAX_FILE_BYTES, MAX_SPEC_BYTES, SceneFileError, bundled_dir,
+    default_pile, load, load_as, piles_or_bundled, read_scene, read_text,
+};
 pub use scene::{
     DEFAULT_FINISH_FROM, DEFAULT_IMPLICIT_TOLERANCE, Dynamics, Finish, IMPLICIT_MIN_K_N, Init,
     Integration, MAX_STEPS, Scene, SceneError,

@@ -104,6 +104,24 @@ pub enum StudyError {
         /// Records it holds.
         count: usize,
     },
+    /// A study spec file could not be read.
+    #[error("reading study spec {}", path.display())]
+    ReadSpec {
+        /// The spec file.
+        path: PathBuf,
+        /// The I/O error.
+        #[source]
+        source: std::io::Error,
+    },
+    /// A study spec file is invalid.
+    #[error("in study spec {}", path.display())]
+    InSpec {
+        /// The spec file.
+        path: PathBuf,
+        /// What is wrong with it (boxed: a spec error is large).
+        #[source]
+        source: Box<SpecError>,
+    },
     /// `study report` of a results directory that holds no record yet.
     #[error("{} holds no finished realizations", .0.display())]
     NoRecords(PathBuf),
@@ -213,6 +231,7 @@ impl StudyError {
             StudyError::Io { source, .. }
             | StudyError::OpenAppend { source, .. }
             | StudyError::NoSpec { source, .. }
+            | StudyError::ReadSpec { source, .. }
             | StudyError::Os(source) => Some(source.kind()),
             StudyError::Json(e) => e.io_error_kind(),
             StudyError::Write(e) | StudyError::Copy { source: e, .. } => e.io_kind(),

@@ -27,4 +27,4 @@ pub use spec::{
     StudySpec, UnknownProcedure,
 };
 pub use store::{MergeSummary, Shard, ShardError, merge};
-pub use text::{write_merge_summary, write_plan, write_run_summary};
+pub use text::{record_warnings, write_merge_summary, write_plan, write_run_summary};

@@ -6,9 +6,11 @@
 //! a fixed order so that shards, resumes and merges agree on its index.
 
 use std::collections::BTreeSet;
+use std::path::Path;
 
 use serde::{Deserialize, Serialize};
 
+use super::error::StudyError;
 use crate::law::Friction;
 use crate::math::Real;
 use crate::pile::{Dynamics, Finish, Init, Integration, Scene};
@@ -268,6 +270,22 @@ impl Realization {
 }
 
 impl StudySpec {
+    /// Read and check the spec file at `path`; returns the spec and the
+    /// file's text (a run stores it as `spec.toml`).
+    pub fn read(path: &Path) -> Result<(StudySpec, String), StudyError> {
+        let text = crate::pile::read_text(path, crate::pile::MAX_SPEC_BYTES).map_err(|source| {
+            StudyError::ReadSpec {
+                path: path.to_path_buf(),
+                source,
+            }
+        })?;
+        let spec = StudySpec::from_toml(&text).map_err(|e| StudyError::InSpec {
+            path: path.to_path_buf(),
+            source: Box::new(e),
+        })?;
+        Ok((spec, text))
+    }
+
     /// Parse and validate a TOML spec.
     pub fn from_toml(text: &str) -> Result<StudySpec, SpecError> {
         let spec: StudySpec = toml::from_str(text)?;

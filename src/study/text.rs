@@ -4,6 +4,7 @@
 use std::io::{self, Write};
 use std::path::Path;
 
+use super::record::Record;
 use super::run::RunSummary;
 use super::spec::StudySpec;
 use super::store::{MergeSummary, Shard};
@@ -68,6 +69,19 @@ pub fn write_run_summary(
         dir.display(),
         dir.display()
     )
+}
+
+/// The warnings of a finished realization, a line each: its error, and
+/// the error of each response that failed.
+pub fn record_warnings(record: &Record) -> Vec<String> {
+    let key = &record.key;
+    let responses = record.responses.iter().filter_map(|r| r.error.as_ref());
+    (record
+        .error
+        .iter()
+        .map(|err| format!("warning: {key}: {err}")))
+    .chain(responses.map(|err| format!("warning: {key} response: {err}")))
+    .collect()
 }
 
 /// What a merge into `out` wrote.
