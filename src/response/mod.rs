@@ -65,6 +65,8 @@ pub use crate::stiffness::{Prestress, StiffnessParams, Tangential};
 /// The types of a [`Response`]'s fields from the earlier stages.
 pub use crate::{network::Body, solve::Method};
 
+use faer::sparse::SparseColMat;
+
 use crate::math::{Real, min_image};
 use crate::network::{ContactNetwork, NetworkError};
 use crate::pile::Pile;
@@ -302,30 +304,34 @@ pub fn push_floor_disk(pile: &Pile, params: &ResponseParams) -> Result<Response,
     let network = ContactNetwork::from_pile(pile, params.stiffness.rattler_rule(friction))?;
     timings.network = t.elapsed();
 
+    // K and, with prestress, its material part, from one pass over the
+    // contacts
     let t = Instant::now();
-    let k = stiffness::assemble(&network, &pile.law, friction, &params.stiffness)?;
+    let (k, km) =
+        stiffness::assemble_with_material(&network, &pile.law, friction, &params.stiffness)?;
     timings.assembly = t.elapsed();
+    let analysis = solve::analyze_with(k.ff.as_ref(), k.symmetric, params.solve.supernodal)
+        .map_err(ResponseError::Solve)?;
+    timings.analysis = analysis.time();
 
     // Floppy modes are the null space of the material part (the rigidity
     // matrix), whatever the prestress does to them: a compressive prestress
     // turns a floppy mode into a negative pivot, and an unsymmetric K is
     // solved by LU, whose pivots we do not read. So the material part is
-    // factorized by LDL^T first (it is K itself without prestress), and
-    // its zero pivots are the error, naming the disk the zero mode moves
-    // most. The prestressed K may then be indefinite: its small or negative
+    // factorized by LDL^T first (it is K itself without prestress), on K's
+    // symbolic analysis when that is an LDL^T of the same pattern, and its
+    // zero pivots are the error, naming the disk the zero mode moves most.
+    // The prestressed K may then be indefinite: its small or negative
     // pivots are reported, and the refined residual decides.
-    let material = if k.prestress {
-        let t = Instant::now();
-        let sp = StiffnessParams {
-            prestress: Prestress::Off,
-            ..params.stiffness
-        };
-        let km = stiffness::assemble(&network, &pile.law, friction, &sp)?;
-        let pivots = material_pivots(pile, &km, &params.solve)?;
-        timings.floppy_check = t.elapsed();
-        Some((km, pivots))
-    } else {
-        None
+    let material = match &km {
+        Some(km) => {
+            let t = Instant::now();
+            let a = ldlt_analysis_of(km, &k.ff, &analysis).map_err(ResponseError::Solve)?;
+            let pivots = material_pivots(pile, km, &k.dofs, a.as_ref(), &params.solve)?;
+            timings.floppy_check = t.elapsed();
+            Some((a, pivots))
+        }
+        None => None,
     };
     let prestressed = k.prestress;
     let solve_params = SolveParams {
@@ -347,13 +353,10 @@ pub fn push_floor_disk(pile: &Pile, params: &ResponseParams) -> Result<Response,
         },
         e => ResponseError::Solve(e),
     };
-    let analysis = solve::analyze_with(k.ff.as_ref(), k.symmetric, params.solve.supernodal)
-        .map_err(ResponseError::Solve)?;
-    timings.analysis = analysis.time;
     let factor = match solve::factorize(&analysis, k.ff.as_ref(), &solve_params) {
         Ok(f) => f,
         Err(SolveError::Singular { .. }) if !prestressed => {
-            return Err(floppy(pile, &k.ff, &k.dofs, &params.solve));
+            return Err(floppy(pile, &k.ff, &k.dofs, &analysis, &params.solve));
         }
         Err(e) => return Err(indefinite(e, &PivotReport::default(), &k.dofs)),
     };
@@ -362,7 +365,10 @@ pub fn push_floor_disk(pile: &Pile, params: &ResponseParams) -> Result<Response,
     // on the material part's pattern, says whether K is indefinite.
     let sign_pivots = match analysis.method() {
         Method::Ldlt => factor.pivots.clone(),
-        Method::Lu => symmetric_part_pivots(&k.ff, &params.solve).unwrap_or_default(),
+        Method::Lu => {
+            let reuse = km.as_ref().zip(material.as_ref().map(|(a, _)| a.as_ref()));
+            symmetric_part_pivots(&k.ff, reuse, &params.solve).unwrap_or_default()
+        }
     };
 
     let n = k.dofs.n_dof();
@@ -453,21 +459,65 @@ pub fn push_floor_disk(pile: &Pile, params: &ResponseParams) -> Result<Response,
     })
 }
 
-/// The pivots of the material part's $LDL^\top$; a zero pivot is the
-/// floppy-mode error.
+/// An analysis, owned or borrowed.
+enum AnalysisRef<'a> {
+    /// The analysis of $K$, reused.
+    Shared(&'a solve::Analysis),
+    /// One made for this matrix.
+    Own(Box<solve::Analysis>),
+}
+
+impl AsRef<solve::Analysis> for AnalysisRef<'_> {
+    fn as_ref(&self) -> &solve::Analysis {
+        match self {
+            AnalysisRef::Shared(a) => a,
+            AnalysisRef::Own(a) => a,
+        }
+    }
+}
+
+/// Whether two sparse matrices store entries at the same places.
+fn same_pattern(a: &SparseColMat<usize, Real>, b: &SparseColMat<usize, Real>) -> bool {
+    let (a, b) = (a.symbolic(), b.symbolic());
+    a.nrows() == b.nrows()
+        && a.col_ptr() == b.col_ptr()
+        && a.col_nnz() == b.col_nnz()
+        && a.row_idx() == b.row_idx()
+}
+
+/// An $LDL^\top$ analysis of the symmetric `m`: `shared`, the analysis of
+/// `of`, when it is an $LDL^\top$ and `of` has the pattern of `m`; a new one
+/// otherwise.
+fn ldlt_analysis_of<'a>(
+    m: &SparseColMat<usize, Real>,
+    of: &SparseColMat<usize, Real>,
+    shared: &'a solve::Analysis,
+) -> Result<AnalysisRef<'a>, SolveError> {
+    if shared.method() == Method::Ldlt && same_pattern(m, of) {
+        return Ok(AnalysisRef::Shared(shared));
+    }
+    Ok(AnalysisRef::Own(Box::new(solve::analyze(
+        m.as_ref(),
+        true,
+    )?)))
+}
+
+/// The pivots of the material part's $LDL^\top$ (on `analysis`, of its
+/// pattern); a zero pivot is the floppy-mode error.
 fn material_pivots(
     pile: &Pile,
-    km: &stiffness::Stiffness,
+    km: &SparseColMat<usize, Real>,
+    dofs: &DofMap,
+    analysis: &solve::Analysis,
     params: &SolveParams,
 ) -> Result<PivotReport, ResponseError> {
     let strict = SolveParams {
         on_zero_pivot: OnZeroPivot::Fail,
         ..*params
     };
-    let a = solve::analyze(km.ff.as_ref(), true).map_err(ResponseError::Solve)?;
-    match solve::factorize(&a, km.ff.as_ref(), &strict) {
+    match solve::factorize(analysis, km.as_ref(), &strict) {
         Ok(f) => Ok(f.pivots),
-        Err(SolveError::Singular { .. }) => Err(floppy(pile, &km.ff, &km.dofs, params)),
+        Err(SolveError::Singular { .. }) => Err(floppy(pile, km, dofs, analysis, params)),
         Err(e) => Err(ResponseError::Solve(e)),
     }
 }
@@ -477,20 +527,16 @@ fn material_pivots(
 /// moves most (rotations weighed by the radius, as a length).
 fn floppy(
     pile: &Pile,
-    k: &faer::sparse::SparseColMat<usize, Real>,
+    k: &SparseColMat<usize, Real>,
     dofs: &DofMap,
+    analysis: &solve::Analysis,
     params: &SolveParams,
 ) -> ResponseError {
-    let mut count = 0;
-    if let Ok(a) = solve::analyze(k.as_ref(), true) {
-        let report = SolveParams {
-            on_zero_pivot: OnZeroPivot::Report,
-            ..*params
-        };
-        if let Ok(f) = solve::factorize(&a, k.as_ref(), &report) {
-            count = f.pivots.n_zero;
-        }
-    }
+    let report = SolveParams {
+        on_zero_pivot: OnZeroPivot::Report,
+        ..*params
+    };
+    let count = solve::factorize(analysis, k.as_ref(), &report).map_or(0, |f| f.pivots.n_zero);
     let nv = solve::null_vector(k.as_ref(), params.pivot_tol);
     let weight = |q: usize| -> Real {
         let (i, c) = dofs.owner(q);
@@ -565,9 +611,11 @@ fn negative_words(p: &PivotReport, dofs: &DofMap) -> String {
 }
 
 /// Pivot signs of the symmetric part $(K + K^\top)/2$ of an unsymmetric
-/// $K$.
+/// $K$, on the $LDL^\top$ analysis of `reuse` (the material part) when its
+/// pattern is that of the symmetric part.
 fn symmetric_part_pivots(
-    k: &faer::sparse::SparseColMat<usize, Real>,
+    k: &SparseColMat<usize, Real>,
+    reuse: Option<(&SparseColMat<usize, Real>, &solve::Analysis)>,
     params: &SolveParams,
 ) -> Option<PivotReport> {
     use faer::sparse::Triplet;
@@ -580,13 +628,16 @@ fn symmetric_part_pivots(
             t.push(Triplet::new(j, i, 0.5 * v));
         }
     }
-    let s = faer::sparse::SparseColMat::try_new_from_triplets(n, n, &t).ok()?;
-    let a = solve::analyze(s.as_ref(), true).ok()?;
+    let s = SparseColMat::try_new_from_triplets(n, n, &t).ok()?;
+    let a = match reuse {
+        Some((m, a)) => ldlt_analysis_of(&s, m, a).ok()?,
+        None => AnalysisRef::Own(Box::new(solve::analyze(s.as_ref(), true).ok()?)),
+    };
     let report = SolveParams {
         on_zero_pivot: OnZeroPivot::Report,
         ..*params
     };
-    solve::factorize(&a, s.as_ref(), &report)
+    solve::factorize(a.as_ref(), s.as_ref(), &report)
         .ok()
         .map(|f| f.pivots)
 }

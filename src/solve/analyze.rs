@@ -15,23 +15,35 @@ use faer::sparse::linalg::solvers::SymbolicLu;
 use super::{Method, Ordering, SolveError, Supernodal, ordering};
 use crate::math::Real;
 
-/// The symbolic factorization of one method: which one is a type, so an
-/// analysis cannot hold both or neither.
+/// The pattern-only stage of one method: ordering and symbolic
+/// factorization. Which method is the variant, so an analysis cannot hold
+/// both or neither.
 // NOTE: one per analysis, held for many factorizations: the size of the
 // larger variant costs nothing, and boxing it would add an indirection.
 #[allow(clippy::large_enum_variant)]
-pub(super) enum Symbolic {
+pub enum Analysis {
     /// Of $LDL^\top$ (symmetric $K$).
-    Ldlt(SymbolicCholesky<usize>),
+    Ldlt(LdltAnalysis),
     /// Of $LU$ (unsymmetric $K$).
-    Lu(SymbolicLu<usize>),
+    Lu(LuAnalysis),
 }
 
-/// The pattern-only stage: ordering and symbolic factorization.
-pub struct Analysis {
-    pub(super) symbolic: Symbolic,
-    pub(super) ordering: Ordering,
-    n: usize,
+/// The symbolic $LDL^\top$ of a symmetric $K$.
+pub struct LdltAnalysis {
+    /// faer's symbolic Cholesky (permutation, elimination tree, supernodes).
+    pub symbolic: SymbolicCholesky<usize>,
+    /// The fill-reducing ordering used (resolved: never `Auto`).
+    pub ordering: Ordering,
+    /// Wall time of the analysis.
+    pub time: Duration,
+}
+
+/// The symbolic $LU$ of an unsymmetric $K$ (COLAMD ordering).
+pub struct LuAnalysis {
+    /// faer's symbolic LU.
+    pub symbolic: SymbolicLu<usize>,
+    /// Dimension of $K$.
+    pub n: usize,
     /// Wall time of the analysis.
     pub time: Duration,
 }
@@ -39,23 +51,34 @@ pub struct Analysis {
 impl Analysis {
     /// Which factorization this analysis prepares.
     pub fn method(&self) -> Method {
-        match self.symbolic {
-            Symbolic::Ldlt(_) => Method::Ldlt,
-            Symbolic::Lu(_) => Method::Lu,
+        match self {
+            Analysis::Ldlt(_) => Method::Ldlt,
+            Analysis::Lu(_) => Method::Lu,
         }
     }
 
     /// The symbolic $LDL^\top$, if that is the method.
     pub(super) fn chol(&self) -> Option<&SymbolicCholesky<usize>> {
-        match &self.symbolic {
-            Symbolic::Ldlt(c) => Some(c),
-            Symbolic::Lu(_) => None,
+        match self {
+            Analysis::Ldlt(a) => Some(&a.symbolic),
+            Analysis::Lu(_) => None,
         }
     }
 
     /// Dimension of $K$.
     pub fn n(&self) -> usize {
-        self.n
+        match self {
+            Analysis::Ldlt(a) => a.symbolic.nrows(),
+            Analysis::Lu(a) => a.n,
+        }
+    }
+
+    /// Wall time of the analysis.
+    pub fn time(&self) -> Duration {
+        match self {
+            Analysis::Ldlt(a) => a.time,
+            Analysis::Lu(a) => a.time,
+        }
     }
 
     /// Storage of the Cholesky factor $L$ (explicit zeros of supernodes
@@ -77,9 +100,9 @@ impl Analysis {
 
     /// The ordering used.
     pub fn ordering(&self) -> &'static str {
-        match self.method() {
-            Method::Ldlt => self.ordering.as_str(),
-            Method::Lu => "COLAMD",
+        match self {
+            Analysis::Ldlt(a) => a.ordering.as_str(),
+            Analysis::Lu(_) => "COLAMD",
         }
     }
 }
@@ -117,7 +140,7 @@ pub fn analyze_ordered(
     let n = k.nrows();
     assert_eq!(n, k.ncols(), "K must be square");
     let faer_err = |e: &dyn std::fmt::Debug| SolveError::Faer(format!("{e:?}"));
-    let symbolic = if symmetric {
+    if symmetric {
         let threshold = match supernodal {
             Supernodal::Auto => SupernodalThreshold::AUTO,
             Supernodal::Always => SupernodalThreshold::FORCE_SUPERNODAL,
@@ -145,14 +168,17 @@ pub fn analyze_ordered(
             _ => factorize_symbolic_cholesky(k.symbolic(), Side::Lower, SymmetricOrdering::Amd, sp),
         }
         .map_err(|e| faer_err(&e))?;
-        Symbolic::Ldlt(s)
+        Ok(Analysis::Ldlt(LdltAnalysis {
+            symbolic: s,
+            ordering,
+            time: start.elapsed(),
+        }))
     } else {
-        Symbolic::Lu(SymbolicLu::try_new(k.symbolic()).map_err(|e| faer_err(&e))?)
-    };
-    Ok(Analysis {
-        symbolic,
-        ordering,
-        n,
-        time: start.elapsed(),
-    })
+        let symbolic = SymbolicLu::try_new(k.symbolic()).map_err(|e| faer_err(&e))?;
+        Ok(Analysis::Lu(LuAnalysis {
+            symbolic,
+            n,
+            time: start.elapsed(),
+        }))
+    }
 }

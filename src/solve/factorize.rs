@@ -12,9 +12,9 @@ use faer::sparse::linalg::cholesky::{
 use faer::sparse::linalg::solvers::Lu;
 use faer::{Conj, MatMut, Par, Side};
 
-use super::analyze::Symbolic;
 use super::{
-    Analysis, Cholesky, Method, OnZeroPivot, SolveError, SolveParams, Supernodal, analyze_with,
+    Analysis, Cholesky, LuAnalysis, Method, OnZeroPivot, SolveError, SolveParams, Supernodal,
+    analyze_with,
 };
 use crate::math::Real;
 
@@ -58,111 +58,134 @@ pub fn factorize<'a>(
     k: SparseColMatRef<'_, usize, Real>,
     params: &SolveParams,
 ) -> Result<Factor<'a>, SolveError> {
+    match analysis {
+        Analysis::Ldlt(a) => factorize_ldlt(analysis, &a.symbolic, k, params),
+        Analysis::Lu(a) => factorize_lu(analysis, a, k, params),
+    }
+}
+
+/// [`factorize`] of a symmetric $K$: $LL^\top$ first when asked, else (or
+/// when that fails) $LDL^\top$ with its pivots read.
+fn factorize_ldlt<'a>(
+    analysis: &'a Analysis,
+    sym: &SymbolicCholesky<usize>,
+    k: SparseColMatRef<'_, usize, Real>,
+    params: &SolveParams,
+) -> Result<Factor<'a>, SolveError> {
     let start = Instant::now();
     let par = params.par();
-    if let Symbolic::Ldlt(sym) = &analysis.symbolic {
-        let mut l_values = vec![0.0; sym.len_val()];
-        if params.cholesky == Cholesky::LltFirst {
-            let mut mem =
-                MemBuffer::new(sym.factorize_numeric_llt_scratch::<Real>(par, Default::default()));
-            let ok = sym
-                .factorize_numeric_llt::<Real>(
-                    &mut l_values,
-                    k,
-                    Side::Lower,
-                    Default::default(),
-                    par,
-                    MemStack::new(&mut mem),
-                    Default::default(),
-                )
-                .is_ok();
-            if ok {
-                return Ok(Factor {
-                    analysis,
-                    par,
-                    llt: true,
-                    l_values,
-                    lu: None,
-                    pivots: PivotReport {
-                        min_ratio: Real::NAN,
-                        ..Default::default()
-                    },
-                    time: start.elapsed(),
-                });
-            }
-        }
+    let factor = |llt, l_values, pivots, time| Factor {
+        analysis,
+        par,
+        llt,
+        l_values,
+        lu: None,
+        pivots,
+        time,
+    };
+    let mut l_values = vec![0.0; sym.len_val()];
+    if params.cholesky == Cholesky::LltFirst {
         let mut mem =
-            MemBuffer::new(sym.factorize_numeric_ldlt_scratch::<Real>(par, Default::default()));
-        // NOTE: a ZeroPivot error (exact zero or NaN pivot) is a singular K
-        // too; it is reported the same way as a round-off zero pivot.
-        let res = sym.factorize_numeric_ldlt::<Real>(
-            &mut l_values,
-            k,
-            Side::Lower,
-            Default::default(),
-            par,
-            MemStack::new(&mut mem),
-            Default::default(),
-        );
-        let n = analysis.n();
-        if let Err(e) = res {
-            // NOTE: faer reports the pivot as a 1-based count of the steps
-            // done (`index = k + 1` for elimination step k).
-            let step = match e {
-                faer::linalg::cholesky::ldlt::factor::LdltError::ZeroPivot { index } => {
-                    index.saturating_sub(1).min(n - 1)
-                }
+            MemBuffer::new(sym.factorize_numeric_llt_scratch::<Real>(par, Default::default()));
+        let ok = sym
+            .factorize_numeric_llt::<Real>(
+                &mut l_values,
+                k,
+                Side::Lower,
+                Default::default(),
+                par,
+                MemStack::new(&mut mem),
+                Default::default(),
+            )
+            .is_ok();
+        if ok {
+            let pivots = PivotReport {
+                min_ratio: Real::NAN,
+                ..Default::default()
             };
-            let first = sym.perm().map(|p| p.arrays().0[step]).unwrap_or(step);
-            return Err(SolveError::Singular {
-                count: 1,
-                n,
-                first,
-                tol: params.pivot_tol,
-            });
+            return Ok(factor(true, l_values, pivots, start.elapsed()));
         }
-        let time = start.elapsed();
-        let pivots = pivot_report(sym, &l_values, k, params.pivot_tol);
-        if pivots.n_zero > 0 && params.on_zero_pivot == OnZeroPivot::Fail {
-            return Err(SolveError::Singular {
-                count: pivots.n_zero,
-                n,
-                first: pivots.first_zero.unwrap_or(0),
-                tol: params.pivot_tol,
-            });
-        }
-        Ok(Factor {
-            analysis,
-            par,
-            llt: false,
-            l_values,
-            lu: None,
-            pivots,
-            time,
-        })
-    } else {
-        let Symbolic::Lu(sym) = &analysis.symbolic else {
-            unreachable!("an analysis is LDL^T or LU")
-        };
-        let lu = Lu::try_new_with_symbolic(sym.clone(), k).map_err(|e| match e {
-            faer::sparse::linalg::LuError::SymbolicSingular { index } => SolveError::Singular {
-                count: 1,
-                n: analysis.n(),
-                first: index,
-                tol: 0.0,
-            },
-            e => SolveError::Faer(format!("{e:?}")),
-        })?;
-        Ok(Factor {
-            analysis,
-            par,
-            llt: false,
-            l_values: Vec::new(),
-            lu: Some(lu),
-            pivots: PivotReport::default(),
-            time: start.elapsed(),
-        })
     }
+    // NOTE: a ZeroPivot error (exact zero or NaN pivot) is a singular K
+    // too; it is reported the same way as a round-off zero pivot.
+    let res = ldlt_numeric(sym, &mut l_values, k, par);
+    let n = analysis.n();
+    if let Err(e) = res {
+        // NOTE: faer reports the pivot as a 1-based count of the steps
+        // done (`index = k + 1` for elimination step k).
+        let step = match e {
+            faer::linalg::cholesky::ldlt::factor::LdltError::ZeroPivot { index } => {
+                index.saturating_sub(1).min(n - 1)
+            }
+        };
+        let first = sym.perm().map(|p| p.arrays().0[step]).unwrap_or(step);
+        return Err(SolveError::Singular {
+            count: 1,
+            n,
+            first,
+            tol: params.pivot_tol,
+        });
+    }
+    let time = start.elapsed();
+    let pivots = pivot_report(sym, &l_values, k, params.pivot_tol);
+    if pivots.n_zero > 0 && params.on_zero_pivot == OnZeroPivot::Fail {
+        return Err(SolveError::Singular {
+            count: pivots.n_zero,
+            n,
+            first: pivots.first_zero.unwrap_or(0),
+            tol: params.pivot_tol,
+        });
+    }
+    Ok(factor(false, l_values, pivots, time))
+}
+
+/// [`factorize`] of an unsymmetric $K$: faer's sparse $LU$.
+fn factorize_lu<'a>(
+    analysis: &'a Analysis,
+    a: &LuAnalysis,
+    k: SparseColMatRef<'_, usize, Real>,
+    params: &SolveParams,
+) -> Result<Factor<'a>, SolveError> {
+    let start = Instant::now();
+    let lu = Lu::try_new_with_symbolic(a.symbolic.clone(), k).map_err(|e| match e {
+        faer::sparse::linalg::LuError::SymbolicSingular { index } => SolveError::Singular {
+            count: 1,
+            n: a.n,
+            first: index,
+            tol: 0.0,
+        },
+        e => SolveError::Faer(format!("{e:?}")),
+    })?;
+    Ok(Factor {
+        analysis,
+        par: params.par(),
+        llt: false,
+        l_values: Vec::new(),
+        lu: Some(lu),
+        pivots: PivotReport::default(),
+        time: start.elapsed(),
+    })
+}
+
+/// The numeric $LDL^\top$ of `k` into `l_values` (faer's, no pivoting).
+fn ldlt_numeric(
+    sym: &SymbolicCholesky<usize>,
+    l_values: &mut [Real],
+    k: SparseColMatRef<'_, usize, Real>,
+    par: Par,
+) -> Result<(), faer::linalg::cholesky::ldlt::factor::LdltError> {
+    let mut mem =
+        MemBuffer::new(sym.factorize_numeric_ldlt_scratch::<Real>(par, Default::default()));
+    sym.factorize_numeric_ldlt::<Real>(
+        l_values,
+        k,
+        Side::Lower,
+        Default::default(),
+        par,
+        MemStack::new(&mut mem),
+        Default::default(),
+    )
+    .map(|_| ())
 }
 
 /// A zero mode of a symmetric $K$ found from its first zero pivot.
@@ -193,20 +216,7 @@ pub fn null_vector(k: SparseColMatRef<'_, usize, Real>, pivot_tol: Real) -> Opti
         return None;
     };
     let mut l_values = vec![0.0; sym.len_val()];
-    let par = Par::Seq;
-    let mut mem =
-        MemBuffer::new(sym.factorize_numeric_ldlt_scratch::<Real>(par, Default::default()));
-    let res = sym
-        .factorize_numeric_ldlt::<Real>(
-            &mut l_values,
-            k,
-            Side::Lower,
-            Default::default(),
-            par,
-            MemStack::new(&mut mem),
-            Default::default(),
-        )
-        .map(|_| ());
+    let res = ldlt_numeric(sym, &mut l_values, k, Par::Seq);
     let n = a.n();
     let fwd: Vec<usize> = match sym.perm() {
         Some(p) => p.arrays().0.to_vec(),

@@ -30,7 +30,7 @@ mod factorize;
 mod mtx_solve;
 pub mod ordering;
 mod refine;
-pub use analyze::{Analysis, analyze, analyze_ordered, analyze_with};
+pub use analyze::{Analysis, LdltAnalysis, LuAnalysis, analyze, analyze_ordered, analyze_with};
 pub use cg::{CgOutcome, conjugate_gradient};
 pub use factorize::{Factor, NullVector, PivotReport, diagonal, factorize, null_vector};
 pub use mtx_solve::{MtxSolve, MtxSolveError, MtxSolveParams, solve_matrix_market};

@@ -339,7 +339,7 @@ pub fn solve_matrix_market(
         let factor = factorize(&analysis, k.as_ref(), &sp).map_err(fail)?;
         let sol = solve_refined(&factor, k.as_ref(), &b, &sp).map_err(fail)?;
         let secs = |d: Duration| d.as_secs_f64();
-        runs.push([secs(analysis.time), secs(factor.time), secs(sol.time)]);
+        runs.push([secs(analysis.time()), secs(factor.time), secs(sol.time)]);
         last = Some((
             analysis.nnz_l(),
             analysis.method(),

@@ -707,7 +707,7 @@ mod tests {
         let mut xs = Vec::new();
         for o in [Ordering::NestedDissection, Ordering::Amd] {
             let an = analyze_ordered(a.as_ref(), true, Supernodal::Always, o).unwrap();
-            assert_eq!(an.ordering, o);
+            assert_eq!(an.ordering(), o.as_str());
             let f = factorize(&an, a.as_ref(), &params).unwrap();
             let sol = solve_refined(&f, a.as_ref(), &b, &params).unwrap();
             assert!(sol.relative_residual <= 1e-12, "{o:?}");

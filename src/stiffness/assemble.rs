@@ -1,6 +1,6 @@
 use faer::sparse::{SparseColMat, Triplet};
 
-use super::block::contact_block;
+use super::block::{material_block, with_prestress};
 use super::dof::{Component, DofMap};
 use super::{Prestress, StiffnessParams};
 use crate::law::{ContactLaw, Friction};
@@ -63,6 +63,39 @@ pub fn assemble(
     friction: Friction,
     params: &StiffnessParams,
 ) -> Result<Stiffness, StiffnessError> {
+    assemble_into(network, law, friction, params, None)
+}
+
+/// [`assemble`], and with the prestress on also the material part alone
+/// of $K_{ff}$ (the rigidity matrix, whose null space is the floppy
+/// modes), from the same element blocks in the same pass: $K$ is each
+/// contact's material block plus its geometric part, the material matrix
+/// the material blocks. `None` without prestress: $K$ is its material part.
+pub fn assemble_with_material(
+    network: &ContactNetwork,
+    law: &ContactLaw,
+    friction: Friction,
+    params: &StiffnessParams,
+) -> Result<(Stiffness, Option<SparseColMat<usize, Real>>), StiffnessError> {
+    if params.prestress == Prestress::Off {
+        return Ok((assemble(network, law, friction, params)?, None));
+    }
+    let mut material = Vec::new();
+    let k = assemble_into(network, law, friction, params, Some(&mut material))?;
+    let n = k.dofs.n_dof();
+    let m = SparseColMat::try_new_from_triplets(n, n, &material).map_err(StiffnessError::Sparse)?;
+    Ok((k, Some(m)))
+}
+
+/// [`assemble`], the free-free entries of the material blocks also pushed
+/// to `material` when given.
+fn assemble_into(
+    network: &ContactNetwork,
+    law: &ContactLaw,
+    friction: Friction,
+    params: &StiffnessParams,
+    mut material: Option<&mut Vec<Triplet<usize, usize, Real>>>,
+) -> Result<Stiffness, StiffnessError> {
     let frictional = params.frictional(friction);
     let k_n = law.k_n;
     let k_t = params.k_t(friction, law.k_n, law.k_t);
@@ -98,7 +131,8 @@ pub fn assemble(
         if prestress && frictional && s != 0.0 && k_t != 0.0 {
             symmetric = false;
         }
-        let block = contact_block(&c.geom, s, k_n, k_t, prestress);
+        let km = material_block(&c.geom, k_n, k_t);
+        let block = with_prestress(km, &c.geom, s, k_n, k_t, params.prestress);
         let slot = |p: usize| -> Option<Slot> {
             let comp = COMP[p % 3];
             if p < 3 {
@@ -115,14 +149,18 @@ pub fn assemble(
                 continue;
             };
             for &q in local {
-                let v = block[p][q];
-                if v == 0.0 {
-                    continue;
-                }
+                let (v, vm) = (block[p][q], km[p][q]);
                 match slot(q) {
-                    Some(Slot::Free(col)) => ff.push(Triplet::new(row, col, v)),
-                    Some(Slot::Bound(col)) => fb.push(Triplet::new(row, col, v)),
-                    None => {}
+                    Some(Slot::Free(col)) => {
+                        if v != 0.0 {
+                            ff.push(Triplet::new(row, col, v));
+                        }
+                        if let Some(m) = material.as_deref_mut().filter(|_| vm != 0.0) {
+                            m.push(Triplet::new(row, col, vm));
+                        }
+                    }
+                    Some(Slot::Bound(col)) if v != 0.0 => fb.push(Triplet::new(row, col, v)),
+                    _ => {}
                 }
             }
         }

@@ -1,3 +1,4 @@
+use super::Prestress;
 use crate::geometry::ContactGeometry;
 use crate::math::Real;
 
@@ -61,24 +62,37 @@ pub fn geometric_block(g: &ContactGeometry, f_n: Real, f_t: Real) -> ElementBloc
 }
 
 /// The whole element block: material part, plus the geometric part when
-/// `prestress` is set, for a contact with overlap `g.delta` and spring `s`.
+/// `prestress` is on, for a contact with overlap `g.delta` and spring `s`.
 pub fn contact_block(
     g: &ContactGeometry,
     s: Real,
     k_n: Real,
     k_t: Real,
-    prestress: bool,
+    prestress: Prestress,
 ) -> ElementBlock {
-    let mut k = material_block(g, k_n, k_t);
-    if prestress {
+    with_prestress(material_block(g, k_n, k_t), g, s, k_n, k_t, prestress)
+}
+
+/// The material block `km` of a contact plus, when `prestress` is on, its
+/// geometric part at $f_n = k_n \delta$, $f_t = -k_t s$: [`contact_block`]
+/// from a material block already computed.
+pub fn with_prestress(
+    mut km: ElementBlock,
+    g: &ContactGeometry,
+    s: Real,
+    k_n: Real,
+    k_t: Real,
+    prestress: Prestress,
+) -> ElementBlock {
+    if prestress == Prestress::On {
         let kg = geometric_block(g, k_n * g.delta, -k_t * s);
         for p in 0..6 {
             for q in 0..6 {
-                k[p][q] += kg[p][q];
+                km[p][q] += kg[p][q];
             }
         }
     }
-    k
+    km
 }
 
 #[cfg(test)]
@@ -197,7 +211,7 @@ pub(crate) mod tests {
         for c in cases() {
             let g = contact_geometry(c.x_i, c.r_i, c.x_j, c.r_j, c.width).unwrap();
             assert!(g.delta > 0.0);
-            let k = contact_block(&g, 0.0, law.k_n, 0.0, true);
+            let k = contact_block(&g, 0.0, law.k_n, 0.0, Prestress::On);
             assert_close(&k, &fd_block(&c, &law, false, 1e-6), &TR, 1e-6);
             for &p in &TR {
                 for &q in &TR {
@@ -212,7 +226,7 @@ pub(crate) mod tests {
         let law = ContactLaw::frictional(1e4);
         for c in cases() {
             let g = contact_geometry(c.x_i, c.r_i, c.x_j, c.r_j, c.width).unwrap();
-            let k = contact_block(&g, c.s0, law.k_n, law.k_t, true);
+            let k = contact_block(&g, c.s0, law.k_n, law.k_t, Prestress::On);
             assert_close(&k, &fd_block(&c, &law, true, 1e-6), &ALL, 1e-6);
             // and it is not symmetric when f_t != 0
             assert!((k[2][0] - k[0][2]).abs() > 1e-6 * max_abs(&k));
@@ -226,7 +240,7 @@ pub(crate) mod tests {
         for mut c in cases() {
             c.s0 = 0.0;
             let g = contact_geometry(c.x_i, c.r_i, c.x_j, c.r_j, c.width).unwrap();
-            let k = contact_block(&g, 0.0, law.k_n, law.k_t, true);
+            let k = contact_block(&g, 0.0, law.k_n, law.k_t, Prestress::On);
             assert_close(&k, &fd_block(&c, &law, true, 1e-6), &ALL, 1e-6);
             for p in 0..6 {
                 for q in 0..6 {
@@ -260,7 +274,7 @@ pub(crate) mod tests {
             c.s0 = 0.0;
             let g = contact_geometry(c.x_i, c.r_i, c.x_j, c.r_j, c.width).unwrap();
             assert!(g.delta.abs() < 1e-15);
-            let km = contact_block(&g, 0.0, law.k_n, law.k_t, false);
+            let km = contact_block(&g, 0.0, law.k_n, law.k_t, Prestress::Off);
             assert_close(&km, &fd_block(&c, &law, fr, 1e-6), idx, 1e-6);
             // (2) loaded contact, frozen frame
             for c in cases() {
@@ -285,9 +299,9 @@ pub(crate) mod tests {
                         kfd[p][q] = -(fp[p] - fm[p]) / (2.0 * h);
                     }
                 }
-                let km = contact_block(&g0, c.s0, law.k_n, law.k_t, false);
+                let km = contact_block(&g0, c.s0, law.k_n, law.k_t, Prestress::Off);
                 assert_close(&km, &kfd, idx, 1e-6);
-                let kf = contact_block(&g0, c.s0, law.k_n, law.k_t, true);
+                let kf = contact_block(&g0, c.s0, law.k_n, law.k_t, Prestress::On);
                 let kg = geometric_block(&g0, law.k_n * g0.delta, -law.k_t * c.s0);
                 for p in 0..6 {
                     for q in 0..6 {

@@ -19,8 +19,8 @@ mod block;
 mod dof;
 mod pattern;
 
-pub use assemble::{Stiffness, StiffnessError, assemble};
-pub use block::{ElementBlock, contact_block, geometric_block, material_block};
+pub use assemble::{Stiffness, StiffnessError, assemble, assemble_with_material};
+pub use block::{ElementBlock, contact_block, geometric_block, material_block, with_prestress};
 pub use dof::{Component, DofMap};
 pub use pattern::FixedPattern;
 

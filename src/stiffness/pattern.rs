@@ -9,7 +9,7 @@ use faer::sparse::{Argsort, Pair, SparseColMat, SymbolicSparseColMat};
 
 use super::block::contact_block;
 use super::dof::{Component, DofMap};
-use super::{Prestress, StiffnessError, StiffnessParams};
+use super::{StiffnessError, StiffnessParams};
 use crate::law::{ContactLaw, Friction};
 use crate::math::Real;
 use crate::network::{Body, NetContact};
@@ -133,13 +133,12 @@ impl FixedPattern {
     ) -> Option<SparseColMat<usize, Real>> {
         let k_t = params.k_t(friction, law.k_n, law.k_t);
         let use_s = self.frictional && friction == Friction::Frictional;
-        let prestress = params.prestress == Prestress::On;
         let mut vals = vec![0.0; self.n_values];
         for c in contacts {
             let k = key(c.i, c.j);
             let at = self.slots[self.slots.binary_search_by_key(&k, |e| e.0).ok()?].1;
             let s = if use_s { c.s } else { 0.0 };
-            let block = contact_block(&c.geom, s, law.k_n, k_t, prestress);
+            let block = contact_block(&c.geom, s, law.k_n, k_t, params.prestress);
             let jm = matches!(c.j, Body::Mobile(_));
             let locals = if jm {
                 &self.locals_mobile
