@@ -19,11 +19,10 @@ use super::store::{self, Shard};
 use crate::count::{self, CountParams, NumericPolicy, RankMethod};
 use crate::dem::StopRule;
 use crate::form::settle;
-use crate::law::Friction;
 use crate::pile::{Pile, write_pile};
 use crate::report::write_atomic;
 use crate::response::{self, ResponseParams, Site};
-use crate::stiffness::{Prestress, StiffnessParams, Tangential};
+use crate::stiffness::{Dofs, Prestress, StiffnessParams, Tangential};
 
 /// How to run a study.
 #[derive(Clone, Debug)]
@@ -269,21 +268,12 @@ pub fn measure(r: &Realization, dir: &Path, threads: usize) -> Result<(Record, C
     if r.measure.contains(&Measure::DY) || r.measure.contains(&Measure::Maps) {
         let mut seen = Vec::new();
         for &model in &r.responses {
-            let tangential = match model {
-                ResponseModel::Native => scene.friction == Friction::Frictional,
-                ResponseModel::Frictional => true,
-            };
-            if seen.contains(&tangential) {
+            let dofs = model.tangential().dofs(scene.friction);
+            if seen.contains(&dofs) {
                 continue;
             }
-            seen.push(tangential);
-            record.responses.push(respond(
-                &pile,
-                model,
-                tangential,
-                r.sites,
-                r.measure.contains(&Measure::Maps),
-            ));
+            seen.push(dofs);
+            record.responses.push(respond(&pile, model, dofs, r));
         }
     }
     cost.response_seconds = t.elapsed().as_secs_f64();
@@ -333,25 +323,22 @@ fn count_record(c: &count::CountReport) -> CountRecord {
     }
 }
 
-/// The response of `pile` with or without tangential springs (prestress
-/// on), at the spec's sites, with maps if asked.
-fn respond(
-    pile: &Pile,
-    model: ResponseModel,
-    tangential: bool,
-    sites: SiteSpec,
-    with_maps: bool,
-) -> ResponseRecord {
+/// The response of `pile` under the resolved degrees of freedom `dofs`
+/// (with or without tangential springs, prestress on), at the sites of the
+/// realization `r`, with maps if `r` measures them.
+fn respond(pile: &Pile, model: ResponseModel, dofs: Dofs, r: &Realization) -> ResponseRecord {
+    let tangential = dofs == Dofs::Frictional;
+    let with_maps = r.measure.contains(&Measure::Maps);
     let params = ResponseParams {
         stiffness: StiffnessParams {
-            tangential: if tangential {
-                Tangential::On
-            } else {
-                Tangential::Off
+            // the resolved model, as an override of the pile's own
+            tangential: match dofs {
+                Dofs::Frictional => Tangential::On,
+                Dofs::Frictionless => Tangential::Off,
             },
             prestress: Prestress::On,
         },
-        site: match sites {
+        site: match r.sites {
             SiteSpec::Center => Site::Center,
             SiteSpec::All => Site::All,
         },

@@ -14,6 +14,7 @@ use super::error::StudyError;
 use crate::law::Friction;
 use crate::math::Real;
 use crate::pile::{Dynamics, Finish, Init, Integration, Scene};
+use crate::stiffness::Tangential;
 
 /// What a study measures on each pile. Only what is asked is computed.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
@@ -52,6 +53,17 @@ pub enum ResponseModel {
     /// piles): the frictional response of frictionless piles, paper Fig. 6
     /// open squares.
     Frictional,
+}
+
+impl ResponseModel {
+    /// The tangential springs of this model, as the response's choice:
+    /// `Native` follows the pile, `Frictional` turns them on.
+    pub fn tangential(self) -> Tangential {
+        match self {
+            ResponseModel::Native => Tangential::Auto,
+            ResponseModel::Frictional => Tangential::On,
+        }
+    }
 }
 
 /// Which settled piles a study keeps.
