@@ -46,6 +46,7 @@
 
 pub mod lanczos;
 
+use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use faer::sparse::{SparseColMat, Triplet};
@@ -54,7 +55,7 @@ use faer::{Mat, Side};
 use crate::math::Real;
 use crate::network::{ContactNetwork, NetworkError};
 use crate::pile::Pile;
-use crate::response::{ResponseParams, Site, push_floor_disk, sites};
+use crate::response::{ResponseError, ResponseParams, Site, push_floor_disk, sites};
 use crate::solve::{self, SolveError, SolveParams};
 use crate::stiffness::{self, Component, DofMap, StiffnessError, StiffnessParams};
 
@@ -210,6 +211,26 @@ pub struct PushOverlap {
     pub captured: Real,
 }
 
+/// Why the modes have no push overlap ([`Modes::push`]).
+#[derive(Clone, Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum NoPush {
+    /// The push response failed (shared: [`Modes`] is `Clone`).
+    #[error(transparent)]
+    Response(Arc<ResponseError>),
+    /// The pushed floor disk moves nothing.
+    #[error(
+        "the push of floor disk {site} moves nothing: it touches no mobile disk, or only rattlers"
+    )]
+    MovesNothing {
+        /// The floor disk.
+        site: u32,
+    },
+    /// The response has no field for the site.
+    #[error("no push response")]
+    NoResponse,
+}
+
 /// A histogram of the density of states in $\omega = \sqrt\lambda$.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Dos {
@@ -262,7 +283,7 @@ pub struct Modes {
     /// Zero eigenvalues in the whole spectrum (dense only).
     pub spectrum_zero: Option<usize>,
     /// The push response, or why there is none.
-    pub push: Result<PushOverlap, String>,
+    pub push: Result<PushOverlap, NoPush>,
     /// Density of states (dense only).
     pub dos: Option<Dos>,
     /// Rattlers (not in the system).
@@ -286,9 +307,12 @@ pub enum ModesError {
     /// A shifted factorization failed.
     #[error("shift-invert factorization of K - sigma M: {0}")]
     Solve(#[from] SolveError),
-    /// The push site is not one floor disk.
-    #[error("{0}")]
-    Site(String),
+    /// The push site is `all`: the overlap needs one site.
+    #[error("the push overlap needs one site, not all: name a floor disk or `center`")]
+    AllSites,
+    /// The push site is not a floor disk.
+    #[error(transparent)]
+    Site(ResponseError),
     /// The dense eigensolver failed.
     #[error("dense eigendecomposition did not converge")]
     Dense,
@@ -379,11 +403,9 @@ fn shifted(k: &SparseColMat<usize, Real>, m: &[Real], sigma: Real) -> SparseColM
 pub fn soft_modes(pile: &Pile, params: &ModesParams) -> Result<Modes, ModesError> {
     let site = match params.site {
         Site::All => {
-            return Err(ModesError::Site(
-                "the push overlap needs one site, not all: name a floor disk or `center`".into(),
-            ));
+            return Err(ModesError::AllSites);
         }
-        s => sites(pile, s).map_err(|e| ModesError::Site(e.to_string()))?[0],
+        s => sites(pile, s).map_err(ModesError::Site)?[0],
     };
     let t = Instant::now();
     let friction = pile.scene.friction;
@@ -478,7 +500,7 @@ pub fn soft_modes(pile: &Pile, params: &ModesParams) -> Result<Modes, ModesError
             site: Site::Index(site),
         },
     )
-    .map_err(|e| e.to_string())
+    .map_err(|e| NoPush::Response(Arc::new(e)))
     .map(|r| {
         let comp = |c: Component| match c {
             Component::Ux => 0,
@@ -564,16 +586,14 @@ pub fn soft_modes(pile: &Pile, params: &ModesParams) -> Result<Modes, ModesError
         });
     }
     let push = match (push, d_norm2) {
-        (Ok(_), Some(0.0)) => Err(format!(
-            "the push of floor disk {site} moves nothing: it touches no mobile disk, or only rattlers"
-        )),
+        (Ok(_), Some(0.0)) => Err(NoPush::MovesNothing { site }),
         (Ok(_), Some(dn)) => Ok(PushOverlap {
             site,
             norm: dn.sqrt(),
             captured: modes.iter().filter_map(|m| m.push_overlap).sum(),
         }),
         (Err(e), _) => Err(e),
-        (Ok(_), None) => Err("no push response".into()),
+        (Ok(_), None) => Err(NoPush::NoResponse),
     };
     Ok(Modes {
         modes,

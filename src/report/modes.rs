@@ -260,7 +260,7 @@ pub fn modes_json(w: &mut impl Write, path: &Path, m: &Modes) -> Result<()> {
         "residual": m.modes.iter().map(|x| x.residual).collect::<Vec<_>>(),
         "push_site": m.push.as_ref().ok().map(|p| p.site),
         "push_captured": m.push.as_ref().ok().map(|p| p.captured),
-        "push_error": m.push.as_ref().err(),
+        "push_error": m.push.as_ref().err().map(|e| e.to_string()),
         "dos": m.dos.as_ref().map(|d| json!({"edges": d.edges, "counts": d.counts, "zero": d.n_zero, "negative": d.n_negative})),
         "rattlers": m.rattlers.len(),
     });
