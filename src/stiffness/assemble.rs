@@ -1,6 +1,6 @@
 use faer::sparse::{SparseColMat, Triplet};
 
-use super::block::{material_block, with_prestress};
+use super::block::{add_geometric, material_block};
 use super::dof::{Component, DofMap};
 use super::{Prestress, StiffnessParams};
 use crate::law::{ContactLaw, Friction};
@@ -49,7 +49,7 @@ pub enum StiffnessError {
     Sparse(faer::sparse::CreationError),
 }
 
-/// Assemble $K_{ff}$ and $K_{fb}$ from one [`contact_block`] per active
+/// Assemble $K_{ff}$ and $K_{fb}$ from one [`contact_block`](super::contact_block) per active
 /// contact of `network` (contacts with rattlers left out).
 ///
 /// `friction` is how the pile was made and `law` its contact law; `params`
@@ -132,7 +132,10 @@ fn assemble_into(
             symmetric = false;
         }
         let km = material_block(&c.geom, k_n, k_t);
-        let block = with_prestress(km, &c.geom, s, k_n, k_t, params.prestress);
+        let mut block = km;
+        if prestress {
+            add_geometric(&mut block, &c.geom, k_n * c.geom.delta, -k_t * s);
+        }
         let slot = |p: usize| -> Option<Slot> {
             let comp = COMP[p % 3];
             if p < 3 {

@@ -70,29 +70,22 @@ pub fn contact_block(
     k_t: Real,
     prestress: Prestress,
 ) -> ElementBlock {
-    with_prestress(material_block(g, k_n, k_t), g, s, k_n, k_t, prestress)
+    let mut k = material_block(g, k_n, k_t);
+    if prestress == Prestress::On {
+        add_geometric(&mut k, g, k_n * g.delta, -k_t * s);
+    }
+    k
 }
 
-/// The material block `km` of a contact plus, when `prestress` is on, its
-/// geometric part at $f_n = k_n \delta$, $f_t = -k_t s$: [`contact_block`]
-/// from a material block already computed.
-pub fn with_prestress(
-    mut km: ElementBlock,
-    g: &ContactGeometry,
-    s: Real,
-    k_n: Real,
-    k_t: Real,
-    prestress: Prestress,
-) -> ElementBlock {
-    if prestress == Prestress::On {
-        let kg = geometric_block(g, k_n * g.delta, -k_t * s);
-        for p in 0..6 {
-            for q in 0..6 {
-                km[p][q] += kg[p][q];
-            }
+/// Add the [`geometric_block`] at forces `f_n`, `f_t` to the block `k` (a
+/// material block: [`contact_block`] from one already computed).
+pub fn add_geometric(k: &mut ElementBlock, g: &ContactGeometry, f_n: Real, f_t: Real) {
+    let kg = geometric_block(g, f_n, f_t);
+    for p in 0..6 {
+        for q in 0..6 {
+            k[p][q] += kg[p][q];
         }
     }
-    km
 }
 
 #[cfg(test)]

@@ -20,7 +20,7 @@ mod dof;
 mod pattern;
 
 pub use assemble::{Stiffness, StiffnessError, assemble, assemble_with_material};
-pub use block::{ElementBlock, contact_block, geometric_block, material_block, with_prestress};
+pub use block::{ElementBlock, add_geometric, contact_block, geometric_block, material_block};
 pub use dof::{Component, DofMap};
 pub use pattern::FixedPattern;
 
