@@ -11,6 +11,7 @@ use serde_json::{Value, json};
 
 use super::OutputSet;
 use crate::count::{CountReport, Group, RankMethod};
+use crate::math::Real;
 use crate::pile::Loaded;
 
 /// A pile counted by `isopile count`: where it was read, what was read,
@@ -220,76 +221,95 @@ pub fn count_table(w: &mut impl Write, counted: &[Counted], groups: &[Group]) ->
     Ok(())
 }
 
-const SUMMARY_HEADER: [&str; 20] = [
-    "file",
-    "procedure",
-    "k_n",
-    "seed",
-    "n",
-    "n_mm",
-    "n_mf",
-    "z",
-    "z_prime",
-    "z_bulk",
-    "z_active",
-    "rattlers",
-    "n_dof",
-    "n_con",
-    "rank",
-    "floppy_modes",
-    "self_stress_states",
-    "verdict",
-    "pebble_rank",
-    "numeric_rank",
-];
+/// One row of `isopile count --format csv` and `summary.csv`: the columns
+/// are the field names. Numbers are written as Rust prints them
+/// ([`shown`]); an empty field is a value that is not defined.
+#[derive(serde::Serialize)]
+struct SummaryRow {
+    file: String,
+    procedure: String,
+    #[serde(serialize_with = "shown")]
+    k_n: Real,
+    seed: u64,
+    n: usize,
+    n_mm: usize,
+    n_mf: usize,
+    #[serde(serialize_with = "shown")]
+    z: Real,
+    #[serde(serialize_with = "shown")]
+    z_prime: Real,
+    #[serde(serialize_with = "shown_finite")]
+    z_bulk: Real,
+    #[serde(serialize_with = "shown")]
+    z_active: Real,
+    rattlers: usize,
+    n_dof: usize,
+    n_con: usize,
+    rank: usize,
+    floppy_modes: usize,
+    self_stress_states: usize,
+    verdict: &'static str,
+    pebble_rank: usize,
+    numeric_rank: Option<usize>,
+    clusters: usize,
+    largest_cluster: usize,
+    #[serde(serialize_with = "shown")]
+    max_force_imbalance: Real,
+    #[serde(serialize_with = "shown")]
+    max_torque_imbalance: Real,
+}
+
+/// A number as `Display` writes it (`0.00001`, `3`), the format of the
+/// tables before they were rows.
+fn shown<S: serde::Serializer>(v: &Real, s: S) -> std::result::Result<S::Ok, S::Error> {
+    s.collect_str(v)
+}
+
+/// [`shown`], empty when not finite.
+fn shown_finite<S: serde::Serializer>(v: &Real, s: S) -> std::result::Result<S::Ok, S::Error> {
+    if v.is_finite() {
+        s.collect_str(v)
+    } else {
+        s.serialize_str("")
+    }
+}
 
 /// `isopile count --format csv` and `summary.csv`: one row per pile.
 pub fn write_count_csv(w: &mut dyn Write, counted: &[Counted]) -> Result<()> {
     let mut cw = csv::Writer::from_writer(w);
-    let mut header: Vec<&str> = SUMMARY_HEADER.to_vec();
-    header.extend([
-        "clusters",
-        "largest_cluster",
-        "max_force_imbalance",
-        "max_torque_imbalance",
-    ]);
-    cw.write_record(&header)?;
     for c in counted {
         let (co, g, cl) = (
             &c.report.coordination,
             &c.report.rigidity,
             &c.report.clusters,
         );
-        cw.write_record([
-            c.path.display().to_string(),
-            c.loaded.pile.scene.procedure(),
-            c.loaded.pile.scene.k_n.to_string(),
-            c.loaded.pile.scene.seed.to_string(),
-            co.n.to_string(),
-            co.n_mm.to_string(),
-            co.n_mf.to_string(),
-            co.z.to_string(),
-            co.z_prime.to_string(),
-            if co.z_bulk.is_finite() {
-                co.z_bulk.to_string()
-            } else {
-                String::new()
-            },
-            co.z_active.to_string(),
-            co.rattlers.len().to_string(),
-            g.n_dof.to_string(),
-            g.n_con.to_string(),
-            g.rank.to_string(),
-            g.floppy_modes.to_string(),
-            g.self_stress_states.to_string(),
-            g.verdict().as_str().to_string(),
-            g.pebble_rank.to_string(),
-            g.numeric.map_or(String::new(), |n| n.rank.to_string()),
-            cl.count().to_string(),
-            cl.largest().to_string(),
-            c.loaded.report.equilibrium.max_force.to_string(),
-            c.loaded.report.equilibrium.max_torque.to_string(),
-        ])?;
+        let (scene, eq) = (&c.loaded.pile.scene, &c.loaded.report.equilibrium);
+        cw.serialize(SummaryRow {
+            file: c.path.display().to_string(),
+            procedure: scene.procedure(),
+            k_n: scene.k_n,
+            seed: scene.seed,
+            n: co.n,
+            n_mm: co.n_mm,
+            n_mf: co.n_mf,
+            z: co.z,
+            z_prime: co.z_prime,
+            z_bulk: co.z_bulk,
+            z_active: co.z_active,
+            rattlers: co.rattlers.len(),
+            n_dof: g.n_dof,
+            n_con: g.n_con,
+            rank: g.rank,
+            floppy_modes: g.floppy_modes,
+            self_stress_states: g.self_stress_states,
+            verdict: g.verdict().as_str(),
+            pebble_rank: g.pebble_rank,
+            numeric_rank: g.numeric.map(|n| n.rank),
+            clusters: cl.count(),
+            largest_cluster: cl.largest(),
+            max_force_imbalance: eq.max_force,
+            max_torque_imbalance: eq.max_torque,
+        })?;
     }
     cw.flush()?;
     Ok(())

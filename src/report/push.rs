@@ -12,7 +12,7 @@ use crate::pile::{Equilibrium, Pile};
 use crate::response::MdCheck;
 
 /// What `isopile push` reports: the pile, the push, its outcome and its
-/// [`Comparison`] with the linear response.
+/// [`Comparison`](crate::response::Comparison) with the linear response.
 #[derive(Clone, Copy, Debug)]
 pub struct PushReport<'a> {
     /// The pile file.
@@ -34,13 +34,6 @@ pub struct PushReport<'a> {
 pub fn push_json(w: &mut impl Write, r: &PushReport) -> Result<()> {
     let (path, site, eq, p, md) = (r.path, r.site, r.equilibrium, &r.check.params, &r.check.md);
     let c = &r.check.comparison;
-    let (rel_d, rel_dy, worst) = (c.error_d, c.error_d_y, (c.max_disk_error, c.max_disk));
-    let (dy_md, dy_lin) = (c.d_y, c.d_y_reference);
-    let (frictional, md_seconds, linear_seconds) = (
-        r.check.frictional,
-        r.check.md_seconds,
-        r.check.linear_seconds,
-    );
     let changed = md.opened.len() + md.closed.len();
     let v = serde_json::json!({
         "pile": path.display().to_string(),
@@ -58,21 +51,21 @@ pub fn push_json(w: &mut impl Write, r: &PushReport) -> Result<()> {
         "max_kinetic_energy": md.max_kinetic_energy,
         "max_force_imbalance": eq.max_force,
         "max_torque_imbalance": eq.max_torque,
-        "tangential": frictional,
+        "tangential": r.check.frictional,
         "prestress": r.prestress,
-        "D_y_md": dy_md,
-        "D_y_linear": dy_lin,
-        "relative_error_d": rel_d,
-        "relative_error_D_y": rel_dy,
-        "max_disk_error": worst.0,
-        "max_disk_error_id": worst.1,
+        "D_y_md": c.d_y,
+        "D_y_linear": c.d_y_reference,
+        "relative_error_d": c.error_d,
+        "relative_error_D_y": c.error_d_y,
+        "max_disk_error": c.max_disk_error,
+        "max_disk_error_id": c.max_disk,
         "contacts_changed": changed,
         "contacts_opened": md.opened.len(),
         "contacts_closed": md.closed.len(),
         "md_steps": md.pre_relax.0 + md.push_relax.0,
         "md_time": [md.pre_relax.1, md.push_relax.1],
-        "md_seconds": md_seconds,
-        "linear_seconds": linear_seconds,
+        "md_seconds": r.check.md_seconds,
+        "linear_seconds": r.check.linear_seconds,
     });
     writeln!(w, "{}", serde_json::to_string_pretty(&v)?)?;
     Ok(())
@@ -84,11 +77,7 @@ pub fn push_table(w: &mut impl Write, r: &PushReport) -> Result<()> {
     let (p, md, c) = (&r.check.params, &r.check.md, &r.check.comparison);
     let (rel_d, rel_dy, worst) = (c.error_d, c.error_d_y, (c.max_disk_error, c.max_disk));
     let (dy_md, dy_lin) = (c.d_y, c.d_y_reference);
-    let (frictional, md_seconds, linear_seconds) = (
-        r.check.frictional,
-        r.check.md_seconds,
-        r.check.linear_seconds,
-    );
+    let (md_seconds, linear_seconds) = (r.check.md_seconds, r.check.linear_seconds);
     let changed = md.opened.len() + md.closed.len();
     let kind = if c.absolute { "absolute" } else { "relative" };
     writeln!(w, "pile          {}", path.display())?;
@@ -145,7 +134,7 @@ pub fn push_table(w: &mut impl Write, r: &PushReport) -> Result<()> {
     writeln!(
         w,
         "model         tangential {}, prestress {}",
-        if frictional { "on" } else { "off" },
+        if r.check.frictional { "on" } else { "off" },
         if r.prestress {
             "on"
         } else {
