@@ -378,85 +378,130 @@ pub fn push_floor_disk(pile: &Pile, params: &ResponseParams) -> Result<Response,
         .map_err(|e| indefinite(e, &sign_pivots, &k.dofs))?;
     timings.solve = sol.time;
 
-    let nm = pile.mobile.len();
-    let mut d_all = Vec::with_capacity(sites.len());
-    let mut d_y = Vec::with_capacity(sites.len());
-    let mut limits = Vec::with_capacity(sites.len());
-    let mut first = Vec::with_capacity(sites.len());
-    for (c, &site) in sites.iter().enumerate() {
-        let mut d = vec![[0.0; 3]; nm];
-        for (i, di) in d.iter_mut().enumerate() {
-            for (slot, comp) in [Component::Ux, Component::Uy, Component::Theta]
-                .into_iter()
-                .enumerate()
-            {
-                if let Some(q) = k.dofs.dof(i as u32, comp) {
-                    di[slot] = sol.x[(q, c)];
-                }
-            }
-        }
-        d_y.push(d.iter().map(|v| v[1].abs()).sum());
-        let mut best: (Option<Real>, Option<(u32, Body)>) = (None, None);
-        for nc in network.active_contacts() {
-            let di = d[nc.i as usize];
-            let dj = match nc.j {
-                Body::Mobile(j) => d[j as usize],
-                Body::Floor(f) if f == site => [0.0, 1.0, 0.0],
-                Body::Floor(_) => [0.0; 3],
-            };
-            // d delta = -n . (d_i - d_j) per unit push
-            let dd = -(nc.geom.n.x * (di[0] - dj[0]) + nc.geom.n.y * (di[1] - dj[1]));
-            if dd < 0.0 {
-                let lim = nc.geom.delta / -dd;
-                if best.0.is_none_or(|b| lim < b) {
-                    best = (Some(lim), Some((nc.i, nc.j)));
-                }
-            }
-        }
-        limits.push(best.0);
-        first.push(best.1);
-        d_all.push(d);
-    }
-
-    // The pivot report: signs from K (or its symmetric part), the smallest
-    // ratio from the material part where it was checked apart.
-    let pivots = match &material {
-        Some((_, m)) if analysis.method() == Method::Lu => PivotReport {
-            n_negative: sign_pivots.n_negative,
-            first_negative: sign_pivots.first_negative,
-            ..m.clone()
-        },
-        _ => sign_pivots,
-    };
-    let diagnostics = Diagnostics {
-        n_dof: n,
-        nnz_k: k.nnz(),
-        nnz_l: analysis.nnz_l(),
-        method: analysis.method(),
-        ordering: analysis.ordering(),
-        kind: analysis.kind(),
-        symmetric: k.symmetric,
-        frictional: k.frictional,
-        prestress: k.prestress,
-        k_n: k.k_n,
-        k_t: k.k_t,
-        n_contacts: k.n_contacts,
-        relative_residual: sol.relative_residual,
-        initial_residual: sol.initial_residual,
-        refinement_steps: sol.refinement_steps,
-        pivots,
-        timings,
-    };
+    let fields = SiteFields::of(&sites, &sol.x, &k.dofs, &network, pile.mobile.len());
+    let material_pivots = material.as_ref().map(|(_, m)| m);
+    let diagnostics = Diagnostics::of(&k, &analysis, &sol, sign_pivots, material_pivots, timings);
     Ok(Response {
         sites,
-        d: d_all,
-        d_y,
-        linear_limit: limits,
-        first_opening: first,
+        d: fields.d,
+        d_y: fields.d_y,
+        linear_limit: fields.limits,
+        first_opening: fields.first,
         rattlers: network.rattler_ids(),
         dofs: k.dofs,
         diagnostics,
     })
+}
+
+impl Diagnostics {
+    /// How the solve of `k` went: its analysis, its solution, its pivots
+    /// (`signs`, and `material`'s where the material part was checked
+    /// apart) and the timings.
+    fn of(
+        k: &stiffness::Stiffness,
+        analysis: &solve::Analysis,
+        sol: &solve::Solution,
+        signs: PivotReport,
+        material: Option<&PivotReport>,
+        timings: Timings,
+    ) -> Diagnostics {
+        // signs from K (or its symmetric part), the smallest ratio from the
+        // material part where it was checked apart
+        let pivots = match material {
+            Some(m) if analysis.method() == Method::Lu => PivotReport {
+                n_negative: signs.n_negative,
+                first_negative: signs.first_negative,
+                ..m.clone()
+            },
+            _ => signs,
+        };
+        Diagnostics {
+            n_dof: k.dofs.n_dof(),
+            nnz_k: k.nnz(),
+            nnz_l: analysis.nnz_l(),
+            method: analysis.method(),
+            ordering: analysis.ordering(),
+            kind: analysis.kind(),
+            symmetric: k.symmetric,
+            frictional: k.frictional,
+            prestress: k.prestress,
+            k_n: k.k_n,
+            k_t: k.k_t,
+            n_contacts: k.n_contacts,
+            relative_residual: sol.relative_residual,
+            initial_residual: sol.initial_residual,
+            refinement_steps: sol.refinement_steps,
+            pivots,
+            timings,
+        }
+    }
+}
+
+/// The per-site fields of a response: $d$ of every mobile disk from the
+/// solution columns, $D_y$, and the linear limit with the contact that
+/// opens first.
+struct SiteFields {
+    d: Vec<Vec<[Real; 3]>>,
+    d_y: Vec<Real>,
+    limits: Vec<Option<Real>>,
+    first: Vec<Option<(u32, Body)>>,
+}
+
+impl SiteFields {
+    /// The fields of `sites` from the solution `x` (a column per site) in
+    /// the numbering `dofs`, for `nm` mobile disks on `network`.
+    fn of(
+        sites: &[u32],
+        x: &faer::Mat<Real>,
+        dofs: &DofMap,
+        network: &ContactNetwork,
+        nm: usize,
+    ) -> SiteFields {
+        let mut d_all = Vec::with_capacity(sites.len());
+        let mut d_y = Vec::with_capacity(sites.len());
+        let mut limits = Vec::with_capacity(sites.len());
+        let mut first = Vec::with_capacity(sites.len());
+        for (c, &site) in sites.iter().enumerate() {
+            let mut d = vec![[0.0; 3]; nm];
+            for (i, di) in d.iter_mut().enumerate() {
+                for (slot, comp) in [Component::Ux, Component::Uy, Component::Theta]
+                    .into_iter()
+                    .enumerate()
+                {
+                    if let Some(q) = dofs.dof(i as u32, comp) {
+                        di[slot] = x[(q, c)];
+                    }
+                }
+            }
+            d_y.push(d.iter().map(|v| v[1].abs()).sum());
+            let mut best: (Option<Real>, Option<(u32, Body)>) = (None, None);
+            for nc in network.active_contacts() {
+                let di = d[nc.i as usize];
+                let dj = match nc.j {
+                    Body::Mobile(j) => d[j as usize],
+                    Body::Floor(f) if f == site => [0.0, 1.0, 0.0],
+                    Body::Floor(_) => [0.0; 3],
+                };
+                // d delta = -n . (d_i - d_j) per unit push
+                let dd = -(nc.geom.n.x * (di[0] - dj[0]) + nc.geom.n.y * (di[1] - dj[1]));
+                if dd < 0.0 {
+                    let lim = nc.geom.delta / -dd;
+                    if best.0.is_none_or(|b| lim < b) {
+                        best = (Some(lim), Some((nc.i, nc.j)));
+                    }
+                }
+            }
+            limits.push(best.0);
+            first.push(best.1);
+            d_all.push(d);
+        }
+        SiteFields {
+            d: d_all,
+            d_y,
+            limits,
+            first,
+        }
+    }
 }
 
 /// An analysis, owned or borrowed.
