@@ -291,3 +291,25 @@ fn bad_specs_and_options_name_the_field() {
     let o = d.run(&["study", "report", "nowhere"]);
     assert_error(&o, &["nowhere", "spec.toml"]);
 }
+
+/// Every committed record of the quick study reads into [`Record`] (whose
+/// zeta histogram is the library's `count::ZetaHistogram`) and writes back
+/// byte for byte: the record types keep the bytes of `records.jsonl`, also
+/// for the parts `benches/reproduce.sh --limit` does not rerun.
+#[test]
+fn committed_records_round_trip_byte_for_byte() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("data/results/quick/records.jsonl");
+    let text = std::fs::read_to_string(&path).unwrap();
+    let mut zeta = 0;
+    for (k, line) in text.lines().enumerate() {
+        let r: Record = serde_json::from_str(line).unwrap();
+        zeta += usize::from(r.zeta.is_some());
+        let back = serde_json::to_string(&r).unwrap();
+        assert_eq!(back, line, "line {} of {}", k + 1, path.display());
+    }
+    assert!(
+        zeta > 0,
+        "no record with a zeta histogram in {}",
+        path.display()
+    );
+}

@@ -13,8 +13,10 @@ pub const ZETA_BINS_PER_DECADE: usize = 4;
 
 /// Counts of $\zeta$ per logarithmic bin, over every contact of the
 /// network (rattlers' contacts included), with $f_n = k_n \delta$ and
-/// $f_t = -k_t s$ (PHYSICS.md § Static linear response).
-#[derive(Clone, Debug, PartialEq)]
+/// $f_t = -k_t s$ (PHYSICS.md § Static linear response). Serialized as
+/// is in a study's records ([`crate::study::ZetaRecord`]).
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct ZetaHistogram {
     /// Bin edges, `counts.len() + 1` of them, from [`ZETA_MIN`] to
     /// [`ZETA_MAX`].

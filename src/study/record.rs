@@ -92,21 +92,10 @@ pub struct CountRecord {
     pub rank_method: String,
 }
 
-/// $\zeta$ histogram (paper Fig. 4), as [`crate::count::ZetaHistogram`].
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct ZetaRecord {
-    /// Bin edges (`counts.len() + 1`).
-    pub edges: Vec<Real>,
-    /// Contacts per bin.
-    pub counts: Vec<u64>,
-    /// Contacts below the first edge (including $f_t = 0$).
-    pub below: u64,
-    /// Contacts at or above the last edge.
-    pub above: u64,
-    /// Largest $\zeta$.
-    pub max: Real,
-}
+/// $\zeta$ histogram (paper Fig. 4): the library's
+/// [`ZetaHistogram`](crate::count::ZetaHistogram), stored as is (the same
+/// keys as the record struct it replaces).
+pub type ZetaRecord = crate::count::ZetaHistogram;
 
 /// The response of one pile under one contact model.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]

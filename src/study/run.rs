@@ -12,7 +12,7 @@ type Result<T, E = StudyError> = std::result::Result<T, E>;
 use rayon::prelude::*;
 
 use super::record::{
-    CostRecord, CountRecord, Record, ResponseRecord, SettleRecord, ZetaRecord, pile_file_name,
+    CostRecord, CountRecord, Record, ResponseRecord, SettleRecord, pile_file_name,
 };
 use super::spec::{Measure, Realization, ResponseModel, SiteSpec, StudySpec};
 use super::store::{self, Shard};
@@ -250,13 +250,7 @@ pub fn measure(r: &Realization, dir: &Path, threads: usize) -> Result<(Record, C
                     record.count = Some(count_record(&c));
                 }
                 if r.measure.contains(&Measure::Zeta) {
-                    record.zeta = c.zeta.map(|h| ZetaRecord {
-                        edges: h.edges,
-                        counts: h.counts,
-                        below: h.below,
-                        above: h.above,
-                        max: h.max,
-                    });
+                    record.zeta = c.zeta;
                 }
             }
             Err(e) => record.error = Some(format!("count: {e}")),
