@@ -152,7 +152,7 @@ fn count(z: f64) -> CountRecord {
         rank: 24,
         floppy_modes: 0,
         self_stress_states: 0,
-        rank_method: "numeric".into(),
+        rank_method: isopile::count::RankMethod::Numeric,
     }
 }
 

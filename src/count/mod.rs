@@ -155,13 +155,25 @@ impl Verdict {
     }
 }
 
-/// Which computation gave the rank of the report.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+/// Which computation gave the rank of the report; `numeric` or `pebble`
+/// in reports and study records.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
 pub enum RankMethod {
     /// Singular values of the compatibility matrix.
     Numeric,
     /// The pebble game (generic rank).
     Pebble,
+}
+
+impl RankMethod {
+    /// `numeric` or `pebble`.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            RankMethod::Numeric => "numeric",
+            RankMethod::Pebble => "pebble",
+        }
+    }
 }
 
 /// The Maxwell-Calladine count.

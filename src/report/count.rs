@@ -65,7 +65,7 @@ fn pile_json(c: &Counted) -> Value {
         "floppy_modes": g.floppy_modes,
         "self_stress_states": g.self_stress_states,
         "verdict": g.verdict().as_str(),
-        "rank_method": match g.method { RankMethod::Numeric => "numeric", RankMethod::Pebble => "pebble" },
+        "rank_method": g.method.as_str(),
         "numeric_rank": nr.map(|n| n.rank),
         "numeric_tolerance": opt(nr.map(|n| n.tolerance)),
         "sigma_max": opt(nr.map(|n| n.sigma_max)),

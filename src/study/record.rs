@@ -8,6 +8,7 @@
 use serde::{Deserialize, Serialize};
 
 use super::spec::ResponseModel;
+use crate::count::RankMethod;
 use crate::math::Real;
 use crate::pile::Scene;
 
@@ -89,7 +90,7 @@ pub struct CountRecord {
     /// States of self-stress $N_s$.
     pub self_stress_states: usize,
     /// `numeric` or `pebble`.
-    pub rank_method: String,
+    pub rank_method: RankMethod,
 }
 
 /// $\zeta$ histogram (paper Fig. 4): the library's

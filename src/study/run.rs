@@ -16,7 +16,7 @@ use super::record::{
 };
 use super::spec::{Measure, Realization, ResponseModel, SiteSpec, StudySpec};
 use super::store::{self, Shard};
-use crate::count::{self, CountParams, NumericPolicy, RankMethod};
+use crate::count::{self, CountParams, NumericPolicy};
 use crate::dem::StopRule;
 use crate::form::settle;
 use crate::pile::{Pile, write_pile};
@@ -309,11 +309,7 @@ fn count_record(c: &count::CountReport) -> CountRecord {
         rank: ri.rank,
         floppy_modes: ri.floppy_modes,
         self_stress_states: ri.self_stress_states,
-        rank_method: match ri.method {
-            RankMethod::Numeric => "numeric",
-            RankMethod::Pebble => "pebble",
-        }
-        .to_string(),
+        rank_method: ri.method,
     }
 }
 
