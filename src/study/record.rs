@@ -8,6 +8,7 @@
 use serde::{Deserialize, Serialize};
 
 use super::spec::ResponseModel;
+use crate::count::RankMethod;
 use crate::math::Real;
 use crate::pile::Scene;
 
@@ -89,24 +90,13 @@ pub struct CountRecord {
     /// States of self-stress $N_s$.
     pub self_stress_states: usize,
     /// `numeric` or `pebble`.
-    pub rank_method: String,
+    pub rank_method: RankMethod,
 }
 
-/// $\zeta$ histogram (paper Fig. 4), as [`crate::count::ZetaHistogram`].
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct ZetaRecord {
-    /// Bin edges (`counts.len() + 1`).
-    pub edges: Vec<Real>,
-    /// Contacts per bin.
-    pub counts: Vec<u64>,
-    /// Contacts below the first edge (including $f_t = 0$).
-    pub below: u64,
-    /// Contacts at or above the last edge.
-    pub above: u64,
-    /// Largest $\zeta$.
-    pub max: Real,
-}
+/// $\zeta$ histogram (paper Fig. 4): the library's
+/// [`ZetaHistogram`](crate::count::ZetaHistogram), stored as is (the same
+/// keys as the record struct it replaces).
+pub type ZetaRecord = crate::count::ZetaHistogram;
 
 /// The response of one pile under one contact model.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
