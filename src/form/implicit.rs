@@ -491,7 +491,7 @@ fn jacobian<F: FrictionModel>(
                     .binary_search_by_key(&pair_key(c.i, c.j), |e| e.0)
                     .ok()?]
                 .1;
-                let block = contact_block(&c.geom, 0.0, s.law.k_n, k_t, prestress == Prestress::On);
+                let block = contact_block(&c.geom, 0.0, s.law.k_n, k_t, prestress);
                 let locals: &[(usize, usize)] = match c.j {
                     Body::Mobile(_) => &LOCALS_MOBILE,
                     Body::Floor(_) => &LOCALS_FLOOR,
