@@ -5,7 +5,6 @@ use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result};
-use clap::ValueEnum;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 
 use isopile::dem::{Progress, StopRule};
@@ -14,37 +13,6 @@ use isopile::pile::{Dynamics, Finish, Friction, Init, Integration, Scene, read_s
 use isopile::report::{settle_preflight, settle_progress, settle_summary, write_settled};
 
 use super::util::stdout;
-
-#[derive(Clone, Copy, Debug, ValueEnum)]
-enum DynamicsArg {
-    Newtonian,
-    Viscous,
-}
-
-#[derive(Clone, Copy, Debug, ValueEnum)]
-enum InitArg {
-    Random,
-    Lattice,
-}
-
-#[derive(Clone, Copy, Debug, ValueEnum)]
-enum IntegratorArg {
-    /// Implicit for frictionless viscous scenes with k_n >= 1e4, else explicit.
-    Auto,
-    /// Backward Euler with an adaptive step (viscous scenes).
-    Implicit,
-    /// Explicit Euler at the fixed --dt (for checks).
-    Explicit,
-}
-
-#[derive(Clone, Copy, Debug, ValueEnum)]
-enum FinishArg {
-    /// Newton on the static equilibrium of the contact network once the
-    /// DEM's kinetic energy stays below --finish-from.
-    Newton,
-    /// The DEM alone, to --stop-ke.
-    None,
-}
 
 /// Settle a pile: a scene file (TOML) and/or flags; flags override the file.
 #[derive(clap::Args, Debug)]
@@ -65,10 +33,10 @@ pub struct Args {
     friction: Option<Friction>,
     /// Equation of motion [default: newtonian].
     #[arg(long, value_enum)]
-    dynamics: Option<DynamicsArg>,
+    dynamics: Option<Dynamics>,
     /// Initial configuration [default: random].
     #[arg(long, value_enum)]
-    init: Option<InitArg>,
+    init: Option<Init>,
     /// Random seed [default: 1].
     #[arg(long)]
     seed: Option<u64>,
@@ -84,7 +52,7 @@ pub struct Args {
     /// How settling ends: the quasi-static finish (`newton`) or the DEM
     /// alone (`none`) [default: newton].
     #[arg(long, value_enum)]
-    finish: Option<FinishArg>,
+    finish: Option<Finish>,
     /// Kinetic energy (m0 g sigma0) below which the finish is tried [default: 1e-9].
     #[arg(long)]
     finish_from: Option<f64>,
@@ -92,7 +60,7 @@ pub struct Args {
     /// steps [default: auto = implicit when frictionless with k_n >= 1e4,
     /// else explicit]. Newtonian scenes use velocity Verlet.
     #[arg(long, value_enum)]
-    integrator: Option<IntegratorArg>,
+    integrator: Option<Integration>,
     /// Local position error allowed per implicit step, sigma0 [default: 3e-4].
     #[arg(long)]
     implicit_tol: Option<f64>,
@@ -126,16 +94,10 @@ impl Args {
             scene.friction = v;
         }
         if let Some(v) = self.dynamics {
-            scene.dynamics = match v {
-                DynamicsArg::Newtonian => Dynamics::Newtonian,
-                DynamicsArg::Viscous => Dynamics::Viscous,
-            };
+            scene.dynamics = v;
         }
         if let Some(v) = self.init {
-            scene.init = match v {
-                InitArg::Random => Init::Random,
-                InitArg::Lattice => Init::Lattice,
-            };
+            scene.init = v;
         }
         if let Some(v) = self.seed {
             scene.seed = v;
@@ -150,10 +112,7 @@ impl Args {
             scene.max_time = v;
         }
         if let Some(v) = self.finish {
-            scene.finish = match v {
-                FinishArg::Newton => Finish::Newton,
-                FinishArg::None => Finish::None,
-            };
+            scene.finish = v;
         }
         if self.finish_from.is_some() {
             scene.finish_from = self.finish_from;
@@ -162,11 +121,7 @@ impl Args {
             scene.implicit_tol = self.implicit_tol;
         }
         if let Some(v) = self.integrator {
-            scene.integrator = match v {
-                IntegratorArg::Auto => Integration::Auto,
-                IntegratorArg::Implicit => Integration::Implicit,
-                IntegratorArg::Explicit => Integration::Explicit,
-            };
+            scene.integrator = v;
         }
         match &self.scene {
             Some(path) => scene

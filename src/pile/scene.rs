@@ -5,22 +5,50 @@ use crate::law::{ContactLaw, Friction};
 use crate::math::Real;
 
 /// Equation of motion used to form the pile (paper eqs. 1-2).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize, PartialOrd, Ord)]
+#[derive(
+    Clone,
+    Copy,
+    Debug,
+    PartialEq,
+    Eq,
+    Hash,
+    Serialize,
+    Deserialize,
+    PartialOrd,
+    Ord,
+    clap::ValueEnum,
+)]
 #[serde(rename_all = "lowercase")]
 pub enum Dynamics {
     /// $m \ddot x = F$ with damped contacts.
+    #[value(help = None::<&str>)]
     Newtonian,
     /// $\gamma \dot x = F$ with undamped contacts.
+    #[value(help = None::<&str>)]
     Viscous,
 }
 
 /// Initial configuration (paper Sec. 3, Fig. 1).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize, PartialOrd, Ord)]
+#[derive(
+    Clone,
+    Copy,
+    Debug,
+    PartialEq,
+    Eq,
+    Hash,
+    Serialize,
+    Deserialize,
+    PartialOrd,
+    Ord,
+    clap::ValueEnum,
+)]
 #[serde(rename_all = "lowercase")]
 pub enum Init {
     /// Random non-overlapping positions at area fraction about 0.6.
+    #[value(help = None::<&str>)]
     Random,
     /// Triangular lattice of lattice constant sigma0, random diameters.
+    #[value(help = None::<&str>)]
     Lattice,
 }
 
@@ -45,7 +73,9 @@ impl Init {
 }
 
 /// How a settle ends once the pile is nearly at rest.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[derive(
+    Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize, clap::ValueEnum,
+)]
 #[serde(rename_all = "lowercase")]
 pub enum Finish {
     /// The quasi-static finish: once every disk's kinetic energy stays
@@ -53,8 +83,12 @@ pub enum Finish {
     /// network by Newton's method (the analytic stiffness), and check that
     /// the network did not change; the DEM goes on if it did.
     #[default]
+    #[value(
+        help = "Newton on the static equilibrium of the contact network once the DEM's kinetic energy stays below --finish-from"
+    )]
     Newton,
     /// The DEM alone, to `stop_ke` (the paper's procedure).
+    #[value(help = "The DEM alone, to --stop-ke")]
     None,
 }
 
@@ -74,23 +108,30 @@ pub const IMPLICIT_MIN_K_N: Real = 1e4;
 
 /// How the viscous equation is integrated (Newtonian scenes always use
 /// velocity Verlet).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[derive(
+    Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize, clap::ValueEnum,
+)]
 #[serde(rename_all = "lowercase")]
 pub enum Integration {
     /// Implicit for frictionless viscous scenes with $k_n \ge$
     /// [`IMPLICIT_MIN_K_N`], explicit otherwise. Below it the explicit
     /// step ($0.08\,\gamma/k_n$) is long enough that the implicit one does
-    /// not pay (N = 400, 10 seeds: at k_n = 1e3 about 3 s explicit against
-    /// 9 s implicit, at 1e4 about even). For frictional scenes an infinite-friction contact's tangential force jumps to zero
-    /// as it opens, so the implicit step's Newton solve has no continuous
-    /// residual to converge on and falls back to explicit steps anyway.
+    /// not pay (N = 400: at k_n = 1e3 about 3 s explicit against 9 s
+    /// implicit; at 1e4 the implicit step is 2x faster, at 1e5 10x). For
+    /// frictional scenes an infinite-friction contact's tangential force
+    /// jumps to zero as it opens, so the implicit step's Newton solve has no
+    /// continuous residual to converge on and falls back to explicit steps
+    /// anyway.
     #[default]
+    #[value(help = "Implicit for frictionless viscous scenes with k_n >= 1e4, else explicit")]
     Auto,
     /// Backward Euler with an adaptive step, a Newton solve of
     /// $(\gamma/dt) I + K$ per step.
+    #[value(help = "Backward Euler with an adaptive step (viscous scenes)")]
     Implicit,
     /// Explicit Euler at the fixed step `dt` (for checks; it needs
     /// $dt \lesssim \gamma/(z k_n)$).
+    #[value(help = "Explicit Euler at the fixed --dt (for checks)")]
     Explicit,
 }
 
