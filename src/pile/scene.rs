@@ -116,7 +116,7 @@ pub enum Integration {
     /// Implicit for frictionless viscous scenes with $k_n \ge$
     /// [`IMPLICIT_MIN_K_N`], explicit otherwise. Below it the explicit
     /// step ($0.08\,\gamma/k_n$) is long enough that the implicit one does
-    /// not pay (N = 400: at k_n = 1e3 about 3 s explicit against 9 s
+    /// not pay (N = 400: at k_n = 1e3 about 1.3 s explicit against 3.2 s
     /// implicit; at 1e4 the implicit step is 2x faster, at 1e5 10x). For
     /// frictional scenes an infinite-friction contact's tangential force
     /// jumps to zero as it opens, so the implicit step's Newton solve has no
