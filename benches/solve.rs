@@ -80,9 +80,9 @@ fn stages(c: &mut Criterion) {
             })
         });
         g.bench_function("faer-analysis", |b| {
-            b.iter(|| solve::analyze(black_box(k.ff.as_ref()), true).unwrap())
+            b.iter(|| solve::analyze(black_box(k.ff.as_ref()), solve::Kind::Ldlt).unwrap())
         });
-        let a = solve::analyze(k.ff.as_ref(), true).unwrap();
+        let a = solve::analyze(k.ff.as_ref(), solve::Kind::Ldlt).unwrap();
         g.bench_function("faer-ldlt-factorization", |b| {
             b.iter(|| {
                 let f = solve::factorize(&a, black_box(k.ff.as_ref()), &params).unwrap();
@@ -102,7 +102,8 @@ fn stages(c: &mut Criterion) {
         g.bench_function("solve-all-sites-refined", |b| {
             b.iter(|| solve::solve_refined(&f, k.ff.as_ref(), black_box(&all), &params).unwrap())
         });
-        let a_sn = solve::analyze_with(k.ff.as_ref(), true, Supernodal::Always).unwrap();
+        let a_sn =
+            solve::analyze_with(k.ff.as_ref(), solve::Kind::Ldlt, Supernodal::Always).unwrap();
         let f_sn = solve::factorize(&a_sn, k.ff.as_ref(), &params).unwrap();
         g.bench_function("supernodal-factorization", |b| {
             b.iter(|| {
@@ -278,7 +279,7 @@ fn large(c: &mut Criterion) {
         let net = ContactNetwork::from_pile(&pile, RattlerRule::Frictionless).unwrap();
         let k = stiffness::assemble(&net, &pile.law, pile.scene.friction, &sp).unwrap();
         let params = SolveParams::default();
-        let a = solve::analyze(k.ff.as_ref(), true).unwrap();
+        let a = solve::analyze(k.ff.as_ref(), solve::Kind::Ldlt).unwrap();
         eprintln!(
             "{label}: N = {}, n_dof = {}, nnz(K) = {}, nnz(L) = {:?}, {}",
             pile.mobile.len(),
@@ -295,7 +296,7 @@ fn large(c: &mut Criterion) {
             })
         });
         g.bench_function("faer-analysis", |b| {
-            b.iter(|| solve::analyze(black_box(k.ff.as_ref()), true).unwrap())
+            b.iter(|| solve::analyze(black_box(k.ff.as_ref()), solve::Kind::Ldlt).unwrap())
         });
         g.bench_function("faer-ldlt-factorization", |b| {
             b.iter(|| {
@@ -307,7 +308,7 @@ fn large(c: &mut Criterion) {
         });
         g.bench_function("faer-analysis+factorization", |b| {
             b.iter(|| {
-                let a = solve::analyze(black_box(k.ff.as_ref()), true).unwrap();
+                let a = solve::analyze(black_box(k.ff.as_ref()), solve::Kind::Ldlt).unwrap();
                 solve::factorize(&a, k.ff.as_ref(), &params)
                     .unwrap()
                     .pivots
@@ -316,8 +317,12 @@ fn large(c: &mut Criterion) {
         });
         g.bench_function("faer-analysis+factorization-supernodal", |b| {
             b.iter(|| {
-                let a = solve::analyze_with(black_box(k.ff.as_ref()), true, Supernodal::Always)
-                    .unwrap();
+                let a = solve::analyze_with(
+                    black_box(k.ff.as_ref()),
+                    solve::Kind::Ldlt,
+                    Supernodal::Always,
+                )
+                .unwrap();
                 solve::factorize(&a, k.ff.as_ref(), &params)
                     .unwrap()
                     .pivots

@@ -339,7 +339,7 @@ pub fn newton<F: FrictionModel>(
             last_k = Some(k);
             break;
         }
-        let a = solve::analyze(k.ff.as_ref(), k.symmetric)?;
+        let a = solve::analyze(k.ff.as_ref(), solve::Kind::for_symmetric(k.symmetric))?;
         let f = solve::factorize(&a, k.ff.as_ref(), &params.solve)?;
         let b = Mat::from_fn(r.len(), 1, |i, _| r[i]);
         let sol = solve::solve_refined(&f, k.ff.as_ref(), &b, &params.solve)?;
@@ -389,7 +389,7 @@ pub fn newton<F: FrictionModel>(
     }
     if let Some(k) = &last_k {
         if k.symmetric {
-            let a = solve::analyze(k.ff.as_ref(), true)?;
+            let a = solve::analyze(k.ff.as_ref(), solve::Kind::Ldlt)?;
             let report = SolveParams {
                 on_zero_pivot: OnZeroPivot::Report,
                 ..params.solve

@@ -476,7 +476,7 @@ pub fn soft_modes(pile: &Pile, params: &ModesParams) -> Result<Modes, ModesError
         // Sylvester: negative pivots of K = negative eigenvalues of A
         let spectrum_negative = solve::analyze_ordered(
             ks.as_ref(),
-            true,
+            solve::Kind::Ldlt,
             params.solve.supernodal,
             params.solve.ordering,
         )
@@ -661,7 +661,7 @@ fn lanczos_lowest(
     let n = mass.len();
     let analysis = solve::analyze_ordered(
         k.as_ref(),
-        true,
+        solve::Kind::Ldlt,
         params.solve.supernodal,
         params.solve.ordering,
     )?;

@@ -310,8 +310,12 @@ pub fn push_floor_disk(pile: &Pile, params: &ResponseParams) -> Result<Response,
     let (k, km) =
         stiffness::assemble_with_material(&network, &pile.law, friction, &params.stiffness)?;
     timings.assembly = t.elapsed();
-    let analysis = solve::analyze_with(k.ff.as_ref(), k.symmetric, params.solve.supernodal)
-        .map_err(ResponseError::Solve)?;
+    let analysis = solve::analyze_with(
+        k.ff.as_ref(),
+        solve::Kind::for_symmetric(k.symmetric),
+        params.solve.supernodal,
+    )
+    .map_err(ResponseError::Solve)?;
     timings.analysis = analysis.time();
 
     // Floppy modes are the null space of the material part (the rigidity
@@ -543,7 +547,7 @@ fn ldlt_analysis_of<'a>(
     }
     Ok(AnalysisRef::Own(Box::new(solve::analyze(
         m.as_ref(),
-        true,
+        solve::Kind::Ldlt,
     )?)))
 }
 
@@ -676,7 +680,9 @@ fn symmetric_part_pivots(
     let s = SparseColMat::try_new_from_triplets(n, n, &t).ok()?;
     let a = match reuse {
         Some((m, a)) => ldlt_analysis_of(&s, m, a).ok()?,
-        None => AnalysisRef::Own(Box::new(solve::analyze(s.as_ref(), true).ok()?)),
+        None => AnalysisRef::Own(Box::new(
+            solve::analyze(s.as_ref(), solve::Kind::Ldlt).ok()?,
+        )),
     };
     let report = SolveParams {
         on_zero_pivot: OnZeroPivot::Report,

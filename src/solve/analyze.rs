@@ -107,23 +107,37 @@ impl Analysis {
     }
 }
 
-/// Ordering and symbolic factorization of `k` (only its pattern is read):
-/// $LDL^\top$ when `symmetric`, else $LU$.
-pub fn analyze(
-    k: SparseColMatRef<'_, usize, Real>,
-    symmetric: bool,
-) -> Result<Analysis, SolveError> {
-    analyze_with(k, symmetric, Supernodal::default())
+/// Which factorization a matrix is analysed for.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Kind {
+    /// $LDL^\top$ (symmetric K, definite or not).
+    Ldlt,
+    /// $LU$ with partial pivoting (K with tangential springs and
+    /// prestress is not symmetric).
+    Lu,
+}
+
+impl Kind {
+    /// $LDL^\top$ for a symmetric matrix, else $LU$.
+    pub fn for_symmetric(symmetric: bool) -> Self {
+        if symmetric { Kind::Ldlt } else { Kind::Lu }
+    }
+}
+
+/// Ordering and symbolic factorization of `k` (only its pattern is read)
+/// for the factorization `kind`.
+pub fn analyze(k: SparseColMatRef<'_, usize, Real>, kind: Kind) -> Result<Analysis, SolveError> {
+    analyze_with(k, kind, Supernodal::default())
 }
 
 /// [`analyze`] with the choice of simplicial or supernodal $LDL^\top$
 /// (ordering [`Ordering::Auto`]).
 pub fn analyze_with(
     k: SparseColMatRef<'_, usize, Real>,
-    symmetric: bool,
+    kind: Kind,
     supernodal: Supernodal,
 ) -> Result<Analysis, SolveError> {
-    analyze_ordered(k, symmetric, supernodal, Ordering::Auto)
+    analyze_ordered(k, kind, supernodal, Ordering::Auto)
 }
 
 /// [`analyze`] with the choice of simplicial or supernodal $LDL^\top$
@@ -131,7 +145,7 @@ pub fn analyze_with(
 /// COLAMD).
 pub fn analyze_ordered(
     k: SparseColMatRef<'_, usize, Real>,
-    symmetric: bool,
+    kind: Kind,
     supernodal: Supernodal,
     ordering: Ordering,
 ) -> Result<Analysis, SolveError> {
@@ -140,7 +154,7 @@ pub fn analyze_ordered(
     let n = k.nrows();
     assert_eq!(n, k.ncols(), "K must be square");
     let faer_err = |e: &dyn std::fmt::Debug| SolveError::Faer(format!("{e:?}"));
-    if symmetric {
+    if kind == Kind::Ldlt {
         let threshold = match supernodal {
             Supernodal::Auto => SupernodalThreshold::AUTO,
             Supernodal::Always => SupernodalThreshold::FORCE_SUPERNODAL,

@@ -210,7 +210,7 @@ pub struct NullVector {
 /// simplicial factorization (its L is one sparse matrix); meant for the
 /// error path. `None` if no pivot is zero.
 pub fn null_vector(k: SparseColMatRef<'_, usize, Real>, pivot_tol: Real) -> Option<NullVector> {
-    let a = analyze_with(k, true, Supernodal::Never).ok()?;
+    let a = analyze_with(k, super::Kind::Ldlt, Supernodal::Never).ok()?;
     let sym = a.chol()?;
     let SymbolicCholeskyRaw::Simplicial(ss) = sym.raw() else {
         return None;

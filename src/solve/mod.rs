@@ -30,7 +30,9 @@ mod factorize;
 mod mtx_solve;
 pub mod ordering;
 mod refine;
-pub use analyze::{Analysis, LdltAnalysis, LuAnalysis, analyze, analyze_ordered, analyze_with};
+pub use analyze::{
+    Analysis, Kind, LdltAnalysis, LuAnalysis, analyze, analyze_ordered, analyze_with,
+};
 pub use cg::{CgOutcome, conjugate_gradient};
 pub use factorize::{Factor, NullVector, PivotReport, diagonal, factorize, null_vector};
 pub use mtx_solve::{MtxSolve, MtxSolveError, MtxSolveParams, solve_matrix_market};
@@ -262,7 +264,7 @@ mod tests {
     #[test]
     fn ldlt_solves_and_refines_an_spd_chain() {
         let k = chain(200, 1e9, true);
-        let a = analyze(k.as_ref(), true).unwrap();
+        let a = analyze(k.as_ref(), Kind::Ldlt).unwrap();
         let f = factorize(&a, k.as_ref(), &SolveParams::default()).unwrap();
         assert_eq!(f.pivots.n_negative, 0);
         let b = Mat::from_fn(200, 3, |i, c| if i == c * 50 { 1e9 } else { 0.0 });
@@ -281,7 +283,7 @@ mod tests {
         let n = 30;
         let k = chain(n, 2.0, false);
         for sn in [Supernodal::Never, Supernodal::Always] {
-            let a = analyze_with(k.as_ref(), true, sn).unwrap();
+            let a = analyze_with(k.as_ref(), Kind::Ldlt, sn).unwrap();
             let f = factorize(&a, k.as_ref(), &SolveParams::default()).unwrap();
             let d = ldlt_pivots(a.chol().unwrap(), &f.l_values);
             assert_eq!(d.len(), n);
@@ -311,7 +313,7 @@ mod tests {
         }
         let k = SparseColMat::try_new_from_triplets(n, n, &t).unwrap();
         for sn in [Supernodal::Never, Supernodal::Always] {
-            let a = analyze_with(k.as_ref(), true, sn).unwrap();
+            let a = analyze_with(k.as_ref(), Kind::Ldlt, sn).unwrap();
             match factorize(&a, k.as_ref(), &SolveParams::default()) {
                 Err(SolveError::Singular { count, .. }) => assert_eq!(count, 1),
                 Err(e) => panic!("wrong error {e}"),
@@ -328,7 +330,7 @@ mod tests {
         }
         let k = SparseColMat::try_new_from_triplets(10, 10, &t).unwrap();
         for sn in [Supernodal::Never, Supernodal::Always] {
-            let a = analyze_with(k.as_ref(), true, sn).unwrap();
+            let a = analyze_with(k.as_ref(), Kind::Ldlt, sn).unwrap();
             let f = factorize(&a, k.as_ref(), &SolveParams::default()).unwrap();
             assert_eq!(f.pivots.n_negative, 1);
             assert_eq!(f.pivots.first_negative, Some(4));
@@ -347,7 +349,7 @@ mod tests {
             }
         }
         let k = SparseColMat::try_new_from_triplets(n, n, &t).unwrap();
-        let a = analyze(k.as_ref(), false).unwrap();
+        let a = analyze(k.as_ref(), Kind::Lu).unwrap();
         let f = factorize(&a, k.as_ref(), &SolveParams::default()).unwrap();
         let b = Mat::from_fn(n, 1, |i, _| (i as Real).sin());
         let s = solve_refined(&f, k.as_ref(), &b, &SolveParams::default()).unwrap();

@@ -334,8 +334,13 @@ pub fn solve_matrix_market(
     let mut runs = Vec::new();
     let mut last = None;
     for _ in 0..params.repeat.max(1) {
-        let analysis =
-            analyze_ordered(k.as_ref(), symmetric, sp.supernodal, sp.ordering).map_err(fail)?;
+        let analysis = analyze_ordered(
+            k.as_ref(),
+            super::Kind::for_symmetric(symmetric),
+            sp.supernodal,
+            sp.ordering,
+        )
+        .map_err(fail)?;
         let factor = factorize(&analysis, k.as_ref(), &sp).map_err(fail)?;
         let sol = solve_refined(&factor, k.as_ref(), &b, &sp).map_err(fail)?;
         let secs = |d: Duration| d.as_secs_f64();

@@ -706,7 +706,8 @@ mod tests {
         let params = SolveParams::default();
         let mut xs = Vec::new();
         for o in [Ordering::NestedDissection, Ordering::Amd] {
-            let an = analyze_ordered(a.as_ref(), true, Supernodal::Always, o).unwrap();
+            let an = analyze_ordered(a.as_ref(), crate::solve::Kind::Ldlt, Supernodal::Always, o)
+                .unwrap();
             assert_eq!(an.ordering(), o.as_str());
             let f = factorize(&an, a.as_ref(), &params).unwrap();
             let sol = solve_refined(&f, a.as_ref(), &b, &params).unwrap();
