@@ -149,3 +149,28 @@ fn the_implicit_step_is_not_held_short_by_round_off_errors() {
         run.time
     );
 }
+
+/// `tradeoff --settle`'s rows: the DEM alone to 1e-15 and the quasi-static
+/// finish from 1e-9 are two equilibria of one contact network, so they
+/// have the same contacts and the same D_y of the centre push (to the
+/// motion left at 1e-15); each row is a pile settled from scratch.
+#[test]
+fn resettle_rows_of_the_dem_and_the_finish_agree() {
+    use isopile::pile::{Finish, Scene};
+    use isopile::response::{resettle, settle_ends};
+    let scene = Scene {
+        n: 60,
+        width: 8,
+        k_n: 1e5,
+        seed: 2,
+        ..Scene::default()
+    };
+    let ends = settle_ends(&scene);
+    assert_eq!(ends.last(), Some(&(Finish::Newton, 1e-9)));
+    let dem = resettle(&scene, Finish::None, 1e-15).unwrap();
+    let finish = resettle(&scene, Finish::Newton, 1e-9).unwrap();
+    assert_eq!(dem.contacts, finish.contacts);
+    let (a, b) = (dem.d_y_center.unwrap(), finish.d_y_center.unwrap());
+    assert!(((a - b) / a).abs() < 1e-5, "D_y {a} (DEM) against {b} (finish)");
+    assert!(dem.sim_time > finish.sim_time, "the DEM to 1e-15 runs longer");
+}

@@ -9,7 +9,7 @@ use anyhow::Result;
 use isopile::report::{
     check_plot_path, plot_tradeoff, tradeoff_settle_header, tradeoff_settle_row, tradeoff_table,
 };
-use isopile::response::{SETTLE_STOPS, Site, TradeoffError, TradeoffParams, resettle, tradeoff};
+use isopile::response::{Site, TradeoffError, TradeoffParams, resettle, settle_ends, tradeoff};
 
 use super::args::{ImportArgs, load_pile_with, one_site, parse_site, pile_or_default};
 use super::util::stdout;
@@ -45,8 +45,9 @@ pub struct Args {
     /// MD push, in units of m0/k_n (the paper's push is 1).
     #[arg(long, default_value_t = 1.0)]
     push: f64,
-    /// Also re-settle the pile's scene at stop thresholds 1e-9 .. 1e-15 and
-    /// report z and time (settling from scratch: minutes).
+    /// Also re-settle the pile's scene by the DEM alone at stop thresholds
+    /// 1e-9 .. 1e-15 and with the quasi-static finish, and report contacts,
+    /// z, D_y of the centre push and time (settling from scratch: minutes).
     #[arg(long)]
     settle: bool,
     #[command(flatten)]
@@ -91,8 +92,11 @@ pub fn run(args: Args) -> Result<()> {
     tradeoff_table(&mut out, &path, site, &rows)?;
     if args.settle {
         tradeoff_settle_header(&mut out, pile)?;
-        for stop in SETTLE_STOPS {
-            tradeoff_settle_row(&mut out, &resettle(&pile.scene, stop)?)?;
+        let mut previous = None;
+        for (finish, stop) in settle_ends(&pile.scene) {
+            let row = resettle(&pile.scene, finish, stop)?;
+            tradeoff_settle_row(&mut out, &row, previous)?;
+            previous = row.d_y_center;
         }
     }
     if let Some(png) = &args.plot {

@@ -10,7 +10,8 @@ type Result<T, E = WriteError> = std::result::Result<T, E>;
 use plotters::prelude::*;
 
 use super::{register_font, write_atomic_path};
-use crate::pile::Pile;
+use crate::math::Real;
+use crate::pile::{Finish, Pile};
 use crate::response::{SettleRow, TradeoffRow};
 
 /// The table of `isopile tradeoff`: one line per row of
@@ -53,28 +54,45 @@ pub fn tradeoff_table(
     Ok(())
 }
 
-/// The header of the rows of `isopile tradeoff --settle` on `pile`.
+/// The header of `isopile tradeoff --settle`.
 pub fn tradeoff_settle_header(w: &mut impl Write, pile: &Pile) -> Result<()> {
     writeln!(
         w,
-        "\nsettling {} from scratch (seed {}):",
+        "\nsettling {} from scratch (seed {}): the DEM alone to each stop_ke, then the finish; \
+         D_y of the centre push on each pile, and its difference from the last row above",
         pile.scene.procedure(),
         pile.scene.seed
     )?;
     writeln!(
         w,
-        "{:<10} {:>8} {:>12} {:>10}",
-        "stop_ke", "z", "sim. time", "seconds"
+        "{:<22} {:>8} {:>8} {:>14} {:>10} {:>12} {:>10}",
+        "settle", "contacts", "z", "D_y centre", "rel. diff", "sim. time", "seconds"
     )?;
     Ok(())
 }
 
-/// One row of `isopile tradeoff --settle`.
-pub fn tradeoff_settle_row(w: &mut impl Write, r: &SettleRow) -> Result<()> {
+/// One row of `isopile tradeoff --settle`; `previous` is the $D_y$ of
+/// the row before it (the difference column).
+pub fn tradeoff_settle_row(
+    w: &mut impl Write,
+    r: &SettleRow,
+    previous: Option<Real>,
+) -> Result<()> {
+    let how = match r.finish {
+        Finish::None => format!("DEM to KE < {:.0e}", r.stop_ke),
+        Finish::Newton => format!("finish from {:.0e}", r.stop_ke),
+    };
+    let d_y = r
+        .d_y_center
+        .map_or("failed".to_string(), |d| format!("{d:.9}"));
+    let diff = match (r.d_y_center, previous) {
+        (Some(d), Some(p)) if p != 0.0 => format!("{:.1e}", ((d - p) / p).abs()),
+        _ => "-".to_string(),
+    };
     writeln!(
         w,
-        "{:<10.0e} {:>8.4} {:>12.1} {:>10.2}",
-        r.stop_ke, r.z, r.sim_time, r.seconds
+        "{how:<22} {:>8} {:>8.4} {d_y:>14} {diff:>10} {:>12.1} {:>10.2}",
+        r.contacts, r.z, r.sim_time, r.seconds
     )?;
     Ok(())
 }

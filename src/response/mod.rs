@@ -55,7 +55,7 @@ pub use compare::{Comparison, compare, translational};
 pub use md_check::{MIN_PUSH_FORCE, MdCheck, MdCheckError, md_check};
 pub use tradeoff::{
     CG_TOLERANCES, SETTLE_STOPS, SettleRow, TradeoffError, TradeoffParams, TradeoffRow, resettle,
-    tradeoff,
+    settle_ends, tradeoff,
 };
 
 /// The model knobs of a response (the stiffness stage's, named here so a

@@ -8,9 +8,9 @@ use super::{
     Comparison, ResponseError, ResponseParams, Site, compare, push_floor_disk, stiffness_system,
     translational,
 };
-use crate::dem::{PushError, PushParams, SettleError, StopRule, settle, slow_push};
+use crate::dem::{PushError, PushParams, SettleError, StopRule, slow_push};
 use crate::math::Real;
-use crate::pile::{Pile, Scene};
+use crate::pile::{DEFAULT_FINISH_FROM, Finish, Pile, Scene};
 use crate::solve::{SolveParams, conjugate_gradient};
 use crate::stiffness::{Component, StiffnessParams};
 
@@ -105,34 +105,72 @@ pub enum TradeoffError {
 /// Stop thresholds (m0 g sigma0) of `isopile tradeoff --settle`.
 pub const SETTLE_STOPS: [Real; 4] = [1e-9, 1e-11, 1e-13, 1e-15];
 
-/// A pile settled again from scratch at one stop threshold
-/// ([`resettle`]).
+/// A pile settled again from scratch, by the DEM alone to one stop
+/// threshold or with the quasi-static finish ([`resettle`]).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SettleRow {
-    /// The stop threshold (m0 g sigma0).
+    /// How the settle ended: [`Finish::None`] (the DEM to `stop_ke`) or
+    /// [`Finish::Newton`] (the finish, tried from `stop_ke` =
+    /// `finish_from`).
+    pub finish: Finish,
+    /// The stop threshold, or the finish's starting threshold (m0 g sigma0).
     pub stop_ke: Real,
+    /// Contacts of the pile it made.
+    pub contacts: usize,
     /// Coordination number $z$ of the pile it made.
     pub z: Real,
+    /// $D_y$ of the push of the centre floor disk on that pile (the
+    /// default response); `None` if the response fails (a floppy pile).
+    pub d_y_center: Option<Real>,
     /// Simulated time of the settle.
     pub sim_time: Real,
-    /// Wall time (s).
+    /// Wall time of the settle alone (s).
     pub seconds: Real,
 }
 
-/// Settle `scene` from scratch to `stop_ke` (the DEM alone, default stop
-/// rule): what the threshold costs and what $z$ it gives.
-pub fn resettle(scene: &Scene, stop_ke: Real) -> Result<SettleRow, SettleError> {
-    let scene = Scene {
-        stop_ke,
-        ..scene.clone()
+/// The settles of `isopile tradeoff --settle`: the DEM alone to each of
+/// [`SETTLE_STOPS`], then the quasi-static finish from the scene's
+/// `finish_from` (default [`DEFAULT_FINISH_FROM`]).
+pub fn settle_ends(scene: &Scene) -> Vec<(Finish, Real)> {
+    let finish_from = scene.finish_from.unwrap_or(DEFAULT_FINISH_FROM);
+    SETTLE_STOPS
+        .iter()
+        .map(|&stop| (Finish::None, stop))
+        .chain([(Finish::Newton, finish_from)])
+        .collect()
+}
+
+/// Settle `scene` from scratch (default stop rule) to `stop_ke` by the
+/// DEM alone ([`Finish::None`]), or with the quasi-static finish from
+/// `stop_ke` ([`Finish::Newton`]), and push the centre floor disk of the
+/// pile it makes: what the threshold costs, and what $z$ and $D_y$ it gives.
+pub fn resettle(scene: &Scene, finish: Finish, stop_ke: Real) -> Result<SettleRow, SettleError> {
+    let scene = match finish {
+        Finish::None => Scene {
+            stop_ke,
+            finish,
+            ..scene.clone()
+        },
+        Finish::Newton => Scene {
+            finish_from: Some(stop_ke),
+            finish,
+            ..scene.clone()
+        },
     };
     let t = Instant::now();
-    let s = settle(&scene, &StopRule::default(), &mut |_| {})?;
+    let s = crate::form::settle(&scene, &StopRule::default(), &mut |_| {})?;
+    let seconds = t.elapsed().as_secs_f64();
+    let d_y_center = push_floor_disk(&s.pile, &ResponseParams::default())
+        .ok()
+        .and_then(|r| r.d_y.first().copied());
     Ok(SettleRow {
+        finish,
         stop_ke,
+        contacts: s.pile.contacts.len(),
         z: s.pile.coordination(),
+        d_y_center,
         sim_time: s.pile.run.time,
-        seconds: t.elapsed().as_secs_f64(),
+        seconds,
     })
 }
 
