@@ -171,6 +171,12 @@ fn resettle_rows_of_the_dem_and_the_finish_agree() {
     let finish = resettle(&scene, Finish::Newton, 1e-9).unwrap();
     assert_eq!(dem.contacts, finish.contacts);
     let (a, b) = (dem.d_y_center.unwrap(), finish.d_y_center.unwrap());
-    assert!(((a - b) / a).abs() < 1e-5, "D_y {a} (DEM) against {b} (finish)");
-    assert!(dem.sim_time > finish.sim_time, "the DEM to 1e-15 runs longer");
+    assert!(
+        ((a - b) / a).abs() < 1e-5,
+        "D_y {a} (DEM) against {b} (finish)"
+    );
+    assert!(
+        dem.sim_time > finish.sim_time,
+        "the DEM to 1e-15 runs longer"
+    );
 }

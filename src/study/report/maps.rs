@@ -29,23 +29,12 @@ use crate::draw::text::{Align, draw_axis_titles, draw_label};
 use crate::math::Real;
 use crate::study::MapsRecord;
 
-/// Maps averaged over piles.
+/// Maps averaged over piles: the bin-by-bin mean (on the grid of the
+/// tallest pile) and how many piles it averages.
 #[derive(Clone, Debug, PartialEq)]
 pub struct MeanMap {
-    /// Bins in x.
-    pub nx: usize,
-    /// Bins in y (the tallest pile's).
-    pub ny: usize,
-    /// Left edge, $-L/2$.
-    pub x0: Real,
-    /// $\hat d_y$, row-major `iy * nx + ix`.
-    pub d_y_hat: Vec<Real>,
-    /// $\Delta_x$.
-    pub delta_x: Vec<Real>,
-    /// $\Delta_y$.
-    pub delta_y: Vec<Real>,
-    /// Mean number of disks per bin.
-    pub count: Vec<Real>,
+    /// The mean maps.
+    pub map: MapsRecord,
     /// Piles averaged.
     pub realizations: usize,
 }
@@ -62,7 +51,8 @@ pub fn average(maps: &[&MapsRecord]) -> Option<MeanMap> {
     let nx = first.nx;
     let ny = same.iter().map(|m| m.ny).max()?;
     let n = same.len() as Real;
-    let mut out = MeanMap {
+    let realizations = same.len();
+    let mut out = MapsRecord {
         nx,
         ny,
         x0: first.x0,
@@ -70,7 +60,6 @@ pub fn average(maps: &[&MapsRecord]) -> Option<MeanMap> {
         delta_x: vec![0.0; nx * ny],
         delta_y: vec![0.0; nx * ny],
         count: vec![0.0; nx * ny],
-        realizations: same.len(),
     };
     for m in same {
         for b in 0..m.nx * m.ny {
@@ -80,7 +69,10 @@ pub fn average(maps: &[&MapsRecord]) -> Option<MeanMap> {
             out.count[b] += m.count[b] / n;
         }
     }
-    Some(out)
+    Some(MeanMap {
+        map: out,
+        realizations,
+    })
 }
 
 /// Segments of the contour $v = $ `level` of a field sampled at the nodes
@@ -560,11 +552,11 @@ pub fn series_maps<'s, 'g, 'a>(
 fn panel(title: String, m: &MeanMap, values: &[Real]) -> MapPanel {
     MapPanel {
         title,
-        nx: m.nx,
-        ny: m.ny,
-        x0: m.x0,
+        nx: m.map.nx,
+        ny: m.map.ny,
+        x0: m.map.x0,
         values: values.to_vec(),
-        occupied: m.count.iter().map(|&c| c > 0.0).collect(),
+        occupied: m.map.count.iter().map(|&c| c > 0.0).collect(),
     }
 }
 
@@ -618,24 +610,26 @@ pub fn maps_csv(sm: &[&SeriesMaps], fields: Fields) -> Csv {
     let mut c = Csv::new(&head);
     for s in sm {
         for (k_n, _, m) in &s.maps {
-            for iy in 0..m.ny {
-                for ix in 0..m.nx {
-                    let b = iy * m.nx + ix;
+            for iy in 0..m.map.ny {
+                for ix in 0..m.map.nx {
+                    let b = iy * m.map.nx + ix;
                     let mut row = vec![
                         s.series.group.ensemble.name.clone(),
                         s.series.group.name.clone(),
                         s.series.model_name().into(),
                         num(*k_n),
                         m.realizations.to_string(),
-                        num(m.x0 + ix as Real),
+                        num(m.map.x0 + ix as Real),
                         num(iy as Real),
                     ];
                     match fields {
-                        Fields::DyHat => row.extend([num(m.d_y_hat[b]), num(m.count[b])]),
-                        Fields::Delta => {
-                            row.extend([num(m.delta_x[b]), num(m.delta_y[b]), num(m.count[b])])
-                        }
-                        Fields::DeltaY => row.extend([num(m.delta_y[b]), num(m.count[b])]),
+                        Fields::DyHat => row.extend([num(m.map.d_y_hat[b]), num(m.map.count[b])]),
+                        Fields::Delta => row.extend([
+                            num(m.map.delta_x[b]),
+                            num(m.map.delta_y[b]),
+                            num(m.map.count[b]),
+                        ]),
+                        Fields::DeltaY => row.extend([num(m.map.delta_y[b]), num(m.map.count[b])]),
                     }
                     c.push(row);
                 }
@@ -679,7 +673,7 @@ pub fn fig7(sm: &[&SeriesMaps]) -> MapFigure {
     let cols = columns(sm);
     let max = max_abs(
         sm.iter()
-            .flat_map(|s| s.maps.iter().flat_map(|m| m.2.d_y_hat.iter())),
+            .flat_map(|s| s.maps.iter().flat_map(|m| m.2.map.d_y_hat.iter())),
     );
     let scale = Scale::Log { max, decades: 3.0 };
     MapFigure {
@@ -687,7 +681,9 @@ pub fn fig7(sm: &[&SeriesMaps]) -> MapFigure {
             .iter()
             .map(|s| MapRow {
                 label: "d\u{302}_y".into(),
-                panels: row_panels(s, &cols, |k, z, m| panel(title(s, k, z, m), m, &m.d_y_hat)),
+                panels: row_panels(s, &cols, |k, z, m| {
+                    panel(title(s, k, z, m), m, &m.map.d_y_hat)
+                }),
                 kind: RowKind::Heat(scale),
             })
             .collect(),
@@ -702,20 +698,20 @@ pub fn fig_delta(sm: &[&SeriesMaps]) -> MapFigure {
     let mut rows = Vec::new();
     let mx = max_abs(
         sm.iter()
-            .flat_map(|s| s.maps.iter().flat_map(|m| m.2.delta_x.iter())),
+            .flat_map(|s| s.maps.iter().flat_map(|m| m.2.map.delta_x.iter())),
     );
     let my = max_abs(
         sm.iter()
-            .flat_map(|s| s.maps.iter().flat_map(|m| m.2.delta_y.iter())),
+            .flat_map(|s| s.maps.iter().flat_map(|m| m.2.map.delta_y.iter())),
     );
     for s in sm {
         for (name, max, get) in [
             (
                 "Δ_x",
                 mx,
-                (|m: &MeanMap| m.delta_x.clone()) as fn(&MeanMap) -> Vec<Real>,
+                (|m: &MeanMap| m.map.delta_x.clone()) as fn(&MeanMap) -> Vec<Real>,
             ),
-            ("Δ_y", my, |m: &MeanMap| m.delta_y.clone()),
+            ("Δ_y", my, |m: &MeanMap| m.map.delta_y.clone()),
         ] {
             rows.push(MapRow {
                 label: name.into(),
@@ -741,7 +737,9 @@ pub fn fig10(sm: &[&SeriesMaps]) -> MapFigure {
             .iter()
             .map(|s| MapRow {
                 label: "Δ_y levels".into(),
-                panels: row_panels(s, &cols, |k, z, m| panel(title(s, k, z, m), m, &m.delta_y)),
+                panels: row_panels(s, &cols, |k, z, m| {
+                    panel(title(s, k, z, m), m, &m.map.delta_y)
+                }),
                 kind: RowKind::Contour(CONTOUR_LEVELS.to_vec()),
             })
             .collect(),
@@ -820,9 +818,9 @@ mod tests {
         };
         let (a, b) = (m(1, 2.0), m(2, 4.0));
         let avg = average(&[&a, &b]).unwrap();
-        assert_eq!(avg.ny, 2);
-        assert_eq!(avg.d_y_hat, vec![3.0, 3.0, 2.0, 2.0]);
-        assert_eq!(avg.count, vec![1.0, 1.0, 0.5, 0.5]);
+        assert_eq!(avg.map.ny, 2);
+        assert_eq!(avg.map.d_y_hat, vec![3.0, 3.0, 2.0, 2.0]);
+        assert_eq!(avg.map.count, vec![1.0, 1.0, 0.5, 0.5]);
     }
 
     #[test]
