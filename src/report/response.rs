@@ -167,12 +167,7 @@ pub fn response_table(
         "residual      {:.2e}  relative, after {} refinement step(s) ({:.2e} before)",
         dg.relative_residual, dg.refinement_steps, dg.initial_residual
     )?;
-    let lim = r
-        .linear_limit
-        .iter()
-        .flatten()
-        .cloned()
-        .fold(f64::INFINITY, f64::min);
+    let lim = r.smallest_linear_limit();
     let first = r
         .linear_limit
         .iter()
@@ -266,12 +261,7 @@ pub fn response_json(w: &mut impl Write, path: &Path, loaded: &Loaded, r: &Respo
     } else {
         json!("all")
     };
-    let lim = r
-        .linear_limit
-        .iter()
-        .flatten()
-        .cloned()
-        .fold(f64::INFINITY, f64::min);
+    let lim = r.smallest_linear_limit();
     let v = json!({
         "pile": path.display().to_string(),
         "procedure": pile.scene.procedure(),

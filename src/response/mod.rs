@@ -251,6 +251,16 @@ impl Response {
     pub fn d_y_mean(&self) -> Real {
         self.d_y.iter().sum::<Real>() / self.d_y.len() as Real
     }
+
+    /// The smallest linear limit over the sites (sigma0), infinite when no
+    /// contact opens at any site.
+    pub fn smallest_linear_limit(&self) -> Real {
+        self.linear_limit
+            .iter()
+            .flatten()
+            .copied()
+            .fold(Real::INFINITY, Real::min)
+    }
 }
 
 /// The stiffness system of `pile` under the model `params`: the contact
