@@ -91,15 +91,11 @@ fn modules_use_only_the_modules_to_their_left() {
 #[test]
 fn the_cli_uses_only_the_stage_facades() {
     const INNER: [&str; 5] = ["stiffness", "solve", "network", "law", "geometry"];
-    // NOTE: `isopile solve` is the solver stage itself run on a Matrix
-    // Market file (no pile, no later stage), so it calls `solve` directly.
-    const ALLOWED: [(&str, &str); 1] = [("solve.rs", "solve")];
     let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("src/cli");
     let mut fs = Vec::new();
     files(&dir, &mut fs);
     assert!(fs.len() > 10, "found only {} files in src/cli", fs.len());
     for f in fs {
-        let name = f.file_name().unwrap().to_string_lossy().into_owned();
         let text: String = std::fs::read_to_string(&f)
             .unwrap()
             .lines()
@@ -107,9 +103,6 @@ fn the_cli_uses_only_the_stage_facades() {
             .collect::<Vec<_>>()
             .join("\n");
         for inner in INNER {
-            if ALLOWED.contains(&(name.as_str(), inner)) {
-                continue;
-            }
             let pat = format!("isopile::{inner}");
             assert!(
                 !text.contains(&pat),

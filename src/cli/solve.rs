@@ -5,7 +5,7 @@ use std::path::PathBuf;
 use anyhow::Result;
 
 use isopile::report::{solve_json, solve_table, write_atomic, write_mtx_dense};
-use isopile::solve::{MtxSolveParams, Ordering, SolveParams, solve_matrix_market};
+use isopile::response::{MtxSolveParams, Ordering, SolveParams, solve_matrix_market};
 
 use super::args::Format;
 

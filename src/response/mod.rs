@@ -65,12 +65,20 @@ pub use crate::stiffness::{Prestress, StiffnessParams, Tangential};
 /// The types of a [`Response`]'s fields from the earlier stages.
 pub use crate::{network::Body, solve::Method};
 
+/// The same direct solver on a system a user brings as Matrix Market files
+/// (`isopile solve`): $A x = b$ with the ordering, factorization and
+/// refinement a pile's $K_{ff}$ gets, named here so a caller needs no
+/// inner stage.
+pub use crate::solve::{
+    MtxSolve, MtxSolveError, MtxSolveParams, Ordering, SolveParams, solve_matrix_market,
+};
+
 use faer::sparse::SparseColMat;
 
 use crate::math::{Real, min_image};
 use crate::network::{ContactNetwork, NetworkError};
 use crate::pile::Pile;
-use crate::solve::{self, OnZeroPivot, PivotReport, SolveError, SolveParams};
+use crate::solve::{self, OnZeroPivot, PivotReport, SolveError};
 use crate::stiffness::{self, Component, DofMap, StiffnessError};
 
 /// Which floor disks are pushed.
