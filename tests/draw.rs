@@ -446,7 +446,8 @@ fn fig5_of_the_study_report_is_drawn_by_the_draw_code() {
     let d = Dir::new("draw-fig5");
     let (fl, _) = settled();
     let f = write_pile_file(&d, "p.json", fl);
-    let panel = ArrowPanel::from_file(&d.join(&f), "p".into()).unwrap();
+    let (panel, solved) = ArrowPanel::from_file(&d.join(&f), "p".into()).unwrap();
+    assert!(solved, "no field was recorded beside p.json");
     let site = panel.site;
     let fig = ArrowFigure {
         panels: vec![panel],

@@ -229,7 +229,16 @@ fn two_shards_merged_equal_the_unsharded_run() {
     let o = d.run(&["study", "merge", "a", "b", "--out", "m"]);
     assert!(o.status.success(), "{}", stderr(&o));
     assert_eq!(std::fs::read(d.join("m/records.jsonl")).unwrap(), *expected);
-    assert_eq!(std::fs::read_dir(d.join("m/piles")).unwrap().count(), 8);
+    let kept: Vec<String> = std::fs::read_dir(d.join("m/piles"))
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    let fields = kept.iter().filter(|f| f.ends_with(".fig5.json")).count();
+    assert_eq!(
+        (kept.len() - fields, fields),
+        (8, 8),
+        "piles and their fields"
+    );
     // Shards of a different study do not merge.
     let other = d.write(
         "other.toml",
@@ -311,5 +320,111 @@ fn committed_records_round_trip_byte_for_byte() {
         zeta > 0,
         "no record with a zeta histogram in {}",
         path.display()
+    );
+}
+
+/// Copy a study's results directory (records, costs, spec, piles) to `to`.
+fn copy_results(from: &Path, to: &Path) {
+    std::fs::create_dir_all(to.join("piles")).unwrap();
+    for e in std::fs::read_dir(from).unwrap() {
+        let p = e.unwrap().path();
+        if p.is_file() {
+            std::fs::copy(&p, to.join(p.file_name().unwrap())).unwrap();
+        }
+    }
+    for e in std::fs::read_dir(from.join("piles")).unwrap() {
+        let p = e.unwrap().path();
+        std::fs::copy(&p, to.join("piles").join(p.file_name().unwrap())).unwrap();
+    }
+}
+
+#[test]
+fn kept_piles_record_the_field_fig5_draws_and_the_report_draws_it() {
+    let (d, _) = baseline();
+    let out = d.join("out");
+    // The field kept beside each pile is the native response at its site:
+    // sum |d_iy| equals the D_y the record took from the all-site solve.
+    let mut checked = 0;
+    for r in records(&out) {
+        let pile = out
+            .join("piles")
+            .join(isopile::study::pile_file_name(&r.key));
+        let field = pile.with_extension("fig5.json");
+        if r.ensemble != "response" {
+            assert!(!field.exists(), "{}: no pile kept, no field", r.key);
+            continue;
+        }
+        let f: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(&field).unwrap()).unwrap();
+        let site = f["site"].as_u64().unwrap() as usize;
+        let sum: f64 = f["d"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|v| v[1].as_f64().unwrap().abs())
+            .sum();
+        let frictional = r.procedure.ends_with("-frictional");
+        let native = r.responses.iter().find(|x| x.tangential == frictional);
+        let d_y = native.unwrap().d_y[site];
+        assert!(
+            (sum - d_y).abs() <= 1e-10 * d_y,
+            "{}: field {sum} vs record {d_y}",
+            r.key
+        );
+        checked += 1;
+    }
+    assert_eq!(checked, 8);
+    // The report draws the recorded field: with the fields removed it
+    // solves the same one again (and says so), and a changed field changes
+    // the figure's table.
+    let report = |name: &str, edit: &dyn Fn(&Path)| {
+        let dir = d.join(name);
+        copy_results(&out, &dir);
+        for e in std::fs::read_dir(dir.join("piles")).unwrap() {
+            let p = e.unwrap().path();
+            if p.to_string_lossy().ends_with(".fig5.json") {
+                edit(&p);
+            }
+        }
+        let o = d.run(&["study", "report", dir.to_str().unwrap()]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        let md = std::fs::read_to_string(dir.join("report/report.md")).unwrap();
+        let csv = std::fs::read_to_string(dir.join("report/fig5.csv")).ok();
+        (md, csv)
+    };
+    let (md, recorded) = report("fig5-recorded", &|_| {});
+    assert!(recorded.is_some(), "Fig. 5 drawn");
+    assert!(!md.contains("solved again"), "{md}");
+    let (md, solved) = report("fig5-solved", &|p| std::fs::remove_file(p).unwrap());
+    assert!(md.contains("solved again from the pile file"), "{md}");
+    assert_eq!(recorded, solved);
+    let (_, changed) = report("fig5-changed", &|p| {
+        let f: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(p).unwrap()).unwrap();
+        let n = f["d"].as_array().unwrap().len();
+        let d: Vec<[f64; 2]> = vec![[0.0, 7.0]; n];
+        let g = serde_json::json!({"site": f["site"], "d": d});
+        std::fs::write(p, g.to_string()).unwrap();
+    });
+    let changed = changed.unwrap();
+    let col = changed
+        .lines()
+        .next()
+        .unwrap()
+        .split(',')
+        .position(|c| c == "d_y");
+    let col = col.expect("a d_y column");
+    let rows: Vec<&str> = changed.lines().skip(1).collect();
+    assert!(!rows.is_empty());
+    for row in rows {
+        assert_eq!(row.split(',').nth(col), Some("7"), "{row}");
+    }
+    // A field that is not one of its pile is named, not drawn.
+    let (md, _) = report("fig5-bad", &|p| {
+        std::fs::write(p, r#"{"site": 0, "d": []}"#).unwrap()
+    });
+    assert!(
+        md.contains("fig5.json") && md.contains("0 displacements"),
+        "{md}"
     );
 }

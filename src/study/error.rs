@@ -207,6 +207,15 @@ pub enum StudyError {
         #[source]
         source: crate::pile::PileError,
     },
+    /// A Fig. 5 panel: the field recorded beside a kept pile is not one
+    /// of that pile.
+    #[error("Fig. 5 field {}: {why}", path.display())]
+    Field {
+        /// The field file (`<pile stem>.fig5.json`).
+        path: PathBuf,
+        /// What is wrong with it.
+        why: String,
+    },
     /// A Fig. 5 panel: no mobile disk touches the floor.
     #[error("no mobile disk touches the floor")]
     NoSite,

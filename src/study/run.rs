@@ -14,6 +14,7 @@ use rayon::prelude::*;
 use super::record::{
     CostRecord, CountRecord, Record, ResponseRecord, SettleRecord, pile_file_name,
 };
+use super::report::arrows::ArrowField;
 use super::spec::{Measure, Realization, ResponseModel, SiteSpec, StudySpec};
 use super::store::{self, Shard};
 use crate::count::{self, CountParams, NumericPolicy};
@@ -235,6 +236,14 @@ pub fn measure(r: &Realization, dir: &Path, threads: usize) -> Result<(Record, C
     if r.save_pile {
         let path = store::piles_dir(dir).join(pile_file_name(&r.key));
         write_atomic(&path, |w| Ok(write_pile(&pile, w)?))?;
+        // What the report's Fig. 5 draws of this pile, recorded now so the
+        // report never solves; a pile with no field (no site, a singular
+        // K) gets none, and the report says why when it draws.
+        if let Ok(Some(field)) = ArrowField::solve(&pile) {
+            write_atomic(&ArrowField::path(&path), |w| {
+                Ok(writeln!(w, "{}", field.to_json())?)
+            })?;
+        }
     }
 
     let t = Instant::now();

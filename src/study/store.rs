@@ -452,7 +452,11 @@ pub fn merge(inputs: &[PathBuf], out: &Path) -> Result<MergeSummary> {
         }
     }
     let piles = if dst.is_dir() {
-        std::fs::read_dir(&dst)?.filter_map(|e| e.ok()).count()
+        // pile files, not the Fig. 5 fields kept beside them
+        std::fs::read_dir(&dst)?
+            .filter_map(|e| e.ok())
+            .filter(|e| !e.file_name().to_string_lossy().ends_with(".fig5.json"))
+            .count()
     } else {
         0
     };

@@ -1,15 +1,19 @@
 //! Paper Fig. 5: the displacement arrows of one kept pile pushed at its
 //! centre site.
 //!
-//! The response is solved again from the pile file (the records keep only
-//! $D_y$ and maps). The panels are drawn by [`crate::draw`], the code of
+//! The field drawn is the one [`ArrowField`] recorded at measure time
+//! beside the kept pile file (`piles/<key>.fig5.json`; the records keep
+//! only $D_y$ and maps); for results made before isopile recorded it, the
+//! response is solved again from the pile file, the same solve. The panels are drawn by [`crate::draw`], the code of
 //! `isopile draw --what response`: every mobile disk with $|d_i| \ge 0.1$
 //! gets an arrow of fixed length along $d_i$, coloured by the paper's
 //! classes ([`class`]): red $|d_i| \ge 1$, green $0.5 \le |d_i| < 1$, black
 //! $0.1 \le |d_i| < 0.5$. The pile is drawn shifted periodically so that the
 //! pushed floor disk is at the middle.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
 
 use crate::study::StudyError;
 
@@ -22,7 +26,77 @@ use crate::draw::{Figure, Picture, Scale, kinds};
 pub use crate::draw::{class, push_site};
 use crate::math::{Real, min_image};
 use crate::pile::{Pile, read_pile};
-use crate::response::{ResponseParams, Site, push_floor_disk};
+use crate::response::{ResponseError, ResponseParams, Site, push_floor_disk};
+
+/// What Fig. 5 draws of one kept pile: the native response (tangential
+/// springs as the pile was made, prestress on) to the push of floor disk
+/// `site` ([`push_site`]), $d_i = \delta r_i / |\delta r_0|$ of every
+/// mobile disk (dimensionless; zero for rattlers). Written by the study
+/// when it keeps a pile, read by the report.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ArrowField {
+    /// Floor disk pushed.
+    pub site: u32,
+    /// $(d_x, d_y)$ of every mobile disk, in pile order.
+    pub d: Vec<[Real; 2]>,
+}
+
+impl ArrowField {
+    /// Solve the field of `pile`; `Ok(None)` when no mobile disk touches
+    /// the floor (there is no site to push).
+    pub fn solve(pile: &Pile) -> Result<Option<ArrowField>, (u32, ResponseError)> {
+        let Some(site) = push_site(pile) else {
+            return Ok(None);
+        };
+        let params = ResponseParams {
+            site: Site::Index(site),
+            ..Default::default()
+        };
+        let r = push_floor_disk(pile, &params).map_err(|e| (site, e))?;
+        let d = r.d[0].iter().map(|v| [v[0], v[1]]).collect();
+        Ok(Some(ArrowField { site, d }))
+    }
+
+    /// Where the field of the pile file `pile_path` is kept:
+    /// `<stem>.fig5.json` beside it.
+    pub fn path(pile_path: &Path) -> PathBuf {
+        pile_path.with_extension("fig5.json")
+    }
+
+    /// The recorded field of `pile` (read from `path`), checked against
+    /// the pile; `Ok(None)` if there is no such file.
+    pub fn read(path: &Path, pile: &Pile) -> Result<Option<ArrowField>> {
+        let text = match std::fs::read_to_string(path) {
+            Ok(t) => t,
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
+            Err(e) => return Err(StudyError::io("reading", path)(e)),
+        };
+        let bad = |why: String| StudyError::Field {
+            path: path.to_path_buf(),
+            why,
+        };
+        let f: ArrowField = serde_json::from_str(&text).map_err(|e| bad(e.to_string()))?;
+        if f.d.len() != pile.mobile.len() || f.site as usize >= pile.floor.len() {
+            return Err(bad(format!(
+                "{} displacements at site {} for a pile of {} mobile and {} floor disks",
+                f.d.len(),
+                f.site,
+                pile.mobile.len(),
+                pile.floor.len()
+            )));
+        }
+        if f.d.iter().flatten().any(|x| !x.is_finite()) {
+            return Err(bad("a displacement that is not a finite number".into()));
+        }
+        Ok(Some(f))
+    }
+
+    /// The field as one line of JSON (shortest round-trip floats).
+    pub fn to_json(&self) -> String {
+        serde_json::to_string(self).expect("a field of floats always serializes")
+    }
+}
 
 /// One panel of Fig. 5: a pile and its response to the push of `site`.
 #[derive(Clone, Debug)]
@@ -38,31 +112,36 @@ pub struct ArrowPanel {
 }
 
 impl ArrowPanel {
-    /// Read the pile file at `path` and solve its native response at
-    /// [`push_site`].
-    pub fn from_file(path: &Path, title: String) -> Result<ArrowPanel> {
+    /// Read the pile file at `path` and the field recorded beside it
+    /// ([`ArrowField::path`]); if none was recorded (results made before
+    /// the study kept it), solve the same field from the pile. Returns the
+    /// panel and whether its field was solved again.
+    pub fn from_file(path: &Path, title: String) -> Result<(ArrowPanel, bool)> {
         let f = std::fs::File::open(path).map_err(StudyError::io("opening", path))?;
         let pile = read_pile(std::io::BufReader::new(f)).map_err(|source| StudyError::Pile {
             path: path.to_path_buf(),
             source,
         })?;
-        let site = push_site(&pile).ok_or(StudyError::NoSite)?;
-        let params = ResponseParams {
-            site: Site::Index(site),
-            ..Default::default()
+        let (field, solved) = match ArrowField::read(&ArrowField::path(path), &pile)? {
+            Some(f) => (f, false),
+            None => {
+                let f = ArrowField::solve(&pile)
+                    .map_err(|(site, source)| StudyError::Response {
+                        path: path.to_path_buf(),
+                        site,
+                        source,
+                    })?
+                    .ok_or(StudyError::NoSite)?;
+                (f, true)
+            }
         };
-        let r = push_floor_disk(&pile, &params).map_err(|source| StudyError::Response {
-            path: path.to_path_buf(),
-            site,
-            source,
-        })?;
-        let d = r.d[0].iter().map(|v| [v[0], v[1]]).collect();
-        Ok(ArrowPanel {
-            title: format!("{title}, site {site}"),
+        let panel = ArrowPanel {
+            title: format!("{title}, site {}", field.site),
             pile,
-            site,
-            d,
-        })
+            site: field.site,
+            d: field.d,
+        };
+        Ok((panel, solved))
     }
 
     /// x of a disk in the CSV: the push site in the middle, where the

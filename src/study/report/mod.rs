@@ -665,7 +665,14 @@ fn fig5(o: &mut Out, results: &Path, all: &[Group]) -> Result<()> {
             g.ensemble.n, g.ensemble.width, r.seed
         ));
         match arrows::ArrowPanel::from_file(&path, title) {
-            Ok(p) => {
+            Ok((p, solved)) => {
+                if solved {
+                    o.sum.notes.push(format!(
+                        "Fig. 5 ({what}): no field recorded beside {} (results made before the \
+                         study kept it), solved again from the pile file",
+                        path.file_name().unwrap_or_default().to_string_lossy()
+                    ));
+                }
                 p.csv_rows(what, &mut csv);
                 panels.push(p);
             }
