@@ -19,7 +19,7 @@ use rand_chacha::ChaCha8Rng;
 
 use isopile::count::{CountParams, NumericPolicy, Tangential, count};
 use isopile::law::{ContactLaw, Friction};
-use isopile::pile::{Disk, Pile, RunInfo, Scene};
+use isopile::pile::{Disk, ImportFormat, Origin, Pile};
 
 fn lattice_pile(side: usize, radii: (f64, f64), friction: Friction) -> Pile {
     let mut rng = ChaCha8Rng::seed_from_u64(7);
@@ -56,24 +56,14 @@ fn lattice_pile(side: usize, radii: (f64, f64), friction: Friction) -> Pile {
                 mass: 1.0,
             })
             .collect(),
-        scene: Scene {
-            n: mobile.len(),
-            width,
-            k_n,
-            friction,
-            ..Scene::default()
+        origin: Origin::Imported {
+            format: ImportFormat::Csv,
+            source: Some("built".into()),
+            warnings: Vec::new(),
         },
         mobile,
         contacts: Vec::new(),
         law,
-        run: RunInfo {
-            steps: 0,
-            time: 0.0,
-            dt: 0.0,
-            max_kinetic_energy: 0.0,
-            stop_rule: "built".into(),
-            finish: None,
-        },
         isopile_version: "bench".into(),
     }
 }

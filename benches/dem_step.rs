@@ -12,15 +12,15 @@
 use criterion::{BatchSize, Criterion, Throughput, criterion_group, criterion_main};
 use std::hint::black_box;
 
-use isopile::dem::{Integrator, Newtonian, StopRule, System, floor_disks, initial_disks, settle};
+use isopile::dem::{Integrator, Newtonian, System, floor_disks, initial_disks, settle};
 use isopile::geometry::{CellList, brute_force_pairs};
 use isopile::law::{Friction, FrictionModel, Frictional, Frictionless};
-use isopile::pile::Scene;
+use isopile::pile::Recipe;
 
 const STEPS: u64 = 200;
 
-fn landed<F: FrictionModel>(scene: &Scene) -> System<F> {
-    let mobile = initial_disks(scene);
+fn landed<F: FrictionModel>(scene: &Recipe) -> System<F> {
+    let mobile = initial_disks(&scene.scene());
     let mut sys = System::<F>::new(
         scene.width as f64,
         &mobile,
@@ -35,7 +35,7 @@ fn landed<F: FrictionModel>(scene: &Scene) -> System<F> {
     sys
 }
 
-fn bench_case<F: FrictionModel>(c: &mut Criterion, scene: &Scene) {
+fn bench_case<F: FrictionModel>(c: &mut Criterion, scene: &Recipe) {
     let sys = landed::<F>(scene);
     let dt = scene.time_step();
     let name = format!(
@@ -68,14 +68,14 @@ fn bench_case<F: FrictionModel>(c: &mut Criterion, scene: &Scene) {
 fn dem_step(c: &mut Criterion) {
     for (n, width) in [(400, 20), (1200, 60)] {
         for k_n in [1e4, 1e6] {
-            let scene = Scene {
+            let scene = Recipe {
                 n,
                 width,
                 k_n,
-                ..Scene::default()
+                ..Recipe::default()
             };
             bench_case::<Frictionless>(c, &scene);
-            let scene = Scene {
+            let scene = Recipe {
                 friction: Friction::Frictional,
                 ..scene
             };
@@ -85,10 +85,10 @@ fn dem_step(c: &mut Criterion) {
 }
 
 fn broad_phase(c: &mut Criterion) {
-    let scene = Scene {
+    let scene = Recipe {
         n: 1200,
         width: 60,
-        ..Scene::default()
+        ..Recipe::default()
     };
     let sys = landed::<Frictionless>(&scene);
     let mut g = c.benchmark_group("broad_phase/N1200");
@@ -111,28 +111,30 @@ fn random_start(c: &mut Criterion) {
     let mut g = c.benchmark_group("random_start");
     g.sample_size(20);
     for (n, width) in [(400, 20), (1200, 60)] {
-        let scene = Scene {
+        let scene = Recipe {
             n,
             width,
-            ..Scene::default()
+            ..Recipe::default()
         };
         g.bench_function(format!("N{n}"), |b| {
-            b.iter(|| black_box(initial_disks(&scene).len()))
+            b.iter(|| black_box(initial_disks(&scene.scene()).len()))
         });
     }
     g.finish();
 }
 
 fn whole_settle(c: &mut Criterion) {
-    let scene = Scene::default();
+    let scene = Recipe::default();
     assert_eq!((scene.n, scene.k_n), (400, 1e4));
-    let rule = StopRule::default();
-    let steps = settle(&scene, &rule, &mut |_| {}).unwrap().pile.run.steps;
+    let (what, law, params) = scene.resolve().unwrap();
+    let steps = |pile: isopile::pile::Pile| pile.run().unwrap().steps;
+    let settled = || settle(&what, &law, &params, &mut |_| {}).unwrap().pile;
+    let n_steps = steps(settled());
     let mut g = c.benchmark_group("whole_settle/N400_kn1e4_frictionless");
-    g.throughput(Throughput::Elements(steps * scene.n as u64));
+    g.throughput(Throughput::Elements(n_steps * scene.n as u64));
     g.sample_size(10);
     g.bench_function("newtonian_random_start", |b| {
-        b.iter(|| black_box(settle(&scene, &rule, &mut |_| {}).unwrap().pile.run.steps))
+        b.iter(|| black_box(steps(settled())))
     });
     g.finish();
 }

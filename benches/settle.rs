@@ -13,23 +13,23 @@
 use criterion::{Criterion, criterion_group, criterion_main};
 use std::hint::black_box;
 
-use isopile::dem::StopRule;
 use isopile::form::settle;
-use isopile::pile::{Dynamics, Finish, Integration, Scene};
+use isopile::pile::{Dynamics, Finish, Integration, Recipe};
 
-fn scene(dynamics: Dynamics) -> Scene {
-    Scene {
+fn scene(dynamics: Dynamics) -> Recipe {
+    Recipe {
         n: 100,
         width: 10,
         k_n: 1e5,
         dynamics,
         seed: 1,
-        ..Scene::default()
+        ..Recipe::default()
     }
 }
 
-fn run(scene: &Scene) -> usize {
-    let pile = settle(scene, &StopRule::default(), &mut |_| {}).expect("the bench scene settles");
+fn run(scene: &Recipe) -> usize {
+    let (what, law, params) = scene.resolve().expect("a valid bench scene");
+    let pile = settle(&what, &law, &params, &mut |_| {}).expect("the bench scene settles");
     pile.pile.contacts.len()
 }
 
@@ -40,7 +40,7 @@ fn bench_finish(c: &mut Criterion) {
         ("dem_to_1e-15", Finish::None),
         ("newton_from_1e-9", Finish::Newton),
     ] {
-        let s = Scene {
+        let s = Recipe {
             finish,
             ..scene(Dynamics::Newtonian)
         };
@@ -56,7 +56,7 @@ fn bench_implicit(c: &mut Criterion) {
         ("explicit", Integration::Explicit),
         ("implicit", Integration::Implicit),
     ] {
-        let s = Scene {
+        let s = Recipe {
             integrator,
             ..scene(Dynamics::Viscous)
         };

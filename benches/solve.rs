@@ -13,9 +13,9 @@ use std::path::PathBuf;
 use criterion::{Criterion, criterion_group, criterion_main};
 use faer::Mat;
 
-use isopile::dem::{StopRule, settle};
+use isopile::dem::settle;
 use isopile::network::{ContactNetwork, RattlerRule};
-use isopile::pile::{Pile, Scene, read_pile};
+use isopile::pile::{ImportFormat, Origin, Pile, Recipe, read_pile};
 use isopile::response::{ResponseParams, Site, center_site, push_floor_disk};
 use isopile::solve::{self, SolveParams, Supernodal};
 use isopile::stiffness::{self, StiffnessParams, Tangential};
@@ -35,13 +35,14 @@ fn bench_pile() -> Pile {
         "bench pile: settling N = 1200, L = 60, k_n = 1e4 (no {})",
         path.display()
     );
-    let scene = Scene {
+    let scene = Recipe {
         n: 1200,
         width: 60,
         k_n: 1e4,
-        ..Scene::default()
+        ..Recipe::default()
     };
-    settle(&scene, &StopRule::default(), &mut |_| {})
+    let (what, law, params) = scene.resolve().expect("a valid scene");
+    settle(&what, &law, &params, &mut |_| {})
         .expect("settles")
         .pile
 }
@@ -56,14 +57,14 @@ fn stages(c: &mut Criterion) {
             tangential,
             ..Default::default()
         };
-        let frictional = sp.frictional(pile.scene.friction);
+        let frictional = sp.frictional(pile.law.friction);
         let rule = if frictional {
             RattlerRule::Frictional
         } else {
             RattlerRule::Frictionless
         };
         let net = ContactNetwork::from_pile(&pile, rule).unwrap();
-        let k = stiffness::assemble(&net, &pile.law, pile.scene.friction, &sp).unwrap();
+        let k = stiffness::assemble(&net, &pile.law, pile.law.friction, &sp).unwrap();
         if !k.symmetric {
             continue;
         }
@@ -76,7 +77,7 @@ fn stages(c: &mut Criterion) {
         });
         g.bench_function("assembly", |b| {
             b.iter(|| {
-                stiffness::assemble(black_box(&net), &pile.law, pile.scene.friction, &sp).unwrap()
+                stiffness::assemble(black_box(&net), &pile.law, pile.law.friction, &sp).unwrap()
             })
         });
         g.bench_function("faer-analysis", |b| {
@@ -214,7 +215,7 @@ fn stages(c: &mut Criterion) {
 /// hours on these machines), but a stiffness matrix of the same size and
 /// sparsity.
 fn lattice_pile(width: u32, rows: usize) -> Pile {
-    use isopile::pile::{Disk, RunInfo};
+    use isopile::pile::Disk;
     use rand::{Rng, SeedableRng};
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
     let dy = 3f64.sqrt() / 2.0;
@@ -244,23 +245,14 @@ fn lattice_pile(width: u32, rows: usize) -> Pile {
     Pile {
         width: width as f64,
         floor,
-        scene: Scene {
-            n: mobile.len(),
-            width,
-            k_n: 1e3,
-            ..Scene::default()
+        origin: Origin::Imported {
+            format: ImportFormat::Csv,
+            source: Some("synthetic lattice".into()),
+            warnings: Vec::new(),
         },
         mobile,
         contacts: Vec::new(),
         law,
-        run: RunInfo {
-            steps: 0,
-            time: 0.0,
-            dt: 0.0,
-            max_kinetic_energy: 0.0,
-            stop_rule: "synthetic lattice".into(),
-            finish: None,
-        },
         isopile_version: "bench".into(),
     }
 }
@@ -277,7 +269,7 @@ fn large(c: &mut Criterion) {
         let pile = lattice_pile(width, rows);
         let sp = StiffnessParams::default();
         let net = ContactNetwork::from_pile(&pile, RattlerRule::Frictionless).unwrap();
-        let k = stiffness::assemble(&net, &pile.law, pile.scene.friction, &sp).unwrap();
+        let k = stiffness::assemble(&net, &pile.law, pile.law.friction, &sp).unwrap();
         let params = SolveParams::default();
         let a = solve::analyze(k.ff.as_ref(), solve::Kind::Ldlt).unwrap();
         eprintln!(
@@ -292,7 +284,7 @@ fn large(c: &mut Criterion) {
         g.sample_size(10);
         g.bench_function("assembly", |b| {
             b.iter(|| {
-                stiffness::assemble(black_box(&net), &pile.law, pile.scene.friction, &sp).unwrap()
+                stiffness::assemble(black_box(&net), &pile.law, pile.law.friction, &sp).unwrap()
             })
         });
         g.bench_function("faer-analysis", |b| {

@@ -23,7 +23,7 @@ use rand_chacha::ChaCha8Rng;
 
 use isopile::law::{ContactLaw, Friction};
 use isopile::network::{ContactNetwork, RattlerRule};
-use isopile::pile::{Disk, Pile, RunInfo, Scene};
+use isopile::pile::{Disk, ImportFormat, Origin, Pile};
 use isopile::stiffness::{Prestress, StiffnessParams, Tangential, assemble};
 
 fn lattice_pile(side: usize, friction: Friction) -> Pile {
@@ -60,23 +60,13 @@ fn lattice_pile(side: usize, friction: Friction) -> Pile {
                 mass: 1.0,
             })
             .collect(),
-        scene: Scene {
-            n: mobile.len(),
-            width,
-            k_n,
-            friction,
-            ..Scene::default()
-        },
         mobile,
         contacts: Vec::new(),
         law,
-        run: RunInfo {
-            steps: 0,
-            time: 0.0,
-            dt: 0.0,
-            max_kinetic_energy: 0.0,
-            stop_rule: "built".into(),
-            finish: None,
+        origin: Origin::Imported {
+            format: ImportFormat::Csv,
+            source: Some("built".into()),
+            warnings: Vec::new(),
         },
         isopile_version: "bench".into(),
     }

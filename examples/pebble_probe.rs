@@ -8,7 +8,7 @@ use std::time::Instant;
 
 use isopile::count::{CountParams, NumericPolicy, count};
 use isopile::law::{ContactLaw, Friction};
-use isopile::pile::{Disk, Pile, RunInfo, Scene};
+use isopile::pile::{Disk, ImportFormat, Origin, Pile};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
@@ -53,23 +53,13 @@ fn main() {
                 mass: 1.0,
             })
             .collect(),
-        scene: Scene {
-            n: mobile.len(),
-            width,
-            k_n: 1e3,
-            friction,
-            ..Scene::default()
-        },
         mobile,
         contacts: Vec::new(),
         law,
-        run: RunInfo {
-            steps: 0,
-            time: 0.0,
-            dt: 0.0,
-            max_kinetic_energy: 0.0,
-            stop_rule: "built".into(),
-            finish: None,
+        origin: Origin::Imported {
+            format: ImportFormat::Csv,
+            source: Some("built".into()),
+            warnings: Vec::new(),
         },
         isopile_version: "probe".into(),
     };

@@ -14,7 +14,7 @@
 //! pure counting are computed on the baseline piles; variants of the
 //! physics are emulated through the library API without touching `src/`:
 //!
-//! - a scene with other parameters ([`Scene`] overrides of k_n, gamma,
+//! - a scene with other parameters ([`Recipe`] overrides of k_n, gamma,
 //!   dt, init, finish);
 //! - a change of the load per stiffness ("m0 -> c m0"): in units of sigma0,
 //!   m0 and g, a linear spring-dashpot pile depends on k_n only through
@@ -43,7 +43,7 @@ use isopile::form::{FinishParams, newton};
 use isopile::law::{Friction, FrictionModel, Frictional, Frictionless};
 use isopile::math::{Real, min_image};
 use isopile::network::{Body, ContactNetwork, RattlerRule};
-use isopile::pile::{Disk, Finish, Init, Pile, RunInfo, Scene};
+use isopile::pile::{Disk, Finish, Init, Origin, Pile, Recipe, RunInfo};
 
 #[derive(Parser)]
 struct Args {
@@ -93,7 +93,7 @@ const PAPER: Setup = Setup {
 struct Variant {
     name: &'static str,
     what: &'static str,
-    scene: fn(&mut Scene, Real),
+    scene: fn(&mut Recipe, Real),
     setup: Setup,
     /// Also run at k_n = 1e6.
     stiff: bool,
@@ -101,7 +101,7 @@ struct Variant {
 
 /// Load per stiffness times c, damping in absolute units: k_n / c,
 /// gamma = 2 sqrt(k_n) / c (= masses c d^2 at the nominal k_n, gamma).
-fn load_scale(s: &mut Scene, k: Real, c: Real) {
+fn load_scale(s: &mut Recipe, k: Real, c: Real) {
     s.k_n = k / c;
     let g = 2.0 * k.sqrt() / c;
     s.gamma_n = Some(g);
@@ -111,7 +111,7 @@ fn load_scale(s: &mut Scene, k: Real, c: Real) {
 }
 
 fn variants() -> Vec<Variant> {
-    fn nothing(_: &mut Scene, _: Real) {}
+    fn nothing(_: &mut Recipe, _: Real) {}
     vec![
         Variant {
             name: "baseline",
@@ -237,34 +237,35 @@ fn fname(f: Friction) -> &'static str {
     }
 }
 
-fn base_scene(args: &Args, friction: Friction, k: Real, seed: u64) -> Scene {
-    Scene {
+fn base_scene(args: &Args, friction: Friction, k: Real, seed: u64) -> Recipe {
+    Recipe {
         n: args.n,
         width: args.width,
         k_n: k,
         friction,
         seed,
-        ..Scene::default()
+        ..Recipe::default()
     }
 }
 
 /// Settle with the library when the disks are the paper's, else with the
 /// same loop on disks built here.
-fn make_pile(scene: &Scene, setup: Setup) -> Result<Pile, SettleError> {
+fn make_pile(scene: &Recipe, setup: Setup) -> Result<Pile, SettleError> {
     let rule = StopRule::default();
     let paper_disks = setup.mass_exponent == 2.0
         && setup.mass_scale == 1.0
         && setup.stretch == 1.0
         && setup.floor_diameter == 1.0;
     if paper_disks {
-        return isopile::form::settle(scene, &rule, &mut |_| {}).map(|s| s.pile);
+        let (what, law, params) = scene.resolve()?;
+        return isopile::form::settle(&what, &law, &params, &mut |_| {}).map(|s| s.pile);
     }
     let (mobile, floor) = disks(scene, setup);
     settle_disks(scene, &mobile, &floor, &rule, setup.mass_scale)
 }
 
-fn disks(scene: &Scene, setup: Setup) -> (Vec<Disk>, Vec<Disk>) {
-    let mut mobile = initial_disks(scene);
+fn disks(scene: &Recipe, setup: Setup) -> (Vec<Disk>, Vec<Disk>) {
+    let mut mobile = initial_disks(&scene.scene());
     for d in &mut mobile {
         let diameter = 2.0 * d.radius;
         d.mass = setup.mass_scale * diameter.powf(setup.mass_exponent);
@@ -289,7 +290,7 @@ fn disks(scene: &Scene, setup: Setup) -> (Vec<Disk>, Vec<Disk>) {
 /// `unit` (the mass unit of the disks), so a system with masses c d^2 stops
 /// where the paper's would.
 fn settle_disks(
-    scene: &Scene,
+    scene: &Recipe,
     mobile: &[Disk],
     floor: &[Disk],
     rule: &StopRule,
@@ -304,7 +305,7 @@ fn settle_disks(
 }
 
 fn run<F: FrictionModel>(
-    scene: &Scene,
+    scene: &Recipe,
     mobile: &[Disk],
     floor: &[Disk],
     rule: &StopRule,
@@ -333,24 +334,23 @@ fn run<F: FrictionModel>(
             steps,
         )?;
         steps = s.steps;
-        let info = |ke| RunInfo {
-            steps: s.steps,
-            time: s.time,
-            dt,
-            max_kinetic_energy: ke,
-            stop_rule: String::new(),
-            finish: None,
+        let info = |ke| Origin::Settled {
+            scene: scene.scene(),
+            settle: scene.settle_params(),
+            run: RunInfo {
+                steps: s.steps,
+                time: s.time,
+                dt,
+                max_kinetic_energy: ke,
+                stop_rule: String::new(),
+                finish: None,
+            },
         };
         if stop <= stop_ke {
-            return Ok(freeze(
-                &sys,
-                floor,
-                scene.clone(),
-                info(s.max_kinetic_energy),
-            ));
+            return Ok(freeze(&sys, floor, info(s.max_kinetic_energy)));
         }
         match newton(&sys, floor, &params) {
-            Ok((done, _)) => return Ok(freeze(&done, floor, scene.clone(), info(0.0))),
+            Ok((done, _)) => return Ok(freeze(&done, floor, info(0.0))),
             Err(_) => threshold *= 1e-2,
         }
     }
@@ -372,7 +372,7 @@ struct Figures {
 const TOLERANCES: [Real; 3] = [1e-3, 5e-3, 2e-2];
 
 fn figures(pile: &Pile) -> Figures {
-    let rule = RattlerRule::from(pile.scene.friction);
+    let rule = RattlerRule::from(pile.law.friction);
     let net = ContactNetwork::from_pile(pile, rule).expect("a settled pile has a network");
     let c = coordination(pile, &net);
     let n = pile.mobile.len() as Real;
@@ -522,7 +522,7 @@ fn main() {
                                 f.zp,
                                 f.rattlers,
                                 t.elapsed().as_secs_f64(),
-                                pile.run.time
+                                pile.run().map_or(0.0, |r| r.time)
                             );
                             results.entry((v, friction, stiff)).or_default().push(f);
                         }

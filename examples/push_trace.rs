@@ -55,7 +55,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         },
     )?;
     println!("# D_y linear {}", lin.d_y[0]);
-    match pile.scene.friction {
+    match pile.law.friction {
         Friction::Frictionless => trace::<Frictionless>(&pile, &a, lin.d_y[0]),
         Friction::Frictional => trace::<Frictional>(&pile, &a, lin.d_y[0]),
     }
@@ -68,7 +68,7 @@ fn trace<F: FrictionModel>(pile: &Pile, a: &Args, dy_lin: f64) {
         sys.anchor();
     }
     let n = sys.n_mobile;
-    let dt = pile.run.dt;
+    let dt = pile.run().map_or(1e-3, |r| r.dt);
     let push = a.push / pile.law.k_n;
     let here = |sys: &System<F>| match sys.displacements() {
         Some(u) => u.to_vec(),

@@ -5,7 +5,9 @@
 //! Two-Dimensional Granular Piles").
 //!
 //! The pipeline, one way:
-//! [`pile::Scene`] → [`dem::settle`] → [`pile::Pile`] (⇄ pile file)
+//! [`pile::Scene`] + [`law::ContactLaw`] + [`pile::SettleParams`] (or a
+//! scene file's [`pile::Recipe`] of the three) → [`dem::settle`] →
+//! [`pile::Pile`] (⇄ pile file)
 //! → [`network`] → [`stiffness`] → [`solve`] → [`response`], with
 //! [`count`] reading the network and [`report`] writing files for other tools.
 //!
@@ -33,14 +35,19 @@
 //! The whole pipeline on 12 disks:
 //!
 //! ```
-//! use isopile::dem::{StopRule, settle};
-//! use isopile::pile::Scene;
+//! use isopile::dem::settle;
+//! use isopile::law::ContactLaw;
+//! use isopile::pile::{Recipe, Scene};
 //! use isopile::response::{ResponseParams, push_floor_disk};
 //!
-//! // a frictionless pile of 12 disks on a floor of 4, k_n = 1e3 m0 g/sigma0
-//! let scene = Scene { n: 12, width: 4, k_n: 1e3, seed: 3, ..Scene::default() };
-//! let pile = settle(&scene, &StopRule::default(), &mut |_| {})?.pile;
-//! assert!(pile.run.max_kinetic_energy < 1e-15);
+//! // what to make: 12 disks on a floor of 4, seed 3
+//! let scene = Scene { n: 12, width: 4, seed: 3, ..Scene::default() };
+//! // the paper's frictionless Newtonian law, k_n = 1e3 m0 g/sigma0
+//! let law = ContactLaw::frictionless(1e3);
+//! // the settle knobs a scene file with this k_n gets (step, stop rule, ...)
+//! let params = Recipe { k_n: 1e3, ..Recipe::default() }.settle_params();
+//! let pile = settle(&scene, &law, &params, &mut |_| {})?.pile;
+//! assert!(pile.max_kinetic_energy() < 1e-15);
 //! // contact network, K_ff and K_fb, one factorization, solve, refinement
 //! let r = push_floor_disk(&pile, &ResponseParams::default())?;
 //! assert!(r.diagnostics.relative_residual < 1e-12);
@@ -55,11 +62,12 @@
 //!
 //! ```
 //! use isopile::count::{CountParams, count};
-//! use isopile::dem::{StopRule, settle};
-//! use isopile::pile::Scene;
+//! use isopile::dem::settle;
+//! use isopile::pile::Recipe;
 //!
-//! let scene = Scene { n: 12, width: 4, k_n: 1e3, seed: 3, ..Scene::default() };
-//! let pile = settle(&scene, &StopRule::default(), &mut |_| {})?.pile;
+//! let recipe = Recipe { n: 12, width: 4, k_n: 1e3, seed: 3, ..Recipe::default() };
+//! let (scene, law, params) = recipe.resolve()?;
+//! let pile = settle(&scene, &law, &params, &mut |_| {})?.pile;
 //! let c = count(&pile, &CountParams::default())?;
 //! let (co, rg) = (&c.coordination, &c.rigidity);
 //! assert_eq!(co.z, (2 * co.n_mm + co.n_mf) as f64 / co.n as f64);
@@ -76,12 +84,13 @@
 //! [`response::push_floor_disk`]:
 //!
 //! ```
-//! use isopile::dem::{PushParams, StopRule, settle, slow_push};
-//! use isopile::pile::Scene;
+//! use isopile::dem::{PushParams, settle, slow_push};
+//! use isopile::pile::Recipe;
 //! use isopile::response::{ResponseParams, Site, push_floor_disk};
 //!
-//! let scene = Scene { n: 12, width: 4, k_n: 1e3, seed: 3, ..Scene::default() };
-//! let pile = settle(&scene, &StopRule::default(), &mut |_| {})?.pile;
+//! let recipe = Recipe { n: 12, width: 4, k_n: 1e3, seed: 3, ..Recipe::default() };
+//! let (scene, law, params) = recipe.resolve()?;
+//! let pile = settle(&scene, &law, &params, &mut |_| {})?.pile;
 //! let site = 1;
 //! let md = slow_push(&pile, &PushParams::for_pile(&pile, site))?;
 //! let params = ResponseParams { site: Site::Index(site as u32), ..ResponseParams::default() };

@@ -3,10 +3,9 @@
 use std::sync::OnceLock;
 
 use isopile::count::{CountParams, CountReport, NumericPolicy, Tangential, Verdict, count};
-use isopile::dem::{StopRule, settle};
 use isopile::law::{ContactLaw, Friction};
 use isopile::math::wrap_x;
-use isopile::pile::{Contact, Disk, Pile, RunInfo, Scene, write_pile};
+use isopile::pile::{Contact, Disk, Origin, Pile, Recipe, RunInfo, write_pile};
 
 use crate::util::*;
 
@@ -30,27 +29,30 @@ fn hand_pile(width: u32, mobile: Vec<Disk>, friction: Friction) -> Pile {
         Friction::Frictionless => ContactLaw::frictionless(k_n),
         Friction::Frictional => ContactLaw::frictional(k_n),
     };
-    let scene = Scene {
+    let recipe = Recipe {
         n: mobile.len(),
         width,
         k_n,
         friction,
-        ..Scene::default()
+        ..Recipe::default()
     };
     Pile {
         width: width as f64,
         floor: (0..width).map(|k| disk(k as f64 + 0.5, 0.0, 0.5)).collect(),
         mobile,
         contacts: Vec::new(),
-        scene,
         law,
-        run: RunInfo {
-            steps: 0,
-            time: 0.0,
-            dt: 0.0,
-            max_kinetic_energy: 0.0,
-            stop_rule: "hand-built".into(),
-            finish: None,
+        origin: Origin::Settled {
+            scene: recipe.scene(),
+            settle: recipe.settle_params(),
+            run: RunInfo {
+                steps: 0,
+                time: 0.0,
+                dt: 0.0,
+                max_kinetic_energy: 0.0,
+                stop_rule: "hand-built".into(),
+                finish: None,
+            },
         },
         isopile_version: "test".into(),
     }
@@ -205,28 +207,28 @@ fn random_piles() -> &'static [Pile] {
         let mut scenes = Vec::new();
         for seed in 1..=3 {
             for friction in [Friction::Frictionless, Friction::Frictional] {
-                scenes.push(Scene {
+                scenes.push(Recipe {
                     n: 60,
                     width: 8,
                     k_n: 1e3,
                     friction,
                     seed,
-                    ..Scene::default()
+                    ..Recipe::default()
                 });
             }
         }
-        scenes.push(Scene {
+        scenes.push(Recipe {
             n: 40,
             width: 6,
             k_n: 1e3,
             friction: Friction::Frictional,
             seed: 9,
-            ..Scene::default()
+            ..Recipe::default()
         });
         use rayon::prelude::*;
         scenes
             .par_iter()
-            .map(|s| settle(s, &StopRule::default(), &mut |_| {}).unwrap().pile)
+            .map(|s| dem_settle(s).unwrap().pile)
             .collect()
     })
 }
@@ -321,8 +323,8 @@ fn floppy_modes_and_self_stress_are_the_null_spaces_of_c_and_its_transpose() {
             let g = &r.rigidity;
             let what = format!(
                 "{} seed {} tangential {tangential:?}",
-                p.scene.procedure(),
-                p.scene.seed
+                p.procedure(),
+                p.seed()
             );
             let (c, m) = independent_compatibility(p, frictional);
             assert_eq!((g.n_con, g.n_dof), (m, c.ncols()), "{what}");
@@ -340,7 +342,7 @@ fn floppy_modes_and_self_stress_are_the_null_spaces_of_c_and_its_transpose() {
             let k = assemble(
                 &net,
                 &p.law,
-                p.scene.friction,
+                p.law.friction,
                 &StiffnessParams {
                     tangential: if frictional {
                         isopile::stiffness::Tangential::On
@@ -418,10 +420,10 @@ fn independent_compatibility_all(p: &Pile) -> (nalgebra::DMatrix<f64>, usize) {
 fn settled_frictionless_piles_are_rigid() {
     for p in random_piles()
         .iter()
-        .filter(|p| p.scene.friction == Friction::Frictionless)
+        .filter(|p| p.law.friction == Friction::Frictionless)
     {
         let g = count_all(p).rigidity;
-        assert_eq!(g.floppy_modes, 0, "seed {}: {g:?}", p.scene.seed);
+        assert_eq!(g.floppy_modes, 0, "seed {}: {g:?}", p.seed());
     }
 }
 
@@ -483,7 +485,7 @@ fn counts_are_invariant_under_relabelling_and_shifting_in_x() {
             fingerprint(&count_all(&q)),
             base,
             "relabelled seed {}",
-            p.scene.seed
+            p.seed()
         );
         // shift everything (floor included) by a non-lattice amount, wrapped
         for dx in [0.37, 3.9] {
@@ -495,7 +497,7 @@ fn counts_are_invariant_under_relabelling_and_shifting_in_x() {
                 fingerprint(&count_all(&q)),
                 base,
                 "shifted by {dx}, seed {}",
-                p.scene.seed
+                p.seed()
             );
         }
     }
@@ -505,7 +507,7 @@ fn counts_are_invariant_under_relabelling_and_shifting_in_x() {
 fn frictional_piles_report_zeta() {
     for p in random_piles() {
         let r = count_all(p);
-        match p.scene.friction {
+        match p.law.friction {
             Friction::Frictionless => assert!(r.zeta.is_none()),
             Friction::Frictional => {
                 let z = r.zeta.unwrap();

@@ -6,7 +6,7 @@ use isopile::dem::{
 };
 use isopile::law::{ContactLaw, Frictional, Frictionless};
 use isopile::math::Vec2;
-use isopile::pile::{Disk, Scene};
+use isopile::pile::{Disk, Origin, Recipe};
 
 fn disk(x: f64, y: f64, radius: f64) -> Disk {
     Disk {
@@ -28,10 +28,8 @@ fn head_on_collision_matches_the_analytic_spring_dashpot() {
     let zeta: f64 = 0.1;
     let gamma_n = 2.0 * zeta * (k_n * m_eff).sqrt();
     let law = ContactLaw {
-        k_n,
-        k_t: 0.0,
         gamma_n,
-        gamma_t: 0.0,
+        ..ContactLaw::frictionless(k_n)
     };
     let mobile = [disk(5.0, 50.0, 0.5), disk(6.05, 50.0, 0.5)];
     let mut sys = System::<Frictionless>::new(20.0, &mobile, &floor_disks(20), law, 0.1);
@@ -77,19 +75,14 @@ fn head_on_collision_matches_the_analytic_spring_dashpot() {
 /// and hundreds of collisions (disk-disk and disk-floor).
 #[test]
 fn energy_is_conserved_without_damping_or_gravity() {
-    let scene = Scene {
+    let scene = Recipe {
         n: 60,
         width: 8,
         seed: 11,
-        ..Scene::default()
+        ..Recipe::default()
     };
-    let mobile = initial_disks(&scene);
-    let law = ContactLaw {
-        k_n: 1e4,
-        k_t: 0.0,
-        gamma_n: 0.0,
-        gamma_t: 0.0,
-    };
+    let mobile = initial_disks(&scene.scene());
+    let law = ContactLaw::frictionless(1e4).undamped();
     let mut sys = System::<Frictionless>::new(8.0, &mobile, &floor_disks(8), law, 0.1);
     sys.gravity = 0.0;
     for (i, v) in sys.vel.iter_mut().enumerate() {
@@ -289,10 +282,10 @@ fn slow_push_of_a_floor_disk_under_one_disk_matches_the_stiff_limit() {
         &mut |_| {},
     )
     .unwrap();
-    let scene = Scene {
+    let recipe = Recipe {
         n: 1,
         k_n,
-        ..Scene::default()
+        ..Recipe::default()
     };
     let run = RunInfo {
         steps: 0,
@@ -302,7 +295,12 @@ fn slow_push_of_a_floor_disk_under_one_disk_matches_the_stiff_limit() {
         stop_rule: String::new(),
         finish: None,
     };
-    let pile = freeze(&sys, &floor, scene, run);
+    let origin = Origin::Settled {
+        scene: recipe.scene(),
+        settle: recipe.settle_params(),
+        run,
+    };
+    let pile = freeze(&sys, &floor, origin);
     let y = pile.mobile[0].y;
     let mut params = PushParams::for_pile(&pile, 0);
     params.push = 1e-3 / k_n;

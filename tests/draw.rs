@@ -232,7 +232,7 @@ fn forces_rattlers_clusters_and_zeta_draw_one_segment_per_contact() {
 
         // zeta: frictional piles only (the springs of the pile, whatever
         // the model)
-        if pile.scene.friction == Friction::Frictional {
+        if pile.law.friction == Friction::Frictional {
             let svg = draw_both(&d, &f, "zeta", extra, 500);
             assert_eq!(count_of(&svg, "polyline"), all, "{name} zeta");
         } else {
@@ -360,7 +360,7 @@ fn every_picture_has_a_title_line_and_a_legend() {
             "N = 60",
             "L = 8",
             "k_n = 1e3",
-            fr.scene.procedure().as_str(),
+            fr.procedure().as_str(),
             "z = ",
         ] {
             assert!(title.contains(key), "{what:?}: title {title:?} lacks {key}");

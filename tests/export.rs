@@ -72,7 +72,7 @@ fn matrix_market_export_solved_by_a_dense_lu_gives_our_d_y() {
         };
         let net = isopile::network::ContactNetwork::from_pile(&pile, rule).unwrap();
         let ours =
-            isopile::stiffness::assemble(&net, &pile.law, pile.scene.friction, &Default::default())
+            isopile::stiffness::assemble(&net, &pile.law, pile.law.friction, &Default::default())
                 .unwrap();
         assert_eq!(ours.ff_dense(), a, "{friction}: K_ff read back differs");
         let x = a

@@ -11,10 +11,9 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
 use std::sync::OnceLock;
 
-use isopile::dem::{StopRule, settle};
 use isopile::law::Friction;
-use isopile::pile::{Pile, Scene, write_pile};
-use serde_json::Value;
+use isopile::pile::{Pile, Recipe, write_pile};
+use serde_json::{Value, json};
 
 use crate::util::*;
 
@@ -101,17 +100,15 @@ fn dir_with(name: &str, file: &str, text: &str) -> Dir {
 // ---- the piles the cases start from ----
 
 fn settled(friction: Friction) -> Pile {
-    let scene = Scene {
+    let scene = Recipe {
         n: 30,
         width: 6,
         k_n: 1e3,
         friction,
         seed: 4,
-        ..Scene::default()
+        ..Recipe::default()
     };
-    settle(&scene, &StopRule::default(), &mut |_| {})
-        .unwrap()
-        .pile
+    crate::util::dem_settle(&scene).unwrap().pile
 }
 
 fn piles() -> &'static (Pile, Pile) {
@@ -136,6 +133,29 @@ fn frictionless() -> Value {
 
 fn frictional() -> Value {
     json_of(&piles().1)
+}
+
+/// The version-1 file of the pile of version-2 file `v`: a flat scene
+/// (the recipe of its parts, the optional values left to their defaults,
+/// which the test piles use), the law without its friction, the run.
+fn to_v1(v: &Value) -> Value {
+    let mut v = v.clone();
+    let o = v["origin"].clone();
+    let (sc, st, law) = (&o["scene"], &o["settle"], v["law"].clone());
+    let scene = json!({
+        "n": sc["n"], "width": sc["width"], "k_n": law["k_n"], "friction": law["friction"],
+        "dynamics": st["dynamics"], "init": sc["init"], "seed": sc["seed"],
+        "stop_ke": st["stop_ke"], "dt": null, "max_time": st["max_time"], "k_t": null,
+        "gamma_n": null, "gamma_t": null, "gamma": null, "finish": st["finish"],
+        "finish_from": null, "integrator": st["integrator"], "implicit_tol": null,
+    });
+    let m = v.as_object_mut().unwrap();
+    m.remove("origin");
+    m["law"].as_object_mut().unwrap().remove("friction");
+    m.insert("version".into(), Value::from(1));
+    m.insert("scene".into(), scene);
+    m.insert("run".into(), o["run"].clone());
+    v
 }
 
 fn text(v: &Value) -> String {
@@ -202,7 +222,7 @@ fn a_gap_in_the_floor_is_refused() {
 fn a_width_the_floor_does_not_cover_is_refused() {
     let mut v = frictionless();
     v["width"] = Value::from(8.0);
-    v["scene"]["width"] = Value::from(8);
+    v["origin"]["scene"]["width"] = Value::from(8);
     refused_everywhere(
         "floor-width",
         &v,
@@ -231,8 +251,11 @@ fn a_mobile_disk_below_the_floor_is_refused() {
 // ---- pile files: numbers and the law ----
 
 #[test]
-fn a_law_that_disagrees_with_the_scene_is_refused() {
-    let mut v = frictionless();
+fn a_version_1_law_that_disagrees_with_the_scene_is_refused() {
+    let v1 = to_v1(&frictionless());
+    let d = dir_with("v1-good", "p.json", &text(&v1));
+    accept(&d, &["info", "p.json"], &[]);
+    let mut v = v1;
     v["law"]["k_n"] = Value::from(5e3);
     refused_everywhere("law", &v, &["law.k_n", "5000.0", "scene"]);
 }
@@ -240,8 +263,21 @@ fn a_law_that_disagrees_with_the_scene_is_refused() {
 #[test]
 fn a_scene_n_that_disagrees_with_the_disks_is_refused() {
     let mut v = frictionless();
+    v["origin"]["scene"]["n"] = Value::from(31);
+    refused_everywhere("scene-n", &v, &["origin.scene.n", "31"]);
+    let mut v = to_v1(&frictionless());
     v["scene"]["n"] = Value::from(31);
-    refused_everywhere("scene-n", &v, &["scene.n", "31"]);
+    refused_everywhere("scene-n-v1", &v, &["field `scene.n`", "31"]);
+}
+
+#[test]
+fn settle_parameters_out_of_range_are_refused() {
+    let mut v = frictionless();
+    v["origin"]["settle"]["dt"] = Value::from(-1.0);
+    refused_everywhere("settle-dt", &v, &["origin.settle.dt", "-1.0"]);
+    let mut v = frictionless();
+    v["origin"]["settle"]["stop"]["checks_in_a_row"] = Value::from(0);
+    refused_everywhere("settle-stop", &v, &["origin.settle.stop.checks_in_a_row"]);
 }
 
 #[test]
@@ -276,7 +312,6 @@ fn extreme_stiffness_is_refused() {
     for (k, k_n) in [(0, 1e300), (1, 1e-300)] {
         let mut v = frictionless();
         v["law"]["k_n"] = Value::from(k_n);
-        v["scene"]["k_n"] = Value::from(k_n);
         refused_everywhere(&format!("kn-{k}"), &v, &["k_n", &format!("{k_n:?}")]);
     }
 }
@@ -1417,7 +1452,7 @@ fn run_fields_are_checked() {
         .enumerate()
     {
         let mut v = frictionless();
-        v["run"][f] = Value::from(*val);
+        v["origin"]["run"][f] = Value::from(*val);
         refused_everywhere(&format!("run-{k}"), &v, &[&format!("run.{f}")]);
     }
 }
@@ -1628,8 +1663,8 @@ fn more_impossible_piles_are_refused() {
     mobile_mut(&mut v)[3]["mass"] = Value::from(1e300);
     refused_everywhere("mass", &v, &["mobile[3].mass", "1e300"]);
     let mut v = frictionless();
-    v["scene"]["width"] = Value::from(20);
-    refused_everywhere("scene-width", &v, &["scene.width", "20"]);
+    v["origin"]["scene"]["width"] = Value::from(20);
+    refused_everywhere("scene-width", &v, &["origin.scene.width", "20"]);
     let mut v = frictionless();
     v["law"]["mu"] = Value::from(0.3);
     refused_everywhere("law-field", &v, &["mu"]);

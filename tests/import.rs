@@ -1,22 +1,19 @@
 //! Piles made elsewhere: LAMMPS dump and data files and CSV, written here in
 //! those tools' own formats, import to the same pile.
 
-use isopile::dem::{StopRule, settle};
-use isopile::pile::{Pile, Scene, read_pile};
+use isopile::pile::{Pile, Recipe, read_pile};
 
 use crate::util::*;
 
 fn source_pile() -> Pile {
-    let scene = Scene {
+    let scene = Recipe {
         n: 50,
         width: 8,
         k_n: 1e3,
         seed: 21,
-        ..Scene::default()
+        ..Recipe::default()
     };
-    settle(&scene, &StopRule::default(), &mut |_| {})
-        .unwrap()
-        .pile
+    crate::util::dem_settle(&scene).unwrap().pile
 }
 
 /// All disks, floor last, as (type, x, y, radius, mass); type 2 = floor.

@@ -17,13 +17,13 @@ fn pile(name: &str) -> Pile {
 /// The lowest `k` eigenvalues of K_ff by nalgebra (dense, all of them).
 fn nalgebra_lowest(p: &Pile, k: usize) -> Vec<f64> {
     let sp = StiffnessParams::default();
-    let rule = if sp.frictional(p.scene.friction) {
+    let rule = if sp.frictional(p.law.friction) {
         RattlerRule::Frictional
     } else {
         RattlerRule::Frictionless
     };
     let net = ContactNetwork::from_pile(p, rule).unwrap();
-    let s = assemble(&net, &p.law, p.scene.friction, &sp).unwrap();
+    let s = assemble(&net, &p.law, p.law.friction, &sp).unwrap();
     let a = s.ff_dense();
     let a = if s.symmetric {
         a

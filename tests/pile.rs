@@ -1,24 +1,21 @@
 //! The pile file: exact round trip, determinism, and rejection of bad files.
 
-use isopile::dem::{StopRule, settle};
-use isopile::pile::{Scene, read_pile, write_pile};
+use isopile::pile::{Recipe, read_pile, write_pile};
 
 use crate::util::*;
 
-fn small_scene() -> Scene {
-    Scene {
+fn small_scene() -> Recipe {
+    Recipe {
         n: 40,
         width: 8,
         k_n: 1e3,
         seed: 5,
-        ..Scene::default()
+        ..Recipe::default()
     }
 }
 
 fn small_pile_text() -> String {
-    let p = settle(&small_scene(), &StopRule::default(), &mut |_| {})
-        .unwrap()
-        .pile;
+    let p = crate::util::dem_settle(&small_scene()).unwrap().pile;
     let mut buf = Vec::new();
     write_pile(&p, &mut buf).unwrap();
     String::from_utf8(buf).unwrap()
@@ -26,13 +23,11 @@ fn small_pile_text() -> String {
 
 #[test]
 fn pile_round_trips_exactly() {
-    let scene = Scene {
+    let scene = Recipe {
         friction: isopile::law::Friction::Frictional,
         ..small_scene()
     };
-    let p = settle(&scene, &StopRule::default(), &mut |_| {})
-        .unwrap()
-        .pile;
+    let p = crate::util::dem_settle(&scene).unwrap().pile;
     assert!(
         p.contacts.iter().any(|c| c.s != 0.0),
         "frictional pile should store springs"
@@ -217,7 +212,7 @@ fn malformed_pile_files_are_rejected_with_the_field_and_value() {
         &["index.json", "contacts[0].i", "4000"],
     );
 
-    let version = good.replacen("\"version\": 1", "\"version\": 7", 1);
+    let version = good.replacen("\"version\": 2", "\"version\": 7", 1);
     d.write("version.json", &version);
     assert_error(
         &d.run(&["info", "version.json"]),

@@ -4,10 +4,9 @@
 
 use std::sync::OnceLock;
 
-use isopile::dem::{StopRule, settle};
 use isopile::law::{ContactLaw, Friction};
 use isopile::network::{ContactNetwork, RattlerRule};
-use isopile::pile::{Disk, Pile, RunInfo, Scene, write_pile};
+use isopile::pile::{Disk, Origin, Pile, Recipe, RunInfo, write_pile};
 use isopile::response::{ResponseParams, Site, push_floor_disk};
 use isopile::stiffness::{self, Component, Prestress, StiffnessParams, Tangential};
 
@@ -31,27 +30,30 @@ fn hand_pile(
     law: ContactLaw,
     friction: Friction,
 ) -> Pile {
-    let scene = Scene {
+    let recipe = Recipe {
         n: mobile.len(),
         width: width as u32,
         k_n: law.k_n,
         friction,
-        ..Scene::default()
+        ..Recipe::default()
     };
     Pile {
         width,
         floor,
         mobile,
         contacts: Vec::new(),
-        scene,
-        law,
-        run: RunInfo {
-            steps: 0,
-            time: 0.0,
-            dt: 1e-3,
-            max_kinetic_energy: 0.0,
-            stop_rule: "built by hand".into(),
-            finish: None,
+        law: ContactLaw { friction, ..law },
+        origin: Origin::Settled {
+            scene: recipe.scene(),
+            settle: recipe.settle_params(),
+            run: RunInfo {
+                steps: 0,
+                time: 0.0,
+                dt: 1e-3,
+                max_kinetic_energy: 0.0,
+                stop_rule: "built by hand".into(),
+                finish: None,
+            },
         },
         isopile_version: "test".into(),
     }
@@ -185,7 +187,7 @@ fn sparse_solution_equals_dense_solve_on_small_settled_piles() {
         for t in [Tangential::Auto, Tangential::On, Tangential::Off] {
             for p in [Prestress::On, Prestress::Off] {
                 let rp = params(t, p, Site::All);
-                if pile.scene.friction == Friction::Frictional && t == Tangential::Off {
+                if pile.law.friction == Friction::Frictional && t == Tangential::Off {
                     // a frictional pile (z ~ 3.2 < 4) without its tangential
                     // springs has floppy modes: an error, not a response
                     let e = push_floor_disk(pile, &rp).unwrap_err().to_string();
@@ -193,21 +195,21 @@ fn sparse_solution_equals_dense_solve_on_small_settled_piles() {
                     continue;
                 }
                 let r = push_floor_disk(pile, &rp)
-                    .unwrap_or_else(|e| panic!("{:?} {t:?} {p:?}: {e}", pile.scene.friction));
+                    .unwrap_or_else(|e| panic!("{:?} {t:?} {p:?}: {e}", pile.law.friction));
                 assert!(
                     r.diagnostics.relative_residual <= 1e-10,
                     "residual {}",
                     r.diagnostics.relative_residual
                 );
-                let frictional = rp.stiffness.frictional(pile.scene.friction);
+                let frictional = rp.stiffness.frictional(pile.law.friction);
                 let rule = if frictional {
                     RattlerRule::Frictional
                 } else {
                     RattlerRule::Frictionless
                 };
                 let net = ContactNetwork::from_pile(pile, rule).unwrap();
-                let k = stiffness::assemble(&net, &pile.law, pile.scene.friction, &rp.stiffness)
-                    .unwrap();
+                let k =
+                    stiffness::assemble(&net, &pile.law, pile.law.friction, &rp.stiffness).unwrap();
                 assert_eq!(k.dofs, r.dofs);
                 let dense = k.ff_dense().lu();
                 for (s, &site) in r.sites.iter().enumerate() {
@@ -401,7 +403,7 @@ fn md_push_check<F: isopile::law::FrictionModel>(pile: &Pile) -> f64 {
     let r = push_floor_disk(pile, &params(Tangential::Auto, Prestress::On, Site::Center)).unwrap();
     let site = r.sites[0] as usize;
     let push = 3e-3 * r.linear_limit[0].expect("some contact opens");
-    let dt = pile.run.dt;
+    let dt = pile.run().expect("settled").dt;
     let mut sys = System::<F>::new(pile.width, &pile.mobile, &pile.floor, pile.law, 0.1);
     for c in &pile.contacts {
         let j = if c.floor { n as u32 + c.j } else { c.j };
@@ -472,7 +474,7 @@ fn md_push_check<F: isopile::law::FrictionModel>(pile: &Pile) -> f64 {
     }
     eprintln!(
         "{:?}: MD vs linear, worst {worst:.3e} of max |d| {d_max:.3e}",
-        pile.scene.friction
+        pile.law.friction
     );
     worst / d_max
 }
@@ -527,17 +529,15 @@ fn stiff() -> &'static (Pile, Pile) {
     static PILES: OnceLock<(Pile, Pile)> = OnceLock::new();
     PILES.get_or_init(|| {
         let make = |friction| {
-            let scene = Scene {
+            let scene = Recipe {
                 n: 24,
                 width: 6,
                 k_n: 1e8,
                 friction,
                 seed: 1,
-                ..Scene::default()
+                ..Recipe::default()
             };
-            settle(&scene, &StopRule::default(), &mut |_| {})
-                .expect("settles")
-                .pile
+            crate::util::dem_settle(&scene).expect("settles").pile
         };
         std::thread::scope(|sc| {
             let a = sc.spawn(|| make(Friction::Frictionless));
@@ -571,15 +571,15 @@ fn stiff_near_isostatic_piles_are_solved_to_round_off() {
                 let res = r.diagnostics.relative_residual;
                 assert!(res <= 1e-12, "{t:?} {pre:?}: residual {res}");
                 // the dense solve, from the same network and assembly
-                let frictional = rp.stiffness.frictional(pile.scene.friction);
+                let frictional = rp.stiffness.frictional(pile.law.friction);
                 let rule = if frictional {
                     RattlerRule::Frictional
                 } else {
                     RattlerRule::Frictionless
                 };
                 let net = ContactNetwork::from_pile(pile, rule).unwrap();
-                let k = stiffness::assemble(&net, &pile.law, pile.scene.friction, &rp.stiffness)
-                    .unwrap();
+                let k =
+                    stiffness::assemble(&net, &pile.law, pile.law.friction, &rp.stiffness).unwrap();
                 let lu = k.ff_dense().full_piv_lu();
                 for (s, &site) in r.sites.iter().enumerate() {
                     let b = nalgebra::DVector::from_vec(k.push_rhs(site));
@@ -628,7 +628,7 @@ fn k_is_the_tangent_of_the_dem_forces_through_the_network_and_the_boundary() {
             tangential,
             prestress: Prestress::On,
         };
-        let frictional = sp.frictional(pile.scene.friction);
+        let frictional = sp.frictional(pile.law.friction);
         let rule = if frictional {
             RattlerRule::Frictional
         } else {
@@ -639,7 +639,7 @@ fn k_is_the_tangent_of_the_dem_forces_through_the_network_and_the_boundary() {
             net.contacts.iter().any(|c| c.geom.image != 0),
             "{what}: no contact through the periodic boundary"
         );
-        let k = stiffness::assemble(&net, &pile.law, pile.scene.friction, &sp).unwrap();
+        let k = stiffness::assemble(&net, &pile.law, pile.law.friction, &sp).unwrap();
         let kd = k.ff_dense();
         let law = isopile::law::ContactLaw {
             k_t: k.k_t,
@@ -746,7 +746,9 @@ fn a_floppy_mode_is_named_by_the_disk_that_carries_it() {
             radius: r,
             mass: 4.0 * r * r,
         });
-        p.scene.n += 1;
+        if let Origin::Settled { scene, .. } = &mut p.origin {
+            scene.n += 1;
+        }
         let new = p.mobile.len() - 1;
         for pre in [Prestress::On, Prestress::Off] {
             let e = push_floor_disk(&p, &params(Tangential::Auto, pre, Site::Center))
@@ -755,7 +757,7 @@ fn a_floppy_mode_is_named_by_the_disk_that_carries_it() {
             assert!(
                 e.contains(&format!("moves mobile disk {new} ")),
                 "{:?} {pre:?}: the floppy disk {new} (on {top}) is not named: {e}",
-                p.scene.friction
+                p.law.friction
             );
             assert!(e.contains("floppy"), "{e}");
         }

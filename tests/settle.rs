@@ -13,14 +13,14 @@ fn settle_small_pile_writes_a_loadable_file() {
     assert!(stdout(&o).contains("z "), "{}", stdout(&o));
     let pile = isopile::pile::read_pile(std::fs::File::open(d.join("p.json")).unwrap()).unwrap();
     assert_eq!(pile.mobile.len(), 40);
-    assert!(pile.run.max_kinetic_energy < 1e-15);
+    assert!(pile.max_kinetic_energy() < 1e-15);
 }
 
 /// Run the DEM from the pile `form::settle` left and return the largest
 /// per-disk kinetic energy seen at each check of the stop rule's window.
 fn kinetic_energy_after<F: isopile::law::FrictionModel>(
     pile: &isopile::pile::Pile,
-    scene: &isopile::pile::Scene,
+    scene: &isopile::pile::Recipe,
 ) -> Vec<f64> {
     use isopile::dem::{Integrator, Newtonian, StopRule, System};
     let rule = StopRule::default();
@@ -45,22 +45,24 @@ fn kinetic_energy_after<F: isopile::law::FrictionModel>(
 /// check window, frictionless and frictional.
 #[test]
 fn a_finished_pile_stays_at_rest_under_the_dem() {
-    use isopile::dem::StopRule;
     use isopile::law::{Friction, Frictional, Frictionless};
-    use isopile::pile::{Finish, Scene};
+    use isopile::pile::{Finish, Recipe};
     for friction in [Friction::Frictionless, Friction::Frictional] {
-        let scene = Scene {
+        let scene = Recipe {
             n: 80,
             width: 10,
             k_n: 1e5,
             friction,
             seed: 2,
             finish: Finish::Newton,
-            ..Scene::default()
+            ..Recipe::default()
         };
-        let settled = isopile::form::settle(&scene, &StopRule::default(), &mut |_| {}).unwrap();
+        let settled = crate::util::form_settle(&scene).unwrap();
         let pile = settled.pile;
-        let finish = pile.run.finish.as_ref().expect("finished by Newton");
+        let finish = pile
+            .run()
+            .and_then(|r| r.finish.as_ref())
+            .expect("finished by Newton");
         assert!(
             finish.residual.is_some_and(|r| r <= 1e-10),
             "{friction:?}: residual {:?}",
@@ -86,23 +88,20 @@ fn a_finished_pile_stays_at_rest_under_the_dem() {
 /// percent (one seed; the statistics over seeds are in the README).
 #[test]
 fn implicit_and_explicit_viscous_settles_end_at_rest() {
-    use isopile::dem::StopRule;
     use isopile::law::Frictionless;
-    use isopile::pile::{Dynamics, Integration, Scene};
+    use isopile::pile::{Dynamics, Integration, Recipe};
     let mut z = Vec::new();
     for integrator in [Integration::Implicit, Integration::Explicit] {
-        let scene = Scene {
+        let scene = Recipe {
             n: 60,
             width: 8,
             k_n: 1e4,
             dynamics: Dynamics::Viscous,
             seed: 3,
             integrator,
-            ..Scene::default()
+            ..Recipe::default()
         };
-        let pile = isopile::form::settle(&scene, &StopRule::default(), &mut |_| {})
-            .unwrap()
-            .pile;
+        let pile = crate::util::form_settle(&scene).unwrap().pile;
         for e in kinetic_energy_after::<Frictionless>(&pile, &scene) {
             assert!(e < scene.stop_ke, "{integrator:?}: KE {e:e}");
         }
@@ -126,21 +125,18 @@ fn implicit_and_explicit_viscous_settles_end_at_rest() {
 /// for the same simulated time; the implicit one a few thousand.
 #[test]
 fn the_implicit_step_is_not_held_short_by_round_off_errors() {
-    use isopile::dem::StopRule;
-    use isopile::pile::{Dynamics, Integration, Scene};
-    let scene = Scene {
+    use isopile::pile::{Dynamics, Integration, Recipe};
+    let scene = Recipe {
         n: 100,
         width: 10,
         k_n: 1e5,
         dynamics: Dynamics::Viscous,
         seed: 1,
         integrator: Integration::Implicit,
-        ..Scene::default()
+        ..Recipe::default()
     };
-    let run = isopile::form::settle(&scene, &StopRule::default(), &mut |_| {})
-        .unwrap()
-        .pile
-        .run;
+    let pile = crate::util::form_settle(&scene).unwrap().pile;
+    let run = pile.run().unwrap();
     let explicit_steps = run.time / scene.dt.unwrap_or(0.08 * scene.drag() / scene.k_n);
     assert!(
         run.steps < 10_000 && (run.steps as f64) < explicit_steps / 50.0,
@@ -156,19 +152,21 @@ fn the_implicit_step_is_not_held_short_by_round_off_errors() {
 /// motion left at 1e-15); each row is a pile settled from scratch.
 #[test]
 fn resettle_rows_of_the_dem_and_the_finish_agree() {
-    use isopile::pile::{Finish, Scene};
+    use isopile::pile::{Finish, Recipe};
     use isopile::response::{resettle, settle_ends};
-    let scene = Scene {
+    let scene = Recipe {
         n: 60,
         width: 8,
         k_n: 1e5,
         seed: 2,
-        ..Scene::default()
+        ..Recipe::default()
     };
-    let ends = settle_ends(&scene);
+    let (what, law, params) = scene.resolve().unwrap();
+    let ends = settle_ends(&params);
     assert_eq!(ends.last(), Some(&(Finish::Newton, 1e-9)));
-    let dem = resettle(&scene, Finish::None, 1e-15).unwrap();
-    let finish = resettle(&scene, Finish::Newton, 1e-9).unwrap();
+    let parts = (&what, &law, &params);
+    let dem = resettle(parts, Finish::None, 1e-15).unwrap();
+    let finish = resettle(parts, Finish::Newton, 1e-9).unwrap();
     assert_eq!(dem.contacts, finish.contacts);
     let (a, b) = (dem.d_y_center.unwrap(), finish.d_y_center.unwrap());
     assert!(

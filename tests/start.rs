@@ -12,7 +12,7 @@ use isopile::dem::{
 use isopile::geometry::CellList;
 use isopile::law::{Friction, FrictionModel, Frictional, Frictionless};
 use isopile::math::{Real, Vec2, min_image, wrap_x};
-use isopile::pile::{Disk, RunInfo, Scene};
+use isopile::pile::{Disk, Origin, Recipe, RunInfo, Scene};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
@@ -81,7 +81,7 @@ fn old_random_start(scene: &Scene) -> Vec<Disk> {
 }
 
 /// Settle `mobile` as `scene` says and return z = (2 N_mm + N_mf) / N.
-fn settled_z<F: FrictionModel>(scene: &Scene, mobile: &[Disk]) -> Real {
+fn settled_z<F: FrictionModel>(scene: &Recipe, mobile: &[Disk]) -> Real {
     let floor = floor_disks(scene.width);
     let dt = scene.time_step();
     let mut sys = System::<F>::new(
@@ -110,7 +110,12 @@ fn settled_z<F: FrictionModel>(scene: &Scene, mobile: &[Disk]) -> Real {
         stop_rule: String::new(),
         finish: None,
     };
-    let pile = freeze(&sys, &floor, scene.clone(), run);
+    let origin = Origin::Settled {
+        scene: scene.scene(),
+        settle: scene.settle_params(),
+        run,
+    };
+    let pile = freeze(&sys, &floor, origin);
     let n_mf = pile.contacts.iter().filter(|c| c.floor).count();
     let n_mm = pile.contacts.len() - n_mf;
     (2 * n_mm + n_mf) as Real / scene.n as Real
@@ -171,18 +176,18 @@ fn issue_12_random_start_keeps_the_z_statistics_of_settled_piles() {
     let z: Vec<Real> = jobs
         .par_iter()
         .map(|&(friction, k_n, seed, old)| {
-            let scene = Scene {
+            let scene = Recipe {
                 n: 200,
                 width: 10,
                 k_n,
                 friction,
                 seed,
-                ..Scene::default()
+                ..Recipe::default()
             };
             let mobile = if old {
-                old_random_start(&scene)
+                old_random_start(&scene.scene())
             } else {
-                initial_disks(&scene)
+                initial_disks(&scene.scene())
             };
             match friction {
                 Friction::Frictionless => settled_z::<Frictionless>(&scene, &mobile),

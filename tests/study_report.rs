@@ -4,7 +4,6 @@
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-use isopile::dem::{StopRule, settle};
 use isopile::pile::write_pile;
 use isopile::study::record::pile_file_name;
 use isopile::study::report::fit::{Sample, bootstrap_fit, fit_power_law, fit_samples};
@@ -262,9 +261,7 @@ fn study_report_writes_every_file_and_recovers_table1() {
     std::fs::create_dir_all(dir.join("results/piles")).unwrap();
     for r in &recs {
         if r.ensemble == "response" && r.k_n == 1e4 && r.seed == 1 {
-            let pile = settle(&r.scene, &StopRule::default(), &mut |_| {})
-                .unwrap()
-                .pile;
+            let pile = crate::util::dem_settle(&r.scene).unwrap().pile;
             let f = std::fs::File::create(dir.join("results/piles").join(pile_file_name(&r.key)))
                 .unwrap();
             write_pile(&pile, f).unwrap();

@@ -91,21 +91,38 @@ pub fn settled() -> &'static (isopile::pile::Pile, isopile::pile::Pile) {
         std::sync::OnceLock::new();
     PILES.get_or_init(|| {
         let make = |friction| {
-            let scene = isopile::pile::Scene {
+            let scene = isopile::pile::Recipe {
                 n: 60,
                 width: 8,
                 k_n: 1e3,
                 friction,
                 seed: 2,
-                ..isopile::pile::Scene::default()
+                ..isopile::pile::Recipe::default()
             };
-            isopile::dem::settle(&scene, &isopile::dem::StopRule::default(), &mut |_| {})
-                .expect("settles")
-                .pile
+            crate::util::dem_settle(&scene).expect("settles").pile
         };
         (
             make(isopile::pile::Friction::Frictionless),
             make(isopile::pile::Friction::Frictional),
         )
     })
+}
+
+/// Resolve `recipe` and settle it by the DEM alone ([`isopile::dem::settle`]).
+#[allow(dead_code)]
+pub fn dem_settle(
+    recipe: &isopile::pile::Recipe,
+) -> Result<isopile::dem::Settled, isopile::dem::SettleError> {
+    let (scene, law, params) = recipe.resolve()?;
+    isopile::dem::settle(&scene, &law, &params, &mut |_| {})
+}
+
+/// Resolve `recipe` and settle it with the finish it asks for
+/// ([`isopile::form::settle`]).
+#[allow(dead_code)]
+pub fn form_settle(
+    recipe: &isopile::pile::Recipe,
+) -> Result<isopile::dem::Settled, isopile::dem::SettleError> {
+    let (scene, law, params) = recipe.resolve()?;
+    isopile::form::settle(&scene, &law, &params, &mut |_| {})
 }

@@ -7,9 +7,9 @@ use std::time::{Duration, Instant};
 use anyhow::{Context, Result};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 
-use isopile::dem::{Progress, StopRule};
+use isopile::dem::Progress;
 use isopile::form::settle;
-use isopile::pile::{Dynamics, Finish, Friction, Init, Integration, Scene, read_scene};
+use isopile::pile::{Dynamics, Finish, Friction, Init, Integration, Recipe, read_scene};
 use isopile::report::{settle_preflight, settle_progress, settle_summary, write_settled};
 
 use super::util::stdout;
@@ -76,10 +76,10 @@ pub struct Args {
 }
 
 impl Args {
-    fn scene(&self) -> Result<Scene> {
+    fn scene(&self) -> Result<Recipe> {
         let mut scene = match &self.scene {
             Some(path) => read_scene(path)?,
-            None => Scene::default(),
+            None => Recipe::default(),
         };
         if let Some(v) = self.n {
             scene.n = v;
@@ -153,7 +153,8 @@ pub fn run(args: Args) -> Result<()> {
         let rate = p.steps as f64 * n / start.elapsed().as_secs_f64().max(1e-9);
         bar.set_message(settle_progress(p, rate));
     };
-    let settled = settle(&scene, &StopRule::default(), &mut callback);
+    let (what, law, params) = scene.resolve()?;
+    let settled = settle(&what, &law, &params, &mut callback);
     bar.finish_and_clear();
     let settled =
         settled.with_context(|| format!("settling {} (seed {})", scene.procedure(), scene.seed))?;
@@ -161,7 +162,7 @@ pub fn run(args: Args) -> Result<()> {
     let pile = &settled.pile;
     write_settled(&args.output, args.csv.as_deref(), pile)?;
     let mut out = stdout();
-    settle_summary(&mut out, &args.output, &scene, pile, wall)?;
+    settle_summary(&mut out, &args.output, pile, wall)?;
     out.flush()?;
     Ok(())
 }

@@ -91,10 +91,13 @@ pub fn run(args: Args) -> Result<()> {
     let mut out = stdout();
     tradeoff_table(&mut out, &path, site, &rows)?;
     if args.settle {
+        let (Some(scene), Some(params)) = (pile.scene(), pile.settle_params()) else {
+            anyhow::bail!("--settle settles the pile's scene again, and an imported pile has none");
+        };
         tradeoff_settle_header(&mut out, pile)?;
         let mut previous = None;
-        for (finish, stop) in settle_ends(&pile.scene) {
-            let row = resettle(&pile.scene, finish, stop)?;
+        for (finish, stop) in settle_ends(params) {
+            let row = resettle((scene, &pile.law, params), finish, stop)?;
             tradeoff_settle_row(&mut out, &row, previous)?;
             previous = row.d_y_center;
         }

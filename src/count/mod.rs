@@ -272,7 +272,7 @@ pub struct CountReport {
 
 /// Count a pile: coordination, rattlers, rank, clusters and $\zeta$.
 pub fn count(pile: &Pile, params: &CountParams) -> Result<CountReport, CountError> {
-    let dofs = params.tangential.dofs(pile.scene.friction);
+    let dofs = params.tangential.dofs(pile.law.friction);
     let mut net = ContactNetwork::from_pile(pile, dofs.rattler_rule())?;
     if !params.remove_rattlers {
         net.rattler.iter_mut().for_each(|r| *r = false);
@@ -285,7 +285,7 @@ pub fn count(pile: &Pile, params: &CountParams) -> Result<CountReport, CountErro
     }
     let coordination = coordination(pile, &net);
     let (rigidity, clusters) = rigidity(pile, &net, dofs, params.numeric, params.clusters)?;
-    let zeta = (pile.law.k_t > 0.0 && pile.scene.friction == Friction::Frictional)
+    let zeta = (pile.law.k_t > 0.0 && pile.law.friction == Friction::Frictional)
         .then(|| zeta_histogram(net.contacts.iter(), &pile.law));
     Ok(CountReport {
         coordination,

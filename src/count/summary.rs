@@ -44,7 +44,7 @@ impl Stat {
 /// [`Group::FIGURES`].
 #[derive(Clone, Debug, PartialEq)]
 pub struct Group {
-    /// `Scene::procedure()`, e.g. `newtonian-random-frictionless`.
+    /// `Pile::procedure()`, e.g. `newtonian-random-frictionless`.
     pub procedure: String,
     /// Normal stiffness of the group.
     pub k_n: Real,
@@ -103,7 +103,7 @@ pub fn summarize<'a>(items: impl IntoIterator<Item = (&'a Pile, &'a CountReport)
     let mut groups: BTreeMap<(String, u64), Vec<[Real; 15]>> = BTreeMap::new();
     for (pile, r) in items {
         groups
-            .entry((pile.scene.procedure(), pile.scene.k_n.to_bits()))
+            .entry((pile.procedure(), pile.law.k_n.to_bits()))
             .or_default()
             .push(figures(r));
     }

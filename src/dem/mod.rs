@@ -1,6 +1,8 @@
 //! Settling: the only module that advances time.
 //!
-//! Reads a [`Scene`](crate::pile::Scene); produces a settled
+//! Reads a [`Scene`](crate::pile::Scene), its
+//! [`ContactLaw`](crate::law::ContactLaw) and
+//! [`SettleParams`](crate::pile::SettleParams); produces a settled
 //! [`Pile`](crate::pile::Pile). Entry point: [`settle`]. Next stage:
 //! [`crate::network`].
 //!
@@ -29,7 +31,11 @@ pub use push::{
     MAX_PUSH, PushError, PushOutcome, PushParams, RampShape, Reference, StopReason, slow_push,
 };
 pub use settle::{
-    Progress, RunSummary, SKIN, SettleError, Settled, StopCheck, StopRule,
-    checked_max_kinetic_energy, freeze, settle, settle_system, settle_system_from,
+    Progress, RunSummary, SKIN, SettleError, Settled, StopCheck, checked_max_kinetic_energy,
+    freeze, settle, settle_system, settle_system_from,
 };
+
+/// When a pile counts as settled (a settle parameter, so it lives with
+/// them in [`crate::pile`]).
+pub use crate::pile::StopRule;
 pub use system::{Integrator, Newtonian, System, Viscous};

@@ -1,8 +1,8 @@
-use super::settle::{SettleError, StopRule, checked_max_kinetic_energy, settle_system};
+use super::settle::{SettleError, checked_max_kinetic_energy, settle_system};
 use super::system::{Integrator, Newtonian, System, Viscous};
 use crate::law::{ContactLaw, Friction, FrictionModel, Frictional, Frictionless};
 use crate::math::{Real, Vec2};
-use crate::pile::{Dynamics, Pile};
+use crate::pile::{Dynamics, Pile, StopRule};
 
 impl<F: FrictionModel> System<F> {
     /// The state of a saved pile, at rest, with every stored tangential
@@ -133,13 +133,12 @@ pub struct PushParams {
     /// How the thresholds must hold: checks spaced `check_interval`,
     /// `checks_in_a_row` consecutive passes.
     pub rule: StopRule,
-    /// Friction model simulated (the pile's by default; `Frictional` on a
-    /// frictionless pile is the frictional response of a frictionless pile,
-    /// springs starting at 0).
-    pub friction: Friction,
-    /// Contact law simulated (the pile's by default).
+    /// Contact law simulated, and with its friction the friction model (the
+    /// pile's by default; a frictional law on a frictionless pile is the
+    /// frictional response of a frictionless pile, springs starting at 0).
     pub law: ContactLaw,
-    /// Equation of motion and drag (the pile's scene by default).
+    /// Equation of motion and drag (the pile's settle's by default,
+    /// [`Pile::dynamics`]).
     pub dynamics: Dynamics,
     /// Drag of the viscous equation.
     pub gamma: Real,
@@ -170,10 +169,9 @@ impl PushParams {
             reference: Reference::Relaxed,
             max_time: 5000.0,
             rule: StopRule::default(),
-            friction: pile.scene.friction,
             law: pile.law,
-            dynamics: pile.scene.dynamics,
-            gamma: pile.scene.drag(),
+            dynamics: pile.dynamics(),
+            gamma: pile.drag(),
             dt: push_time_step(pile),
             anchored: true,
         }
@@ -181,12 +179,14 @@ impl PushParams {
 }
 
 /// The time step of the push MD: the settling rule of
-/// [`Scene::time_step`](crate::pile::Scene::time_step) with the pile's own
+/// [`Recipe::time_step`](crate::pile::Recipe::time_step) with the pile's own
 /// lightest disk (Newtonian: $0.05\sqrt{m_{min}/k_n}$; an imported pile's
 /// disks may be far lighter than the paper's $0.81\,m_0$), or the step the
-/// pile was settled with when that lies within a factor 10 below it.
+/// pile was settled with when that lies within a factor 10 below it (for
+/// an imported pile, the step of the recipe version 1 stood in for it,
+/// [`Recipe::for_import`](crate::pile::Recipe::for_import), as it was).
 pub fn push_time_step(pile: &Pile) -> Real {
-    let rule = match pile.scene.dynamics {
+    let rule = match pile.dynamics() {
         Dynamics::Newtonian => {
             let m_min = pile
                 .mobile
@@ -195,9 +195,13 @@ pub fn push_time_step(pile: &Pile) -> Real {
                 .fold(Real::INFINITY, Real::min);
             0.05 * (m_min / pile.law.k_n).sqrt()
         }
-        Dynamics::Viscous => 0.08 * pile.scene.drag() / pile.law.k_n,
+        Dynamics::Viscous => 0.08 * pile.drag() / pile.law.k_n,
     };
-    let run = pile.run.dt;
+    let run = match (pile.run(), pile.import_recipe()) {
+        (Some(run), _) => run.dt,
+        (None, Some(stand_in)) => stand_in.time_step(),
+        (None, None) => Real::NAN,
+    };
     if run.is_finite() && run <= rule && run >= 0.1 * rule {
         run
     } else {
@@ -353,7 +357,7 @@ pub fn slow_push(pile: &Pile, params: &PushParams) -> Result<PushOutcome, PushEr
             });
         }
     }
-    match (params.friction, params.dynamics) {
+    match (params.law.friction, params.dynamics) {
         (Friction::Frictionless, Dynamics::Newtonian) => {
             run::<Frictionless, _>(pile, params, Newtonian)
         }

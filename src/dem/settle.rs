@@ -1,47 +1,11 @@
-use serde::{Deserialize, Serialize};
-
 use super::init::{floor_disks, initial_disks};
 use super::system::{Integrator, Newtonian, System, Viscous};
-use crate::law::{Friction, FrictionModel, Frictional, Frictionless};
+use crate::law::{ContactLaw, Friction, FrictionModel, Frictional, Frictionless};
 use crate::math::{Real, min_image, wrap_x};
-use crate::pile::{Contact, Disk, Dynamics, Pile, RunInfo, Scene, SceneError};
-
-/// When a pile counts as settled.
-///
-/// Every disk's kinetic energy must stay below the threshold at
-/// `checks_in_a_row` consecutive checks spaced by `check_interval` of
-/// simulated time, so a slow collective oscillation that passes the test
-/// for an instant does not stop the run (PHYSICS.md § The pile).
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-pub struct StopRule {
-    /// Simulated time between checks (sqrt(sigma0/g)).
-    pub check_interval: Real,
-    /// Consecutive checks that must pass.
-    pub checks_in_a_row: u32,
-}
-
-impl Default for StopRule {
-    /// Checks every 0.5 time units, 8 in a row: 4 time units below the
-    /// threshold, longer than the period of the slowest vertical mode of a
-    /// 20-layer pile at k_n >= 1e3 (about $2\pi \cdot 20/\sqrt{k_n}$).
-    fn default() -> Self {
-        Self {
-            check_interval: 0.5,
-            checks_in_a_row: 8,
-        }
-    }
-}
-
-impl StopRule {
-    /// The rule in words, as recorded in the pile file.
-    pub fn describe(&self, stop_ke: Real) -> String {
-        format!(
-            "max per-disk kinetic energy (translational + rotational) < {stop_ke:e} m0 g sigma0 \
-             at {} consecutive checks spaced {} sqrt(sigma0/g)",
-            self.checks_in_a_row, self.check_interval
-        )
-    }
-}
+use crate::pile::{
+    Contact, Disk, Dynamics, Origin, Pile, Recipe, RunInfo, Scene, SceneError, SettleParams,
+    StopRule,
+};
 
 /// Where a settling run is, reported at every check.
 #[derive(Clone, Copy, Debug)]
@@ -121,46 +85,43 @@ pub struct RunSummary {
     pub max_kinetic_energy: Real,
 }
 
-/// Settle a scene: build the initial configuration and the floor, integrate
-/// under gravity with the scene's friction model and equation of motion
-/// until [`StopRule`] holds, and freeze the result as a [`Pile`].
+/// Settle `scene` with contact law `law`: build the initial configuration
+/// and the floor, integrate under gravity with the law's friction model and
+/// the equation of motion of `params` (explicit steps of `params.dt`) until
+/// `params.stop` holds below `params.stop_ke`, and freeze the result as a
+/// [`Pile`] whose origin records the three. `params.finish` and
+/// `params.integrator` are not read: the DEM alone is the paper's
+/// procedure, and `form::settle` the one that reads them.
 ///
-/// `progress` is called at every check (the CLI draws a progress bar).
+/// The parts are first checked with the limits of a scene file
+/// ([`Recipe::from_parts`], [`Recipe::validate`]). `progress` is called at
+/// every check (the CLI draws a progress bar).
 pub fn settle(
     scene: &Scene,
-    rule: &StopRule,
+    law: &ContactLaw,
+    params: &SettleParams,
     progress: &mut dyn FnMut(&Progress),
 ) -> Result<Settled, SettleError> {
-    scene.validate()?;
+    Recipe::from_parts(scene, law, params).validate()?;
     let mobile = initial_disks(scene);
     let floor = floor_disks(scene.width);
-    match (scene.friction, scene.dynamics) {
+    let parts = (scene, law, params);
+    let viscous = Viscous {
+        gamma: params.gamma,
+    };
+    match (law.friction, params.dynamics) {
         (Friction::Frictionless, Dynamics::Newtonian) => {
-            run::<Frictionless, _>(scene, Newtonian, &mobile, &floor, rule, progress)
+            run::<Frictionless, _>(parts, Newtonian, &mobile, &floor, progress)
         }
         (Friction::Frictional, Dynamics::Newtonian) => {
-            run::<Frictional, _>(scene, Newtonian, &mobile, &floor, rule, progress)
+            run::<Frictional, _>(parts, Newtonian, &mobile, &floor, progress)
         }
-        (Friction::Frictionless, Dynamics::Viscous) => run::<Frictionless, _>(
-            scene,
-            Viscous {
-                gamma: scene.drag(),
-            },
-            &mobile,
-            &floor,
-            rule,
-            progress,
-        ),
-        (Friction::Frictional, Dynamics::Viscous) => run::<Frictional, _>(
-            scene,
-            Viscous {
-                gamma: scene.drag(),
-            },
-            &mobile,
-            &floor,
-            rule,
-            progress,
-        ),
+        (Friction::Frictionless, Dynamics::Viscous) => {
+            run::<Frictionless, _>(parts, viscous, &mobile, &floor, progress)
+        }
+        (Friction::Frictional, Dynamics::Viscous) => {
+            run::<Frictional, _>(parts, viscous, &mobile, &floor, progress)
+        }
     }
 }
 
@@ -168,22 +129,21 @@ pub fn settle(
 pub const SKIN: Real = 0.1;
 
 fn run<F: FrictionModel, I: Integrator>(
-    scene: &Scene,
+    (scene, law, params): (&Scene, &ContactLaw, &SettleParams),
     integrator: I,
     mobile: &[Disk],
     floor: &[Disk],
-    rule: &StopRule,
     progress: &mut dyn FnMut(&Progress),
 ) -> Result<Settled, SettleError> {
-    let law = scene.contact_law();
-    let dt = scene.time_step();
-    let mut sys = System::<F>::new(scene.width as Real, mobile, floor, law, SKIN);
+    let dt = params.dt;
+    let rule = &params.stop;
+    let mut sys = System::<F>::new(scene.width as Real, mobile, floor, *law, SKIN);
     let summary = settle_system(
         &mut sys,
         &integrator,
         dt,
-        scene.stop_ke,
-        scene.max_time,
+        params.stop_ke,
+        params.max_time,
         rule,
         progress,
     )?;
@@ -192,11 +152,16 @@ fn run<F: FrictionModel, I: Integrator>(
         time: summary.time,
         dt,
         max_kinetic_energy: summary.max_kinetic_energy,
-        stop_rule: rule.describe(scene.stop_ke),
+        stop_rule: rule.describe(params.stop_ke),
         finish: None,
     };
+    let origin = Origin::Settled {
+        scene: *scene,
+        settle: *params,
+        run,
+    };
     Ok(Settled {
-        pile: freeze(&sys, floor, scene.clone(), run),
+        pile: freeze(&sys, floor, origin),
         rebuilds: sys.rebuilds,
     })
 }
@@ -337,14 +302,10 @@ impl<'a> StopCheck<'a> {
     }
 }
 
-/// Freeze a system into a [`Pile`]: mobile x wrapped into [0, L), contacts
-/// (overlap > 0) with their springs and periodic images.
-pub fn freeze<F: FrictionModel>(
-    sys: &System<F>,
-    floor: &[Disk],
-    scene: Scene,
-    run: RunInfo,
-) -> Pile {
+/// Freeze a system into a [`Pile`] of origin `origin`: mobile x wrapped
+/// into [0, L), contacts (overlap > 0) with their springs and periodic
+/// images, the system's contact law.
+pub fn freeze<F: FrictionModel>(sys: &System<F>, floor: &[Disk], origin: Origin) -> Pile {
     let n = sys.n_mobile;
     let width = sys.width;
     let mobile: Vec<Disk> = (0..n)
@@ -385,8 +346,7 @@ pub fn freeze<F: FrictionModel>(
         mobile,
         contacts,
         law: sys.law,
-        scene,
-        run,
+        origin,
         isopile_version: env!("CARGO_PKG_VERSION").to_string(),
     }
 }

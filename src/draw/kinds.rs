@@ -81,7 +81,7 @@ pub fn title(pile: &Pile, net: &ContactNetwork, label: &str) -> String {
         "{head}N = {n}, L = {}, k_n = {:e}, {}, z = {z:.3}",
         pile.width,
         pile.law.k_n,
-        pile.scene.procedure()
+        pile.procedure()
     )
 }
 
@@ -130,7 +130,7 @@ fn forces(pile: &Pile, c: &NetContact) -> (Real, Real) {
 
 /// Whether a pile carries tangential forces to colour.
 pub fn has_friction(pile: &Pile) -> bool {
-    pile.scene.friction == Friction::Frictional && pile.law.k_t > 0.0
+    pile.law.friction == Friction::Frictional && pile.law.k_t > 0.0
 }
 
 /// The largest round number (1, 2 or 5 times a power of ten) at most `v`.

@@ -20,12 +20,13 @@
 //! both sides.
 //!
 //! ```
-//! use isopile::dem::{StopRule, settle};
+//! use isopile::dem::settle;
 //! use isopile::draw::{DrawParams, What, draw, render_svg};
-//! use isopile::pile::Scene;
+//! use isopile::pile::Recipe;
 //!
-//! let scene = Scene { n: 12, width: 4, k_n: 1e3, seed: 3, ..Scene::default() };
-//! let pile = settle(&scene, &StopRule::default(), &mut |_| {})?.pile;
+//! let recipe = Recipe { n: 12, width: 4, k_n: 1e3, seed: 3, ..Recipe::default() };
+//! let (scene, law, params) = recipe.resolve()?;
+//! let pile = settle(&scene, &law, &params, &mut |_| {})?.pile;
 //! let params = DrawParams { what: What::Response, width_px: 400, ..DrawParams::default() };
 //! let drawing = draw(&pile, &params)?;
 //! let svg = render_svg(&drawing.picture)?;
@@ -365,8 +366,8 @@ pub fn draw(pile: &Pile, params: &DrawParams) -> Result<Drawing, DrawError> {
     if let Site::Index(_) = params.site {
         sites(pile, params.site).map_err(DrawError::Site)?;
     }
-    let frictional = params.stiffness.frictional(pile.scene.friction);
-    let net = ContactNetwork::from_pile(pile, params.stiffness.rattler_rule(pile.scene.friction))?;
+    let frictional = params.stiffness.frictional(pile.law.friction);
+    let net = ContactNetwork::from_pile(pile, params.stiffness.rattler_rule(pile.law.friction))?;
     let title = kinds::title(pile, &net, &params.label);
     let mut warnings = Vec::new();
     let mut site = None;

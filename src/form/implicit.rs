@@ -981,22 +981,22 @@ mod tests {
     use super::*;
     use crate::dem::{Integrator, Viscous, floor_disks, initial_disks};
     use crate::law::Frictionless;
-    use crate::pile::{Dynamics, Scene};
+    use crate::pile::{Dynamics, Recipe};
 
     /// J of the Newton iteration against central differences of the
     /// residual G, along random directions, on a pile mid-settling.
     #[test]
     fn the_newton_jacobian_is_the_derivative_of_the_residual() {
-        let scene = Scene {
+        let scene = Recipe {
             n: 60,
             width: 8,
             k_n: 1e4,
             dynamics: Dynamics::Viscous,
-            ..Scene::default()
+            ..Recipe::default()
         };
         let mut sys = System::<Frictionless>::new(
             8.0,
-            &initial_disks(&scene),
+            &initial_disks(&scene.scene()),
             &floor_disks(8),
             scene.contact_law(),
             IMPLICIT_SKIN,

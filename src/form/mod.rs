@@ -1,6 +1,7 @@
 //! Forming a pile: the DEM, then the quasi-static finish.
 //!
-//! Reads a [`Scene`]; produces a settled [`Pile`](crate::pile::Pile).
+//! Reads a [`Scene`], its [`ContactLaw`] and [`SettleParams`]; produces a
+//! settled [`Pile`](crate::pile::Pile).
 //! Entry point: [`settle`]. It sits above both [`crate::dem`] (which
 //! advances time and knows nothing of stiffness matrices) and
 //! [`crate::stiffness`] / [`crate::solve`] (which the finish needs); the
@@ -26,9 +27,11 @@ use crate::dem::{
     Integrator, Newtonian, Progress, RunSummary, SKIN, SettleError, Settled, StopRule, System,
     Viscous, floor_disks, freeze, initial_disks, settle_system_from,
 };
-use crate::law::{Friction, FrictionModel, Frictional, Frictionless};
+use crate::law::{ContactLaw, Friction, FrictionModel, Frictional, Frictionless};
 use crate::math::Real;
-use crate::pile::{DEFAULT_FINISH_FROM, Disk, Dynamics, Finish, FinishInfo, RunInfo, Scene};
+use crate::pile::{
+    Disk, Dynamics, Finish, FinishInfo, Origin, Recipe, RunInfo, Scene, SettleParams,
+};
 
 /// How much lower the kinetic-energy threshold is set after a finish that
 /// did not hold, before the next try.
@@ -78,51 +81,51 @@ impl<I: Integrator> Stepper<I> {
     }
 }
 
-/// Settle `scene`: the DEM (explicit, or for viscous scenes the implicit
-/// step of [`settle_implicit`] unless `scene.integrator` is explicit), to
-/// `stop_ke` for [`Finish::None`], or to `finish_from` and then the
-/// quasi-static finish.
+/// Settle `scene` with contact law `law` by `params`: the DEM (explicit,
+/// or for viscous settles the implicit step of [`settle_implicit`] unless
+/// `params.integrator` is explicit), to `stop_ke` for [`Finish::None`], or
+/// to `finish_from` and then the quasi-static finish.
 ///
 /// The finished pile is a static equilibrium of the contact law: its
 /// velocities are zero (`run.max_kinetic_energy = 0`), its force and
 /// torque imbalance at most [`FinishParams::tolerance`], and its contact
 /// network the one the DEM had reached. `run.finish` records the attempt.
+/// The parts are first checked with the limits of a scene file
+/// ([`Recipe::from_parts`]).
 pub fn settle(
     scene: &Scene,
-    rule: &StopRule,
+    law: &ContactLaw,
+    params: &SettleParams,
     progress: &mut dyn FnMut(&Progress),
 ) -> Result<Settled, SettleError> {
-    let implicit = scene
-        .integrator
-        .is_implicit(scene.dynamics, scene.friction, scene.k_n);
-    if scene.finish == Finish::None && !implicit {
-        return crate::dem::settle(scene, rule, progress);
+    let implicit = params.is_implicit(law);
+    if params.finish == Finish::None && !implicit {
+        return crate::dem::settle(scene, law, params, progress);
     }
-    scene.validate()?;
+    Recipe::from_parts(scene, law, params).validate()?;
     let mobile = initial_disks(scene);
     let floor = floor_disks(scene.width);
-    let gamma = scene.drag();
-    let viscous = Viscous { gamma };
-    let stepped = |stepper, progress: &mut dyn FnMut(&Progress)| {
-        by_friction(scene, stepper, &mobile, &floor, rule, progress)
+    let parts = (scene, law, params);
+    let viscous = Viscous {
+        gamma: params.gamma,
     };
-    match (scene.dynamics, implicit) {
+    let stepped = |stepper, progress: &mut dyn FnMut(&Progress)| {
+        by_friction(parts, stepper, &mobile, &floor, progress)
+    };
+    match (params.dynamics, implicit) {
         (Dynamics::Newtonian, _) => by_friction(
-            scene,
+            parts,
             Stepper::Explicit(Newtonian),
             &mobile,
             &floor,
-            rule,
             progress,
         ),
         (Dynamics::Viscous, false) => stepped(Stepper::Explicit(viscous), progress),
         (Dynamics::Viscous, true) => stepped(
             Stepper::Implicit {
-                gamma,
+                gamma: params.gamma,
                 params: ImplicitParams {
-                    tolerance: scene
-                        .implicit_tol
-                        .unwrap_or(crate::pile::DEFAULT_IMPLICIT_TOLERANCE),
+                    tolerance: params.implicit_tol,
                     ..ImplicitParams::default()
                 },
             },
@@ -131,55 +134,59 @@ pub fn settle(
     }
 }
 
-/// [`run`] with the friction model of `scene`, resolved at compile time.
+/// The three parts of a settle.
+type Parts<'a> = (&'a Scene, &'a ContactLaw, &'a SettleParams);
+
+/// [`run`] with the friction model of the law, resolved at compile time.
 fn by_friction<I: Integrator>(
-    scene: &Scene,
+    parts: Parts<'_>,
     stepper: Stepper<I>,
     mobile: &[Disk],
     floor: &[Disk],
-    rule: &StopRule,
     progress: &mut dyn FnMut(&Progress),
 ) -> Result<Settled, SettleError> {
-    match scene.friction {
-        Friction::Frictionless => {
-            run::<Frictionless, I>(scene, stepper, mobile, floor, rule, progress)
-        }
-        Friction::Frictional => run::<Frictional, I>(scene, stepper, mobile, floor, rule, progress),
+    match parts.1.friction {
+        Friction::Frictionless => run::<Frictionless, I>(parts, stepper, mobile, floor, progress),
+        Friction::Frictional => run::<Frictional, I>(parts, stepper, mobile, floor, progress),
     }
 }
 
 fn run<F: FrictionModel, I: Integrator>(
-    scene: &Scene,
+    (scene, law, settle): Parts<'_>,
     stepper: Stepper<I>,
     mobile: &[Disk],
     floor: &[Disk],
-    rule: &StopRule,
     progress: &mut dyn FnMut(&Progress),
 ) -> Result<Settled, SettleError> {
-    let law = scene.contact_law();
-    let dt = scene.time_step();
-    let mut sys = System::<F>::new(scene.width as Real, mobile, floor, law, SKIN);
+    let dt = settle.dt;
+    let rule = &settle.stop;
+    let mut sys = System::<F>::new(scene.width as Real, mobile, floor, *law, SKIN);
     let params = FinishParams::default();
-    let finishing = scene.finish == Finish::Newton;
+    let finishing = settle.finish == Finish::Newton;
     let mut threshold = if finishing {
-        scene.finish_from.unwrap_or(DEFAULT_FINISH_FROM)
+        settle.finish_from
     } else {
-        scene.stop_ke
+        settle.stop_ke
+    };
+    let origin = |run| Origin::Settled {
+        scene: *scene,
+        settle: *settle,
+        run,
     };
     let mut at = (0u64, 0.0);
     let mut retries = 0u32;
     let how = stepper.describe(dt);
     loop {
         // the DEM to the threshold, or to the paper's stop if that is lower
-        let stop = threshold.max(scene.stop_ke);
-        let summary = stepper.advance(&mut sys, dt, stop, scene.max_time, rule, progress, at)?;
+        let stop = threshold.max(settle.stop_ke);
+        let summary = stepper.advance(&mut sys, dt, stop, settle.max_time, rule, progress, at)?;
         at = (summary.steps, summary.time);
         let mean_dt = if summary.steps > 0 {
             summary.time / summary.steps as Real
         } else {
             dt
         };
-        if stop <= scene.stop_ke {
+        if stop <= settle.stop_ke {
             // the DEM met the scene's own stop rule
             let run = RunInfo {
                 steps: summary.steps,
@@ -190,10 +197,10 @@ fn run<F: FrictionModel, I: Integrator>(
                     format!(
                         "{}{how}; the quasi-static finish did not hold in {retries} attempt(s) \
                          down to {threshold:e}, so the DEM's own rule ended the run",
-                        rule.describe(scene.stop_ke)
+                        rule.describe(settle.stop_ke)
                     )
                 } else {
-                    format!("{}{how}", rule.describe(scene.stop_ke))
+                    format!("{}{how}", rule.describe(settle.stop_ke))
                 },
                 finish: finishing.then(|| FinishInfo {
                     method: "dem".into(),
@@ -204,7 +211,7 @@ fn run<F: FrictionModel, I: Integrator>(
                 }),
             };
             return Ok(Settled {
-                pile: freeze(&sys, floor, scene.clone(), run),
+                pile: freeze(&sys, floor, origin(run)),
                 rebuilds: sys.rebuilds,
             });
         }
@@ -219,7 +226,7 @@ fn run<F: FrictionModel, I: Integrator>(
                         "{}{how} (threshold of the quasi-static finish), then Newton to the \
                          static equilibrium of the contact network: force and torque imbalance at \
                          most {:e} m0 g, no contact opened or closed",
-                        StopRule::describe(rule, threshold),
+                        rule.describe(threshold),
                         params.tolerance
                     ),
                     finish: Some(FinishInfo {
@@ -231,7 +238,7 @@ fn run<F: FrictionModel, I: Integrator>(
                     }),
                 };
                 return Ok(Settled {
-                    pile: freeze(&done, floor, scene.clone(), run),
+                    pile: freeze(&done, floor, origin(run)),
                     rebuilds: sys.rebuilds,
                 });
             }

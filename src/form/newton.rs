@@ -10,7 +10,7 @@ use crate::geometry::contact_geometry;
 use crate::law::FrictionModel;
 use crate::math::{Real, Vec2, wrap_x};
 use crate::network::{ContactNetwork, NetworkError, RattlerRule};
-use crate::pile::{Contact, Disk, Pile, RunInfo, Scene, touching_pairs};
+use crate::pile::{Contact, Disk, Origin, Pile, Recipe, RunInfo, Scene, touching_pairs};
 use crate::solve::{self, Method, OnZeroPivot, SolveError, SolveParams};
 use crate::stiffness::{self, Component, Prestress, StiffnessError, StiffnessParams, Tangential};
 
@@ -124,21 +124,8 @@ fn frozen<F: FrictionModel>(s: &System<F>, floor: &[Disk]) -> Result<Frozen, Fin
             s: sv,
         }
     };
-    let scene = Scene {
-        n,
-        width: s.width.round().max(3.0) as u32,
-        k_n: s.law.k_n,
-        friction: F::FRICTION,
-        ..Scene::default()
-    };
-    let run = RunInfo {
-        steps: 0,
-        time: 0.0,
-        dt: 0.0,
-        max_kinetic_energy: 0.0,
-        stop_rule: String::new(),
-        finish: None,
-    };
+    // a working pile: its origin is never read
+    let origin = working_origin(n, s.width);
     // the rattlers of the whole system
     let mobile: Vec<Disk> = (0..n).map(disk).collect();
     let mut contacts = Vec::with_capacity(touching.len());
@@ -155,9 +142,8 @@ fn frozen<F: FrictionModel>(s: &System<F>, floor: &[Disk]) -> Result<Frozen, Fin
         floor: floor.to_vec(),
         mobile: mobile.clone(),
         contacts,
-        scene: scene.clone(),
         law: s.law,
-        run: run.clone(),
+        origin: origin.clone(),
         isopile_version: String::new(),
     };
     let rattler = ContactNetwork::from_pile(&all, rule)?.rattler;
@@ -208,15 +194,33 @@ fn frozen<F: FrictionModel>(s: &System<F>, floor: &[Disk]) -> Result<Frozen, Fin
         floor: fixed,
         mobile: keep.iter().map(|&i| mobile[i]).collect(),
         contacts,
-        scene: Scene {
-            n: keep.len(),
-            ..scene
-        },
         law: s.law,
-        run,
+        origin: working_origin(keep.len(), s.width),
         isopile_version: String::new(),
     };
     Ok(Frozen { pile, mobile: keep })
+}
+
+/// The origin of a pile the finish builds to work on (never written or
+/// printed): settled, with a scene of `n` disks on the strip of width
+/// `width` rounded, default parameters and an empty run.
+fn working_origin(n: usize, width: Real) -> Origin {
+    Origin::Settled {
+        scene: Scene {
+            n,
+            width: width.round().max(3.0) as u32,
+            ..Scene::default()
+        },
+        settle: Recipe::default().settle_params(),
+        run: RunInfo {
+            steps: 0,
+            time: 0.0,
+            dt: 0.0,
+            max_kinetic_energy: 0.0,
+            stop_rule: String::new(),
+            finish: None,
+        },
+    }
 }
 
 /// Force and torque on the dofs of `dofs` (numbered in `fz.pile`), from
@@ -437,16 +441,8 @@ fn frozen_pairs<F: FrictionModel>(s: &System<F>, floor: &[Disk], n: u32) -> BTre
         floor: floor.to_vec(),
         mobile,
         contacts: Vec::new(),
-        scene: Scene::default(),
         law: s.law,
-        run: RunInfo {
-            steps: 0,
-            time: 0.0,
-            dt: 0.0,
-            max_kinetic_energy: 0.0,
-            stop_rule: String::new(),
-            finish: None,
-        },
+        origin: working_origin(s.n_mobile, s.width),
         isopile_version: String::new(),
     };
     match touching_pairs(&p) {

@@ -1,9 +1,19 @@
 use serde::{Deserialize, Serialize};
 
+use super::model::Friction;
 use crate::geometry::ContactGeometry;
 use crate::math::{Real, Vec2};
 
-/// Spring and damping constants of the linear spring-dashpot contact.
+/// The contact model: which friction the contacts have, and the spring and
+/// damping constants of the linear spring-dashpot contact.
+///
+/// `friction` is the one place a pile's friction is recorded: it says
+/// whether the disks carry a spin and their contacts a tangential spring
+/// (the degrees of freedom and the friction model the DEM integrates),
+/// and $k_t$, $\gamma_t$ are the constants of that spring. It is a field,
+/// not a rule read off $k_t$: a frictional scene may set $k_t = 0$ (spins
+/// and tangential damping, no tangential spring), and a frictionless one
+/// ignores any $k_t$ it is given, so $k_t > 0$ does not decide it.
 ///
 /// Units: stiffness in m0 g / sigma0, damping in m0 sqrt(g / sigma0).
 /// [`ContactLaw::frictionless`] and [`ContactLaw::frictional`] give the
@@ -11,9 +21,13 @@ use crate::math::{Real, Vec2};
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ContactLaw {
+    /// Frictionless, or infinite friction (tangential springs, no slip);
+    /// `"none"` or `"infinite"` in files.
+    pub friction: Friction,
     /// Normal stiffness $k_n$.
     pub k_n: Real,
-    /// Tangential stiffness $k_t$ (0 for frictionless disks).
+    /// Tangential stiffness $k_t$ (0 for frictionless disks; read only
+    /// when `friction` is frictional).
     pub k_t: Real,
     /// Normal damping $\gamma_n$.
     pub gamma_n: Real,
@@ -26,6 +40,7 @@ impl ContactLaw {
     /// a unit mass on a spring $k_n$; no tangential force.
     pub fn frictionless(k_n: Real) -> Self {
         Self {
+            friction: Friction::Frictionless,
             k_n,
             k_t: 0.0,
             gamma_n: 2.0 * k_n.sqrt(),
@@ -37,6 +52,7 @@ impl ContactLaw {
     pub fn frictional(k_n: Real) -> Self {
         let g = 2.0 * k_n.sqrt();
         Self {
+            friction: Friction::Frictional,
             k_n,
             k_t: 0.2 * k_n,
             gamma_n: g,
@@ -48,9 +64,11 @@ impl ContactLaw {
     /// frictionless pile (Fig. 6, open squares): this law with tangential
     /// springs of stiffness `k_t` (m0 g/sigma0; the paper's is $0.2 k_n$)
     /// and tangential damping as the normal one, $\gamma_t = \gamma_n$
-    /// (m0 sqrt(g/sigma0)), the frictional Newtonian law's choice.
+    /// (m0 sqrt(g/sigma0)), the frictional Newtonian law's choice. The
+    /// law is frictional: it has tangential springs.
     pub fn frictional_response(self, k_t: Real) -> Self {
         Self {
+            friction: Friction::Frictional,
             k_t,
             gamma_t: self.gamma_n,
             ..self
@@ -116,7 +134,8 @@ pub fn normal_force(g: &ContactGeometry, dv: Vec2, law: &ContactLaw) -> (Real, V
 /// tangential spring `s` (sigma0): normal force, tangential force
 /// $f_t = -k_t s - \gamma_t v_t$ along $t$, torques $\tau_i = -a_i f_t$,
 /// $\tau_j = -a_j f_t$. With `law.k_t = law.gamma_t = 0` it is the
-/// frictionless law. The caller advances the spring, $ds = v_t\,dt$.
+/// frictionless law (`law.friction` is not read here: the friction model
+/// that calls it decides). The caller advances the spring, $ds = v_t\,dt$.
 #[inline]
 pub fn pair_force(
     g: &ContactGeometry,

@@ -408,7 +408,7 @@ pub fn soft_modes(pile: &Pile, params: &ModesParams) -> Result<Modes, ModesError
         s => sites(pile, s).map_err(ModesError::Site)?[0],
     };
     let t = Instant::now();
-    let friction = pile.scene.friction;
+    let friction = pile.law.friction;
     let network = ContactNetwork::from_pile(pile, params.stiffness.rattler_rule(friction))?;
     let k = stiffness::assemble(&network, &pile.law, friction, &params.stiffness)?;
     let (ks, asymmetry) = symmetric_part(&k.ff, k.symmetric)?;

@@ -4,7 +4,10 @@
 //! [`check`] refuses, naming the disks (or fields) and the values:
 //! - numbers that are not finite, or outside the documented limits
 //!   ([`MAX_DISKS`], [`MAX_COORDINATE`], [`RADIUS_RANGE`], [`K_N_RANGE`]);
-//! - a contact law that disagrees with the scene that made the pile;
+//! - settle parameters a scene file could not give (the limits of
+//!   [`Recipe::validate`](super::Recipe::validate)), a scene whose n or
+//!   width is not the pile's; in a version-1 file, a contact law that
+//!   disagrees with the scene that made the pile;
 //! - a floor that does not tile the strip: floor disks are sorted by x and
 //!   every neighbour, across the periodic boundary too, must touch
 //!   (a gap or an overlap beyond [`FLOOR_TOLERANCE`] of the pair's radii,
@@ -29,7 +32,8 @@
 
 use std::collections::HashMap;
 
-use super::types::{Body, Contact, Pile};
+use super::recipe::Recipe;
+use super::types::{Body, Contact, Origin, Pile, RunInfo};
 use crate::geometry::{CellList, ContactGeometry, contact_geometry};
 use crate::law::Friction;
 use crate::math::{Real, Vec2};
@@ -132,7 +136,7 @@ pub enum PileError {
     },
     /// A version this build does not know.
     #[error(
-        "field `version`: unknown pile version {found} (this isopile reads version {})",
+        "field `version`: unknown pile version {found} (this isopile reads versions 1 to {})",
         super::VERSION
     )]
     Version {
@@ -382,9 +386,23 @@ pub fn check(
     opts: &CheckOptions,
     name: &dyn DiskNames,
 ) -> Result<PileReport, PileError> {
+    check_versioned(pile, opts, name, None)
+}
+
+/// [`check`], with the checks of the origin made against `recipe` when
+/// there is one: the flat scene of a version-1 file, or the recipe
+/// version 1 stood in for a pile being imported. Its fields are named
+/// `scene.<key>` and the law must be its [`Recipe::contact_law`], as
+/// version 1 checked them.
+pub(crate) fn check_versioned(
+    pile: &Pile,
+    opts: &CheckOptions,
+    name: &dyn DiskNames,
+    recipe: Option<&Recipe>,
+) -> Result<PileReport, PileError> {
     opts.validate()?;
     check_fields(pile, name)?;
-    check_law(pile)?;
+    check_law(pile, recipe)?;
     check_floor(pile, name)?;
     let touching = touching_pairs(pile).map_err(|(a, b)| {
         PileError::Geometry(format!(
@@ -410,7 +428,14 @@ pub fn check(
         }
         max_fraction = max_fraction.max(fraction);
     }
-    let (springs, contacts, warnings) = check_stored_contacts(pile, &touching, name)?;
+    // version 1 named the friction in the scene, version 2 in the law
+    let friction_field = if recipe.is_some() {
+        "scene.friction"
+    } else {
+        "law.friction"
+    };
+    let (springs, contacts, warnings) =
+        check_stored_contacts(pile, &touching, name, friction_field)?;
     let n_mf = touching
         .iter()
         .filter(|t| matches!(t.j, Body::Floor(_)))
@@ -577,38 +602,36 @@ fn check_fields(p: &Pile, name: &dyn DiskNames) -> Result<(), PileError> {
     Ok(())
 }
 
-/// The contact law must be the scene's, and in range; the run record
-/// finite.
-fn check_law(p: &Pile) -> Result<(), PileError> {
-    let r = &p.run;
-    for (f, v) in [
-        ("run.dt", r.dt),
-        ("run.time", r.time),
-        ("run.max_kinetic_energy", r.max_kinetic_energy),
-    ] {
-        if !(v.is_finite() && v >= 0.0) {
-            return Err(invalid(f.into(), v, "must be non-negative and finite"));
-        }
+/// The contact law in range, the run record finite, and the origin
+/// consistent with the pile: a settled pile's scene and settle parameters
+/// within a scene file's limits, its n and width the pile's (against
+/// `recipe` when given, see [`check_versioned`]).
+fn check_law(p: &Pile, recipe: Option<&Recipe>) -> Result<(), PileError> {
+    if let Some(r) = p.run() {
+        check_run(
+            r,
+            if recipe.is_some() {
+                "run"
+            } else {
+                "origin.run"
+            },
+        )?;
     }
-    if let Some(fi) = &r.finish {
-        for (f, v) in [
-            ("run.finish.from_ke", Some(fi.from_ke)),
-            ("run.finish.residual", fi.residual),
-        ] {
-            if let Some(v) = v.filter(|v| !(v.is_finite() && *v >= 0.0)) {
-                return Err(invalid(f.into(), v, "must be non-negative and finite"));
-            }
+    let scene_width = match recipe {
+        Some(r) => Some(("scene.width", r.width)),
+        None => p.scene().map(|s| ("origin.scene.width", s.width)),
+    };
+    if let Some((field, width)) = scene_width {
+        if (width as Real - p.width).abs() > 0.5 {
+            return Err(invalid(
+                field.into(),
+                width,
+                format!(
+                    "must be the strip width {:?} rounded (the scene says how the pile was made)",
+                    p.width
+                ),
+            ));
         }
-    }
-    if (p.scene.width as Real - p.width).abs() > 0.5 {
-        return Err(invalid(
-            "scene.width".into(),
-            p.scene.width,
-            format!(
-                "must be the strip width {:?} rounded (the scene says how the pile was made)",
-                p.width
-            ),
-        ));
     }
     let (k_lo, k_hi) = K_N_RANGE;
     if !(p.law.k_n.is_finite() && (k_lo..=k_hi).contains(&p.law.k_n)) {
@@ -631,24 +654,63 @@ fn check_law(p: &Pile) -> Result<(), PileError> {
             ));
         }
     }
-    p.scene.validate().map_err(|e| match e {
+    match recipe {
+        Some(r) => check_recipe(p, r),
+        None => check_origin(p),
+    }
+}
+
+/// A run record's numbers are non-negative and finite (fields named
+/// `<at>.dt`, ...).
+fn check_run(r: &RunInfo, at: &str) -> Result<(), PileError> {
+    for (f, v) in [
+        ("dt", r.dt),
+        ("time", r.time),
+        ("max_kinetic_energy", r.max_kinetic_energy),
+    ] {
+        if !(v.is_finite() && v >= 0.0) {
+            return Err(invalid(
+                format!("{at}.{f}"),
+                v,
+                "must be non-negative and finite",
+            ));
+        }
+    }
+    if let Some(fi) = &r.finish {
+        for (f, v) in [("from_ke", Some(fi.from_ke)), ("residual", fi.residual)] {
+            if let Some(v) = v.filter(|v| !(v.is_finite() && *v >= 0.0)) {
+                return Err(invalid(
+                    format!("{at}.finish.{f}"),
+                    v,
+                    "must be non-negative and finite",
+                ));
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Version 1's checks of a pile against its flat scene: the scene within
+/// its limits, its n the pile's, the law the scene's.
+fn check_recipe(p: &Pile, r: &Recipe) -> Result<(), PileError> {
+    r.validate().map_err(|e| match e {
         super::SceneError::Invalid {
             field,
             value,
             reason,
         } => invalid(format!("scene.{field}"), value, reason),
     })?;
-    if p.scene.n != p.mobile.len() {
+    if r.n != p.mobile.len() {
         return Err(invalid(
             "scene.n".into(),
-            p.scene.n,
+            r.n,
             format!(
                 "must be the number of mobile disks, {} (the scene says how the pile was made)",
                 p.mobile.len()
             ),
         ));
     }
-    let want = p.scene.contact_law();
+    let want = r.contact_law();
     for (f, have, want) in [
         ("k_n", p.law.k_n, want.k_n),
         ("k_t", p.law.k_t, want.k_t),
@@ -663,11 +725,68 @@ fn check_law(p: &Pile) -> Result<(), PileError> {
                     "must agree with the scene, which gives {f} = {want} (scene.k_n = {}, \
                      friction {}); a pile is settled with its scene's contact law, so edit both \
                      or neither",
-                    p.scene.k_n,
-                    p.scene.friction.as_str()
+                    r.k_n,
+                    r.friction.as_str()
                 ),
             ));
         }
+    }
+    Ok(())
+}
+
+/// The typed origin: a settled pile's scene and settle parameters within
+/// a scene file's limits (checked as the [`Recipe::from_parts`] they make)
+/// and its n the pile's; an imported pile within the limits of the recipe
+/// version 1 stood in for it ([`Recipe::for_import`]). Fields are named
+/// as in a version-2 file.
+fn check_origin(p: &Pile) -> Result<(), PileError> {
+    let (recipe, settled) = match &p.origin {
+        Origin::Settled { scene, settle, .. } => {
+            let s = &settle.stop;
+            if !(s.check_interval.is_finite() && s.check_interval > 0.0) {
+                return Err(invalid(
+                    "origin.settle.stop.check_interval".into(),
+                    s.check_interval,
+                    "must be positive and finite",
+                ));
+            }
+            if s.checks_in_a_row == 0 {
+                return Err(invalid(
+                    "origin.settle.stop.checks_in_a_row".into(),
+                    s.checks_in_a_row,
+                    "must be at least 1",
+                ));
+            }
+            (Recipe::from_parts(scene, &p.law, settle), true)
+        }
+        Origin::Imported { .. } => (Recipe::for_import(p.mobile.len(), p.width, &p.law), false),
+    };
+    recipe.validate().map_err(|e| match e {
+        super::SceneError::Invalid {
+            field,
+            value,
+            reason,
+        } => {
+            let name = match field {
+                "k_n" | "k_t" | "gamma_n" | "gamma_t" | "friction" => format!("law.{field}"),
+                "n" if !settled => "mobile".into(),
+                "width" if !settled => "width".into(),
+                "n" | "width" | "init" | "seed" => format!("origin.scene.{field}"),
+                _ if !settled => "law.k_n".into(),
+                _ => format!("origin.settle.{field}"),
+            };
+            invalid(name, value, reason)
+        }
+    })?;
+    if let Some(scene) = p.scene().filter(|s| s.n != p.mobile.len()) {
+        return Err(invalid(
+            "origin.scene.n".into(),
+            scene.n,
+            format!(
+                "must be the number of mobile disks, {} (the scene says how the pile was made)",
+                p.mobile.len()
+            ),
+        ));
     }
     Ok(())
 }
@@ -753,6 +872,7 @@ fn check_stored_contacts(
     p: &Pile,
     touching: &[Touching],
     name: &dyn DiskNames,
+    friction_field: &str,
 ) -> Result<(Vec<Real>, Vec<Contact>, Vec<PileWarning>), PileError> {
     let scale = 1.0
         + p.mobile
@@ -761,7 +881,7 @@ fn check_stored_contacts(
             .map(|d| d.x.abs().max(d.y.abs()))
             .fold(p.width, Real::max);
     let tol = DELTA_TOLERANCE * scale;
-    let frictional = p.scene.friction == Friction::Frictional;
+    let frictional = p.law.friction == Friction::Frictional;
     let mut stored: HashMap<(u32, Body), (usize, Real)> = HashMap::with_capacity(p.contacts.len());
     for (k, c) in p.contacts.iter().enumerate() {
         let j = if c.floor {
@@ -773,7 +893,7 @@ fn check_stored_contacts(
         if !frictional && c.s != 0.0 {
             return Err(PileError::Geometry(format!(
                 "contacts[{k}] ({ni} and {nj}) stores a tangential spring s = {}, but the pile is \
-                 frictionless (scene.friction = none): a frictionless pile has no springs",
+                 frictionless ({friction_field} = none): a frictionless pile has no springs",
                 c.s
             )));
         }

@@ -3,28 +3,33 @@
 //!
 //! Contacts are recomputed from the geometry (overlap > 0) and tangential
 //! springs start at zero, since none of these formats carries them. Every
-//! imported pile then passes the same [`check`] as a pile file, with its
+//! imported pile then passes the same [`check`](super::check) as a pile file, with its
 //! messages naming the lines of the file.
 //!
 //! What is refused, with the line and the value: a row count that differs
 //! from the declared atom count (before anything is allocated for it),
 //! duplicate atom ids, non-integer types, z coordinates that vary (a 2D
 //! pile has one z), a box that is not periodic in x, atom styles other
-//! than sphere, and everything [`check`] refuses. A dump with several
+//! than sphere, and everything [`check`](super::check) refuses. A dump with several
 //! frames is read at the last frame by default ([`Frame`]), and the
 //! importer says so.
 
+use serde::{Deserialize, Serialize};
+
+use super::check::check_versioned;
 use super::check::{
-    CheckOptions, DiskNames, K_N_RANGE, MAX_COORDINATE, MAX_DISKS, PileReport, RADIUS_RANGE, check,
+    CheckOptions, DiskNames, K_N_RANGE, MAX_COORDINATE, MAX_DISKS, PileReport, RADIUS_RANGE,
     touching_pairs,
 };
-use super::scene::Scene;
-use super::types::{Body, Contact, Disk, Pile, RunInfo};
-use crate::law::Friction;
+use super::recipe::Recipe;
+use super::types::{Body, Contact, Disk, Origin, Pile};
+use crate::law::{ContactLaw, Friction};
 use crate::math::{Real, wrap_x};
 
-/// A file format [`import_pile`] reads.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+/// A file format [`import_pile`] reads (`lammps-dump`, `lammps-data` or
+/// `csv` in the `origin` of a pile file).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
 pub enum ImportFormat {
     /// LAMMPS text dump (`ITEM: TIMESTEP`, `ITEM: BOX BOUNDS`, `ITEM: ATOMS ...`).
     LammpsDump,
@@ -181,7 +186,7 @@ pub enum ImportError {
 pub struct Imported {
     /// The pile.
     pub pile: Pile,
-    /// What [`check`] measured.
+    /// What [`check`](super::check) measured.
     pub report: PileReport,
     /// Notes (which frame was read).
     pub notes: Vec<String>,
@@ -278,7 +283,7 @@ impl ImportOptions {
     }
 }
 
-/// Read a pile from `text` in `format`, then [`check`] it.
+/// Read a pile from `text` in `format`, then [`check`](super::check) it.
 pub fn import_pile(
     text: &str,
     format: ImportFormat,
@@ -288,12 +293,12 @@ pub fn import_pile(
     let text = text.strip_prefix('\u{feff}').unwrap_or(text);
     let mut notes = Vec::new();
     let mut warnings = Vec::new();
-    let (raw, width, origin) = match format {
+    let (raw, width) = match format {
         ImportFormat::LammpsDump => read_dump(text, opts, &mut notes, &mut warnings)?,
         ImportFormat::LammpsData => read_data(text, opts)?,
         ImportFormat::Csv => read_csv(text, opts)?,
     };
-    build(raw, width, opts, origin, notes, warnings)
+    build(raw, width, opts, format, notes, warnings)
 }
 
 /// Mark the floor by type or height; `types` is empty for formats with no
@@ -467,7 +472,7 @@ fn read_dump(
     opts: &ImportOptions,
     notes: &mut Vec<String>,
     warnings: &mut Vec<String>,
-) -> Result<(Vec<Raw>, Real, String), ImportError> {
+) -> Result<(Vec<Raw>, Real), ImportError> {
     let all: Vec<&str> = text.lines().collect();
     let frames = dump_frames(&all);
     let nf = frames.len();
@@ -679,11 +684,7 @@ fn read_dump(
                 .into(),
         );
     }
-    Ok((
-        raw,
-        width,
-        format!("LAMMPS text dump (timestep {})", fr.timestep),
-    ))
+    Ok((raw, width))
 }
 
 /// Significant digits of a decimal number as written.
@@ -709,7 +710,7 @@ fn is_section(l: &str) -> bool {
         && w.chars().all(|c| c.is_ascii_alphabetic() || c == ' ')
 }
 
-fn read_data(text: &str, opts: &ImportOptions) -> Result<(Vec<Raw>, Real, String), ImportError> {
+fn read_data(text: &str, opts: &ImportOptions) -> Result<(Vec<Raw>, Real), ImportError> {
     let lines: Vec<&str> = text.lines().collect();
     let mut n_line = None;
     let mut xb = None;
@@ -823,7 +824,7 @@ fn read_data(text: &str, opts: &ImportOptions) -> Result<(Vec<Raw>, Real, String
         });
     }
     mark_floor(&mut raw, &types, opts, "the LAMMPS data file")?;
-    Ok((raw, width, "LAMMPS data file (atom style sphere)".into()))
+    Ok((raw, width))
 }
 
 /// The delimiter of a CSV header line: the most frequent of `,`, `;` and
@@ -870,7 +871,7 @@ fn csv_width(text: &str) -> Result<Option<(Real, usize)>, ImportError> {
     Ok(width)
 }
 
-fn read_csv(text: &str, opts: &ImportOptions) -> Result<(Vec<Raw>, Real, String), ImportError> {
+fn read_csv(text: &str, opts: &ImportOptions) -> Result<(Vec<Raw>, Real), ImportError> {
     let header_line = text
         .lines()
         .map(str::trim)
@@ -1040,7 +1041,7 @@ fn read_csv(text: &str, opts: &ImportOptions) -> Result<(Vec<Raw>, Real, String)
             ),
         ));
     }
-    Ok((raw, width, "CSV".into()))
+    Ok((raw, width))
 }
 
 /// Names disks of an imported file by their line.
@@ -1077,7 +1078,7 @@ fn build(
     raw: Vec<Raw>,
     width: Real,
     opts: &ImportOptions,
-    origin: String,
+    format: ImportFormat,
     notes: Vec<String>,
     mut warnings: Vec<String>,
 ) -> Result<Imported, ImportError> {
@@ -1148,32 +1149,21 @@ fn build(
              scenes are at least 3 floor disks wide)"
         )));
     }
-    let scene = Scene {
-        n,
-        width: width.round().clamp(3.0, MAX_COORDINATE) as u32,
-        k_n: opts.k_n,
-        friction: opts.friction,
-        ..Scene::default()
-    };
-    let law = scene.contact_law();
-    let run = RunInfo {
-        steps: 0,
-        time: 0.0,
-        dt: scene.time_step(),
-        max_kinetic_energy: 0.0,
-        stop_rule: format!(
-            "imported from a {origin}: not settled by isopile; contacts recomputed from geometry, tangential springs start at 0"
-        ),
-        finish: None,
+    let law = match opts.friction {
+        Friction::Frictionless => ContactLaw::frictionless(opts.k_n),
+        Friction::Frictional => ContactLaw::frictional(opts.k_n),
     };
     let mut pile = Pile {
         width,
         floor: floor_raw.iter().map(|r| disk(r)).collect(),
         mobile: mobile_raw.iter().map(|r| disk(r)).collect(),
         contacts: Vec::new(),
-        scene,
         law,
-        run,
+        origin: Origin::Imported {
+            format,
+            source: None,
+            warnings: Vec::new(),
+        },
         isopile_version: env!("CARGO_PKG_VERSION").to_string(),
     };
     // The contacts from the geometry (coincident centres and overlaps are
@@ -1200,16 +1190,20 @@ fn build(
     let check_opts = CheckOptions {
         max_overlap: opts.max_overlap,
     };
-    let report = check(&pile, &check_opts, &names).map_err(|e| match e {
-        super::check::PileError::Invalid {
-            field,
-            value,
-            reason,
-        } if field.starts_with("width") => {
-            ImportError::Content(format!("the width {value} {reason}"))
-        }
-        e => ImportError::Content(e.to_string()),
-    })?;
+    // held to the checks version 1 made of its stand-in scene, with the
+    // same messages
+    let stand_in = Recipe::for_import(n, width, &pile.law);
+    let report =
+        check_versioned(&pile, &check_opts, &names, Some(&stand_in)).map_err(|e| match e {
+            super::check::PileError::Invalid {
+                field,
+                value,
+                reason,
+            } if field.starts_with("width") => {
+                ImportError::Content(format!("the width {value} {reason}"))
+            }
+            e => ImportError::Content(e.to_string()),
+        })?;
     if report.max_overlap_fraction > 0.1 {
         warnings.push(format!(
             "the largest overlap is {:.0} % of the smaller radius of its pair: right for a very \
@@ -1218,6 +1212,9 @@ fn build(
         ));
     }
     warnings.extend(report.warnings.iter().map(|w| w.describe(&names)));
+    if let Origin::Imported { warnings: w, .. } = &mut pile.origin {
+        w.clone_from(&warnings);
+    }
     Ok(Imported {
         pile,
         report,

@@ -2,17 +2,30 @@ use std::io::{Read, Write};
 
 use serde::{Deserialize, Serialize};
 
-use super::check::{CheckOptions, FieldNames, PileError, PileReport, check};
-use super::scene::Scene;
-use super::types::{Contact, Disk, Pile, RunInfo};
+use super::check::{CheckOptions, FieldNames, PileError, PileReport, check_versioned};
+use super::import::ImportFormat;
+use super::recipe::Recipe;
+use super::types::{Contact, Disk, Origin, Pile, RunInfo};
 use crate::law::ContactLaw;
 use crate::math::Real;
 
 /// The `format` tag of a pile file.
 pub const FORMAT: &str = "isopile-pile";
-/// The pile-file version this build reads and writes.
-pub const VERSION: u32 = 1;
+/// The pile-file version this build writes; it reads this one and every
+/// earlier one.
+///
+/// - Version 2: `law` holds the friction (`"friction": "none"` or
+///   `"infinite"`) beside k_n, k_t, gamma_n, gamma_t, and `origin` says
+///   where the pile came from: `{"kind": "settled", "scene": {n, width,
+///   init, seed}, "settle": {dynamics, gamma, dt, stop_ke, max_time, stop,
+///   finish, finish_from, integrator, implicit_tol}, "run": {...}}` or
+///   `{"kind": "imported", "format", "source", "warnings"}`.
+/// - Version 1: a flat `scene` (the keys of a scene file, [`Recipe`]), a
+///   `law` without friction (the scene's) and a `run`; an imported pile
+///   had a stand-in scene and `run.stop_rule` saying it was imported.
+pub const VERSION: u32 = 2;
 
+/// A version-2 pile file.
 #[derive(Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct PileDoc {
@@ -20,12 +33,93 @@ struct PileDoc {
     version: u32,
     isopile_version: String,
     width: Real,
-    scene: Scene,
     law: ContactLaw,
+    origin: Origin,
+    floor: Vec<Disk>,
+    mobile: Vec<Disk>,
+    contacts: Vec<Contact>,
+}
+
+/// The contact law of a version-1 file: the friction was the scene's.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct LawV1 {
+    k_n: Real,
+    k_t: Real,
+    gamma_n: Real,
+    gamma_t: Real,
+}
+
+/// A version-1 pile file.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct PileDocV1 {
+    #[allow(dead_code)]
+    format: String,
+    #[allow(dead_code)]
+    version: u32,
+    isopile_version: String,
+    width: Real,
+    scene: Recipe,
+    law: LawV1,
     run: RunInfo,
     floor: Vec<Disk>,
     mobile: Vec<Disk>,
     contacts: Vec<Contact>,
+}
+
+/// What version 1 wrote at the start of an imported pile's
+/// `run.stop_rule`, before the format's description.
+const V1_IMPORTED: &str = "imported from a ";
+
+impl PileDocV1 {
+    /// The pile this file holds, and the recipe its checks are made
+    /// against. An imported pile (its `run.stop_rule` says so) has an
+    /// [`Origin::Imported`] with no source and no warnings (version 1
+    /// kept neither); a settled one takes its scene and settle parameters
+    /// from the recipe (the stop rule was always the default).
+    fn into_pile(self) -> (Pile, Recipe) {
+        let r = self.scene;
+        let law = ContactLaw {
+            friction: r.friction,
+            k_n: self.law.k_n,
+            k_t: self.law.k_t,
+            gamma_n: self.law.gamma_n,
+            gamma_t: self.law.gamma_t,
+        };
+        let imported = self.run.stop_rule.strip_prefix(V1_IMPORTED).and_then(|f| {
+            [
+                ("LAMMPS text dump", ImportFormat::LammpsDump),
+                ("LAMMPS data file", ImportFormat::LammpsData),
+                ("CSV", ImportFormat::Csv),
+            ]
+            .into_iter()
+            .find(|(name, _)| f.starts_with(name))
+            .map(|(_, format)| format)
+        });
+        let origin = match imported {
+            Some(format) => Origin::Imported {
+                format,
+                source: None,
+                warnings: Vec::new(),
+            },
+            None => Origin::Settled {
+                scene: r.scene(),
+                settle: r.settle_params(),
+                run: self.run,
+            },
+        };
+        let pile = Pile {
+            width: self.width,
+            floor: self.floor,
+            mobile: self.mobile,
+            contacts: self.contacts,
+            law,
+            origin,
+            isopile_version: self.isopile_version,
+        };
+        (pile, r)
+    }
 }
 
 #[derive(Deserialize)]
@@ -34,7 +128,7 @@ struct Header {
     version: Option<serde_json::Value>,
 }
 
-/// Write a pile as a version-1 JSON document, one disk or contact per line.
+/// Write a pile as a version-2 JSON document, one disk or contact per line.
 ///
 /// Floats are written in their shortest round-trip form, so
 /// [`read_pile`] gives back exactly the same numbers, and the same pile
@@ -46,9 +140,8 @@ pub fn write_pile(pile: &Pile, mut w: impl Write) -> Result<(), PileError> {
     writeln!(w, "  \"version\": {VERSION},")?;
     writeln!(w, "  \"isopile_version\": {},", j(&pile.isopile_version))?;
     writeln!(w, "  \"width\": {},", j(&pile.width))?;
-    writeln!(w, "  \"scene\": {},", j(&pile.scene))?;
     writeln!(w, "  \"law\": {},", j(&pile.law))?;
-    writeln!(w, "  \"run\": {},", j(&pile.run))?;
+    writeln!(w, "  \"origin\": {},", j(&pile.origin))?;
     for (name, items, last) in [
         ("floor", &pile.floor[..], false),
         ("mobile", &pile.mobile[..], false),
@@ -90,26 +183,39 @@ mod erased {
     }
 }
 
-/// Read and validate a pile document with the default [`CheckOptions`].
+/// Read and validate a pile document (version 1 or 2) with the default
+/// [`CheckOptions`].
 ///
 /// Checks, in order: that it is JSON with `"format": "isopile-pile"` and a
 /// known `version`; that every field has the right type (serde reports line
-/// and column); then everything [`check`] checks (numbers, limits, the
-/// law against the scene, the floor, overlaps, the stored contacts against
-/// the geometry). The first problem is returned, naming the field and its
-/// value.
+/// and column); then everything [`check`](super::check) checks (numbers,
+/// limits, the settle parameters, the floor, overlaps, the stored contacts
+/// against the geometry; for version 1, the law against the scene). The
+/// first problem is returned, naming the field and its value. A version-1
+/// file and the version-2 file [`write_pile`] makes of it read as the same
+/// [`Pile`].
 pub fn read_pile(r: impl Read) -> Result<Pile, PileError> {
     read_pile_with(r, &CheckOptions::default()).map(|(p, _)| p)
 }
 
-/// [`read_pile`] with options, returning what [`check`] measured too.
+/// [`read_pile`] with options, returning what [`check`](super::check)
+/// measured too.
 pub fn read_pile_with(
     mut r: impl Read,
     opts: &CheckOptions,
 ) -> Result<(Pile, PileReport), PileError> {
     let mut text = String::new();
     r.read_to_string(&mut text)?;
-    let header: Header = serde_json::from_str(&text)?;
+    read_pile_text(&text, opts).map(|(p, r, _)| (p, r))
+}
+
+/// [`read_pile_with`] on the text of a file, returning the file's version
+/// too.
+pub(crate) fn read_pile_text(
+    text: &str,
+    opts: &CheckOptions,
+) -> Result<(Pile, PileReport, u32), PileError> {
+    let header: Header = serde_json::from_str(text)?;
     match &header.format {
         Some(serde_json::Value::String(s)) if s == FORMAT => {}
         Some(v) => {
@@ -123,34 +229,41 @@ pub fn read_pile_with(
             });
         }
     }
-    match &header.version {
-        Some(v) if v.as_u64() == Some(VERSION as u64) => {}
-        Some(v) => {
-            return Err(PileError::Version {
-                found: v.to_string(),
-            });
-        }
+    let version = match &header.version {
+        Some(v) => match v.as_u64() {
+            Some(k @ 1..=2) => k as u32,
+            _ => {
+                return Err(PileError::Version {
+                    found: v.to_string(),
+                });
+            }
+        },
         None => {
             return Err(PileError::Version {
                 found: "nothing (field missing)".into(),
             });
         }
-    }
-    let doc: PileDoc = serde_json::from_str(&text)?;
-    let pile = Pile {
-        width: doc.width,
-        floor: doc.floor,
-        mobile: doc.mobile,
-        contacts: doc.contacts,
-        scene: doc.scene,
-        law: doc.law,
-        run: doc.run,
-        isopile_version: doc.isopile_version,
     };
-    let mut pile = pile;
-    let mut report = check(&pile, opts, &FieldNames)?;
+    let (mut pile, recipe) = if version == 1 {
+        let doc: PileDocV1 = serde_json::from_str(text)?;
+        let (pile, recipe) = doc.into_pile();
+        (pile, Some(recipe))
+    } else {
+        let doc: PileDoc = serde_json::from_str(text)?;
+        let pile = Pile {
+            width: doc.width,
+            floor: doc.floor,
+            mobile: doc.mobile,
+            contacts: doc.contacts,
+            law: doc.law,
+            origin: doc.origin,
+            isopile_version: doc.isopile_version,
+        };
+        (pile, None)
+    };
+    let mut report = check_versioned(&pile, opts, &FieldNames, recipe.as_ref())?;
     pile.contacts = std::mem::take(&mut report.contacts);
-    Ok((pile, report))
+    Ok((pile, report, version))
 }
 
 #[derive(Serialize)]

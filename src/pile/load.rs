@@ -5,9 +5,9 @@ use std::path::{Path, PathBuf};
 
 use super::check::{CheckOptions, PileError, PileReport};
 use super::import::{ImportError, ImportFormat, ImportOptions, import_pile};
-use super::io::read_pile_with;
-use super::scene::Scene;
-use super::types::Pile;
+use super::io::read_pile_text;
+use super::recipe::Recipe;
+use super::types::{Origin, Pile};
 
 /// A pile read by [`load`], with what its reader has to say.
 #[derive(Clone, Debug)]
@@ -18,6 +18,8 @@ pub struct Loaded {
     pub report: PileReport,
     /// `None` for a pile file, else the format it was imported from.
     pub imported: Option<ImportFormat>,
+    /// The version of a pile file (1 or 2; `None` for an imported file).
+    pub version: Option<u32>,
     /// Notes of the reader (e.g. which frame of a dump was read).
     pub notes: Vec<String>,
     /// Warnings: the pile is used, with what they say.
@@ -154,8 +156,8 @@ pub fn load_as(
         let check = CheckOptions {
             max_overlap: opts.max_overlap,
         };
-        let (pile, report) =
-            read_pile_with(body.as_bytes(), &check).map_err(|source| LoadError::Pile {
+        let (pile, report, version) =
+            read_pile_text(body, &check).map_err(|source| LoadError::Pile {
                 path: path.to_path_buf(),
                 source,
             })?;
@@ -168,6 +170,7 @@ pub fn load_as(
             pile,
             report,
             imported: None,
+            version: Some(version),
             notes: Vec::new(),
             warnings,
         });
@@ -177,15 +180,19 @@ pub fn load_as(
         .ok_or_else(|| LoadError::Unknown {
             path: path.to_path_buf(),
         })?;
-    let im = import_pile(body, format, opts).map_err(|source| LoadError::Import {
+    let mut im = import_pile(body, format, opts).map_err(|source| LoadError::Import {
         path: path.to_path_buf(),
         format,
         source,
     })?;
+    if let Origin::Imported { source, .. } = &mut im.pile.origin {
+        *source = path.file_name().map(|f| f.to_string_lossy().into_owned());
+    }
     Ok(Loaded {
         pile: im.pile,
         report: im.report,
         imported: Some(format),
+        version: None,
         notes: im.notes,
         warnings: im.warnings,
     })
@@ -215,14 +222,14 @@ pub enum SceneFileError {
     },
 }
 
-/// Read the scene file (TOML, the keys of [`Scene`]) at `path`, at most
+/// Read the scene file (TOML, the keys of [`Recipe`]) at `path`, at most
 /// [`MAX_SPEC_BYTES`]; not validated, so flags may still change it.
-pub fn read_scene(path: &Path) -> Result<Scene, SceneFileError> {
+pub fn read_scene(path: &Path) -> Result<Recipe, SceneFileError> {
     let text = read_text(path, MAX_SPEC_BYTES).map_err(|source| SceneFileError::Io {
         path: path.to_path_buf(),
         source,
     })?;
-    toml::from_str::<Scene>(&text).map_err(|source| SceneFileError::Toml {
+    toml::from_str::<Recipe>(&text).map_err(|source| SceneFileError::Toml {
         path: path.to_path_buf(),
         source,
     })

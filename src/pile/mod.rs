@@ -1,11 +1,16 @@
 //! The data model of a pile, its file format, and the one validation every
 //! reader runs.
 //!
-//! [`Scene`] says how a pile is to be made (the paper's procedure and
-//! parameters); [`Pile`] is a frozen pile: floor, mobile disks, contacts with
-//! their tangential springs, and the scene and run that made it.
-//! [`read_pile`] / [`write_pile`] are the versioned JSON format
-//! (`"format": "isopile-pile"`, `"version": 1`); [`write_csv`] writes the same
+//! A pile to make is a [`Scene`] (how many disks, how wide, where they
+//! start, the seed), a [`ContactLaw`](crate::law::ContactLaw) (friction and
+//! spring constants) and [`SettleParams`] (equation of motion, step, when
+//! to stop); a [`Recipe`] is the three as one flat table, the format of
+//! scene files, and resolves into them. [`Pile`] is a frozen pile: floor,
+//! mobile disks, contacts with their tangential springs, its contact law,
+//! and its [`Origin`]: settled (scene, settle parameters, run) or imported
+//! (format, file, warnings). [`read_pile`] / [`write_pile`] are the
+//! versioned JSON format (`"format": "isopile-pile"`, `"version": 2`;
+//! version 1 still reads); [`write_csv`] writes the same
 //! pile as two CSV tables; [`import_pile`] reads LAMMPS dumps and data files
 //! and CSV; [`load`] reads any of them from a path. Every reader ends with
 //! [`check`], so a pile in memory that came from a file is one isopile can
@@ -15,6 +20,7 @@ mod check;
 mod import;
 mod io;
 mod load;
+mod recipe;
 mod scene;
 mod types;
 
@@ -31,11 +37,13 @@ pub use load::{
     BundledError, LoadError, Loaded, MAX_FILE_BYTES, MAX_SPEC_BYTES, SceneFileError, bundled_dir,
     default_pile, load, load_as, piles_or_bundled, read_scene, read_text,
 };
+pub use recipe::Recipe;
 pub use scene::{
-    DEFAULT_FINISH_FROM, DEFAULT_IMPLICIT_TOLERANCE, Dynamics, Finish, IMPLICIT_MIN_K_N, Init,
-    Integration, MAX_STEPS, Scene, SceneError,
+    DEFAULT_DRAG, DEFAULT_FINISH_FROM, DEFAULT_IMPLICIT_TOLERANCE, Dynamics, Finish,
+    IMPLICIT_MIN_K_N, Init, Integration, MAX_STEPS, Scene, SceneError, SettleParams, StopRule,
+    procedure_name,
 };
-pub use types::{Body, Contact, Disk, FinishInfo, Pile, RunInfo};
+pub use types::{Body, Contact, Disk, FinishInfo, Origin, Pile, RunInfo};
 
 /// The friction a pile is made with (the contact law's, named here for the
 /// callers of the pile stage).

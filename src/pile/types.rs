@@ -1,6 +1,8 @@
 use serde::{Deserialize, Serialize};
 
-use super::scene::Scene;
+use super::import::ImportFormat;
+use super::recipe::Recipe;
+use super::scene::{Dynamics, Scene, SettleParams, procedure_name};
 use crate::geometry::{ContactGeometry, contact_geometry};
 use crate::law::ContactLaw;
 use crate::math::{Real, Vec2};
@@ -56,7 +58,8 @@ pub struct Contact {
     pub s: Real,
 }
 
-/// How the pile was settled.
+/// What a settle did: steps, time and how it stopped (`run` of a settled
+/// pile's origin).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct RunInfo {
@@ -64,7 +67,8 @@ pub struct RunInfo {
     pub steps: u64,
     /// Simulated time (sqrt(sigma0/g)).
     pub time: Real,
-    /// Time step used.
+    /// Time step used, sqrt(sigma0/g) (the mean step of an implicit
+    /// settle).
     pub dt: Real,
     /// Largest per-disk kinetic energy at the end (m0 g sigma0).
     pub max_kinetic_energy: Real,
@@ -97,6 +101,36 @@ pub struct FinishInfo {
     pub retries: u32,
 }
 
+/// Where a pile came from (`origin` of a version-2 pile file).
+///
+/// In files it is a JSON object tagged by `kind`: `"settled"` or
+/// `"imported"`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "lowercase", deny_unknown_fields)]
+pub enum Origin {
+    /// Settled by isopile ([`crate::dem::settle`], `form::settle`).
+    Settled {
+        /// What was made.
+        scene: Scene,
+        /// How it was settled.
+        settle: SettleParams,
+        /// What the settle did.
+        run: RunInfo,
+    },
+    /// Read from a file made elsewhere ([`import_pile`](super::import_pile)):
+    /// contacts recomputed from the geometry, tangential springs from 0.
+    Imported {
+        /// The format it was read from.
+        format: ImportFormat,
+        /// The name of the file (without its directory), when read from
+        /// one ([`load`](super::load)); `None` for text imported directly.
+        source: Option<String>,
+        /// What the importer warned about (coarse positions, large
+        /// overlaps, missing springs), in words.
+        warnings: Vec<String>,
+    },
+}
+
 /// A frozen pile.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Pile {
@@ -108,17 +142,97 @@ pub struct Pile {
     pub mobile: Vec<Disk>,
     /// Contacts with overlap > 0 at the time of saving.
     pub contacts: Vec<Contact>,
-    /// The scene that made the pile.
-    pub scene: Scene,
-    /// The contact law that was integrated (scene defaults resolved).
+    /// The contact law of the pile, friction included: the one it was
+    /// settled with (defaults resolved), or the one given on import.
     pub law: ContactLaw,
-    /// How the pile was settled.
-    pub run: RunInfo,
+    /// Where the pile came from: settled (scene, settle parameters and run)
+    /// or imported (format, file, warnings).
+    pub origin: Origin,
     /// Version of isopile that wrote the pile.
     pub isopile_version: String,
 }
 
 impl Pile {
+    /// The scene of a settled pile.
+    pub fn scene(&self) -> Option<&Scene> {
+        match &self.origin {
+            Origin::Settled { scene, .. } => Some(scene),
+            Origin::Imported { .. } => None,
+        }
+    }
+
+    /// The settle parameters of a settled pile.
+    pub fn settle_params(&self) -> Option<&SettleParams> {
+        match &self.origin {
+            Origin::Settled { settle, .. } => Some(settle),
+            Origin::Imported { .. } => None,
+        }
+    }
+
+    /// What the settle of a settled pile did.
+    pub fn run(&self) -> Option<&RunInfo> {
+        match &self.origin {
+            Origin::Settled { run, .. } => Some(run),
+            Origin::Imported { .. } => None,
+        }
+    }
+
+    /// The recipe version 1 stood in for an imported pile
+    /// ([`Recipe::for_import`]); `None` for a settled pile.
+    pub fn import_recipe(&self) -> Option<Recipe> {
+        match &self.origin {
+            Origin::Settled { .. } => None,
+            Origin::Imported { .. } => {
+                Some(Recipe::for_import(self.mobile.len(), self.width, &self.law))
+            }
+        }
+    }
+
+    /// The paper's procedure name `dynamics-init-friction` of a settled
+    /// pile; an imported one is labelled as version 1 labelled it,
+    /// `newtonian-random-<friction>` ([`Recipe::for_import`]).
+    pub fn procedure(&self) -> String {
+        match &self.origin {
+            Origin::Settled { scene, settle, .. } => {
+                procedure_name(settle.dynamics, scene.init, self.law.friction)
+            }
+            Origin::Imported { .. } => {
+                Recipe::for_import(self.mobile.len(), self.width, &self.law).procedure()
+            }
+        }
+    }
+
+    /// The seed of a settled pile; 1 for an imported one, as version 1
+    /// printed it ([`Recipe::for_import`]).
+    pub fn seed(&self) -> u64 {
+        match &self.origin {
+            Origin::Settled { scene, .. } => scene.seed,
+            Origin::Imported { .. } => {
+                Recipe::for_import(self.mobile.len(), self.width, &self.law).seed
+            }
+        }
+    }
+
+    /// The equation of motion a slow push of the pile integrates: the one
+    /// it was settled with; Newtonian for an imported pile.
+    pub fn dynamics(&self) -> Dynamics {
+        self.settle_params()
+            .map_or(Dynamics::Newtonian, |p| p.dynamics)
+    }
+
+    /// The drag of that equation (m0 sqrt(g/sigma0)): the settle's;
+    /// [`DEFAULT_DRAG`](super::DEFAULT_DRAG) for an imported pile.
+    pub fn drag(&self) -> Real {
+        self.settle_params()
+            .map_or(super::scene::DEFAULT_DRAG, |p| p.gamma)
+    }
+
+    /// Largest per-disk kinetic energy at the end of the settle, m0 g
+    /// sigma0; 0 for an imported pile (read at rest).
+    pub fn max_kinetic_energy(&self) -> Real {
+        self.run().map_or(0.0, |r| r.max_kinetic_energy)
+    }
+
     /// The disk `b` names.
     ///
     /// # Panics

@@ -45,9 +45,9 @@ fn pile_json(c: &Counted) -> Value {
     let nr = g.numeric;
     let mut v = json!({
         "file": c.path.display().to_string(),
-        "procedure": c.loaded.pile.scene.procedure(),
-        "k_n": c.loaded.pile.scene.k_n,
-        "seed": c.loaded.pile.scene.seed,
+        "procedure": c.loaded.pile.procedure(),
+        "k_n": c.loaded.pile.law.k_n,
+        "seed": c.loaded.pile.seed(),
         "n": co.n,
         "n_mm": co.n_mm,
         "n_mf": co.n_mf,
@@ -283,12 +283,12 @@ pub fn write_count_csv(w: &mut dyn Write, counted: &[Counted]) -> Result<()> {
             &c.report.rigidity,
             &c.report.clusters,
         );
-        let (scene, eq) = (&c.loaded.pile.scene, &c.loaded.report.equilibrium);
+        let (pile, eq) = (&c.loaded.pile, &c.loaded.report.equilibrium);
         cw.serialize(SummaryRow {
             file: c.path.display().to_string(),
-            procedure: scene.procedure(),
-            k_n: scene.k_n,
-            seed: scene.seed,
+            procedure: pile.procedure(),
+            k_n: pile.law.k_n,
+            seed: pile.seed(),
             n: co.n,
             n_mm: co.n_mm,
             n_mf: co.n_mf,

@@ -47,27 +47,33 @@ pub fn stage_response_vtp(
 }
 
 /// The table of `isopile info`: one row per pile (N, L, k_n, procedure,
-/// contacts and z from the positions, max KE, imbalance).
+/// contacts and z from the positions, max KE, imbalance, and what the file
+/// is: `pile v1`, `pile v2`, or the format it was imported from).
 pub fn info_table(w: &mut impl Write, paths: &[PathBuf], piles: &[Loaded]) -> Result<()> {
     writeln!(
         w,
-        "{:<48} {:>5} {:>4} {:>8} {:<32} {:>6} {:>6} {:>7} {:>10} {:>10}",
+        "{:<48} {:>5} {:>4} {:>8} {:<32} {:>6} {:>6} {:>7} {:>10} {:>10}  file",
         "pile", "N", "L", "k_n", "procedure", "N_mm", "N_mf", "z", "max KE", "imbalance"
     )?;
     for (path, l) in paths.iter().zip(piles) {
         let (p, r) = (&l.pile, &l.report);
+        let file = match (l.version, l.imported) {
+            (Some(v), _) => format!("pile v{v}"),
+            (None, Some(f)) => f.as_str().to_string(),
+            (None, None) => String::new(),
+        };
         writeln!(
             w,
-            "{:<48} {:>5} {:>4} {:>8.0e} {:<32} {:>6} {:>6} {:>7.4} {:>10.2e} {:>10.2e}",
+            "{:<48} {:>5} {:>4} {:>8.0e} {:<32} {:>6} {:>6} {:>7.4} {:>10.2e} {:>10.2e}  {file}",
             path.display(),
             p.mobile.len(),
             p.width,
             p.law.k_n,
-            p.scene.procedure(),
+            p.procedure(),
             r.n_mm,
             r.n_mf,
             r.z,
-            p.run.max_kinetic_energy,
+            p.max_kinetic_energy(),
             r.equilibrium.max_force.max(r.equilibrium.max_torque)
         )?;
     }

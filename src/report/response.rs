@@ -122,8 +122,8 @@ pub fn response_table(
     writeln!(
         w,
         "procedure     {} (seed {}, k_n = {:e}), N = {}, L = {}",
-        pile.scene.procedure(),
-        pile.scene.seed,
+        pile.procedure(),
+        pile.seed(),
         k_n,
         pile.mobile.len(),
         pile.width
@@ -264,7 +264,7 @@ pub fn response_json(w: &mut impl Write, path: &Path, loaded: &Loaded, r: &Respo
     let lim = r.smallest_linear_limit();
     let v = json!({
         "pile": path.display().to_string(),
-        "procedure": pile.scene.procedure(),
+        "procedure": pile.procedure(),
         "k_n": pile.law.k_n,
         "n_mobile": pile.mobile.len(),
         "site": site,

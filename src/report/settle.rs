@@ -10,7 +10,7 @@ type Result<T, E = WriteError> = std::result::Result<T, E>;
 use super::OutputSet;
 use super::pile::{PILE_TABLES, stage_pile_csv};
 use crate::dem::Progress;
-use crate::pile::{Pile, Scene, write_pile};
+use crate::pile::{Pile, write_pile};
 
 /// Before minutes of settling: refuse a pile file `output` and a `--csv`
 /// directory that cannot be written, and an `output` that is one of the
@@ -87,45 +87,38 @@ pub fn write_settled(output: &Path, csv: Option<&Path>, pile: &Pile) -> Result<V
     set.commit()
 }
 
-/// The lines `isopile settle` prints: the pile file `output`, the scene,
-/// the contacts and z, how the settle ran and ended, and its wall time
-/// `wall` (s).
-pub fn settle_summary(
-    w: &mut impl Write,
-    output: &Path,
-    scene: &Scene,
-    pile: &Pile,
-    wall: f64,
-) -> Result<()> {
-    let n = scene.n as f64;
+/// The lines `isopile settle` prints: the pile file `output`, the
+/// settled `pile`'s procedure, seed and k_n, the contacts and z, how the
+/// settle ran and ended, and its wall time `wall` (s).
+pub fn settle_summary(w: &mut impl Write, output: &Path, pile: &Pile, wall: f64) -> Result<()> {
+    let n = pile.mobile.len() as f64;
     let n_mf = pile.contacts.iter().filter(|c| c.floor).count();
     let n_mm = pile.contacts.len() - n_mf;
     writeln!(w, "pile        {}", output.display())?;
     writeln!(
         w,
         "procedure   {} (seed {}, k_n = {:e})",
-        scene.procedure(),
-        scene.seed,
-        scene.k_n
+        pile.procedure(),
+        pile.seed(),
+        pile.law.k_n
     )?;
-    writeln!(
-        w,
-        "N           {}  (L = {})",
-        pile.mobile.len(),
-        scene.width
-    )?;
+    let width = pile.scene().map_or(pile.width, |s| s.width as f64);
+    writeln!(w, "N           {}  (L = {width})", pile.mobile.len())?;
     writeln!(w, "contacts    N_mm = {n_mm}, N_mf = {n_mf}")?;
     writeln!(
         w,
         "z           {:.4}  = (2 N_mm + N_mf) / N",
         pile.coordination()
     )?;
+    let Some(run) = pile.run() else {
+        return Ok(());
+    };
     writeln!(
         w,
         "settled     t = {:.2} in {} steps (dt = {:.3e}), max KE = {:.2e}",
-        pile.run.time, pile.run.steps, pile.run.dt, pile.run.max_kinetic_energy
+        run.time, run.steps, run.dt, run.max_kinetic_energy
     )?;
-    match &pile.run.finish {
+    match &run.finish {
         Some(f) if f.method == "newton" => writeln!(
             w,
             "finish      Newton from KE < {:.0e}: {} iteration(s), residual {:.1e} m0 g{}",
@@ -152,7 +145,7 @@ pub fn settle_summary(
         w,
         "wall time   {:.2} s  ({:.3e} particle-steps/s)",
         wall,
-        pile.run.steps as f64 * n / wall
+        run.steps as f64 * n / wall
     )?;
     Ok(())
 }

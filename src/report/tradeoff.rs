@@ -60,8 +60,8 @@ pub fn tradeoff_settle_header(w: &mut impl Write, pile: &Pile) -> Result<()> {
         w,
         "\nsettling {} from scratch (seed {}): the DEM alone to each stop_ke, then the finish; \
          D_y of the centre push on each pile, and its difference from the last row above",
-        pile.scene.procedure(),
-        pile.scene.seed
+        pile.procedure(),
+        pile.seed()
     )?;
     writeln!(
         w,

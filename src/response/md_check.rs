@@ -19,8 +19,8 @@ pub const MIN_PUSH_FORCE: Real = 1e-12;
 /// site, and how far apart they are.
 #[derive(Clone, Debug)]
 pub struct MdCheck {
-    /// The push the MD simulated: the caller's, with the friction and law
-    /// of the model ([`StiffnessParams::dynamic_law`]).
+    /// The push the MD simulated: the caller's, with the contact law (and
+    /// its friction) of the model ([`StiffnessParams::dynamic_law`]).
     pub params: PushParams,
     /// What the MD did.
     pub md: PushOutcome,
@@ -102,8 +102,8 @@ pub fn md_check(
             0.5 * k_n * (1e-2 * p.push).powi(2)
         ));
     }
-    let frictional = stiffness.frictional(pile.scene.friction);
-    (params.friction, params.law) = stiffness.dynamic_law(pile.scene.friction, &pile.law);
+    let frictional = stiffness.frictional(pile.law.friction);
+    params.law = stiffness.dynamic_law(pile.law.friction, &pile.law);
     let t = Instant::now();
     let md = slow_push(pile, &params).map_err(MdCheckError::Push)?;
     let md_seconds = t.elapsed().as_secs_f64();

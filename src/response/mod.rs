@@ -14,8 +14,8 @@
 //! pure kinematics, $n_c \cdot (d - d_{floor}) = 0$ at both contacts):
 //!
 //! ```
-//! use isopile::law::{ContactLaw, Friction};
-//! use isopile::pile::{Disk, Pile, RunInfo, Scene};
+//! use isopile::law::ContactLaw;
+//! use isopile::pile::{Disk, ImportFormat, Origin, Pile};
 //! use isopile::response::{push_floor_disk, ResponseParams, Site};
 //! use isopile::stiffness::{Prestress, StiffnessParams};
 //!
@@ -28,9 +28,9 @@
 //!     floor: (0..4).map(|k| disk(k as f64 + 0.5, 0.0)).collect(),
 //!     mobile: vec![disk(2.0, h)],
 //!     contacts: vec![],
-//!     scene: Scene { n: 1, width: 4, k_n: 1e3, friction: Friction::Frictionless, ..Scene::default() },
 //!     law,
-//!     run: RunInfo { steps: 0, time: 0.0, dt: 0.0, max_kinetic_energy: 0.0, stop_rule: String::new(), finish: None },
+//!     // built by hand: as if read from a CSV file
+//!     origin: Origin::Imported { format: ImportFormat::Csv, source: None, warnings: vec![] },
 //!     isopile_version: String::new(),
 //! };
 //! let params = ResponseParams {
@@ -272,7 +272,7 @@ pub fn stiffness_system(
     pile: &Pile,
     params: &StiffnessParams,
 ) -> Result<stiffness::Stiffness, ResponseError> {
-    let friction = pile.scene.friction;
+    let friction = pile.law.friction;
     let network = ContactNetwork::from_pile(pile, params.rattler_rule(friction))?;
     Ok(stiffness::assemble(&network, &pile.law, friction, params)?)
 }
@@ -307,7 +307,7 @@ pub fn sites(pile: &Pile, site: Site) -> Result<Vec<u32>, ResponseError> {
 /// factorization, one solve with every site as a right-hand side, refined.
 pub fn push_floor_disk(pile: &Pile, params: &ResponseParams) -> Result<Response, ResponseError> {
     let sites = sites(pile, params.site)?;
-    let friction = pile.scene.friction;
+    let friction = pile.law.friction;
     let mut timings = Timings::default();
 
     let t = Instant::now();

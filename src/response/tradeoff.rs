@@ -8,9 +8,10 @@ use super::{
     Comparison, ResponseError, ResponseParams, Site, compare, push_floor_disk, stiffness_system,
     translational,
 };
-use crate::dem::{PushError, PushParams, SettleError, StopRule, slow_push};
+use crate::dem::{PushError, PushParams, SettleError, slow_push};
+use crate::law::ContactLaw;
 use crate::math::Real;
-use crate::pile::{DEFAULT_FINISH_FROM, Finish, Pile, Scene};
+use crate::pile::{Finish, Pile, Scene, SettleParams};
 use crate::solve::{SolveParams, conjugate_gradient};
 use crate::stiffness::{Component, StiffnessParams};
 
@@ -129,10 +130,10 @@ pub struct SettleRow {
 }
 
 /// The settles of `isopile tradeoff --settle`: the DEM alone to each of
-/// [`SETTLE_STOPS`], then the quasi-static finish from the scene's
-/// `finish_from` (default [`DEFAULT_FINISH_FROM`]).
-pub fn settle_ends(scene: &Scene) -> Vec<(Finish, Real)> {
-    let finish_from = scene.finish_from.unwrap_or(DEFAULT_FINISH_FROM);
+/// [`SETTLE_STOPS`], then the quasi-static finish from the settle's
+/// `finish_from` (default [`DEFAULT_FINISH_FROM`](crate::pile::DEFAULT_FINISH_FROM)).
+pub fn settle_ends(params: &SettleParams) -> Vec<(Finish, Real)> {
+    let finish_from = params.finish_from;
     SETTLE_STOPS
         .iter()
         .map(|&stop| (Finish::None, stop))
@@ -140,25 +141,29 @@ pub fn settle_ends(scene: &Scene) -> Vec<(Finish, Real)> {
         .collect()
 }
 
-/// Settle `scene` from scratch (default stop rule) to `stop_ke` by the
+/// Settle `scene` with `law` and `params` from scratch to `stop_ke` by the
 /// DEM alone ([`Finish::None`]), or with the quasi-static finish from
 /// `stop_ke` ([`Finish::Newton`]), and push the centre floor disk of the
 /// pile it makes: what the threshold costs, and what $z$ and $D_y$ it gives.
-pub fn resettle(scene: &Scene, finish: Finish, stop_ke: Real) -> Result<SettleRow, SettleError> {
-    let scene = match finish {
-        Finish::None => Scene {
+pub fn resettle(
+    (scene, law, params): (&Scene, &ContactLaw, &SettleParams),
+    finish: Finish,
+    stop_ke: Real,
+) -> Result<SettleRow, SettleError> {
+    let params = match finish {
+        Finish::None => SettleParams {
             stop_ke,
             finish,
-            ..scene.clone()
+            ..*params
         },
-        Finish::Newton => Scene {
-            finish_from: Some(stop_ke),
+        Finish::Newton => SettleParams {
+            finish_from: stop_ke,
             finish,
-            ..scene.clone()
+            ..*params
         },
     };
     let t = Instant::now();
-    let s = crate::form::settle(&scene, &StopRule::default(), &mut |_| {})?;
+    let s = crate::form::settle(scene, law, &params, &mut |_| {})?;
     let seconds = t.elapsed().as_secs_f64();
     let d_y_center = push_floor_disk(&s.pile, &ResponseParams::default())
         .ok()
@@ -169,7 +174,7 @@ pub fn resettle(scene: &Scene, finish: Finish, stop_ke: Real) -> Result<SettleRo
         contacts: s.pile.contacts.len(),
         z: s.pile.coordination(),
         d_y_center,
-        sim_time: s.pile.run.time,
+        sim_time: s.pile.run().map_or(0.0, |r| r.time),
         seconds,
     })
 }

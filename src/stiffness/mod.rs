@@ -134,22 +134,31 @@ impl StiffnessParams {
         self.tangential.dofs(friction).rattler_rule()
     }
 
-    /// The friction model and contact law a dynamic simulation of this
-    /// model integrates on a pile made with `friction` and `law` (the MD
-    /// push that checks the response): tangential springs with the $k_t$ of
-    /// [`k_t`](Self::k_t) when the model has them, and on a frictionless
-    /// pile the paper's frictional law
-    /// ([`ContactLaw::frictional_response`]). The MD always has the
-    /// geometric part, whatever `prestress` says.
-    pub fn dynamic_law(&self, friction: Friction, law: &ContactLaw) -> (Friction, ContactLaw) {
+    /// The contact law, and with its friction the friction model, a
+    /// dynamic simulation of this model integrates on a pile made with
+    /// `friction` and `law` (the MD push that checks the response):
+    /// frictional with the $k_t$ of [`k_t`](Self::k_t) when the model has
+    /// tangential springs, and on a frictionless pile the paper's
+    /// frictional law ([`ContactLaw::frictional_response`]); frictionless
+    /// otherwise. The MD always has the geometric part, whatever
+    /// `prestress` says.
+    pub fn dynamic_law(&self, friction: Friction, law: &ContactLaw) -> ContactLaw {
         let frictional = self.frictional(friction);
         let k_t = self.k_t(friction, law.k_n, law.k_t);
         if frictional && friction == Friction::Frictionless {
-            (Friction::Frictional, law.frictional_response(k_t))
+            law.frictional_response(k_t)
         } else if frictional {
-            (Friction::Frictional, ContactLaw { k_t, ..*law })
+            ContactLaw {
+                friction: Friction::Frictional,
+                k_t,
+                ..*law
+            }
         } else {
-            (Friction::Frictionless, ContactLaw { k_t, ..*law })
+            ContactLaw {
+                friction: Friction::Frictionless,
+                k_t,
+                ..*law
+            }
         }
     }
 

@@ -10,7 +10,7 @@ use serde::{Deserialize, Serialize};
 use super::spec::ResponseModel;
 use crate::count::RankMethod;
 use crate::math::Real;
-use crate::pile::Scene;
+use crate::pile::Recipe;
 
 /// Everything measured on one pile.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -28,8 +28,9 @@ pub struct Record {
     pub k_n: Real,
     /// Seed.
     pub seed: u64,
-    /// The scene as settled.
-    pub scene: Scene,
+    /// The recipe settled (scene, law and settle knobs, as the keys of a
+    /// scene file).
+    pub scene: Recipe,
     /// What settling took; `None` if it failed (see `error`).
     pub settle: Option<SettleRecord>,
     /// Coordination and the Maxwell-Calladine count, if measured.

@@ -17,7 +17,7 @@ use super::record::{
 use super::spec::{Measure, Realization, ResponseModel, SiteSpec, StudySpec};
 use super::store::{self, Shard};
 use crate::count::{self, CountParams, NumericPolicy};
-use crate::dem::StopRule;
+use crate::dem::SettleError;
 use crate::form::settle;
 use crate::pile::{Pile, write_pile};
 use crate::report::write_atomic;
@@ -216,7 +216,10 @@ pub fn measure(r: &Realization, dir: &Path, threads: usize) -> Result<(Record, C
     };
     let cpu0 = thread_cpu_seconds();
     let t = Instant::now();
-    let settled = settle(scene, &StopRule::default(), &mut |_| {});
+    let settled = scene
+        .resolve()
+        .map_err(SettleError::from)
+        .and_then(|(what, law, params)| settle(&what, &law, &params, &mut |_| {}));
     cost.settle_seconds = t.elapsed().as_secs_f64();
     let pile = match settled {
         Ok(s) => s.pile,
@@ -226,11 +229,12 @@ pub fn measure(r: &Realization, dir: &Path, threads: usize) -> Result<(Record, C
             return Ok((record, cost));
         }
     };
+    let run = pile.run().expect("a settled pile has a run");
     record.settle = Some(SettleRecord {
-        steps: pile.run.steps,
-        time: pile.run.time,
-        max_kinetic_energy: pile.run.max_kinetic_energy,
-        finish: pile.run.finish.clone(),
+        steps: run.steps,
+        time: run.time,
+        max_kinetic_energy: run.max_kinetic_energy,
+        finish: run.finish.clone(),
     });
     if r.save_pile {
         let path = store::piles_dir(dir).join(pile_file_name(&r.key));

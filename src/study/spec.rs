@@ -13,7 +13,7 @@ use serde::{Deserialize, Serialize};
 use super::error::StudyError;
 use crate::law::Friction;
 use crate::math::Real;
-use crate::pile::{Dynamics, Finish, Init, Integration, Scene};
+use crate::pile::{Dynamics, Finish, Init, Integration, Recipe, procedure_name};
 use crate::stiffness::Tangential;
 
 /// What a study measures on each pile. Only what is asked is computed.
@@ -111,15 +111,9 @@ impl Procedure {
         v
     }
 
-    /// The name `dynamics-init-friction`, as [`Scene::procedure`].
+    /// The name `dynamics-init-friction`, as [`Recipe::procedure`].
     pub fn name(&self) -> String {
-        Scene {
-            dynamics: self.dynamics,
-            init: self.init,
-            friction: self.friction,
-            ..Scene::default()
-        }
-        .procedure()
+        procedure_name(self.dynamics, self.init, self.friction)
     }
 
     /// Parse a name made by [`Procedure::name`].
@@ -259,8 +253,8 @@ pub struct Realization {
     pub key: String,
     /// Ensemble name.
     pub ensemble: String,
-    /// The scene to settle.
-    pub scene: Scene,
+    /// The recipe to settle.
+    pub scene: Recipe,
     /// Measurements.
     pub measure: BTreeSet<Measure>,
     /// Push sites.
@@ -504,10 +498,10 @@ impl EnsembleSpec {
         Ok(v)
     }
 
-    /// The scene of one grid point.
-    pub fn scene(&self, p: Procedure, k_n: Real, seed: u64) -> Scene {
-        let d = Scene::default();
-        Scene {
+    /// The recipe of one grid point.
+    pub fn scene(&self, p: Procedure, k_n: Real, seed: u64) -> Recipe {
+        let d = Recipe::default();
+        Recipe {
             n: self.n,
             width: self.width,
             k_n,
