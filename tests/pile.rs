@@ -1,6 +1,6 @@
 //! The pile file: exact round trip, determinism, and rejection of bad files.
 
-use isopile::pile::{Recipe, read_pile, write_pile};
+use isopile::pile::{Origin, Recipe, load, read_pile, write_pile};
 
 use crate::util::*;
 
@@ -232,4 +232,90 @@ fn malformed_pile_files_are_rejected_with_the_field_and_value() {
         &d.run(&["info", "nothing-here.json"]),
         &["nothing-here.json"],
     );
+}
+
+/// Every bundled pile is a version-1 file: it still loads, and the
+/// version-2 file written from it reads back as the same pile, and writes
+/// the same bytes again.
+#[test]
+fn version_1_files_load_and_read_as_their_version_2_file() {
+    let dir = data("piles");
+    let mut seen = 0;
+    for e in std::fs::read_dir(&dir).unwrap() {
+        let path = e.unwrap().path();
+        if path.extension().is_none_or(|x| x != "json") {
+            continue;
+        }
+        let text = std::fs::read_to_string(&path).unwrap();
+        assert!(
+            text.contains("\"version\": 1,"),
+            "{}: the bundled piles stay version-1 files",
+            path.display()
+        );
+        let loaded = load(&path, &Default::default()).unwrap();
+        assert_eq!(loaded.version, Some(1));
+        let v1 = loaded.pile;
+        let Origin::Settled { scene, settle, run } = &v1.origin else {
+            panic!("{}: a settled pile", path.display());
+        };
+        assert_eq!(scene.n, v1.mobile.len());
+        assert_eq!(
+            settle.dt, run.dt,
+            "the recipe's step is the one the run used"
+        );
+        let mut v2 = Vec::new();
+        write_pile(&v1, &mut v2).unwrap();
+        assert!(
+            std::str::from_utf8(&v2)
+                .unwrap()
+                .contains("\"version\": 2,")
+        );
+        let back = read_pile(&v2[..]).unwrap();
+        assert_eq!(
+            back,
+            v1,
+            "{}: v1 and v2 of the same pile differ",
+            path.display()
+        );
+        let mut again = Vec::new();
+        write_pile(&back, &mut again).unwrap();
+        assert_eq!(again, v2);
+        seen += 1;
+    }
+    assert_eq!(seen, 5);
+}
+
+/// A version-2 write and read round-trips an imported pile exactly, with
+/// its origin (format, file name, warnings).
+#[test]
+fn an_imported_pile_round_trips_with_its_origin() {
+    let d = Dir::new("import-origin");
+    d.write(
+        "p.csv",
+        "# width=3\nx,y,radius,fixed\n0.5,0,0.5,1\n1.5,0,0.5,1\n2.5,0,0.5,1\n1.0,0.8,0.45,0\n",
+    );
+    let loaded = load(&d.join("p.csv"), &Default::default()).unwrap();
+    assert_eq!(loaded.version, None);
+    let p = loaded.pile;
+    match &p.origin {
+        Origin::Imported { format, source, .. } => {
+            assert_eq!(*format, isopile::pile::ImportFormat::Csv);
+            assert_eq!(source.as_deref(), Some("p.csv"));
+        }
+        o => panic!("not imported: {o:?}"),
+    }
+    // labelled as version 1 labelled it
+    assert_eq!(p.procedure(), "newtonian-random-frictionless");
+    assert_eq!(p.seed(), 1);
+    let mut a = Vec::new();
+    write_pile(&p, &mut a).unwrap();
+    let q = read_pile(&a[..]).unwrap();
+    assert_eq!(p, q);
+    let o = d.run(&["import", "p.csv", "-o", "p.json"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let o = d.run(&["info", "p.json", "p.csv"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let out = stdout(&o);
+    assert!(out.contains("pile v2"), "{out}");
+    assert!(out.contains(" CSV\n"), "{out}");
 }
