@@ -80,7 +80,8 @@ pub struct RunInfo {
     pub finish: Option<FinishInfo>,
 }
 
-/// What the quasi-static finish did (`run.finish` of a pile file).
+/// What the quasi-static finish did (`run.finish` of a settled pile's
+/// origin; `run.finish` of a version-1 pile file).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct FinishInfo {
