@@ -417,3 +417,39 @@ fn study_report_with_two_k_n_says_there_is_no_fit() {
     assert!(s.files.iter().any(|x| x == "fig2.png"));
     assert!(!s.files.iter().any(|x| x == "fig3.png"));
 }
+
+/// Records written before the centre site was kept (`center_site` absent)
+/// get the centre of the floor the study settles every pile on: for
+/// L = 4, floor disks at x = 0.5 .. 3.5, the one nearest x = 2 with ties
+/// to the lower index, site 1, whose D_y is 12 in these records (site 3,
+/// the one they name, has 13 + seed).
+#[test]
+fn fig6_centre_site_of_records_without_one_is_the_study_floor_centre() {
+    let spec = StudySpec::from_toml(SPEC).unwrap();
+    let centre_column = |recs: &[Record], name: &str| -> Vec<f64> {
+        let dir = Dir::new(name);
+        let out = dir.join("report");
+        write_report_with(&spec, recs, &dir.join("results"), &out, &opts()).unwrap();
+        let csv = std::fs::read_to_string(out.join("fig6.csv")).unwrap();
+        let head: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
+        let k = head.iter().position(|&c| c == "d_y_center_mean").unwrap();
+        csv.lines()
+            .skip(1)
+            .map(|l| l.split(',').nth(k).unwrap().parse().unwrap())
+            .collect()
+    };
+    let recs = records(&spec, false);
+    let named = centre_column(&recs, "fig6-centre-named");
+    assert!(!named.is_empty());
+    // the response ensemble's seeds 1 and 2: 13 + 1.5 on average
+    assert!(named.iter().all(|&v| (v - 14.5).abs() < 1e-12), "{named:?}");
+    let mut old = recs.clone();
+    for r in &mut old {
+        for x in &mut r.responses {
+            x.center_site = None;
+        }
+    }
+    let derived = centre_column(&old, "fig6-centre-derived");
+    assert_eq!(derived.len(), named.len());
+    assert!(derived.iter().all(|&v| v == 12.0), "{derived:?}");
+}

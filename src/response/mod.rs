@@ -77,7 +77,7 @@ use faer::sparse::SparseColMat;
 
 use crate::math::{Real, min_image};
 use crate::network::{ContactNetwork, NetworkError};
-use crate::pile::Pile;
+use crate::pile::{Disk, Pile};
 use crate::solve::{self, OnZeroPivot, PivotReport, SolveError};
 use crate::stiffness::{self, Component, DofMap, StiffnessError};
 
@@ -288,10 +288,15 @@ pub fn stiffness_system(
 /// The centre push site: the floor disk nearest $x = L/2$, ties to the
 /// lower k (PHYSICS.md § Static linear response).
 pub fn center_site(pile: &Pile) -> u32 {
-    let mid = 0.5 * pile.width;
+    center_site_of(&pile.floor, pile.width)
+}
+
+/// [`center_site`] of a floor `floor` on a strip of width `width` (sigma0).
+pub fn center_site_of(floor: &[Disk], width: Real) -> u32 {
+    let mid = 0.5 * width;
     let mut best = (Real::INFINITY, 0u32);
-    for (k, f) in pile.floor.iter().enumerate() {
-        let d = min_image(f.x - mid, pile.width).0.abs();
+    for (k, f) in floor.iter().enumerate() {
+        let d = min_image(f.x - mid, width).0.abs();
         if d < best.0 - 1e-9 {
             best = (d, k as u32);
         }

@@ -189,12 +189,18 @@ impl ResponsePoint<'_> {
 
 impl ResponsePoint<'_> {
     /// $D_y$ per realization at the pile's centre site alone (the paper's
-    /// push), for the records that name it among their sites.
+    /// push), for the records that name it among their sites. Records
+    /// written before the centre site was kept get the one of the floor
+    /// every study pile is settled on ([`crate::dem::floor_disks`] of the
+    /// scene's width; the same rule, [`crate::response::center_site_of`]).
     pub fn d_y_center(&self) -> Vec<Real> {
         self.responses
             .iter()
-            .filter_map(|(_, r)| {
-                let c = r.center_site?;
+            .filter_map(|(rec, r)| {
+                let c = r.center_site.unwrap_or_else(|| {
+                    let w = rec.scene.width;
+                    crate::response::center_site_of(&crate::dem::floor_disks(w), w as Real)
+                });
                 let k = r.sites.iter().position(|&s| s == c)?;
                 r.d_y.get(k).copied()
             })
