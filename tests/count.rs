@@ -5,7 +5,7 @@ use std::sync::OnceLock;
 use isopile::count::{CountParams, CountReport, NumericPolicy, Tangential, Verdict, count};
 use isopile::law::{ContactLaw, Friction};
 use isopile::math::wrap_x;
-use isopile::pile::{Contact, Disk, Origin, Pile, Recipe, RunInfo, write_pile};
+use isopile::pile::{Contact, Disk, Pile, Recipe, write_pile};
 
 use crate::util::*;
 
@@ -42,18 +42,7 @@ fn hand_pile(width: u32, mobile: Vec<Disk>, friction: Friction) -> Pile {
         mobile,
         contacts: Vec::new(),
         law,
-        origin: Origin::Settled {
-            scene: recipe.scene(),
-            settle: recipe.settle_params(),
-            run: RunInfo {
-                steps: 0,
-                time: 0.0,
-                dt: 0.0,
-                max_kinetic_energy: 0.0,
-                stop_rule: "hand-built".into(),
-                finish: None,
-            },
-        },
+        origin: crate::util::hand_origin(&recipe, 0.0),
         isopile_version: "test".into(),
     }
 }

@@ -6,7 +6,7 @@ use std::sync::OnceLock;
 
 use isopile::law::{ContactLaw, Friction};
 use isopile::network::{ContactNetwork, RattlerRule};
-use isopile::pile::{Disk, Origin, Pile, Recipe, RunInfo, write_pile};
+use isopile::pile::{Disk, Origin, Pile, Recipe, write_pile};
 use isopile::response::{ResponseParams, Site, push_floor_disk};
 use isopile::stiffness::{self, Component, Prestress, StiffnessParams, Tangential};
 
@@ -43,18 +43,7 @@ fn hand_pile(
         mobile,
         contacts: Vec::new(),
         law: ContactLaw { friction, ..law },
-        origin: Origin::Settled {
-            scene: recipe.scene(),
-            settle: recipe.settle_params(),
-            run: RunInfo {
-                steps: 0,
-                time: 0.0,
-                dt: 1e-3,
-                max_kinetic_energy: 0.0,
-                stop_rule: "built by hand".into(),
-                finish: None,
-            },
-        },
+        origin: crate::util::hand_origin(&recipe, 1e-3),
         isopile_version: "test".into(),
     }
 }

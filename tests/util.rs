@@ -126,3 +126,21 @@ pub fn form_settle(
     let (scene, law, params) = recipe.resolve()?;
     isopile::form::settle(&scene, &law, &params, &mut |_| {})
 }
+
+/// The origin of a pile built by hand in a test: settled from `recipe`,
+/// with an empty run record of time step `dt`.
+#[allow(dead_code)]
+pub fn hand_origin(recipe: &isopile::pile::Recipe, dt: f64) -> isopile::pile::Origin {
+    isopile::pile::Origin::Settled {
+        scene: recipe.scene(),
+        settle: recipe.settle_params(),
+        run: isopile::pile::RunInfo {
+            steps: 0,
+            time: 0.0,
+            dt,
+            max_kinetic_energy: 0.0,
+            stop_rule: "built by hand".into(),
+            finish: None,
+        },
+    }
+}
