@@ -107,6 +107,7 @@ pub mod dem;
 pub mod draw;
 pub mod form;
 pub mod geometry;
+pub mod inputs;
 pub mod law;
 pub mod math;
 pub mod matrix_market;

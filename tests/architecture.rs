@@ -1,7 +1,8 @@
 //! The dependency rule of the crate: a module uses only the modules to its
 //! left in the pipeline, so the data flow stays one way.
 
-const ORDER: [&str; 16] = [
+const ORDER: [&str; 17] = [
+    "inputs",
     "math",
     "matrix_market",
     "geometry",

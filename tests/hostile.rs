@@ -1779,3 +1779,50 @@ fn a_strip_too_narrow_to_be_a_scene_is_refused_as_such() {
     let d = dir_with("narrow", "w2.csv", csv);
     refuse(&d, &["info", "w2.csv"], &["w2.csv", "width is 2", "2.5"]);
 }
+
+/// No command writes over a file it reads, under any name of it (the
+/// same path, `./path`, a symbolic link, a hard link): the input stays
+/// byte for byte.
+#[test]
+fn no_output_replaces_an_input_under_any_of_its_names() {
+    let d = Dir::new("hostile-output-is-input");
+    d.write("scene.toml", "n = 12\nwidth = 4\nk_n = 1e3\nseed = 2\n");
+    d.write("pile.json", &text(&frictionless()));
+    let csv = "x,y,radius,fixed\n0.5,0,0.5,1\n1.5,0,0.5,1\n2.5,0,0.5,1\n3.5,0,0.5,1\n\
+               1.0,0.86,0.5,0\n";
+    d.write("disks.csv", &format!("# width 4\n{csv}"));
+    std::os::unix::fs::symlink("pile.json", d.join("link.json")).unwrap();
+    std::fs::hard_link(d.join("pile.json"), d.join("hard.json")).unwrap();
+    for args in [
+        &["settle", "scene.toml", "-q", "-o", "scene.toml"][..],
+        &["settle", "scene.toml", "-q", "-o", "./scene.toml"],
+        &[
+            "import",
+            "disks.csv",
+            "--import-width",
+            "4",
+            "-o",
+            "disks.csv",
+        ],
+        &["import", "pile.json", "-o", "pile.json"],
+        &["import", "pile.json", "-o", "link.json"],
+        &["import", "link.json", "-o", "hard.json"],
+        // export writes disks.csv into the directory the input is in
+        &[
+            "export",
+            "disks.csv",
+            "--import-width",
+            "4",
+            "--to",
+            "csv",
+            "-o",
+            ".",
+        ],
+    ] {
+        refuse(
+            &d,
+            args,
+            &["is the input", "never writes over a file it reads"],
+        );
+    }
+}

@@ -88,6 +88,7 @@ pub fn read_text(path: &Path, limit: u64) -> std::io::Result<String> {
     if f.metadata()?.is_dir() {
         return Err(Error::new(ErrorKind::InvalidInput, "is a directory"));
     }
+    crate::inputs::note(path);
     let mut bytes = Vec::new();
     let mut r = f.take(limit + 1);
     let mut chunk = vec![0u8; 1 << 20];

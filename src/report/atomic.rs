@@ -113,6 +113,12 @@ fn resolve(path: &Path) -> Result<Target> {
             continue;
         }
         if ft.is_file() {
+            if let Some(input) = crate::inputs::is_input(&p) {
+                return Err(WriteError::IsInput {
+                    path: path.to_path_buf(),
+                    input,
+                });
+            }
             return Ok(Target::Regular(normalized(&p)));
         }
         if ft.is_dir() {

@@ -45,6 +45,18 @@ pub enum WriteError {
     /// An output file names a directory.
     #[error("output {} is a directory; give a file name", .0.display())]
     IsDirectory(PathBuf),
+    /// An output file is one this run reads (`settle s.toml -o s.toml`).
+    #[error(
+        "output {} is the input {}: isopile never writes over a file it reads; give another name",
+        path.display(),
+        input.display()
+    )]
+    IsInput {
+        /// The output.
+        path: PathBuf,
+        /// The input it is, as it was named.
+        input: PathBuf,
+    },
     /// An output file names a socket.
     #[error("output {} is a socket; isopile cannot write to it", .0.display())]
     Socket(PathBuf),

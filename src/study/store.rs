@@ -462,9 +462,12 @@ pub fn merge(inputs: &[PathBuf], out: &Path) -> Result<MergeSummary> {
     };
     let records = sorted(by_key);
     let total = spec.realizations().len();
-    write_atomic(&out.join("spec.toml"), |w| {
-        Ok(w.write_all(spec_text.as_bytes())?)
-    })?;
+    // an earlier merge's spec.toml is the same spec (checked above)
+    if !out.join("spec.toml").is_file() {
+        write_atomic(&out.join("spec.toml"), |w| {
+            Ok(w.write_all(spec_text.as_bytes())?)
+        })?;
+    }
     write_jsonl(&records_path(out, None), &records)?;
     let costs: Vec<CostRecord> = costs.into_values().collect();
     write_jsonl(&costs_path(out, None), &costs)?;
