@@ -1790,7 +1790,7 @@ fn no_output_replaces_an_input_under_any_of_its_names() {
     d.write("pile.json", &text(&frictionless()));
     let csv = "x,y,radius,fixed\n0.5,0,0.5,1\n1.5,0,0.5,1\n2.5,0,0.5,1\n3.5,0,0.5,1\n\
                1.0,0.86,0.5,0\n";
-    d.write("disks.csv", &format!("# width 4\n{csv}"));
+    d.write("disks.csv", &format!("# width=4\n{csv}"));
     std::os::unix::fs::symlink("pile.json", d.join("link.json")).unwrap();
     std::fs::hard_link(d.join("pile.json"), d.join("hard.json")).unwrap();
     for args in [
@@ -1825,4 +1825,87 @@ fn no_output_replaces_an_input_under_any_of_its_names() {
             &["is the input", "never writes over a file it reads"],
         );
     }
+}
+
+/// A law's friction and its tangential springs go together: a frictional
+/// law with k_t = 0 (made easily from a scene) or a frictionless one with
+/// springs would be analysed with a stiffness the file does not say.
+#[test]
+fn a_law_whose_k_t_disagrees_with_its_friction_is_refused() {
+    let mut v = frictional();
+    v["law"]["k_t"] = json!(0.0);
+    refused_everywhere(
+        "hostile-frictional-kt0",
+        &v,
+        &["law.k_t", "must be positive for a frictional law", "0.0"],
+    );
+    let mut v = frictionless();
+    v["law"]["k_t"] = json!(200.0);
+    refused_everywhere(
+        "hostile-frictionless-kt",
+        &v,
+        &["law.k_t", "must be 0 for a frictionless law", "200"],
+    );
+    let d = Dir::new("hostile-scene-kt0");
+    d.write(
+        "s.toml",
+        "n = 12\nwidth = 4\nk_n = 1e3\nfriction = \"infinite\"\nk_t = 0.0\n",
+    );
+    d.write("f.toml", "n = 12\nwidth = 4\nk_n = 1e3\nk_t = 200.0\n");
+    refuse(
+        &d,
+        &["settle", "s.toml", "-q", "-o", "p.json"],
+        &["k_t", "must be positive", "0.0"],
+    );
+    refuse(
+        &d,
+        &["settle", "f.toml", "-q", "-o", "p.json"],
+        &["k_t", "frictional scenes only"],
+    );
+}
+
+/// Import options a pile file does not use are named as ignored, not
+/// dropped in silence; a CSV whose first comment mentions atoms is still
+/// CSV; a CSV with a header and no rows says so.
+#[test]
+fn import_options_a_file_does_not_use_are_named_and_csv_is_detected_past_comments() {
+    let d = Dir::new("hostile-import-ignored");
+    d.write("p.json", &text(&frictionless()));
+    let o = accept(
+        &d,
+        &[
+            "import",
+            "p.json",
+            "--import-kn",
+            "1e5",
+            "--import-friction",
+            "infinite",
+            "-o",
+            "q.json",
+        ],
+        &[
+            "--import-kn, --import-friction ignored",
+            "a pile file names",
+        ],
+    );
+    assert!(o.status.success());
+    let csv = "x,y,radius,fixed\n0.5,0,0.5,1\n1.5,0,0.5,1\n2.5,0,0.5,1\n3.5,0,0.5,1\n\
+               1.0,0.86,0.5,0\n";
+    d.write(
+        "c.csv",
+        &format!("#1200 atoms from LAMMPS\n# width=4\n{csv}"),
+    );
+    accept(
+        &d,
+        &["import", "c.csv", "--frame", "2", "-o", "c.json"],
+        &["--frame ignored", "CSV"],
+    );
+    let p = isopile::pile::read_pile(std::fs::File::open(d.join("c.json")).unwrap()).unwrap();
+    assert_eq!((p.mobile.len(), p.floor.len()), (1, 4));
+    d.write("h.csv", "# width=4\nx,y,radius,fixed\n");
+    refuse(
+        &d,
+        &["import", "h.csv", "-o", "h.json"],
+        &["h.csv", "no disks", "no rows"],
+    );
 }

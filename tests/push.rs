@@ -45,6 +45,14 @@ fn md_push_agrees_with_the_linear_solve_on_a_small_pile() {
             "json",
         ]));
         assert_eq!(v["contacts_changed"], 0);
+        assert_eq!(
+            v["contacts_closed_before_push"], 0,
+            "a settled pile is static"
+        );
+        assert_eq!(
+            v["contacts_opened_before_push"], 0,
+            "a settled pile is static"
+        );
         let e = v["relative_error_D_y"].as_f64().unwrap();
         assert!(e < 1e-4, "{friction}: D_y error {e}");
         assert!(v["relative_error_d"].as_f64().unwrap() < 1e-3, "{v}");
@@ -246,4 +254,41 @@ fn tradeoff_table_and_plot() {
         "{:?}",
         d.files()
     );
+}
+
+/// A pile that is not static (a disk left in the air) moves while the MD
+/// relaxes it before the push: `push` warns as `respond` does, and its
+/// report counts the contacts that closed then instead of saying the
+/// linear regime holds.
+#[test]
+fn push_on_a_pile_that_is_not_static_says_so() {
+    let d = Dir::new("push-not-static");
+    let (fl, _) = settled();
+    let mut v: serde_json::Value = {
+        let mut b = Vec::new();
+        isopile::pile::write_pile(fl, &mut b).unwrap();
+        serde_json::from_slice(&b).unwrap()
+    };
+    let mobile = v["mobile"].as_array_mut().unwrap();
+    let top = mobile
+        .iter()
+        .map(|m| m["y"].as_f64().unwrap())
+        .fold(f64::MIN, f64::max);
+    let mut extra = mobile[0].clone();
+    extra["y"] = serde_json::json!(top + 3.0);
+    mobile.push(extra);
+    let n = v["origin"]["scene"]["n"].as_u64().unwrap();
+    v["origin"]["scene"]["n"] = serde_json::json!(n + 1);
+    d.write("p.json", &serde_json::to_string(&v).unwrap());
+    let o = d.run(&["push", "p.json", "--max-time", "200"]);
+    let err = stderr(&o);
+    assert!(o.status.success(), "{err}");
+    assert!(err.contains("not in static equilibrium"), "{err}");
+    assert!(err.contains("relaxed before the push"), "{err}");
+    let out = stdout(&o);
+    assert!(
+        out.contains("while the pile relaxed before the push"),
+        "{out}"
+    );
+    assert!(!out.contains("the linear regime holds"), "{out}");
 }

@@ -356,7 +356,7 @@ fn cli_prints_table_and_json_and_writes_csvs() {
 fn cli_bad_input_gives_clear_errors_and_no_outputs() {
     let d = Dir::new("respond-bad");
     let o = d.run(&["respond", "missing.json", "--out", "res"]);
-    assert_error(&o, &["reading pile file missing.json"]);
+    assert_error(&o, &["reading missing.json", "No such file"]);
     d.write("junk.json", "{ not json");
     let o = d.run(&["respond", "junk.json", "--out", "res"]);
     assert_error(&o, &["junk.json", "not a valid pile document"]);

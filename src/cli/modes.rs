@@ -60,6 +60,14 @@ pub fn run(args: Args) -> Result<()> {
     };
     let m =
         soft_modes(&pile, &params).with_context(|| format!("modes of pile {}", path.display()))?;
+    if m.modes.len() < args.count as usize {
+        say!(
+            "note: --count {} asks for more modes than K_ff has dofs ({}): all {} are reported",
+            args.count,
+            m.n_dof,
+            m.modes.len()
+        );
+    }
     if let Some(dir) = &args.out {
         write_modes(dir, &pile, &m)?;
     }

@@ -87,6 +87,9 @@ pub fn run(args: Args) -> Result<()> {
     let loaded = load_pile_with(&path, &args.import)?;
     let pile = &loaded.pile;
     let eq = loaded.report.equilibrium;
+    if let Some(w) = eq.warning() {
+        say!("warning: {w}");
+    }
     let site = one_site(
         pile,
         args.site,

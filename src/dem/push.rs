@@ -222,6 +222,11 @@ pub struct PushOutcome {
     pub opened: Vec<(u32, u32)>,
     /// Contacts that closed during the push.
     pub closed: Vec<(u32, u32)>,
+    /// Contacts that opened during the relaxation before the push (the
+    /// pile as given against the relaxed one): none for a static pile.
+    pub relax_opened: Vec<(u32, u32)>,
+    /// Contacts that closed during the relaxation before the push.
+    pub relax_closed: Vec<(u32, u32)>,
     /// Steps and simulated time of the relaxation before the push.
     pub pre_relax: (u64, Real),
     /// Steps and simulated time of the push and the relaxation after it
@@ -395,6 +400,19 @@ fn contacts<F: FrictionModel>(sys: &System<F>) -> Vec<(u32, u32)> {
     sys.touching().into_iter().map(|(i, j, _)| (i, j)).collect()
 }
 
+/// The contacts of the sorted list `from` missing in `to` (opened) and
+/// those of `to` missing in `from` (closed).
+type Changes = (Vec<(u32, u32)>, Vec<(u32, u32)>);
+fn network_changes(from: &[(u32, u32)], to: &[(u32, u32)]) -> Changes {
+    let missing = |a: &[(u32, u32)], b: &[(u32, u32)]| {
+        a.iter()
+            .filter(|c| b.binary_search(c).is_err())
+            .copied()
+            .collect()
+    };
+    (missing(from, to), missing(to, from))
+}
+
 /// Remaining change of the largest $d_i$ extrapolated from the decay of
 /// the per-check changes `changes` (see [`PushOutcome::remaining_estimate`]).
 fn remaining_estimate(changes: &[Real], window: usize) -> Option<Real> {
@@ -423,6 +441,7 @@ fn run<F: FrictionModel, I: Integrator>(
     }
     let n = sys.n_mobile;
     let dt = p.dt;
+    let given = contacts(&sys);
     let pre = settle_system(
         &mut sys,
         &integrator,
@@ -438,6 +457,7 @@ fn run<F: FrictionModel, I: Integrator>(
     })?;
     let reference: Vec<Vec2> = (0..n).map(|i| here(&sys, i)).collect();
     let before = contacts(&sys);
+    let (relax_opened, relax_closed) = network_changes(&given, &before);
     let mut twin = (p.reference == Reference::Twin).then(|| sys.clone());
     let step_all = |sys: &mut System<F>, twin: &mut Option<System<F>>| {
         integrator.step(sys, dt);
@@ -545,20 +565,13 @@ fn run<F: FrictionModel, I: Integrator>(
         Some(t) => contacts(t),
         None => before,
     };
-    let opened = base
-        .iter()
-        .filter(|c| now.binary_search(c).is_err())
-        .copied()
-        .collect();
-    let closed = now
-        .iter()
-        .filter(|c| base.binary_search(c).is_err())
-        .copied()
-        .collect();
+    let (opened, closed) = network_changes(&base, &now);
     Ok(PushOutcome {
         d,
         opened,
         closed,
+        relax_opened,
+        relax_closed,
         pre_relax: (pre.steps, pre.time),
         push_relax: (steps + ramp_steps, time + ramp_steps as Real * dt),
         max_kinetic_energy: max_ke,

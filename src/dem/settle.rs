@@ -49,6 +49,28 @@ pub enum SettleError {
         /// The threshold.
         stop_ke: Real,
     },
+    /// `max_time` passed before the kinetic energy fell to the threshold
+    /// where the quasi-static finish takes over.
+    #[error(
+        "the pile did not come to rest within max_time = {max_time:?} (stopped at t = {time:.4} \
+         after {steps} steps): max kinetic energy {max_kinetic:e} never fell to finish_from = \
+         {finish_from:e}, where the quasi-static finish would take over (the scene's stop_ke is \
+         {stop_ke:e}); check its damping (gamma_n) or raise --max-time"
+    )]
+    NeverCalm {
+        /// The guard.
+        max_time: Real,
+        /// Simulated time reached.
+        time: Real,
+        /// Steps taken.
+        steps: u64,
+        /// Largest per-disk kinetic energy at the end.
+        max_kinetic: Real,
+        /// The finish threshold.
+        finish_from: Real,
+        /// The scene's own stop threshold.
+        stop_ke: Real,
+    },
     /// The integration blew up.
     #[error(
         "the integration became unstable at t = {time} (disk {disk}: {what}); try a smaller --dt than {dt}"

@@ -179,7 +179,25 @@ fn run<F: FrictionModel, I: Integrator>(
     loop {
         // the DEM to the threshold, or to the paper's stop if that is lower
         let stop = threshold.max(settle.stop_ke);
-        let summary = stepper.advance(&mut sys, dt, stop, settle.max_time, rule, progress, at)?;
+        let summary = stepper
+            .advance(&mut sys, dt, stop, settle.max_time, rule, progress, at)
+            .map_err(|e| match e {
+                SettleError::NotSettled {
+                    max_time,
+                    time,
+                    steps,
+                    max_kinetic,
+                    stop_ke,
+                } if stop > settle.stop_ke => SettleError::NeverCalm {
+                    max_time,
+                    time,
+                    steps,
+                    max_kinetic,
+                    finish_from: stop_ke,
+                    stop_ke: settle.stop_ke,
+                },
+                e => e,
+            })?;
         at = (summary.steps, summary.time);
         let mean_dt = if summary.steps > 0 {
             summary.time / summary.steps as Real

@@ -654,6 +654,26 @@ fn check_law(p: &Pile, recipe: Option<&Recipe>) -> Result<(), PileError> {
             ));
         }
     }
+    // the law's friction and its tangential springs go together: a
+    // frictional law without springs (or a frictionless one with them)
+    // would be analysed with a stiffness the file does not say
+    match p.law.friction {
+        Friction::Frictional if p.law.k_t <= 0.0 => {
+            return Err(invalid(
+                "law.k_t".into(),
+                p.law.k_t,
+                "must be positive for a frictional law: its tangential springs carry the friction",
+            ));
+        }
+        Friction::Frictionless if p.law.k_t != 0.0 => {
+            return Err(invalid(
+                "law.k_t".into(),
+                p.law.k_t,
+                "must be 0 for a frictionless law: it has no tangential springs",
+            ));
+        }
+        _ => {}
+    }
     match recipe {
         Some(r) => check_recipe(p, r),
         None => check_origin(p),

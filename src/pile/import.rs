@@ -54,6 +54,7 @@ impl ImportFormat {
         if text
             .lines()
             .take(40)
+            .filter(|l| !l.trim_start().starts_with('#'))
             .any(|l| l.split_whitespace().nth(1) == Some("atoms"))
         {
             return Some(Self::LammpsData);
@@ -494,7 +495,7 @@ fn read_dump(
             match opts.frame {
                 Frame::First => "the first",
                 Frame::Last => "the last",
-                Frame::Index(_) => "frame",
+                Frame::Index(_) => "the one asked for",
             },
             k + 1,
             fr.timestep,
@@ -942,7 +943,10 @@ fn read_csv(text: &str, opts: &ImportOptions) -> Result<(Vec<Raw>, Real), Import
         }
     };
     let (c_fixed, c_type, c_mass) = (col("fixed"), col("type"), col("mass"));
-    if c_fixed.is_some()
+    // the `kind` column (mobile/floor) of isopile's own disks.csv marks
+    // the floor as `fixed` does
+    let c_kind = col("kind").filter(|_| c_fixed.is_none());
+    if (c_fixed.is_some() || c_kind.is_some())
         && matches!(
             opts.floor,
             Some(FloorSelect::Below(_) | FloorSelect::Type(_))
@@ -987,7 +991,19 @@ fn read_csv(text: &str, opts: &ImportOptions) -> Result<(Vec<Raw>, Real), Import
                     ));
                 }
             },
-            None => false,
+            None => match c_kind {
+                Some(c) => match f(c).to_ascii_lowercase().as_str() {
+                    "floor" => true,
+                    "mobile" => false,
+                    other => {
+                        return Err(line_err(
+                            ln,
+                            format!("column kind: expected mobile or floor, got {other:?}"),
+                        ));
+                    }
+                },
+                None => false,
+            },
         };
         if let Some(c) = c_type {
             types.push(integer(ln, "type", f(c))?);
@@ -1126,6 +1142,11 @@ fn build(
     };
     let mobile_raw: Vec<&Raw> = raw.iter().filter(|r| !r.fixed).collect();
     let floor_raw: Vec<&Raw> = raw.iter().filter(|r| r.fixed).collect();
+    if raw.is_empty() {
+        return Err(ImportError::Content(
+            "no disks: the file has a header but no rows".into(),
+        ));
+    }
     if floor_raw.is_empty() {
         return Err(ImportError::Content(
             "no floor: no disk is fixed (select the floor with --floor-type T, --floor-below Y, or a CSV column fixed)".into(),

@@ -4,7 +4,7 @@ use std::io::Read;
 use std::path::{Path, PathBuf};
 
 use super::check::{CheckOptions, PileError, PileReport};
-use super::import::{ImportError, ImportFormat, ImportOptions, import_pile};
+use super::import::{Frame, ImportError, ImportFormat, ImportOptions, import_pile};
 use super::io::read_pile_text;
 use super::recipe::Recipe;
 use super::types::{Origin, Pile};
@@ -31,7 +31,7 @@ pub struct Loaded {
 #[non_exhaustive]
 pub enum LoadError {
     /// The file could not be read.
-    #[error("reading pile file {}", path.display())]
+    #[error("reading {}", path.display())]
     Io {
         /// The path.
         path: PathBuf,
@@ -162,11 +162,19 @@ pub fn load_as(
                 path: path.to_path_buf(),
                 source,
             })?;
-        let warnings = report
+        let mut warnings: Vec<String> = report
             .warnings
             .iter()
             .map(|w| w.describe(&super::check::FieldNames))
             .collect();
+        let ignored = ignored_for_pile_files(opts);
+        if !ignored.is_empty() {
+            warnings.push(format!(
+                "{} ignored: a pile file names its floor, width, law and state itself (they \
+                 apply to LAMMPS and CSV files)",
+                ignored.join(", ")
+            ));
+        }
         return Ok(Loaded {
             pile,
             report,
@@ -181,6 +189,12 @@ pub fn load_as(
         .ok_or_else(|| LoadError::Unknown {
             path: path.to_path_buf(),
         })?;
+    let frame_note = (format != ImportFormat::LammpsDump && opts.frame != Frame::Last).then(|| {
+        format!(
+            "--frame ignored: a {} holds one configuration (frames are a LAMMPS dump's)",
+            format.as_str()
+        )
+    });
     let mut im = import_pile(body, format, opts).map_err(|source| LoadError::Import {
         path: path.to_path_buf(),
         format,
@@ -189,6 +203,7 @@ pub fn load_as(
     if let Origin::Imported { source, .. } = &mut im.pile.origin {
         *source = path.file_name().map(|f| f.to_string_lossy().into_owned());
     }
+    im.warnings.extend(frame_note);
     Ok(Loaded {
         pile: im.pile,
         report: im.report,
@@ -197,6 +212,29 @@ pub fn load_as(
         notes: im.notes,
         warnings: im.warnings,
     })
+}
+
+/// The import options set away from their defaults, which a pile file
+/// does not use (named as the command line names them).
+fn ignored_for_pile_files(opts: &ImportOptions) -> Vec<&'static str> {
+    let d = ImportOptions::default();
+    let mut out = Vec::new();
+    if opts.floor.is_some() {
+        out.push("the floor choice (--floor-type, --floor-below)");
+    }
+    if opts.width.is_some() {
+        out.push("--import-width");
+    }
+    if opts.k_n != d.k_n {
+        out.push("--import-kn");
+    }
+    if opts.friction != d.friction {
+        out.push("--import-friction");
+    }
+    if opts.frame != d.frame {
+        out.push("--frame");
+    }
+    out
 }
 
 /// Why a scene file could not be read.

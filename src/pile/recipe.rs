@@ -168,6 +168,25 @@ impl Recipe {
                 }
             }
         }
+        match (self.friction, self.k_t) {
+            (Friction::Frictional, Some(v)) if v <= 0.0 => {
+                return bad(
+                    "k_t",
+                    v,
+                    "must be positive with friction = \"infinite\" (the tangential springs carry \
+                     the friction); leave it out for the paper's 0.2 k_n",
+                );
+            }
+            (Friction::Frictionless, Some(v)) if v != 0.0 => {
+                return bad(
+                    "k_t",
+                    v,
+                    "applies to frictional scenes only (friction = \"none\" has no tangential \
+                     springs)",
+                );
+            }
+            _ => {}
+        }
         if let Some(g) = self.gamma {
             if !(pos(g) && g <= 1e6) {
                 return bad(

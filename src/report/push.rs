@@ -62,6 +62,8 @@ pub fn push_json(w: &mut impl Write, r: &PushReport) -> Result<()> {
         "contacts_changed": changed,
         "contacts_opened": md.opened.len(),
         "contacts_closed": md.closed.len(),
+        "contacts_opened_before_push": md.relax_opened.len(),
+        "contacts_closed_before_push": md.relax_closed.len(),
         "md_steps": md.pre_relax.0 + md.push_relax.0,
         "md_time": [md.pre_relax.1, md.push_relax.1],
         "md_seconds": r.check.md_seconds,
@@ -151,11 +153,24 @@ pub fn push_table(w: &mut impl Write, r: &PushReport) -> Result<()> {
         "d             {kind} L2 error {rel_d:.2e}, largest per-disk error {:.2e} (disk {})",
         worst.0, worst.1
     )?;
-    if changed == 0 {
+    let relaxed = md.relax_opened.len() + md.relax_closed.len();
+    if relaxed > 0 {
+        writeln!(
+            w,
+            "contacts      {} opened, {} closed while the pile relaxed before the push: it was \
+             not static, so the MD pushes another network than the linear solve (settle it \
+             further)",
+            md.relax_opened.len(),
+            md.relax_closed.len()
+        )?;
+    }
+    if changed == 0 && relaxed == 0 {
         writeln!(
             w,
             "contacts      none opened or closed: the linear regime holds"
         )?;
+    } else if changed == 0 {
+        writeln!(w, "contacts      none opened or closed during the push")?;
     } else {
         writeln!(
             w,

@@ -91,7 +91,7 @@ pub fn md_check(
     // PHYSICS.md: the leftover motion at the stop threshold sets a position
     // error, about the amplitude of a contact spring holding that energy
     let leftover = (2.0 * p.stop_ke / k_n).sqrt();
-    if p.push.is_finite() && leftover > 1e-2 * p.push {
+    if p.push.is_finite() && p.push > 0.0 && leftover > 1e-2 * p.push {
         warn(format!(
             "at --stop-ke {:e} the pile's leftover motion, about sqrt(2 stop_ke/k_n) = \
              {leftover:.1e} sigma0, is not small against the push {:.1e}: expect an error of d \
@@ -106,6 +106,15 @@ pub fn md_check(
     params.law = stiffness.dynamic_law(pile.law.friction, &pile.law);
     let t = Instant::now();
     let md = slow_push(pile, &params).map_err(MdCheckError::Push)?;
+    let relaxed = md.relax_opened.len() + md.relax_closed.len();
+    if relaxed > 0 {
+        warn(format!(
+            "{} contact(s) opened and {} closed while the pile relaxed before the push: the pile \
+             is not static, so the MD and the linear solve see different contact networks",
+            md.relax_opened.len(),
+            md.relax_closed.len()
+        ));
+    }
     let md_seconds = t.elapsed().as_secs_f64();
     let d_lin = lin.d.first().ok_or(MdCheckError::NoResponse)?;
     let d_md: Vec<[Real; 2]> = md.d.iter().map(|v| [v.x, v.y]).collect();

@@ -225,6 +225,15 @@ pub fn tradeoff(
     // conjugate gradients on the same K (symmetric case)
     if reference.diagnostics.symmetric {
         cg_rows(pile, site, &d_ref, &mut rows)?;
+    } else {
+        rows.push(TradeoffRow {
+            note: Some(
+                "not run: K is not symmetric (tangential springs under prestress), and CG needs \
+                 a symmetric K"
+                    .into(),
+            ),
+            ..row("CG (Jacobi)", "-".into(), None, 0.0)
+        });
     }
     md_rows(pile, site, params, &d_ref, &mut rows)?;
     Ok(rows)
