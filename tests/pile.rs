@@ -158,7 +158,10 @@ fn max_time_guard_fails_cleanly_without_a_pile_file() {
         "p.json",
         "--quiet",
     ]);
-    assert_error(&o, &["did not come to rest", "max_time", "finish_from = 1e-9"]);
+    assert_error(
+        &o,
+        &["did not come to rest", "max_time", "finish_from = 1e-9"],
+    );
     assert_eq!(d.files(), Vec::<String>::new());
 }
 

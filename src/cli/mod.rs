@@ -79,7 +79,10 @@ enum Command {
 
 /// Parse the command line and run it; returns the process exit code.
 pub fn run() -> i32 {
-    let cli = Cli::parse();
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) => return parse_failure(e),
+    };
     // one thread per solve unless a command says otherwise (`solve
     // --threads`): studies run realizations in parallel already
     faer::set_global_parallelism(faer::Par::Seq);
@@ -107,6 +110,28 @@ pub fn run() -> i32 {
             1
         }
     }
+}
+
+/// Print clap's help, version or usage error; the exit code clap gives it
+/// (0 for help and version, 2 for a usage error), or 1 when the help could
+/// not be written (`--help > /dev/full`), 0 when stdout was closed.
+fn parse_failure(e: clap::Error) -> i32 {
+    use std::io::Write;
+    let code = e.exit_code();
+    if !e.use_stderr() {
+        let text = e.render().to_string();
+        let mut out = std::io::stdout().lock();
+        return match out.write_all(text.as_bytes()).and_then(|()| out.flush()) {
+            Ok(()) => code,
+            Err(err) if err.kind() == std::io::ErrorKind::BrokenPipe => 0,
+            Err(err) => {
+                say!("error: writing the help to stdout: {err}");
+                1
+            }
+        };
+    }
+    let _ = e.print();
+    code
 }
 
 /// Whether a failure is a closed stdout (`| head`): any error of the chain
