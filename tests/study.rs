@@ -264,7 +264,7 @@ fn two_shards_merged_equal_the_unsharded_run() {
 #[test]
 fn bad_specs_and_options_name_the_field() {
     let d = Dir::new("study-bad");
-    let cases: [(&str, &[&str]); 5] = [
+    let cases: [(&str, &[&str]); 6] = [
         (
             "name = \"x\"\n[[ensemble]]\nname = \"s\"\nprocedures = [\"all\"]\nk_n = [1e3]\nseeds = 0\nn = 10\nwidth = 4\nmeasure = [\"count\"]\n",
             &["seeds", "at least 1"],
@@ -282,6 +282,11 @@ fn bad_specs_and_options_name_the_field() {
             &["measure", "volume"],
         ),
         ("name = \"x\"\ncolour = 3\n", &["colour"]),
+        // the study's own name: blamed on the study, not on an ensemble
+        (
+            "name = \"../evil\"\n[[ensemble]]\nname = \"s\"\nprocedures = [\"all\"]\nk_n = [1e3]\nseeds = 1\nn = 10\nwidth = 4\nmeasure = [\"count\"]\n",
+            &["study field `name`", "\"../evil\"", "results/<name>"],
+        ),
     ];
     for (k, (text, needles)) in cases.iter().enumerate() {
         let spec = d.write(&format!("bad{k}.toml"), text);
@@ -289,6 +294,11 @@ fn bad_specs_and_options_name_the_field() {
         let mut all = vec![spec.file_name().unwrap().to_str().unwrap()];
         all.extend_from_slice(needles);
         assert_error(&o, &all);
+        assert!(
+            !stderr(&o).contains("ensemble ``"),
+            "a study field blamed on a nameless ensemble: {}",
+            stderr(&o)
+        );
         assert!(!d.join("o").exists(), "no results directory for a bad spec");
     }
     let spec = d.write("tiny.toml", TINY);

@@ -216,6 +216,17 @@ pub enum SpecError {
         #[source]
         source: crate::pile::SceneError,
     },
+    /// A field of the study itself (not of an ensemble) outside its
+    /// range.
+    #[error("study field `{field}` {reason}, got {value}")]
+    Study {
+        /// Field name.
+        field: &'static str,
+        /// Offending value.
+        value: String,
+        /// What it must be.
+        reason: String,
+    },
     /// A value outside its range.
     #[error("ensemble `{ensemble}`: field `{field}` {reason}, got {value}")]
     Invalid {
@@ -301,8 +312,7 @@ impl StudySpec {
 
     /// Check every ensemble and every scene it makes.
     pub fn validate(&self) -> Result<(), SpecError> {
-        let study = |field: &'static str, value: String, reason: &str| SpecError::Invalid {
-            ensemble: String::new(),
+        let study = |field: &'static str, value: String, reason: &str| SpecError::Study {
             field,
             value,
             reason: reason.to_string(),
