@@ -37,6 +37,24 @@ responses = ["native", "frictional"]
 save_piles = "all"
 "#;
 
+/// Four realizations that cannot settle within `max_time = 0.5` (the
+/// audit's `failing.toml`): every one is recorded with a settling error.
+const FAILING: &str = r#"
+name = "failing"
+[[ensemble]]
+name = "s"
+procedures = ["newtonian-random-frictionless", "newtonian-random-frictional"]
+k_n = [1e3]
+seeds = 2
+max_time = 0.5
+n = 20
+width = 5
+measure = ["count", "zeta", "d_y", "maps"]
+sites = "all"
+responses = ["native", "frictional"]
+save_piles = "first"
+"#;
+
 /// The uninterrupted run, computed once for every test of this module.
 fn baseline() -> &'static (Dir, Vec<u8>) {
     static BASE: OnceLock<(Dir, Vec<u8>)> = OnceLock::new();
@@ -437,4 +455,52 @@ fn kept_piles_record_the_field_fig5_draws_and_the_report_draws_it() {
         md.contains("fig5.json") && md.contains("0 displacements"),
         "{md}"
     );
+}
+
+#[test]
+fn a_study_with_failed_realizations_exits_1_and_resume_does_not_retry_them() {
+    let d = Dir::new("study-failing");
+    let spec = d.write("failing.toml", FAILING);
+    let spec = spec.to_str().unwrap();
+    let o = d.run(&["study", spec, "--out", "out", "--quiet", "--jobs", "1"]);
+    // one line naming how many failed and the first error; exit status 1
+    assert_error(
+        &o,
+        &[
+            "4 of 4 realization(s) of this run ended with an error",
+            "first error: s/newtonian-random-frictionless/kn=1000/seed=1: settle:",
+            "max_time = 0.5",
+        ],
+    );
+    assert_eq!(stderr(&o).lines().count(), 1, "{}", stderr(&o));
+    assert!(
+        crate::util::stdout(&o).contains("4 realization(s) finished (4 with errors)"),
+        "{}",
+        crate::util::stdout(&o)
+    );
+    // the records stay written, each with its error
+    let out = d.join("out");
+    let rs = records(&out);
+    assert_eq!(rs.len(), 4);
+    assert!(rs.iter().all(|r| r.error.is_some()), "{rs:?}");
+    let bytes = std::fs::read(out.join("records.jsonl")).unwrap();
+    // --resume retries nothing (the same spec fails the same way) and
+    // still exits 1, saying so
+    let o = d.run(&["study", spec, "--out", "out", "--quiet", "--resume"]);
+    assert_error(
+        &o,
+        &[
+            "4 realization(s) recorded with errors (not retried: the same spec fails the same way)",
+            "first error: s/newtonian-random-frictionless/kn=1000/seed=1: settle:",
+        ],
+    );
+    let so = crate::util::stdout(&o);
+    assert!(
+        so.contains("0 realization(s) finished") && so.contains("4 already done"),
+        "{so}"
+    );
+    assert_eq!(std::fs::read(out.join("records.jsonl")).unwrap(), bytes);
+    // and the report of the directory still works
+    let o = d.run(&["study", "report", "out"]);
+    assert!(o.status.success(), "{}", stderr(&o));
 }

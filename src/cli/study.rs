@@ -160,5 +160,9 @@ fn run_study(a: RunArgs, out: &mut impl Write) -> Result<()> {
         }
     });
     bar.finish_and_clear();
-    Ok(write_run_summary(out, &summary?, jobs, &dir)?)
+    let summary = summary?;
+    write_run_summary(out, &summary, jobs, &dir)?;
+    out.flush()?;
+    // failed realizations: their records are written, the run's status is 1
+    Ok(summary.check()?)
 }

@@ -122,6 +122,22 @@ pub enum StudyError {
         #[source]
         source: Box<SpecError>,
     },
+    /// Realizations of a run ended with an error (their records, with the
+    /// error, are written), or were recorded with one before and are not
+    /// retried.
+    #[error("{}", failed_message(*failed, *finished, *failed_before, key, error))]
+    RealizationsFailed {
+        /// Realizations finished in this run with an error.
+        failed: usize,
+        /// Realizations finished in this run.
+        finished: usize,
+        /// Realizations of the run's shard recorded with an error before.
+        failed_before: usize,
+        /// Key of the first failed realization (lowest index).
+        key: String,
+        /// Its error.
+        error: String,
+    },
     /// `study report` of a results directory that holds no record yet.
     #[error("{} holds no finished realizations", .0.display())]
     NoRecords(PathBuf),
@@ -261,6 +277,29 @@ impl StudyError {
             source,
         }
     }
+}
+
+/// The message of [`StudyError::RealizationsFailed`].
+fn failed_message(
+    failed: usize,
+    finished: usize,
+    failed_before: usize,
+    key: &str,
+    error: &str,
+) -> String {
+    const NOT_RETRIED: &str = "not retried: the same spec fails the same way";
+    let what = match (failed, failed_before) {
+        (0, b) => format!("{b} realization(s) recorded with errors ({NOT_RETRIED})"),
+        (f, 0) => format!("{f} of {finished} realization(s) of this run ended with an error"),
+        (f, b) => format!(
+            "{f} of {finished} realization(s) of this run ended with an error, and {b} were \
+             recorded with errors before ({NOT_RETRIED})"
+        ),
+    };
+    format!(
+        "{what}; first error: {key}: {error} (the records are kept: `isopile study report` \
+         lists every failure)"
+    )
 }
 
 /// `e` and its sources, joined by ": " (as the CLI prints an error).

@@ -52,6 +52,13 @@ pub struct RunSummary {
     pub finished: usize,
     /// Realizations finished in this run whose record carries an error.
     pub failed: usize,
+    /// Realizations of this run's shard recorded with an error before this
+    /// run. `--resume` does not retry them: a realization is settled from
+    /// its spec and seed alone, so it fails the same way again.
+    pub failed_before: usize,
+    /// The first (lowest index) realization of this run's shard whose
+    /// record carries an error, finished now or before: its key and error.
+    pub first_error: Option<(String, String)>,
     /// Sum over finished realizations of their CPU time (wall time where
     /// the platform has no per-thread clock), seconds.
     pub cpu_seconds: f64,
@@ -107,7 +114,20 @@ pub fn run(
     on_event: &(dyn Fn(Event<'_>) + Sync),
 ) -> Result<RunSummary> {
     let t0 = Instant::now();
-    let done = store::prepare(&opts.dir, spec, spec_text, opts.shard, opts.resume)?;
+    let recorded = store::prepare(&opts.dir, spec, spec_text, opts.shard, opts.resume)?;
+    let mine = |index: usize| opts.shard.is_none_or(|s| s.contains(index));
+    // failed realizations already recorded: counted, never retried
+    let mut first_error: Option<(usize, String, String)> = None;
+    let mut failed_before = 0;
+    for r in recorded.iter().filter(|r| mine(r.index)) {
+        if let Some(e) = record_error(r) {
+            failed_before += 1;
+            if first_error.as_ref().is_none_or(|f| r.index < f.0) {
+                first_error = Some((r.index, r.key.clone(), e));
+            }
+        }
+    }
+    let done: BTreeSet<String> = recorded.into_iter().map(|r| r.key).collect();
     let total = spec
         .realizations()
         .iter()
@@ -134,6 +154,7 @@ pub fn run(
         0usize,
         0usize,
         0.0f64,
+        first_error,
     ));
     // more threads than realizations (or than a machine can have) only cost
     let threads = opts.jobs.clamp(1, MAX_JOBS).min(todo.len().max(1));
@@ -149,7 +170,12 @@ pub fn run(
             store::append_jsonl(&mut f.0, &rec_path, &record)?;
             store::append_jsonl(&mut f.1, &cost_path, &cost)?;
             f.2 += 1;
-            f.3 += usize::from(has_error(&record));
+            if let Some(e) = record_error(&record) {
+                f.3 += 1;
+                if f.5.as_ref().is_none_or(|x| record.index < x.0) {
+                    f.5 = Some((record.index, record.key.clone(), e));
+                }
+            }
             f.4 += cost
                 .cpu_seconds
                 .unwrap_or(cost.settle_seconds + cost.count_seconds + cost.response_seconds);
@@ -161,20 +187,51 @@ pub fn run(
             Ok(())
         })
     })?;
-    let (_, _, finished, failed, cpu) = files.into_inner().unwrap_or_else(|e| e.into_inner());
+    let (_, _, finished, failed, cpu, first_error) =
+        files.into_inner().unwrap_or_else(|e| e.into_inner());
     store::finalize(&opts.dir, opts.shard)?;
     Ok(RunSummary {
         total,
         skipped,
         finished,
         failed,
+        failed_before,
+        first_error: first_error.map(|(_, key, e)| (key, e)),
         cpu_seconds: cpu,
         wall_seconds: t0.elapsed().as_secs_f64(),
     })
 }
 
-fn has_error(r: &Record) -> bool {
-    r.error.is_some() || r.responses.iter().any(|x| x.error.is_some())
+impl RunSummary {
+    /// The outcome of the run as a status: `Ok` when no realization of its
+    /// shard carries an error, else [`StudyError::RealizationsFailed`]
+    /// (the CLI's exit status 1), naming how many failed in this run, how
+    /// many were recorded with errors before, and the first error. The
+    /// records stay written either way, for `--resume` and `study report`.
+    pub fn check(&self) -> Result<()> {
+        match &self.first_error {
+            Some((key, error)) if self.failed + self.failed_before > 0 => {
+                Err(StudyError::RealizationsFailed {
+                    failed: self.failed,
+                    finished: self.finished,
+                    failed_before: self.failed_before,
+                    key: key.clone(),
+                    error: error.clone(),
+                })
+            }
+            _ => Ok(()),
+        }
+    }
+}
+
+/// The error a record carries, if any: its own (settling or counting), or
+/// that of its first failed response.
+pub fn record_error(r: &Record) -> Option<String> {
+    r.error.clone().or_else(|| {
+        r.responses
+            .iter()
+            .find_map(|x| x.error.as_ref().map(|e| format!("response: {e}")))
+    })
 }
 
 /// Most worker threads a study starts, whatever `--jobs` says.
@@ -372,5 +429,105 @@ fn respond(pile: &Pile, model: ResponseModel, dofs: Dofs, r: &Realization) -> Re
             maps: None,
             error: Some(e.to_string()),
         },
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn summary(failed: usize, failed_before: usize) -> RunSummary {
+        RunSummary {
+            total: 10,
+            skipped: 6,
+            finished: 4,
+            failed,
+            failed_before,
+            first_error: (failed + failed_before > 0).then(|| {
+                (
+                    "s/p/kn=1000/seed=1".to_string(),
+                    "settle: too slow".to_string(),
+                )
+            }),
+            cpu_seconds: 0.0,
+            wall_seconds: 0.0,
+        }
+    }
+
+    fn message(s: &RunSummary) -> String {
+        let e = s.check().unwrap_err();
+        assert!(matches!(e, StudyError::RealizationsFailed { .. }), "{e:?}");
+        e.to_string()
+    }
+
+    #[test]
+    fn a_run_without_failures_is_ok() {
+        assert!(summary(0, 0).check().is_ok());
+    }
+
+    #[test]
+    fn failures_of_the_run_and_recorded_ones_are_an_error_naming_the_first() {
+        let m = message(&summary(2, 0));
+        assert!(
+            m.starts_with(
+                "2 of 4 realization(s) of this run ended with an error; first error: \
+                 s/p/kn=1000/seed=1: settle: too slow"
+            ),
+            "{m}"
+        );
+        let m = message(&summary(0, 3));
+        assert!(
+            m.starts_with(
+                "3 realization(s) recorded with errors (not retried: the same spec fails the \
+                 same way); first error: s/p/kn=1000/seed=1"
+            ),
+            "{m}"
+        );
+        let m = message(&summary(1, 3));
+        assert!(
+            m.contains(
+                "1 of 4 realization(s) of this run ended with an error, and 3 were recorded"
+            ),
+            "{m}"
+        );
+    }
+
+    #[test]
+    fn a_record_error_is_its_own_or_its_first_failed_response() {
+        let r = |error: Option<&str>, responses: &[Option<&str>]| Record {
+            index: 0,
+            key: "k".into(),
+            ensemble: "s".into(),
+            procedure: "newtonian-random-frictionless".into(),
+            k_n: 1e3,
+            seed: 1,
+            scene: Default::default(),
+            settle: None,
+            count: None,
+            zeta: None,
+            responses: responses
+                .iter()
+                .map(|e| ResponseRecord {
+                    model: ResponseModel::Native,
+                    tangential: false,
+                    sites: vec![],
+                    center_site: None,
+                    d_y: vec![],
+                    relative_residual: None,
+                    maps: None,
+                    error: e.map(String::from),
+                })
+                .collect(),
+            error: error.map(String::from),
+        };
+        assert_eq!(record_error(&r(None, &[None])), None);
+        assert_eq!(
+            record_error(&r(Some("settle: x"), &[])).as_deref(),
+            Some("settle: x")
+        );
+        assert_eq!(
+            record_error(&r(None, &[None, Some("singular")])).as_deref(),
+            Some("response: singular")
+        );
     }
 }

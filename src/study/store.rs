@@ -266,15 +266,16 @@ pub fn load_spec(dir: &Path) -> Result<StudySpec> {
 /// Make `dir` ready for a run of `spec` (text `spec_text`): create it, store
 /// the spec, or check that the stored one is the same study. Without
 /// `resume`, a directory that already holds records for this run is an
-/// error. Returns the keys already done (in any records file of `dir`).
-/// A torn last line of the run's records file is removed.
+/// error. Returns the records already done (in any records file of `dir`,
+/// sorted by index; failed ones included). A torn last line of the run's
+/// records file is removed.
 pub fn prepare(
     dir: &Path,
     spec: &StudySpec,
     spec_text: &str,
     shard: Option<Shard>,
     resume: bool,
-) -> Result<std::collections::BTreeSet<String>> {
+) -> Result<Vec<Record>> {
     if dir.exists() && !dir.is_dir() {
         return Err(StudyError::ResultsIsFile(dir.to_path_buf()));
     }
@@ -310,11 +311,7 @@ pub fn prepare(
             write_jsonl(&costs, &lines)?;
         }
     }
-    let mut done = std::collections::BTreeSet::new();
-    for r in load_records(dir)? {
-        done.insert(r.key);
-    }
-    Ok(done)
+    load_records(dir)
 }
 
 /// Rewrite the run's records file sorted by index (the canonical form).
