@@ -504,3 +504,41 @@ fn a_study_with_failed_realizations_exits_1_and_resume_does_not_retry_them() {
     let o = d.run(&["study", "report", "out"]);
     assert!(o.status.success(), "{}", stderr(&o));
 }
+
+#[test]
+fn a_report_of_a_torn_records_file_says_which_line_it_dropped() {
+    let (d, bytes) = baseline();
+    let dir = d.join("torn");
+    copy_results(&d.join("out"), &dir);
+    // the first bytes of the file, as a copy cut short leaves it: the last
+    // (16th) line torn in its middle
+    let last_start = bytes[..bytes.len() - 1]
+        .iter()
+        .rposition(|&b| b == b'\n')
+        .unwrap()
+        + 1;
+    let cut = last_start + (bytes.len() - 1 - last_start) / 2;
+    std::fs::write(dir.join("records.jsonl"), &bytes[..cut]).unwrap();
+    let torn = format!("line 16 is torn ({} bytes, no newline", cut - last_start);
+    let o = d.run(&["study", "report", dir.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let err = stderr(&o);
+    assert!(err.contains("warning:") && err.contains(&torn), "{err}");
+    assert!(err.contains("--resume"), "{err}");
+    assert!(
+        crate::util::stdout(&o).contains("report of 15 realization(s)"),
+        "{}",
+        crate::util::stdout(&o)
+    );
+    let md = std::fs::read_to_string(dir.join("report/report.md")).unwrap();
+    assert!(
+        md.contains("**Torn records file.**") && md.contains(&torn),
+        "{md}"
+    );
+    // the untorn file reports without a word of it
+    let o = d.run(&["study", "report", "out", "--out", "whole-report"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(!stderr(&o).contains("torn"), "{}", stderr(&o));
+    let md = std::fs::read_to_string(d.join("whole-report/report.md")).unwrap();
+    assert!(!md.contains("torn"), "{md}");
+}

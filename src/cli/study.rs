@@ -93,6 +93,13 @@ pub fn run_cli(a: Args) -> Result<()> {
         }
         Some(StudyCommand::Report(r)) => {
             let done = report_results(&r.dir, r.out.as_deref())?;
+            for t in &done.torn {
+                say!(
+                    "warning: {t}; the report leaves its realization out (`isopile study SPEC \
+                     --out {} --resume` repairs the file)",
+                    r.dir.display()
+                );
+            }
             writeln!(
                 out,
                 "report of {} realization(s): {} file(s) in {}",

@@ -110,24 +110,67 @@ pub fn piles_dir(dir: &Path) -> PathBuf {
     dir.join("piles")
 }
 
+/// A torn last line of a JSON-lines file, dropped when it was read: what
+/// an interrupted write (a kill, a full disk, a copy cut short) leaves.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct TornLine {
+    /// The file.
+    pub path: PathBuf,
+    /// 1-based number of the line.
+    pub line: usize,
+    /// Its length in bytes (without a newline).
+    pub bytes: usize,
+    /// Whether it ends with a newline (then it is not valid JSON).
+    pub newline: bool,
+}
+
+impl std::fmt::Display for TornLine {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "{}: line {} is torn ({} bytes, {}; an interrupted write) and was dropped",
+            self.path.display(),
+            self.line,
+            self.bytes,
+            if self.newline {
+                "not a valid record"
+            } else {
+                "no newline at its end"
+            }
+        )
+    }
+}
+
 /// Lines of a JSON-lines file: the parsed values, and whether a torn last
 /// line (no newline, or not valid JSON) was dropped. A bad line anywhere
 /// else is an error naming the file and line.
 pub fn read_jsonl<T: DeserializeOwned>(path: &Path) -> Result<(Vec<T>, bool)> {
+    let (v, torn) = read_jsonl_torn(path)?;
+    Ok((v, torn.is_some()))
+}
+
+/// [`read_jsonl`], saying which line was torn.
+pub fn read_jsonl_torn<T: DeserializeOwned>(path: &Path) -> Result<(Vec<T>, Option<TornLine>)> {
     let text = std::fs::read_to_string(path).map_err(StudyError::io("reading", path))?;
     let complete = text.ends_with('\n') || text.is_empty();
     let lines: Vec<&str> = text.lines().collect();
     let mut out = Vec::with_capacity(lines.len());
-    let mut torn = false;
+    let mut torn = None;
     for (k, line) in lines.iter().enumerate() {
         let last = k + 1 == lines.len();
         if line.trim().is_empty() {
             continue;
         }
+        let torn_line = || TornLine {
+            path: path.to_path_buf(),
+            line: k + 1,
+            bytes: line.len(),
+            newline: complete,
+        };
         match serde_json::from_str::<T>(line) {
             Ok(v) if !last || complete => out.push(v),
-            Ok(_) => torn = true,
-            Err(_) if last => torn = true,
+            Ok(_) => torn = Some(torn_line()),
+            Err(_) if last => torn = Some(torn_line()),
             Err(error) => {
                 return Err(StudyError::BadLine {
                     path: path.to_path_buf(),
@@ -200,12 +243,20 @@ fn files_like(dir: &Path, stem: &str) -> Result<Vec<PathBuf>> {
 /// key found twice must hold the same record (else an error: the files
 /// come from different studies or isopile versions).
 pub fn load_records(dir: &Path) -> Result<Vec<Record>> {
+    Ok(load_records_torn(dir)?.0)
+}
+
+/// [`load_records`], and the torn last lines it dropped (one per records
+/// file at most).
+pub fn load_records_torn(dir: &Path) -> Result<(Vec<Record>, Vec<TornLine>)> {
     let mut by_key: BTreeMap<String, (Record, PathBuf)> = BTreeMap::new();
+    let mut torn = Vec::new();
     for path in record_files(dir)? {
-        let (records, _torn) = read_jsonl::<Record>(&path)?;
+        let (records, t) = read_jsonl_torn::<Record>(&path)?;
+        torn.extend(t);
         insert_records(&mut by_key, records, &path)?;
     }
-    Ok(sorted(by_key))
+    Ok((sorted(by_key), torn))
 }
 
 fn insert_records(
@@ -470,4 +521,43 @@ pub fn merge(inputs: &[PathBuf], out: &Path) -> Result<MergeSummary> {
         missing: total.saturating_sub(records.len()),
         piles,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn tmpdir(name: &str) -> PathBuf {
+        let d = std::env::temp_dir().join(format!("isopile-store-{}-{name}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&d);
+        std::fs::create_dir_all(&d).unwrap();
+        d
+    }
+
+    #[test]
+    fn a_torn_last_line_is_dropped_and_named() {
+        let d = tmpdir("torn");
+        let p = d.join("x.jsonl");
+        std::fs::write(&p, "[1]\n[2]\n[3, 4").unwrap();
+        let (v, torn) = read_jsonl_torn::<Vec<u32>>(&p).unwrap();
+        assert_eq!(v, vec![vec![1], vec![2]]);
+        let t = torn.unwrap();
+        assert_eq!((t.line, t.bytes, t.newline), (3, 5, false));
+        let m = t.to_string();
+        assert!(m.contains("line 3 is torn (5 bytes, no newline"), "{m}");
+        // a complete value without its newline is torn too
+        std::fs::write(&p, "[1]\n[2]").unwrap();
+        let (v, torn) = read_jsonl_torn::<Vec<u32>>(&p).unwrap();
+        assert_eq!(
+            (v.len(), torn.map(|t| (t.line, t.bytes))),
+            (1, Some((2, 3)))
+        );
+        // a whole file has none
+        std::fs::write(&p, "[1]\n[2]\n").unwrap();
+        assert!(read_jsonl_torn::<Vec<u32>>(&p).unwrap().1.is_none());
+        // a bad line in the middle is an error, not a torn line
+        std::fs::write(&p, "[1]\n[2\n[3]\n").unwrap();
+        assert!(read_jsonl_torn::<Vec<u32>>(&p).is_err());
+        let _ = std::fs::remove_dir_all(&d);
+    }
 }

@@ -42,7 +42,7 @@ use self::data::{
 use self::fit::{mean, standard_error};
 use self::io::Csv;
 use super::record::pile_file_name;
-use super::store::{load_costs, piles_dir};
+use super::store::{TornLine, load_costs, piles_dir};
 use super::{CostRecord, EnsembleSpec, Measure, Record, SavePiles, SiteSpec, StudySpec};
 use crate::draw::{Figure, save_figure};
 use crate::law::Friction;
@@ -72,6 +72,10 @@ pub struct ReportOptions {
     /// Wall times; `None` reads `costs.jsonl` of the results directory if
     /// there is one.
     pub costs: Option<Vec<CostRecord>>,
+    /// Torn last lines dropped when the records were read
+    /// ([`load_records_torn`](super::store::load_records_torn)): the report
+    /// says so.
+    pub torn: Vec<TornLine>,
 }
 
 impl Default for ReportOptions {
@@ -80,6 +84,7 @@ impl Default for ReportOptions {
             bootstrap_replicates: 400,
             seed: 2006,
             costs: None,
+            torn: Vec::new(),
         }
     }
 }
@@ -111,23 +116,32 @@ pub struct Reported {
     pub dir: std::path::PathBuf,
     /// What it wrote.
     pub summary: ReportSummary,
+    /// Torn last lines of records files, dropped (the report says so too).
+    pub torn: Vec<TornLine>,
 }
 
 /// `isopile study report`: the report of the results directory `dir` (its
 /// spec and records) into `out`, by default `dir/report`. A directory that
-/// holds no finished realization yet is refused.
+/// holds no finished realization yet is refused. A torn last line of a
+/// records file is dropped, as `--resume` drops it, and named in the
+/// report and in [`Reported::torn`].
 pub fn report_results(dir: &Path, out: Option<&Path>) -> Result<Reported> {
     let spec = super::store::load_spec(dir)?;
-    let records = super::store::load_records(dir)?;
+    let (records, torn) = super::store::load_records_torn(dir)?;
     if records.is_empty() {
         return Err(StudyError::NoRecords(dir.to_path_buf()));
     }
     let out = out.map_or_else(|| dir.join("report"), Path::to_path_buf);
-    let summary = write_report(&spec, &records, dir, &out)?;
+    let opts = ReportOptions {
+        torn: torn.clone(),
+        ..ReportOptions::default()
+    };
+    let summary = write_report_with(&spec, &records, dir, &out, &opts)?;
     Ok(Reported {
         records: records.len(),
         dir: out,
         summary,
+        torn,
     })
 }
 
@@ -160,6 +174,14 @@ pub fn write_report_with(
         records.len(),
         records.iter().filter(|r| r.error.is_some()).count()
     )?;
+    for t in &opts.torn {
+        writeln!(
+            md,
+            "**Torn records file.** {t}: its realization is left out of this report \
+             (`isopile study SPEC --out DIR --resume` repairs the file and runs it again).\n"
+        )?;
+        sum.notes.push(t.to_string());
+    }
 
     // ---- Table 1, Figs. 2-4: the structure ensembles
     let structure: Vec<&Group> = all
