@@ -542,3 +542,25 @@ fn a_report_of_a_torn_records_file_says_which_line_it_dropped() {
     let md = std::fs::read_to_string(d.join("whole-report/report.md")).unwrap();
     assert!(!md.contains("torn"), "{md}");
 }
+
+#[test]
+fn a_report_that_fails_partway_leaves_no_file_of_it() {
+    let (d, _) = baseline();
+    let dir = d.join("in-the-way");
+    copy_results(&d.join("out"), &dir);
+    // something in the way of one of the last outputs (the audit's case)
+    std::fs::create_dir_all(dir.join("report/fig5.svg")).unwrap();
+    let o = d.run(&["study", "report", dir.to_str().unwrap()]);
+    assert_error(&o, &["fig5.svg", "is a directory"]);
+    let left: Vec<String> = std::fs::read_dir(dir.join("report"))
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    assert_eq!(left, vec!["fig5.svg"], "no figure, table or temporary file");
+    // once the way is clear the whole report lands
+    std::fs::remove_dir(dir.join("report/fig5.svg")).unwrap();
+    let o = d.run(&["study", "report", dir.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(dir.join("report/report.md").is_file());
+    assert!(dir.join("report/fig5.svg").is_file());
+}

@@ -453,3 +453,48 @@ fn fig6_centre_site_of_records_without_one_is_the_study_floor_centre() {
     assert_eq!(derived.len(), named.len());
     assert!(derived.iter().all(|&v| v == 12.0), "{derived:?}");
 }
+
+/// Names in `dir`, sorted.
+fn listing(dir: &std::path::Path) -> Vec<String> {
+    let mut v: Vec<String> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    v.sort();
+    v
+}
+
+/// A report is one set of files: when one of them cannot be written the
+/// previous report stays as it was, with no new file beside it.
+#[test]
+fn study_report_that_fails_leaves_the_previous_report_untouched() {
+    let spec = StudySpec::from_toml(SPEC).unwrap();
+    let recs = records(&spec, true);
+    let dir = Dir::new("study-report-all-or-nothing");
+    let out = dir.join("report");
+    write_report_with(&spec, &recs, &dir.join("results"), &out, &opts()).unwrap();
+    let before = listing(&out);
+    assert!(before.contains(&"report.md".to_string()), "{before:?}");
+    // mark the previous report, and put a directory where a late output goes
+    std::fs::write(out.join("report.md"), "old report").unwrap();
+    std::fs::write(out.join("table1.csv"), "old table").unwrap();
+    std::fs::remove_file(out.join("fig10.csv")).unwrap();
+    std::fs::create_dir(out.join("fig10.csv")).unwrap();
+    let e = write_report_with(&spec, &recs, &dir.join("results"), &out, &opts()).unwrap_err();
+    assert!(e.to_string().contains("fig10.csv"), "{e}");
+    assert_eq!(listing(&out), before, "no new file, no temporary file");
+    assert_eq!(
+        std::fs::read_to_string(out.join("report.md")).unwrap(),
+        "old report"
+    );
+    assert_eq!(
+        std::fs::read_to_string(out.join("table1.csv")).unwrap(),
+        "old table"
+    );
+    assert!(out.join("fig10.csv").is_dir());
+    // into an empty directory: nothing at all
+    let fresh = dir.join("fresh");
+    std::fs::create_dir_all(fresh.join("fig6.png")).unwrap();
+    assert!(write_report_with(&spec, &recs, &dir.join("results"), &fresh, &opts()).is_err());
+    assert_eq!(listing(&fresh), vec!["fig6.png"]);
+}

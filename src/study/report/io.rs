@@ -1,5 +1,7 @@
-//! Atomic output: every file of a report is written beside its final name
-//! and renamed, so an interrupted report never leaves a half-written file.
+//! Atomic output: every file of a report is staged beside its final name in
+//! one [`OutputSet`](crate::report::OutputSet) and renamed when the whole
+//! report is ready, so a report that fails or is interrupted leaves no file
+//! of it (and the previous report as it was).
 //! The figures are drawn and saved by [`crate::draw`] ([`crate::draw::Figure`],
 //! [`crate::draw::save_figure`]).
 
@@ -9,6 +11,7 @@ use crate::study::StudyError;
 
 type Result<T, E = StudyError> = std::result::Result<T, E>;
 
+use crate::report::OutputSet;
 pub use crate::report::write_atomic;
 
 /// A CSV table: a header and rows of already formatted fields.
@@ -38,7 +41,16 @@ impl Csv {
 
     /// Write the table to `dir/name` atomically; returns `name`.
     pub fn write(&self, dir: &Path, name: &str) -> Result<String> {
-        write_atomic(&dir.join(name), |w| {
+        let mut set = OutputSet::new();
+        self.stage(&mut set, dir, name)?;
+        set.commit()?;
+        Ok(name.to_string())
+    }
+
+    /// Stage the table as `dir/name` in `set` (it lands when the set
+    /// commits); returns `name`.
+    pub fn stage(&self, set: &mut OutputSet, dir: &Path, name: &str) -> Result<String> {
+        set.file(&dir.join(name), |w| {
             let mut c = csv::Writer::from_writer(w);
             c.write_record(&self.header)?;
             for r in &self.rows {

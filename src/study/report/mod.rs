@@ -15,6 +15,12 @@
 //! | `fig6` | Fig. 6 | $D_y$ against $k_n$ and $z$ |
 //! | `fig7` .. `fig10` | Figs. 7-10 | maps $\hat d_y$, $\Delta$, contours of $\Delta_y$ ([`maps`]) |
 //!
+//! Every file of a report is staged in one
+//! [`OutputSet`](crate::report::OutputSet) and lands with the others when
+//! the report is complete: a report that fails partway (an output in the
+//! way, a full disk, a pile that will not read) leaves no new file and the
+//! previous report, if any, as it was.
+//!
 //! Structure ensembles (Table 1, Figs. 2-4) are those that count and push
 //! nothing, or every counting ensemble if none is pure. A figure whose data
 //! the spec did not measure is not drawn; `report.md` lists it as not
@@ -44,10 +50,10 @@ use self::io::Csv;
 use super::record::pile_file_name;
 use super::store::{TornLine, load_costs, piles_dir};
 use super::{CostRecord, EnsembleSpec, Measure, Record, SavePiles, SiteSpec, StudySpec};
-use crate::draw::{Figure, save_figure};
+use crate::draw::{Figure, render_png, render_svg};
 use crate::law::Friction;
 use crate::math::Real;
-use crate::report::register_font;
+use crate::report::{OutputSet, register_font};
 
 /// What [`write_report`] wrote.
 #[derive(Clone, Debug, Default)]
@@ -154,7 +160,9 @@ pub fn write_report_with(
     opts: &ReportOptions,
 ) -> Result<ReportSummary> {
     register_font()?;
-    std::fs::create_dir_all(out_dir).map_err(StudyError::io("creating", out_dir))?;
+    // every file of the report lands together at the end, or none does
+    let mut set = OutputSet::new();
+    set.dir(out_dir)?;
     let mut sum = ReportSummary::default();
     let (all, unmatched) = groups(spec, records);
     if unmatched > 0 {
@@ -190,6 +198,7 @@ pub fn write_report_with(
         .collect();
     let mut o = Out {
         dir: out_dir,
+        set,
         sum,
         md,
         figs: String::new(),
@@ -203,6 +212,7 @@ pub fn write_report_with(
     fig5(&mut o, results_dir, &all)?;
     map_figures(&mut o, &series, &response_groups)?;
     let Out {
+        mut set,
         mut sum,
         mut md,
         figs,
@@ -231,11 +241,12 @@ pub fn write_report_with(
         None => load_costs(results_dir).unwrap_or_default(),
     };
     cost(&mut md, &costs)?;
-    crate::report::write_atomic(&out_dir.join("report.md"), |w| {
+    set.file(&out_dir.join("report.md"), |w| {
         w.write_all(md.as_bytes())?;
         Ok(())
     })?;
     sum.files.push("report.md".into());
+    set.commit()?;
     Ok(sum)
 }
 
@@ -322,8 +333,8 @@ fn table1(o: &mut Out, structure: &[&Group], opts: &ReportOptions) -> Result<Vec
     let t = table::markdown(&rows, opts.bootstrap_replicates);
     o.sum
         .files
-        .push(table::csv(&rows).write(o.dir, "table1.csv")?);
-    crate::report::write_atomic(&o.dir.join("table1.md"), |w| {
+        .push(table::csv(&rows).stage(&mut o.set, o.dir, "table1.csv")?);
+    o.set.file(&o.dir.join("table1.md"), |w| {
         w.write_all(format!("# Table 1: z - z_inf = A k_n^-alpha\n\n{t}").as_bytes())?;
         Ok(())
     })?;
@@ -377,8 +388,8 @@ fn table1(o: &mut Out, structure: &[&Group], opts: &ReportOptions) -> Result<Vec
     let tp = table::markdown(&rows_p, opts.bootstrap_replicates);
     o.sum
         .files
-        .push(table::csv(&rows_p).write(o.dir, "table1_zprime.csv")?);
-    crate::report::write_atomic(&o.dir.join("table1_zprime.md"), |w| {
+        .push(table::csv(&rows_p).stage(&mut o.set, o.dir, "table1_zprime.csv")?);
+    o.set.file(&o.dir.join("table1_zprime.md"), |w| {
         w.write_all(
             format!("# Table 1 with z' = 2 (N_mm + N_mf) / N: z' - z'_inf = A k_n^-alpha\n\n{tp}")
                 .as_bytes(),
@@ -618,19 +629,32 @@ fn series_groups<'g, 'a>(series: &[ResponseSeries<'g, 'a>]) -> Vec<&'g Group<'a>
     v
 }
 
-/// Where the report goes while it is written: the directory, the summary,
-/// `report.md` and its figure index.
+/// Where the report goes while it is written: the directory, the set of
+/// its files (staged, landing together), the summary, `report.md` and its
+/// figure index.
 struct Out<'p> {
     dir: &'p Path,
+    set: OutputSet,
     sum: ReportSummary,
     md: String,
     figs: String,
 }
 
-/// Save a figure (PNG, SVG) and its CSV, and index them.
+/// Stage a figure (PNG, SVG, drawn as [`crate::draw::save_figure`] draws
+/// them) and its CSV, and index them.
 fn figure(o: &mut Out, name: &str, fig: &impl Figure, csv: &Csv, caption: &str) -> Result<()> {
-    o.sum.files.extend(save_figure(fig, o.dir, name)?);
-    o.sum.files.push(csv.write(o.dir, &format!("{name}.csv"))?);
+    let png = render_png(fig)?;
+    let file = format!("{name}.png");
+    o.set.file(&o.dir.join(&file), |w| Ok(w.write_all(&png)?))?;
+    o.sum.files.push(file);
+    let svg = render_svg(fig)?;
+    let file = format!("{name}.svg");
+    o.set
+        .file(&o.dir.join(&file), |w| Ok(w.write_all(svg.as_bytes())?))?;
+    o.sum.files.push(file);
+    o.sum
+        .files
+        .push(csv.stage(&mut o.set, o.dir, &format!("{name}.csv"))?);
     writeln!(
         o.figs,
         "### {name}\n\n![{name}]({name}.png)\n\n{caption}. [PNG]({name}.png) · [SVG]({name}.svg) · [CSV]({name}.csv)\n"
