@@ -500,9 +500,24 @@ fn a_study_with_failed_realizations_exits_1_and_resume_does_not_retry_them() {
         "{so}"
     );
     assert_eq!(std::fs::read(out.join("records.jsonl")).unwrap(), bytes);
-    // and the report of the directory still works
+    // and the report of the directory still works, saying why it has no
+    // table where the tables would be
     let o = d.run(&["study", "report", "out"]);
     assert!(o.status.success(), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("warning: 4 of 4 realization(s) failed"),
+        "{}",
+        stderr(&o)
+    );
+    let md = std::fs::read_to_string(out.join("report/report.md")).unwrap();
+    assert!(
+        md.contains(
+            "## Table 1\n\nNo data in this study: 4 of 4 realization(s) failed (first error: \
+             s/newtonian-random-frictionless/kn=1000/seed=1: settle:"
+        ),
+        "{md}"
+    );
+    assert!(!md.contains("Not measured by this spec"), "{md}");
 }
 
 #[test]

@@ -498,3 +498,78 @@ fn study_report_that_fails_leaves_the_previous_report_untouched() {
     assert!(write_report_with(&spec, &recs, &dir.join("results"), &fresh, &opts()).is_err());
     assert_eq!(listing(&fresh), vec!["fig6.png"]);
 }
+
+/// When every realization failed the report says so where each table and
+/// figure would be, not that the spec did not measure them.
+#[test]
+fn study_report_of_failed_realizations_says_how_many_failed_where_the_tables_would_be() {
+    let spec = StudySpec::from_toml(SPEC).unwrap();
+    let mut recs = records(&spec, true);
+    for r in &mut recs {
+        r.count = None;
+        r.zeta = None;
+        r.responses.clear();
+        r.error = Some("settle: the pile did not settle within max_time".into());
+    }
+    let dir = Dir::new("study-report-all-failed");
+    let out = dir.join("report");
+    let s = write_report_with(&spec, &recs, &dir.join("results"), &out, &opts()).unwrap();
+    let md = std::fs::read_to_string(out.join("report.md")).unwrap();
+    let first = "(first error: structure/newtonian-random-frictionless/kn=100/seed=1: settle: \
+                 the pile did not settle within max_time)";
+    for needle in [
+        format!("## Table 1\n\nNo data in this study: 36 of 36 realization(s) failed {first}."),
+        format!("Figs. 2 and 3: no data in this study: 36 of 36 realization(s) failed {first}"),
+        "Fig. 4: no data in this study: 24 of 24 realization(s) failed".into(),
+        "Fig. 6: no data in this study: 8 of 8 realization(s) failed (first error: \
+         response/newtonian-random-frictionless/kn=1000/seed=1"
+            .into(),
+        "Figs. 7, 8, 9, 10: no data in this study: 8 of 8 realization(s) failed".into(),
+        "## z of the response piles\n\nNo data in this study: 8 of 8 realization(s) failed".into(),
+    ] {
+        assert!(md.contains(&needle), "report.md lacks {needle:?}:\n{md}");
+    }
+    assert!(!md.contains("not measured by this spec"), "{md}");
+    assert!(!md.contains("Not measured by this spec"), "{md}");
+    assert!(
+        s.not_measured.iter().all(|n| n.contains("no data")),
+        "{:?}",
+        s.not_measured
+    );
+    assert_eq!(s.files, vec!["report.md".to_string()]);
+}
+
+/// Some realizations failed: every table of their piles says how many it
+/// leaves out and how many it averages (the synthetic records lose the
+/// viscous-lattice k_n = 1e5 piles, 3 of the 36 structure realizations).
+#[test]
+fn study_report_tables_state_the_failed_realizations_they_leave_out() {
+    let spec = StudySpec::from_toml(SPEC).unwrap();
+    let recs = records(&spec, false);
+    let dir = Dir::new("study-report-some-failed");
+    let out = dir.join("report");
+    write_report_with(&spec, &recs, &dir.join("results"), &out, &opts()).unwrap();
+    let md = std::fs::read_to_string(out.join("report.md")).unwrap();
+    let note = "3 of the 36 realization(s) recorded failed and are left out (first error: \
+                structure/viscous-lattice-frictional/kn=100000/seed=1: pile did not settle \
+                within max_time); the other 33 are averaged";
+    // under Table 1, its isostatic reference and its z' twin, and in the
+    // captions of Figs. 2 and 3
+    let n = md.matches(note).count();
+    assert!(n >= 3 + 2, "{n} times in:\n{md}");
+    // Fig. 4 is of the frictional piles only: 3 of their 24
+    let fig4 = md.split("### fig4").nth(1).unwrap();
+    let fig4 = fig4.split("### ").next().unwrap();
+    assert!(
+        fig4.contains("3 of the 24 realization(s) recorded failed and are left out"),
+        "{fig4}"
+    );
+    for f in ["table1.md", "table1_zprime.md"] {
+        let t = std::fs::read_to_string(out.join(f)).unwrap();
+        assert!(t.contains(note), "{f}:\n{t}");
+    }
+    // the response piles all settled: their tables state nothing
+    let z = md.split("## z of the response piles").nth(1).unwrap();
+    let z = z.split("## ").next().unwrap();
+    assert!(!z.contains("failed"), "{z}");
+}

@@ -100,6 +100,14 @@ pub fn run_cli(a: Args) -> Result<()> {
                     r.dir.display()
                 );
             }
+            if done.failed > 0 {
+                say!(
+                    "warning: {} of {} realization(s) failed; the report says what each table \
+                     and figure leaves out (its section Realizations lists them)",
+                    done.failed,
+                    done.records
+                );
+            }
             writeln!(
                 out,
                 "report of {} realization(s): {} file(s) in {}",

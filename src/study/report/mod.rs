@@ -28,6 +28,7 @@
 
 pub mod arrows;
 pub mod data;
+pub mod failures;
 pub mod figures;
 pub mod fit;
 pub mod io;
@@ -45,6 +46,7 @@ type Result<T, E = StudyError> = std::result::Result<T, E>;
 use self::data::{
     Coordination, Group, ResponseSeries, groups, is_structure, response_series, same_k_n,
 };
+use self::failures::Failures;
 use self::fit::{mean, standard_error};
 use self::io::Csv;
 use super::record::pile_file_name;
@@ -60,8 +62,9 @@ use crate::report::{OutputSet, register_font};
 pub struct ReportSummary {
     /// Files written, relative to the output directory.
     pub files: Vec<String>,
-    /// Figures and tables not drawn because the spec did not measure (or
-    /// keep) their data, with the reason.
+    /// Figures and tables not drawn, with the reason: the spec did not
+    /// measure (or keep) their data, or it did and the records hold none
+    /// ("no data: k of n realization(s) failed (first error: ...)").
     pub not_measured: Vec<String>,
     /// Problems met on the way (failed realizations, fits at a bound, a
     /// pile that could not be solved again).
@@ -124,6 +127,9 @@ pub struct Reported {
     pub summary: ReportSummary,
     /// Torn last lines of records files, dropped (the report says so too).
     pub torn: Vec<TornLine>,
+    /// Records of failed realizations (no pile or no count): the report
+    /// says how many of each table's and figure's failed.
+    pub failed: usize,
 }
 
 /// `isopile study report`: the report of the results directory `dir` (its
@@ -148,6 +154,7 @@ pub fn report_results(dir: &Path, out: Option<&Path>) -> Result<Reported> {
         dir: out,
         summary,
         torn,
+        failed: records.iter().filter(|r| r.error.is_some()).count(),
     })
 }
 
@@ -191,10 +198,16 @@ pub fn write_report_with(
         sum.notes.push(t.to_string());
     }
 
-    // ---- Table 1, Figs. 2-4: the structure ensembles
-    let structure: Vec<&Group> = all
+    // ---- Table 1, Figs. 2-4: the structure ensembles (all of their
+    // groups, for what failed; those with counted piles, for the tables)
+    let structure_all: Vec<&Group> = all
         .iter()
-        .filter(|g| is_structure(g.ensemble, spec) && g.points.iter().any(|p| !p.z().is_empty()))
+        .filter(|g| is_structure(g.ensemble, spec))
+        .collect();
+    let structure: Vec<&Group> = structure_all
+        .iter()
+        .copied()
+        .filter(|g| g.points.iter().any(|p| !p.z().is_empty()))
         .collect();
     let mut o = Out {
         dir: out_dir,
@@ -203,14 +216,16 @@ pub fn write_report_with(
         md,
         figs: String::new(),
     };
-    let rows = table1(&mut o, &structure, opts)?;
+    let rows = table1(&mut o, &structure, &structure_all, opts)?;
     fig2_fig3(&mut o, &structure, &rows)?;
     fig4(&mut o, &all, &structure)?;
     let series = response_series(&all);
     let response_groups = series_groups(&series);
-    fig6(&mut o, &series, &response_groups)?;
+    // the groups the spec pushes, whether or not their records hold data
+    let pushed: Vec<&Group> = all.iter().filter(|g| pushes(g.ensemble)).collect();
+    fig6(&mut o, &series, &response_groups, &pushed)?;
     fig5(&mut o, results_dir, &all)?;
-    map_figures(&mut o, &series, &response_groups)?;
+    map_figures(&mut o, &series, &response_groups, &all)?;
     let Out {
         mut set,
         mut sum,
@@ -218,7 +233,7 @@ pub fn write_report_with(
         figs,
         ..
     } = o;
-    response_z(&mut md, &series)?;
+    response_z(&mut md, &series, &pushed)?;
     differences(&mut md, &structure, &series, opts)?;
     writeln!(md, "## Figures\n\n{figs}")?;
     if !sum.not_measured.is_empty() {
@@ -276,7 +291,8 @@ fn dedup<'a>(it: impl Iterator<Item = &'a str>) -> Vec<&'a str> {
 
 /// What a figure page states about its data: per ensemble among `groups`,
 /// N, L, the seeds per point (as specified, and the piles the records
-/// hold, for a study still running) and, for one that pushes, the sites.
+/// hold, for a study still running) and, for one that pushes, the sites;
+/// then how many realizations failed and are left out, if any did.
 fn sizes(groups: &[&Group]) -> String {
     let mut seen: Vec<&EnsembleSpec> = Vec::new();
     for g in groups {
@@ -284,7 +300,8 @@ fn sizes(groups: &[&Group]) -> String {
             seen.push(g.ensemble);
         }
     }
-    seen.iter()
+    let text = seen
+        .iter()
         .map(|e| {
             let piles: Vec<usize> = groups
                 .iter()
@@ -300,9 +317,7 @@ fn sizes(groups: &[&Group]) -> String {
             } else {
                 format!("{lo}-{hi}")
             };
-            let pushes =
-                e.measure.contains(&Measure::DY) || e.measure.contains(&Measure::Maps);
-            let sites = match (pushes, e.sites) {
+            let sites = match (pushes(e), e.sites) {
                 (false, _) => String::new(),
                 (true, SiteSpec::All) => {
                     format!(", every floor disk pushed in turn ({} sites per pile)", e.width)
@@ -315,33 +330,81 @@ fn sizes(groups: &[&Group]) -> String {
             )
         })
         .collect::<Vec<_>>()
-        .join("; ")
+        .join("; ");
+    let responses = groups.iter().any(|g| pushes(g.ensemble));
+    match Failures::of(groups.iter().copied()).left_out(responses) {
+        Some(l) => format!("{text}. {l}"),
+        None => text,
+    }
+}
+
+/// Whether an ensemble pushes its piles (measures $D_y$ or maps).
+fn pushes(e: &EnsembleSpec) -> bool {
+    e.measure.contains(&Measure::DY) || e.measure.contains(&Measure::Maps)
+}
+
+/// A figure the spec measures whose data the records do not hold: listed
+/// as not drawn, and in the figure index where it would be, with why
+/// ("k of n realization(s) failed (first error: ...)").
+fn no_data(o: &mut Out, names: &str, label: &str, groups: &[&Group]) -> Result<()> {
+    let why = Failures::of(groups.iter().copied()).no_data();
+    o.sum.not_measured.push(format!("{label}: no data: {why}"));
+    writeln!(
+        o.figs,
+        "### {names}\n\n{label}: no data in this study: {why}.\n"
+    )?;
+    Ok(())
 }
 
 /// Table 1 (and its z' twin) with the per-row comparison and the
-/// isostatic reference; the rows, for Fig. 3.
-fn table1(o: &mut Out, structure: &[&Group], opts: &ReportOptions) -> Result<Vec<table::Row>> {
+/// isostatic reference; the rows, for Fig. 3. `structure` are the groups
+/// with counted piles, `structure_all` every group of the structure
+/// ensembles (for what failed).
+fn table1(
+    o: &mut Out,
+    structure: &[&Group],
+    structure_all: &[&Group],
+    opts: &ReportOptions,
+) -> Result<Vec<table::Row>> {
     writeln!(o.md, "## Table 1\n")?;
     let rows = table::rows(structure, opts.bootstrap_replicates, opts.seed);
     if rows.is_empty() {
-        o.sum.not_measured.push(
-            "Table 1, Figs. 2 and 3: not measured by this spec (no ensemble counts z)".into(),
-        );
-        writeln!(o.md, "Not measured by this spec (no ensemble counts z).\n")?;
+        if structure_all.is_empty() {
+            o.sum.not_measured.push(
+                "Table 1, Figs. 2 and 3: not measured by this spec (no ensemble counts z)".into(),
+            );
+            writeln!(o.md, "Not measured by this spec (no ensemble counts z).\n")?;
+        } else {
+            // the spec counts z: the records hold none
+            let why = Failures::of(structure_all.iter().copied()).no_data();
+            writeln!(o.md, "No data in this study: {why}.\n")?;
+            o.sum.not_measured.push(format!("Table 1: no data: {why}"));
+            no_data(o, "fig2, fig3", "Figs. 2 and 3", structure_all)?;
+        }
         return Ok(rows);
     }
+    // what every table of the structure piles leaves out
+    let left = Failures::of(structure_all.iter().copied()).left_out(false);
+    let note = left
+        .as_ref()
+        .map(|l| format!("{l}.\n\n"))
+        .unwrap_or_default();
     let t = table::markdown(&rows, opts.bootstrap_replicates);
     o.sum
         .files
         .push(table::csv(&rows).stage(&mut o.set, o.dir, "table1.csv")?);
     o.set.file(&o.dir.join("table1.md"), |w| {
         w.write_all(format!("# Table 1: z - z_inf = A k_n^-alpha\n\n{t}").as_bytes())?;
+        if !note.is_empty() {
+            w.write_all(format!("\n{note}").trim_end().as_bytes())?;
+            w.write_all(b"\n")?;
+        }
         Ok(())
     })?;
     o.sum.files.push("table1.md".into());
     writeln!(
         o.md,
-        "{t}\n[table1.csv](table1.csv), [table1.md](table1.md)\n"
+        "{t}\n{note}[table1.csv](table1.csv), [table1.md](table1.md)\n"
     )?;
     writeln!(o.md, "### Table 1 against the paper\n")?;
     for r in &rows {
@@ -378,7 +441,7 @@ fn table1(o: &mut Out, structure: &[&Group], opts: &ReportOptions) -> Result<Vec
         )?;
     }
     writeln!(o.md)?;
-    write_isostatic_reference(&mut o.md, structure, &rows)?;
+    write_isostatic_reference(&mut o.md, structure, &rows, &note)?;
     let rows_p = table::rows_of(
         structure,
         Coordination::ZPrime,
@@ -394,6 +457,10 @@ fn table1(o: &mut Out, structure: &[&Group], opts: &ReportOptions) -> Result<Vec
             format!("# Table 1 with z' = 2 (N_mm + N_mf) / N: z' - z'_inf = A k_n^-alpha\n\n{tp}")
                 .as_bytes(),
         )?;
+        if !note.is_empty() {
+            w.write_all(format!("\n{note}").trim_end().as_bytes())?;
+            w.write_all(b"\n")?;
+        }
         Ok(())
     })?;
     o.sum.files.push("table1_zprime.md".into());
@@ -403,7 +470,7 @@ fn table1(o: &mut Out, structure: &[&Group], opts: &ReportOptions) -> Result<Vec
          The same fit for z', which counts a floor contact twice (as a constraint on one \
          disk), so that an isostatic pile has z' = 4 (frictionless) or 3 (frictional) \
          whatever its floor; the z_inf column is z'_inf here. The paper's values are \
-         repeated for reference; which count the paper used is not stated.\n\n{tp}\n\
+         repeated for reference; which count the paper used is not stated.\n\n{tp}\n{note}\
          [table1_zprime.csv](table1_zprime.csv), [table1_zprime.md](table1_zprime.md)\n"
     )?;
     Ok(rows)
@@ -480,7 +547,13 @@ fn fig4(o: &mut Out, all: &[Group], structure: &[&Group]) -> Result<()> {
         }
     };
     let (fig, csv) = figures::fig4(&zeta_groups);
-    if fig.panels.is_empty() {
+    let measured: Vec<&Group> = all
+        .iter()
+        .filter(|g| g.frictional() && g.ensemble.measure.contains(&Measure::Zeta))
+        .collect();
+    if fig.panels.is_empty() && !measured.is_empty() {
+        no_data(o, "fig4", "Fig. 4", &measured)?;
+    } else if fig.panels.is_empty() {
         o.sum.not_measured.push(
             "Fig. 4: not measured by this spec (no zeta histograms of frictional piles)".into(),
         );
@@ -503,15 +576,25 @@ fn fig4(o: &mut Out, all: &[Group], structure: &[&Group]) -> Result<()> {
 }
 
 /// Fig. 6: $D_y$ against $k_n$ and $z$, all sites and the centre site.
-fn fig6(o: &mut Out, series: &[ResponseSeries], response_groups: &[&Group]) -> Result<()> {
+/// `pushed`: the groups the spec pushes.
+fn fig6(
+    o: &mut Out,
+    series: &[ResponseSeries],
+    response_groups: &[&Group],
+    pushed: &[&Group],
+) -> Result<()> {
     let (fig, csv) = figures::fig6(&series.iter().collect::<Vec<_>>());
     if series
         .iter()
         .all(|s| s.points.iter().all(|p| p.d_y().is_empty()))
     {
-        o.sum
-            .not_measured
-            .push("Fig. 6: not measured by this spec (no responses)".into());
+        if pushed.is_empty() {
+            o.sum
+                .not_measured
+                .push("Fig. 6: not measured by this spec (no responses)".into());
+        } else {
+            no_data(o, "fig6", "Fig. 6", pushed)?;
+        }
     } else {
         figure(
             o,
@@ -537,9 +620,28 @@ fn fig6(o: &mut Out, series: &[ResponseSeries], response_groups: &[&Group]) -> R
 }
 
 /// Figs. 7-10: the maps of the response series that have them.
-fn map_figures(o: &mut Out, series: &[ResponseSeries], response_groups: &[&Group]) -> Result<()> {
+fn map_figures(
+    o: &mut Out,
+    series: &[ResponseSeries],
+    response_groups: &[&Group],
+    all: &[Group],
+) -> Result<()> {
     let sm = maps::series_maps(series);
-    if sm.is_empty() {
+    // the groups the spec maps (of one friction, or both)
+    let mapped = |friction: Option<bool>| -> Vec<&Group> {
+        all.iter()
+            .filter(|g| g.ensemble.measure.contains(&Measure::Maps))
+            .filter(|g| friction.is_none_or(|f| g.frictional() == f))
+            .collect()
+    };
+    if sm.is_empty() && !mapped(None).is_empty() {
+        no_data(
+            o,
+            "fig7, fig8, fig9, fig10",
+            "Figs. 7, 8, 9, 10",
+            &mapped(None),
+        )?;
+    } else if sm.is_empty() {
         o.sum
             .not_measured
             .push("Figs. 7, 8, 9, 10: not measured by this spec (no maps)".into());
@@ -569,6 +671,15 @@ fn map_figures(o: &mut Out, series: &[ResponseSeries], response_groups: &[&Group
             ("fig9", true, "frictional"),
         ] {
             let s = native(frictional);
+            if s.is_empty() && !mapped(Some(frictional)).is_empty() {
+                no_data(
+                    o,
+                    name,
+                    &format!("Fig. {}", &name[3..]),
+                    &mapped(Some(frictional)),
+                )?;
+                continue;
+            }
             if s.is_empty() {
                 o.sum.not_measured.push(format!(
                     "Fig. {}: not measured by this spec (no maps of {what} piles)",
@@ -593,7 +704,9 @@ fn map_figures(o: &mut Out, series: &[ResponseSeries], response_groups: &[&Group
             )?;
         }
         let s: Vec<&maps::SeriesMaps> = sm.iter().filter(|s| s.series.native()).collect();
-        if s.is_empty() {
+        if s.is_empty() && !mapped(None).is_empty() {
+            no_data(o, "fig10", "Fig. 10", &mapped(None))?;
+        } else if s.is_empty() {
             o.sum
                 .not_measured
                 .push("Fig. 10: not measured by this spec (no native maps)".into());
@@ -669,6 +782,7 @@ fn fig5(o: &mut Out, results: &Path, all: &[Group]) -> Result<()> {
     let mut panels = Vec::new();
     let mut which = Vec::new();
     let mut csv = arrows::csv();
+    let mut no_data = Vec::new();
     for friction in [Friction::Frictionless, Friction::Frictional] {
         let mut gs: Vec<&Group> = all
             .iter()
@@ -690,9 +804,19 @@ fn fig5(o: &mut Out, results: &Path, all: &[Group]) -> Result<()> {
             Friction::Frictional => "frictional",
         };
         let Some((g, k_n, r, path)) = found else {
-            o.sum
-                .not_measured
-                .push(format!("Fig. 5 ({what}): no kept {what} pile (save_piles)"));
+            let f = Failures::of(gs.iter().copied());
+            if !gs.is_empty() && (f.failed > 0 || f.records < f.expected) {
+                // the spec keeps such piles: none was settled (yet)
+                let why = f.no_data();
+                o.sum
+                    .not_measured
+                    .push(format!("Fig. 5 ({what}): no data: {why}"));
+                no_data.push(format!("{what}: {why}"));
+            } else {
+                o.sum
+                    .not_measured
+                    .push(format!("Fig. 5 ({what}): no kept {what} pile (save_piles)"));
+            }
             continue;
         };
         let title = format!(
@@ -743,6 +867,12 @@ fn fig5(o: &mut Out, results: &Path, all: &[Group]) -> Result<()> {
                 which.join("; ")
             ),
         )?;
+    } else if !no_data.is_empty() {
+        writeln!(
+            o.figs,
+            "### fig5\n\nFig. 5: no data in this study: {}.\n",
+            no_data.join("; ")
+        )?;
     }
     Ok(())
 }
@@ -750,7 +880,8 @@ fn fig5(o: &mut Out, results: &Path, all: &[Group]) -> Result<()> {
 /// The response piles' $z$ against the paper's (Sec. 4: Newtonian random,
 /// $z = 4.86$ and 3.98 frictionless, 3.75 and 3.12 frictional at
 /// $k_n = 10^3$ and $10^6$).
-fn response_z(md: &mut String, series: &[ResponseSeries]) -> Result<()> {
+/// `pushed`: the groups the spec pushes (their failures are stated).
+fn response_z(md: &mut String, series: &[ResponseSeries], pushed: &[&Group]) -> Result<()> {
     let paper = [
         ("newtonian-random-frictionless", 1e3, 4.86),
         ("newtonian-random-frictionless", 1e6, 3.98),
@@ -788,7 +919,20 @@ fn response_z(md: &mut String, series: &[ResponseSeries]) -> Result<()> {
             ));
         }
     }
+    let counted: Vec<&Group> = pushed
+        .iter()
+        .copied()
+        .filter(|g| g.ensemble.measure.contains(&Measure::Count))
+        .collect();
+    let f = Failures::of(counted.iter().copied());
     if lines.is_empty() {
+        if !counted.is_empty() {
+            writeln!(
+                md,
+                "## z of the response piles\n\nNo data in this study: {}.\n",
+                f.no_data()
+            )?;
+        }
         return Ok(());
     }
     writeln!(
@@ -801,6 +945,9 @@ fn response_z(md: &mut String, series: &[ResponseSeries]) -> Result<()> {
         writeln!(md, "{l}")?;
     }
     writeln!(md)?;
+    if let Some(l) = f.left_out(false) {
+        writeln!(md, "{l}.\n")?;
+    }
     Ok(())
 }
 
@@ -1145,6 +1292,7 @@ fn write_isostatic_reference(
     md: &mut String,
     groups: &[&Group],
     rows: &[table::Row],
+    left_out: &str,
 ) -> Result<()> {
     writeln!(
         md,
@@ -1181,5 +1329,6 @@ fn write_isostatic_reference(
         )?;
     }
     writeln!(md)?;
+    md.push_str(left_out);
     Ok(())
 }
