@@ -37,6 +37,24 @@ responses = ["native", "frictional"]
 save_piles = "all"
 "#;
 
+/// Four realizations that cannot settle within `max_time = 0.5` (the
+/// audit's `failing.toml`): every one is recorded with a settling error.
+const FAILING: &str = r#"
+name = "failing"
+[[ensemble]]
+name = "s"
+procedures = ["newtonian-random-frictionless", "newtonian-random-frictional"]
+k_n = [1e3]
+seeds = 2
+max_time = 0.5
+n = 20
+width = 5
+measure = ["count", "zeta", "d_y", "maps"]
+sites = "all"
+responses = ["native", "frictional"]
+save_piles = "first"
+"#;
+
 /// The uninterrupted run, computed once for every test of this module.
 fn baseline() -> &'static (Dir, Vec<u8>) {
     static BASE: OnceLock<(Dir, Vec<u8>)> = OnceLock::new();
@@ -264,7 +282,7 @@ fn two_shards_merged_equal_the_unsharded_run() {
 #[test]
 fn bad_specs_and_options_name_the_field() {
     let d = Dir::new("study-bad");
-    let cases: [(&str, &[&str]); 5] = [
+    let cases: [(&str, &[&str]); 6] = [
         (
             "name = \"x\"\n[[ensemble]]\nname = \"s\"\nprocedures = [\"all\"]\nk_n = [1e3]\nseeds = 0\nn = 10\nwidth = 4\nmeasure = [\"count\"]\n",
             &["seeds", "at least 1"],
@@ -282,6 +300,11 @@ fn bad_specs_and_options_name_the_field() {
             &["measure", "volume"],
         ),
         ("name = \"x\"\ncolour = 3\n", &["colour"]),
+        // the study's own name: blamed on the study, not on an ensemble
+        (
+            "name = \"../evil\"\n[[ensemble]]\nname = \"s\"\nprocedures = [\"all\"]\nk_n = [1e3]\nseeds = 1\nn = 10\nwidth = 4\nmeasure = [\"count\"]\n",
+            &["study field `name`", "\"../evil\"", "results/<name>"],
+        ),
     ];
     for (k, (text, needles)) in cases.iter().enumerate() {
         let spec = d.write(&format!("bad{k}.toml"), text);
@@ -289,6 +312,11 @@ fn bad_specs_and_options_name_the_field() {
         let mut all = vec![spec.file_name().unwrap().to_str().unwrap()];
         all.extend_from_slice(needles);
         assert_error(&o, &all);
+        assert!(
+            !stderr(&o).contains("ensemble ``"),
+            "a study field blamed on a nameless ensemble: {}",
+            stderr(&o)
+        );
         assert!(!d.join("o").exists(), "no results directory for a bad spec");
     }
     let spec = d.write("tiny.toml", TINY);
@@ -427,4 +455,127 @@ fn kept_piles_record_the_field_fig5_draws_and_the_report_draws_it() {
         md.contains("fig5.json") && md.contains("0 displacements"),
         "{md}"
     );
+}
+
+#[test]
+fn a_study_with_failed_realizations_exits_1_and_resume_does_not_retry_them() {
+    let d = Dir::new("study-failing");
+    let spec = d.write("failing.toml", FAILING);
+    let spec = spec.to_str().unwrap();
+    let o = d.run(&["study", spec, "--out", "out", "--quiet", "--jobs", "1"]);
+    // one line naming how many failed and the first error; exit status 1
+    assert_error(
+        &o,
+        &[
+            "4 of 4 realization(s) of this run ended with an error",
+            "first error: s/newtonian-random-frictionless/kn=1000/seed=1: settle:",
+            "max_time = 0.5",
+        ],
+    );
+    assert_eq!(stderr(&o).lines().count(), 1, "{}", stderr(&o));
+    assert!(
+        crate::util::stdout(&o).contains("4 realization(s) finished (4 with errors)"),
+        "{}",
+        crate::util::stdout(&o)
+    );
+    // the records stay written, each with its error
+    let out = d.join("out");
+    let rs = records(&out);
+    assert_eq!(rs.len(), 4);
+    assert!(rs.iter().all(|r| r.error.is_some()), "{rs:?}");
+    let bytes = std::fs::read(out.join("records.jsonl")).unwrap();
+    // --resume retries nothing (the same spec fails the same way) and
+    // still exits 1, saying so
+    let o = d.run(&["study", spec, "--out", "out", "--quiet", "--resume"]);
+    assert_error(
+        &o,
+        &[
+            "4 realization(s) recorded with errors (not retried: the same spec fails the same way)",
+            "first error: s/newtonian-random-frictionless/kn=1000/seed=1: settle:",
+        ],
+    );
+    let so = crate::util::stdout(&o);
+    assert!(
+        so.contains("0 realization(s) finished") && so.contains("4 already done"),
+        "{so}"
+    );
+    assert_eq!(std::fs::read(out.join("records.jsonl")).unwrap(), bytes);
+    // and the report of the directory still works, saying why it has no
+    // table where the tables would be
+    let o = d.run(&["study", "report", "out"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("warning: 4 of 4 realization(s) failed"),
+        "{}",
+        stderr(&o)
+    );
+    let md = std::fs::read_to_string(out.join("report/report.md")).unwrap();
+    assert!(
+        md.contains(
+            "## Table 1\n\nNo data in this study: 4 of 4 realization(s) failed (first error: \
+             s/newtonian-random-frictionless/kn=1000/seed=1: settle:"
+        ),
+        "{md}"
+    );
+    assert!(!md.contains("Not measured by this spec"), "{md}");
+}
+
+#[test]
+fn a_report_of_a_torn_records_file_says_which_line_it_dropped() {
+    let (d, bytes) = baseline();
+    let dir = d.join("torn");
+    copy_results(&d.join("out"), &dir);
+    // the first bytes of the file, as a copy cut short leaves it: the last
+    // (16th) line torn in its middle
+    let last_start = bytes[..bytes.len() - 1]
+        .iter()
+        .rposition(|&b| b == b'\n')
+        .unwrap()
+        + 1;
+    let cut = last_start + (bytes.len() - 1 - last_start) / 2;
+    std::fs::write(dir.join("records.jsonl"), &bytes[..cut]).unwrap();
+    let torn = format!("line 16 is torn ({} bytes, no newline", cut - last_start);
+    let o = d.run(&["study", "report", dir.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let err = stderr(&o);
+    assert!(err.contains("warning:") && err.contains(&torn), "{err}");
+    assert!(err.contains("--resume"), "{err}");
+    assert!(
+        crate::util::stdout(&o).contains("report of 15 realization(s)"),
+        "{}",
+        crate::util::stdout(&o)
+    );
+    let md = std::fs::read_to_string(dir.join("report/report.md")).unwrap();
+    assert!(
+        md.contains("**Torn records file.**") && md.contains(&torn),
+        "{md}"
+    );
+    // the untorn file reports without a word of it
+    let o = d.run(&["study", "report", "out", "--out", "whole-report"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(!stderr(&o).contains("torn"), "{}", stderr(&o));
+    let md = std::fs::read_to_string(d.join("whole-report/report.md")).unwrap();
+    assert!(!md.contains("torn"), "{md}");
+}
+
+#[test]
+fn a_report_that_fails_partway_leaves_no_file_of_it() {
+    let (d, _) = baseline();
+    let dir = d.join("in-the-way");
+    copy_results(&d.join("out"), &dir);
+    // something in the way of one of the last outputs (the audit's case)
+    std::fs::create_dir_all(dir.join("report/fig5.svg")).unwrap();
+    let o = d.run(&["study", "report", dir.to_str().unwrap()]);
+    assert_error(&o, &["fig5.svg", "is a directory"]);
+    let left: Vec<String> = std::fs::read_dir(dir.join("report"))
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    assert_eq!(left, vec!["fig5.svg"], "no figure, table or temporary file");
+    // once the way is clear the whole report lands
+    std::fs::remove_dir(dir.join("report/fig5.svg")).unwrap();
+    let o = d.run(&["study", "report", dir.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(dir.join("report/report.md").is_file());
+    assert!(dir.join("report/fig5.svg").is_file());
 }

@@ -93,6 +93,21 @@ pub fn run_cli(a: Args) -> Result<()> {
         }
         Some(StudyCommand::Report(r)) => {
             let done = report_results(&r.dir, r.out.as_deref())?;
+            for t in &done.torn {
+                say!(
+                    "warning: {t}; the report leaves its realization out (`isopile study SPEC \
+                     --out {} --resume` repairs the file)",
+                    r.dir.display()
+                );
+            }
+            if done.failed > 0 {
+                say!(
+                    "warning: {} of {} realization(s) failed; the report says what each table \
+                     and figure leaves out (its section Realizations lists them)",
+                    done.failed,
+                    done.records
+                );
+            }
             writeln!(
                 out,
                 "report of {} realization(s): {} file(s) in {}",
@@ -160,5 +175,9 @@ fn run_study(a: RunArgs, out: &mut impl Write) -> Result<()> {
         }
     });
     bar.finish_and_clear();
-    Ok(write_run_summary(out, &summary?, jobs, &dir)?)
+    let summary = summary?;
+    write_run_summary(out, &summary, jobs, &dir)?;
+    out.flush()?;
+    // failed realizations: their records are written, the run's status is 1
+    Ok(summary.check()?)
 }

@@ -15,6 +15,12 @@
 //! | `fig6` | Fig. 6 | $D_y$ against $k_n$ and $z$ |
 //! | `fig7` .. `fig10` | Figs. 7-10 | maps $\hat d_y$, $\Delta$, contours of $\Delta_y$ ([`maps`]) |
 //!
+//! Every file of a report is staged in one
+//! [`OutputSet`](crate::report::OutputSet) and lands with the others when
+//! the report is complete: a report that fails partway (an output in the
+//! way, a full disk, a pile that will not read) leaves no new file and the
+//! previous report, if any, as it was.
+//!
 //! Structure ensembles (Table 1, Figs. 2-4) are those that count and push
 //! nothing, or every counting ensemble if none is pure. A figure whose data
 //! the spec did not measure is not drawn; `report.md` lists it as not
@@ -22,6 +28,7 @@
 
 pub mod arrows;
 pub mod data;
+pub mod failures;
 pub mod figures;
 pub mod fit;
 pub mod io;
@@ -39,23 +46,25 @@ type Result<T, E = StudyError> = std::result::Result<T, E>;
 use self::data::{
     Coordination, Group, ResponseSeries, groups, is_structure, response_series, same_k_n,
 };
+use self::failures::Failures;
 use self::fit::{mean, standard_error};
 use self::io::Csv;
 use super::record::pile_file_name;
-use super::store::{load_costs, piles_dir};
+use super::store::{TornLine, load_costs, piles_dir};
 use super::{CostRecord, EnsembleSpec, Measure, Record, SavePiles, SiteSpec, StudySpec};
-use crate::draw::{Figure, save_figure};
+use crate::draw::{Figure, render_png, render_svg};
 use crate::law::Friction;
 use crate::math::Real;
-use crate::report::register_font;
+use crate::report::{OutputSet, register_font};
 
 /// What [`write_report`] wrote.
 #[derive(Clone, Debug, Default)]
 pub struct ReportSummary {
     /// Files written, relative to the output directory.
     pub files: Vec<String>,
-    /// Figures and tables not drawn because the spec did not measure (or
-    /// keep) their data, with the reason.
+    /// Figures and tables not drawn, with the reason: the spec did not
+    /// measure (or keep) their data, or it did and the records hold none
+    /// ("no data: k of n realization(s) failed (first error: ...)").
     pub not_measured: Vec<String>,
     /// Problems met on the way (failed realizations, fits at a bound, a
     /// pile that could not be solved again).
@@ -72,6 +81,10 @@ pub struct ReportOptions {
     /// Wall times; `None` reads `costs.jsonl` of the results directory if
     /// there is one.
     pub costs: Option<Vec<CostRecord>>,
+    /// Torn last lines dropped when the records were read
+    /// ([`load_records_torn`](super::store::load_records_torn)): the report
+    /// says so.
+    pub torn: Vec<TornLine>,
 }
 
 impl Default for ReportOptions {
@@ -80,6 +93,7 @@ impl Default for ReportOptions {
             bootstrap_replicates: 400,
             seed: 2006,
             costs: None,
+            torn: Vec::new(),
         }
     }
 }
@@ -111,23 +125,36 @@ pub struct Reported {
     pub dir: std::path::PathBuf,
     /// What it wrote.
     pub summary: ReportSummary,
+    /// Torn last lines of records files, dropped (the report says so too).
+    pub torn: Vec<TornLine>,
+    /// Records of failed realizations (no pile or no count): the report
+    /// says how many of each table's and figure's failed.
+    pub failed: usize,
 }
 
 /// `isopile study report`: the report of the results directory `dir` (its
 /// spec and records) into `out`, by default `dir/report`. A directory that
-/// holds no finished realization yet is refused.
+/// holds no finished realization yet is refused. A torn last line of a
+/// records file is dropped, as `--resume` drops it, and named in the
+/// report and in [`Reported::torn`].
 pub fn report_results(dir: &Path, out: Option<&Path>) -> Result<Reported> {
     let spec = super::store::load_spec(dir)?;
-    let records = super::store::load_records(dir)?;
+    let (records, torn) = super::store::load_records_torn(dir)?;
     if records.is_empty() {
         return Err(StudyError::NoRecords(dir.to_path_buf()));
     }
     let out = out.map_or_else(|| dir.join("report"), Path::to_path_buf);
-    let summary = write_report(&spec, &records, dir, &out)?;
+    let opts = ReportOptions {
+        torn: torn.clone(),
+        ..ReportOptions::default()
+    };
+    let summary = write_report_with(&spec, &records, dir, &out, &opts)?;
     Ok(Reported {
         records: records.len(),
         dir: out,
         summary,
+        torn,
+        failed: records.iter().filter(|r| r.error.is_some()).count(),
     })
 }
 
@@ -140,7 +167,9 @@ pub fn write_report_with(
     opts: &ReportOptions,
 ) -> Result<ReportSummary> {
     register_font()?;
-    std::fs::create_dir_all(out_dir).map_err(StudyError::io("creating", out_dir))?;
+    // every file of the report lands together at the end, or none does
+    let mut set = OutputSet::new();
+    set.dir(out_dir)?;
     let mut sum = ReportSummary::default();
     let (all, unmatched) = groups(spec, records);
     if unmatched > 0 {
@@ -160,33 +189,51 @@ pub fn write_report_with(
         records.len(),
         records.iter().filter(|r| r.error.is_some()).count()
     )?;
+    for t in &opts.torn {
+        writeln!(
+            md,
+            "**Torn records file.** {t}: its realization is left out of this report \
+             (`isopile study SPEC --out DIR --resume` repairs the file and runs it again).\n"
+        )?;
+        sum.notes.push(t.to_string());
+    }
 
-    // ---- Table 1, Figs. 2-4: the structure ensembles
-    let structure: Vec<&Group> = all
+    // ---- Table 1, Figs. 2-4: the structure ensembles (all of their
+    // groups, for what failed; those with counted piles, for the tables)
+    let structure_all: Vec<&Group> = all
         .iter()
-        .filter(|g| is_structure(g.ensemble, spec) && g.points.iter().any(|p| !p.z().is_empty()))
+        .filter(|g| is_structure(g.ensemble, spec))
+        .collect();
+    let structure: Vec<&Group> = structure_all
+        .iter()
+        .copied()
+        .filter(|g| g.points.iter().any(|p| !p.z().is_empty()))
         .collect();
     let mut o = Out {
         dir: out_dir,
+        set,
         sum,
         md,
         figs: String::new(),
     };
-    let rows = table1(&mut o, &structure, opts)?;
+    let rows = table1(&mut o, &structure, &structure_all, opts)?;
     fig2_fig3(&mut o, &structure, &rows)?;
     fig4(&mut o, &all, &structure)?;
     let series = response_series(&all);
     let response_groups = series_groups(&series);
-    fig6(&mut o, &series, &response_groups)?;
+    // the groups the spec pushes, whether or not their records hold data
+    let pushed: Vec<&Group> = all.iter().filter(|g| pushes(g.ensemble)).collect();
+    fig6(&mut o, &series, &response_groups, &pushed)?;
     fig5(&mut o, results_dir, &all)?;
-    map_figures(&mut o, &series, &response_groups)?;
+    map_figures(&mut o, &series, &response_groups, &all)?;
     let Out {
+        mut set,
         mut sum,
         mut md,
         figs,
         ..
     } = o;
-    response_z(&mut md, &series)?;
+    response_z(&mut md, &series, &pushed)?;
     differences(&mut md, &structure, &series, opts)?;
     writeln!(md, "## Figures\n\n{figs}")?;
     if !sum.not_measured.is_empty() {
@@ -209,11 +256,12 @@ pub fn write_report_with(
         None => load_costs(results_dir).unwrap_or_default(),
     };
     cost(&mut md, &costs)?;
-    crate::report::write_atomic(&out_dir.join("report.md"), |w| {
+    set.file(&out_dir.join("report.md"), |w| {
         w.write_all(md.as_bytes())?;
         Ok(())
     })?;
     sum.files.push("report.md".into());
+    set.commit()?;
     Ok(sum)
 }
 
@@ -243,7 +291,8 @@ fn dedup<'a>(it: impl Iterator<Item = &'a str>) -> Vec<&'a str> {
 
 /// What a figure page states about its data: per ensemble among `groups`,
 /// N, L, the seeds per point (as specified, and the piles the records
-/// hold, for a study still running) and, for one that pushes, the sites.
+/// hold, for a study still running) and, for one that pushes, the sites;
+/// then how many realizations failed and are left out, if any did.
 fn sizes(groups: &[&Group]) -> String {
     let mut seen: Vec<&EnsembleSpec> = Vec::new();
     for g in groups {
@@ -251,7 +300,8 @@ fn sizes(groups: &[&Group]) -> String {
             seen.push(g.ensemble);
         }
     }
-    seen.iter()
+    let text = seen
+        .iter()
         .map(|e| {
             let piles: Vec<usize> = groups
                 .iter()
@@ -267,9 +317,7 @@ fn sizes(groups: &[&Group]) -> String {
             } else {
                 format!("{lo}-{hi}")
             };
-            let pushes =
-                e.measure.contains(&Measure::DY) || e.measure.contains(&Measure::Maps);
-            let sites = match (pushes, e.sites) {
+            let sites = match (pushes(e), e.sites) {
                 (false, _) => String::new(),
                 (true, SiteSpec::All) => {
                     format!(", every floor disk pushed in turn ({} sites per pile)", e.width)
@@ -282,33 +330,81 @@ fn sizes(groups: &[&Group]) -> String {
             )
         })
         .collect::<Vec<_>>()
-        .join("; ")
+        .join("; ");
+    let responses = groups.iter().any(|g| pushes(g.ensemble));
+    match Failures::of(groups.iter().copied()).left_out(responses) {
+        Some(l) => format!("{text}. {l}"),
+        None => text,
+    }
+}
+
+/// Whether an ensemble pushes its piles (measures $D_y$ or maps).
+fn pushes(e: &EnsembleSpec) -> bool {
+    e.measure.contains(&Measure::DY) || e.measure.contains(&Measure::Maps)
+}
+
+/// A figure the spec measures whose data the records do not hold: listed
+/// as not drawn, and in the figure index where it would be, with why
+/// ("k of n realization(s) failed (first error: ...)").
+fn no_data(o: &mut Out, names: &str, label: &str, groups: &[&Group]) -> Result<()> {
+    let why = Failures::of(groups.iter().copied()).no_data();
+    o.sum.not_measured.push(format!("{label}: no data: {why}"));
+    writeln!(
+        o.figs,
+        "### {names}\n\n{label}: no data in this study: {why}.\n"
+    )?;
+    Ok(())
 }
 
 /// Table 1 (and its z' twin) with the per-row comparison and the
-/// isostatic reference; the rows, for Fig. 3.
-fn table1(o: &mut Out, structure: &[&Group], opts: &ReportOptions) -> Result<Vec<table::Row>> {
+/// isostatic reference; the rows, for Fig. 3. `structure` are the groups
+/// with counted piles, `structure_all` every group of the structure
+/// ensembles (for what failed).
+fn table1(
+    o: &mut Out,
+    structure: &[&Group],
+    structure_all: &[&Group],
+    opts: &ReportOptions,
+) -> Result<Vec<table::Row>> {
     writeln!(o.md, "## Table 1\n")?;
     let rows = table::rows(structure, opts.bootstrap_replicates, opts.seed);
     if rows.is_empty() {
-        o.sum.not_measured.push(
-            "Table 1, Figs. 2 and 3: not measured by this spec (no ensemble counts z)".into(),
-        );
-        writeln!(o.md, "Not measured by this spec (no ensemble counts z).\n")?;
+        if structure_all.is_empty() {
+            o.sum.not_measured.push(
+                "Table 1, Figs. 2 and 3: not measured by this spec (no ensemble counts z)".into(),
+            );
+            writeln!(o.md, "Not measured by this spec (no ensemble counts z).\n")?;
+        } else {
+            // the spec counts z: the records hold none
+            let why = Failures::of(structure_all.iter().copied()).no_data();
+            writeln!(o.md, "No data in this study: {why}.\n")?;
+            o.sum.not_measured.push(format!("Table 1: no data: {why}"));
+            no_data(o, "fig2, fig3", "Figs. 2 and 3", structure_all)?;
+        }
         return Ok(rows);
     }
+    // what every table of the structure piles leaves out
+    let left = Failures::of(structure_all.iter().copied()).left_out(false);
+    let note = left
+        .as_ref()
+        .map(|l| format!("{l}.\n\n"))
+        .unwrap_or_default();
     let t = table::markdown(&rows, opts.bootstrap_replicates);
     o.sum
         .files
-        .push(table::csv(&rows).write(o.dir, "table1.csv")?);
-    crate::report::write_atomic(&o.dir.join("table1.md"), |w| {
+        .push(table::csv(&rows).stage(&mut o.set, o.dir, "table1.csv")?);
+    o.set.file(&o.dir.join("table1.md"), |w| {
         w.write_all(format!("# Table 1: z - z_inf = A k_n^-alpha\n\n{t}").as_bytes())?;
+        if !note.is_empty() {
+            w.write_all(format!("\n{note}").trim_end().as_bytes())?;
+            w.write_all(b"\n")?;
+        }
         Ok(())
     })?;
     o.sum.files.push("table1.md".into());
     writeln!(
         o.md,
-        "{t}\n[table1.csv](table1.csv), [table1.md](table1.md)\n"
+        "{t}\n{note}[table1.csv](table1.csv), [table1.md](table1.md)\n"
     )?;
     writeln!(o.md, "### Table 1 against the paper\n")?;
     for r in &rows {
@@ -345,7 +441,7 @@ fn table1(o: &mut Out, structure: &[&Group], opts: &ReportOptions) -> Result<Vec
         )?;
     }
     writeln!(o.md)?;
-    write_isostatic_reference(&mut o.md, structure, &rows)?;
+    write_isostatic_reference(&mut o.md, structure, &rows, &note)?;
     let rows_p = table::rows_of(
         structure,
         Coordination::ZPrime,
@@ -355,12 +451,16 @@ fn table1(o: &mut Out, structure: &[&Group], opts: &ReportOptions) -> Result<Vec
     let tp = table::markdown(&rows_p, opts.bootstrap_replicates);
     o.sum
         .files
-        .push(table::csv(&rows_p).write(o.dir, "table1_zprime.csv")?);
-    crate::report::write_atomic(&o.dir.join("table1_zprime.md"), |w| {
+        .push(table::csv(&rows_p).stage(&mut o.set, o.dir, "table1_zprime.csv")?);
+    o.set.file(&o.dir.join("table1_zprime.md"), |w| {
         w.write_all(
             format!("# Table 1 with z' = 2 (N_mm + N_mf) / N: z' - z'_inf = A k_n^-alpha\n\n{tp}")
                 .as_bytes(),
         )?;
+        if !note.is_empty() {
+            w.write_all(format!("\n{note}").trim_end().as_bytes())?;
+            w.write_all(b"\n")?;
+        }
         Ok(())
     })?;
     o.sum.files.push("table1_zprime.md".into());
@@ -370,7 +470,7 @@ fn table1(o: &mut Out, structure: &[&Group], opts: &ReportOptions) -> Result<Vec
          The same fit for z', which counts a floor contact twice (as a constraint on one \
          disk), so that an isostatic pile has z' = 4 (frictionless) or 3 (frictional) \
          whatever its floor; the z_inf column is z'_inf here. The paper's values are \
-         repeated for reference; which count the paper used is not stated.\n\n{tp}\n\
+         repeated for reference; which count the paper used is not stated.\n\n{tp}\n{note}\
          [table1_zprime.csv](table1_zprime.csv), [table1_zprime.md](table1_zprime.md)\n"
     )?;
     Ok(rows)
@@ -447,7 +547,13 @@ fn fig4(o: &mut Out, all: &[Group], structure: &[&Group]) -> Result<()> {
         }
     };
     let (fig, csv) = figures::fig4(&zeta_groups);
-    if fig.panels.is_empty() {
+    let measured: Vec<&Group> = all
+        .iter()
+        .filter(|g| g.frictional() && g.ensemble.measure.contains(&Measure::Zeta))
+        .collect();
+    if fig.panels.is_empty() && !measured.is_empty() {
+        no_data(o, "fig4", "Fig. 4", &measured)?;
+    } else if fig.panels.is_empty() {
         o.sum.not_measured.push(
             "Fig. 4: not measured by this spec (no zeta histograms of frictional piles)".into(),
         );
@@ -470,15 +576,25 @@ fn fig4(o: &mut Out, all: &[Group], structure: &[&Group]) -> Result<()> {
 }
 
 /// Fig. 6: $D_y$ against $k_n$ and $z$, all sites and the centre site.
-fn fig6(o: &mut Out, series: &[ResponseSeries], response_groups: &[&Group]) -> Result<()> {
+/// `pushed`: the groups the spec pushes.
+fn fig6(
+    o: &mut Out,
+    series: &[ResponseSeries],
+    response_groups: &[&Group],
+    pushed: &[&Group],
+) -> Result<()> {
     let (fig, csv) = figures::fig6(&series.iter().collect::<Vec<_>>());
     if series
         .iter()
         .all(|s| s.points.iter().all(|p| p.d_y().is_empty()))
     {
-        o.sum
-            .not_measured
-            .push("Fig. 6: not measured by this spec (no responses)".into());
+        if pushed.is_empty() {
+            o.sum
+                .not_measured
+                .push("Fig. 6: not measured by this spec (no responses)".into());
+        } else {
+            no_data(o, "fig6", "Fig. 6", pushed)?;
+        }
     } else {
         figure(
             o,
@@ -504,9 +620,28 @@ fn fig6(o: &mut Out, series: &[ResponseSeries], response_groups: &[&Group]) -> R
 }
 
 /// Figs. 7-10: the maps of the response series that have them.
-fn map_figures(o: &mut Out, series: &[ResponseSeries], response_groups: &[&Group]) -> Result<()> {
+fn map_figures(
+    o: &mut Out,
+    series: &[ResponseSeries],
+    response_groups: &[&Group],
+    all: &[Group],
+) -> Result<()> {
     let sm = maps::series_maps(series);
-    if sm.is_empty() {
+    // the groups the spec maps (of one friction, or both)
+    let mapped = |friction: Option<bool>| -> Vec<&Group> {
+        all.iter()
+            .filter(|g| g.ensemble.measure.contains(&Measure::Maps))
+            .filter(|g| friction.is_none_or(|f| g.frictional() == f))
+            .collect()
+    };
+    if sm.is_empty() && !mapped(None).is_empty() {
+        no_data(
+            o,
+            "fig7, fig8, fig9, fig10",
+            "Figs. 7, 8, 9, 10",
+            &mapped(None),
+        )?;
+    } else if sm.is_empty() {
         o.sum
             .not_measured
             .push("Figs. 7, 8, 9, 10: not measured by this spec (no maps)".into());
@@ -536,6 +671,15 @@ fn map_figures(o: &mut Out, series: &[ResponseSeries], response_groups: &[&Group
             ("fig9", true, "frictional"),
         ] {
             let s = native(frictional);
+            if s.is_empty() && !mapped(Some(frictional)).is_empty() {
+                no_data(
+                    o,
+                    name,
+                    &format!("Fig. {}", &name[3..]),
+                    &mapped(Some(frictional)),
+                )?;
+                continue;
+            }
             if s.is_empty() {
                 o.sum.not_measured.push(format!(
                     "Fig. {}: not measured by this spec (no maps of {what} piles)",
@@ -560,7 +704,9 @@ fn map_figures(o: &mut Out, series: &[ResponseSeries], response_groups: &[&Group
             )?;
         }
         let s: Vec<&maps::SeriesMaps> = sm.iter().filter(|s| s.series.native()).collect();
-        if s.is_empty() {
+        if s.is_empty() && !mapped(None).is_empty() {
+            no_data(o, "fig10", "Fig. 10", &mapped(None))?;
+        } else if s.is_empty() {
             o.sum
                 .not_measured
                 .push("Fig. 10: not measured by this spec (no native maps)".into());
@@ -596,19 +742,32 @@ fn series_groups<'g, 'a>(series: &[ResponseSeries<'g, 'a>]) -> Vec<&'g Group<'a>
     v
 }
 
-/// Where the report goes while it is written: the directory, the summary,
-/// `report.md` and its figure index.
+/// Where the report goes while it is written: the directory, the set of
+/// its files (staged, landing together), the summary, `report.md` and its
+/// figure index.
 struct Out<'p> {
     dir: &'p Path,
+    set: OutputSet,
     sum: ReportSummary,
     md: String,
     figs: String,
 }
 
-/// Save a figure (PNG, SVG) and its CSV, and index them.
+/// Stage a figure (PNG, SVG, drawn as [`crate::draw::save_figure`] draws
+/// them) and its CSV, and index them.
 fn figure(o: &mut Out, name: &str, fig: &impl Figure, csv: &Csv, caption: &str) -> Result<()> {
-    o.sum.files.extend(save_figure(fig, o.dir, name)?);
-    o.sum.files.push(csv.write(o.dir, &format!("{name}.csv"))?);
+    let png = render_png(fig)?;
+    let file = format!("{name}.png");
+    o.set.file(&o.dir.join(&file), |w| Ok(w.write_all(&png)?))?;
+    o.sum.files.push(file);
+    let svg = render_svg(fig)?;
+    let file = format!("{name}.svg");
+    o.set
+        .file(&o.dir.join(&file), |w| Ok(w.write_all(svg.as_bytes())?))?;
+    o.sum.files.push(file);
+    o.sum
+        .files
+        .push(csv.stage(&mut o.set, o.dir, &format!("{name}.csv"))?);
     writeln!(
         o.figs,
         "### {name}\n\n![{name}]({name}.png)\n\n{caption}. [PNG]({name}.png) · [SVG]({name}.svg) · [CSV]({name}.csv)\n"
@@ -623,6 +782,7 @@ fn fig5(o: &mut Out, results: &Path, all: &[Group]) -> Result<()> {
     let mut panels = Vec::new();
     let mut which = Vec::new();
     let mut csv = arrows::csv();
+    let mut no_data = Vec::new();
     for friction in [Friction::Frictionless, Friction::Frictional] {
         let mut gs: Vec<&Group> = all
             .iter()
@@ -644,9 +804,19 @@ fn fig5(o: &mut Out, results: &Path, all: &[Group]) -> Result<()> {
             Friction::Frictional => "frictional",
         };
         let Some((g, k_n, r, path)) = found else {
-            o.sum
-                .not_measured
-                .push(format!("Fig. 5 ({what}): no kept {what} pile (save_piles)"));
+            let f = Failures::of(gs.iter().copied());
+            if !gs.is_empty() && (f.failed > 0 || f.records < f.expected) {
+                // the spec keeps such piles: none was settled (yet)
+                let why = f.no_data();
+                o.sum
+                    .not_measured
+                    .push(format!("Fig. 5 ({what}): no data: {why}"));
+                no_data.push(format!("{what}: {why}"));
+            } else {
+                o.sum
+                    .not_measured
+                    .push(format!("Fig. 5 ({what}): no kept {what} pile (save_piles)"));
+            }
             continue;
         };
         let title = format!(
@@ -697,6 +867,12 @@ fn fig5(o: &mut Out, results: &Path, all: &[Group]) -> Result<()> {
                 which.join("; ")
             ),
         )?;
+    } else if !no_data.is_empty() {
+        writeln!(
+            o.figs,
+            "### fig5\n\nFig. 5: no data in this study: {}.\n",
+            no_data.join("; ")
+        )?;
     }
     Ok(())
 }
@@ -704,7 +880,8 @@ fn fig5(o: &mut Out, results: &Path, all: &[Group]) -> Result<()> {
 /// The response piles' $z$ against the paper's (Sec. 4: Newtonian random,
 /// $z = 4.86$ and 3.98 frictionless, 3.75 and 3.12 frictional at
 /// $k_n = 10^3$ and $10^6$).
-fn response_z(md: &mut String, series: &[ResponseSeries]) -> Result<()> {
+/// `pushed`: the groups the spec pushes (their failures are stated).
+fn response_z(md: &mut String, series: &[ResponseSeries], pushed: &[&Group]) -> Result<()> {
     let paper = [
         ("newtonian-random-frictionless", 1e3, 4.86),
         ("newtonian-random-frictionless", 1e6, 3.98),
@@ -742,7 +919,20 @@ fn response_z(md: &mut String, series: &[ResponseSeries]) -> Result<()> {
             ));
         }
     }
+    let counted: Vec<&Group> = pushed
+        .iter()
+        .copied()
+        .filter(|g| g.ensemble.measure.contains(&Measure::Count))
+        .collect();
+    let f = Failures::of(counted.iter().copied());
     if lines.is_empty() {
+        if !counted.is_empty() {
+            writeln!(
+                md,
+                "## z of the response piles\n\nNo data in this study: {}.\n",
+                f.no_data()
+            )?;
+        }
         return Ok(());
     }
     writeln!(
@@ -755,6 +945,9 @@ fn response_z(md: &mut String, series: &[ResponseSeries]) -> Result<()> {
         writeln!(md, "{l}")?;
     }
     writeln!(md)?;
+    if let Some(l) = f.left_out(false) {
+        writeln!(md, "{l}.\n")?;
+    }
     Ok(())
 }
 
@@ -1099,6 +1292,7 @@ fn write_isostatic_reference(
     md: &mut String,
     groups: &[&Group],
     rows: &[table::Row],
+    left_out: &str,
 ) -> Result<()> {
     writeln!(
         md,
@@ -1135,5 +1329,6 @@ fn write_isostatic_reference(
         )?;
     }
     writeln!(md)?;
+    md.push_str(left_out);
     Ok(())
 }
