@@ -12,15 +12,26 @@
 //! in proportion to a size in the header before the data are there: the
 //! entries are collected as they are read, and a dimension larger than the
 //! number of entries present (an empty row or column) is caught before any
-//! per-column array is built.
+//! per-column array is built. The file is streamed, line by line: a line
+//! longer than [`MAX_LINE`] bytes and a NUL byte in the first MiB (binary
+//! data, `/dev/zero`) are refused at once, so a file that is not a Matrix
+//! Market file costs no memory; there is no limit on the size of the file.
 
-use std::io::BufRead;
+use std::io::{BufRead, Read};
 
 use crate::math::Real;
 
 /// Largest dimension accepted (rows or columns): $2^{31} - 1$, the index
 /// range of METIS and of most readers of the format.
 pub const MAX_DIM: usize = i32::MAX as usize;
+
+/// Longest line accepted, in bytes (line end included): 1 MiB. A Matrix
+/// Market file holds one entry per line, a few dozen bytes.
+pub const MAX_LINE: usize = 1 << 20;
+
+/// A NUL byte among this many first bytes of a file means binary data (the
+/// same guard as the other readers of isopile).
+const NUL_WINDOW: u64 = 1 << 20;
 
 /// Which triangle a coordinate file stores.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -72,8 +83,26 @@ pub enum MatrixMarket {
 #[non_exhaustive]
 pub enum MmError {
     /// Reading failed.
-    #[error("{0}")]
+    #[error(transparent)]
     Io(#[from] std::io::Error),
+    /// A NUL byte near the start: binary data, not a text file.
+    #[error("binary data (a NUL byte at offset {offset}), not a text file")]
+    Binary {
+        /// Byte offset of the NUL.
+        offset: u64,
+    },
+    /// A line longer than [`MAX_LINE`].
+    #[error("line {line} is longer than 1 MiB: not a Matrix Market file")]
+    LineTooLong {
+        /// 1-based line number.
+        line: usize,
+    },
+    /// A line that is not UTF-8.
+    #[error("line {line} is not UTF-8 text: not a Matrix Market file")]
+    NotUtf8 {
+        /// 1-based line number.
+        line: usize,
+    },
     /// The file does not start with a `%%MatrixMarket` header.
     #[error(
         "line 1: not a Matrix Market file: expected `%%MatrixMarket matrix coordinate real general`, got {0:?}"
@@ -119,11 +148,91 @@ fn parse_err(line: usize, what: impl Into<String>, text: &str) -> MmError {
     }
 }
 
+/// The lines of a Matrix Market file, read one at a time into one buffer,
+/// each at most [`MAX_LINE`] bytes, with no NUL byte in the first
+/// [`NUL_WINDOW`] bytes.
+struct Lines<R> {
+    r: R,
+    /// Number of the line last read (1-based).
+    number: usize,
+    /// Bytes read so far.
+    offset: u64,
+    /// The line last read, without its end (`\n` or `\r\n`).
+    line: String,
+}
+
+impl<R: BufRead> Lines<R> {
+    fn new(r: R) -> Self {
+        Self {
+            r,
+            number: 0,
+            offset: 0,
+            line: String::new(),
+        }
+    }
+
+    /// Read the next line into `self.line`; false at the end of the file.
+    fn advance(&mut self) -> Result<bool, MmError> {
+        let mut buf = std::mem::take(&mut self.line).into_bytes();
+        buf.clear();
+        let read = loop {
+            match (&mut self.r)
+                .take(MAX_LINE as u64 + 1)
+                .read_until(b'\n', &mut buf)
+            {
+                Ok(k) => break k,
+                Err(e) if e.kind() == std::io::ErrorKind::Interrupted => continue,
+                Err(e) => return Err(e.into()),
+            }
+        };
+        if read == 0 {
+            return Ok(false);
+        }
+        self.number += 1;
+        if self.offset < NUL_WINDOW {
+            let look = (NUL_WINDOW - self.offset).min(buf.len() as u64) as usize;
+            if let Some(z) = buf[..look].iter().position(|&c| c == 0) {
+                return Err(MmError::Binary {
+                    offset: self.offset + z as u64,
+                });
+            }
+        }
+        self.offset += read as u64;
+        if buf.len() > MAX_LINE {
+            return Err(MmError::LineTooLong { line: self.number });
+        }
+        if buf.ends_with(b"\n") {
+            buf.pop();
+            if buf.ends_with(b"\r") {
+                buf.pop();
+            }
+        }
+        self.line = String::from_utf8(buf).map_err(|_| MmError::NotUtf8 { line: self.number })?;
+        Ok(true)
+    }
+
+    /// The next line and its number, or `None` at the end of the file.
+    fn next_line(&mut self) -> Result<Option<(usize, &str)>, MmError> {
+        Ok(self.advance()?.then_some((self.number, self.line.as_str())))
+    }
+
+    /// The next line that is neither blank nor a `%` comment.
+    fn next_data(&mut self) -> Result<Option<(usize, &str)>, MmError> {
+        while self.advance()? {
+            let t = self.line.trim_start();
+            if !(t.is_empty() || t.starts_with('%')) {
+                return Ok(Some((self.number, self.line.as_str())));
+            }
+        }
+        Ok(None)
+    }
+}
+
 /// Read a Matrix Market file.
 pub fn read_matrix_market(r: impl BufRead) -> Result<MatrixMarket, MmError> {
-    let mut lines = r.lines().enumerate().map(|(k, l)| (k + 1, l));
-    let header = match lines.next() {
-        Some((_, l)) => l?,
+    let mut lines = Lines::new(r);
+    let header = match lines.next_line()? {
+        Some((_, l)) => l.to_string(),
         None => return Err(MmError::NoHeader(String::new())),
     };
     let words: Vec<String> = header
@@ -134,7 +243,7 @@ pub fn read_matrix_market(r: impl BufRead) -> Result<MatrixMarket, MmError> {
         return Err(MmError::NoHeader(header.chars().take(80).collect()));
     }
     let unsupported = |why| MmError::Unsupported {
-        header: header.clone(),
+        header: header.chars().take(200).collect(),
         why,
     };
     let w = |k: usize| words.get(k).map(String::as_str).unwrap_or("");
@@ -143,8 +252,9 @@ pub fn read_matrix_market(r: impl BufRead) -> Result<MatrixMarket, MmError> {
             "expected `%%MatrixMarket matrix FORMAT FIELD SYMMETRY` (five words)",
         ));
     }
-    match w(3) {
-        "real" | "integer" | "double" => {}
+    let integer = match w(3) {
+        "real" | "double" => false,
+        "integer" => true,
         "pattern" => {
             return Err(unsupported(
                 "a pattern matrix has no values; write it as real",
@@ -152,7 +262,7 @@ pub fn read_matrix_market(r: impl BufRead) -> Result<MatrixMarket, MmError> {
         }
         "complex" => return Err(unsupported("complex matrices are not supported")),
         _ => return Err(unsupported("unknown field (expected real or integer)")),
-    }
+    };
     let symmetry = match w(4) {
         "general" => Symmetry::General,
         "symmetric" => Symmetry::Symmetric,
@@ -172,15 +282,11 @@ pub fn read_matrix_market(r: impl BufRead) -> Result<MatrixMarket, MmError> {
     if !coordinate && symmetry != Symmetry::General {
         return Err(unsupported("symmetric array files are not supported"));
     }
+    let value = |s: &str, line: usize| parse_value(s, line, integer);
 
-    // data lines: skip comments and blank lines
-    let mut data = lines.filter_map(|(k, l)| match l {
-        Ok(s) if s.trim().is_empty() || s.trim_start().starts_with('%') => None,
-        Ok(s) => Some(Ok((k, s))),
-        Err(e) => Some(Err(e)),
-    });
-    let (size_line, size) = match data.next() {
-        Some(r) => r?,
+    // data lines: comments and blank lines skipped
+    let (size_line, size) = match lines.next_data()? {
+        Some((k, s)) => (k, s.to_string()),
         None => {
             return Err(MmError::Truncated {
                 size_line: 1,
@@ -234,19 +340,18 @@ pub fn read_matrix_market(r: impl BufRead) -> Result<MatrixMarket, MmError> {
         }
         let mut entries = Vec::with_capacity(declared.min(CAP));
         let mut found = 0usize;
-        for item in data {
-            let (line, text) = item?;
+        while let Some((line, text)) = lines.next_data()? {
             if found == declared {
                 return Err(parse_err(
                     line,
                     format!("more entries than the {declared} the header declares"),
-                    &text,
+                    text,
                 ));
             }
             let mut t = text.split_whitespace();
             let (Some(si), Some(sj), Some(sv), None) = (t.next(), t.next(), t.next(), t.next())
             else {
-                return Err(parse_err(line, "expected an entry `ROW COL VALUE`", &text));
+                return Err(parse_err(line, "expected an entry `ROW COL VALUE`", text));
             };
             let index = |s: &str, n: usize, what: &str| -> Result<usize, MmError> {
                 match s.parse::<usize>() {
@@ -265,7 +370,7 @@ pub fn read_matrix_market(r: impl BufRead) -> Result<MatrixMarket, MmError> {
             };
             let i = index(si, nrows, "row")?;
             let j = index(sj, ncols, "column")?;
-            let v = parse_value(sv, line)?;
+            let v = value(sv, line)?;
             match symmetry {
                 Symmetry::General => entries.push((i, j, v)),
                 Symmetry::Symmetric | Symmetry::SkewSymmetric => {
@@ -277,14 +382,14 @@ pub fn read_matrix_market(r: impl BufRead) -> Result<MatrixMarket, MmError> {
                                 i + 1,
                                 j + 1
                             ),
-                            &text,
+                            text,
                         ));
                     }
                     if i == j && symmetry == Symmetry::SkewSymmetric && v != 0.0 {
                         return Err(parse_err(
                             line,
                             "a skew-symmetric matrix has a zero diagonal",
-                            &text,
+                            text,
                         ));
                     }
                     entries.push((i, j, v));
@@ -318,17 +423,16 @@ pub fn read_matrix_market(r: impl BufRead) -> Result<MatrixMarket, MmError> {
             .checked_mul(ncols)
             .ok_or_else(|| parse_err(size_line, "ROWS x COLS overflows", &size))?;
         let mut values = Vec::with_capacity(declared.min(CAP));
-        for item in data {
-            let (line, text) = item?;
+        while let Some((line, text)) = lines.next_data()? {
             for tok in text.split_whitespace() {
                 if values.len() == declared {
                     return Err(parse_err(
                         line,
                         format!("more values than the {nrows} x {ncols} the header declares"),
-                        &text,
+                        text,
                     ));
                 }
-                values.push(parse_value(tok, line)?);
+                values.push(value(tok, line)?);
             }
         }
         if values.len() < declared {
@@ -346,7 +450,19 @@ pub fn read_matrix_market(r: impl BufRead) -> Result<MatrixMarket, MmError> {
     }
 }
 
-fn parse_value(s: &str, line: usize) -> Result<Real, MmError> {
+/// A value of a `real` (any finite number) or `integer` (an optional sign
+/// and digits) file.
+fn parse_value(s: &str, line: usize, integer: bool) -> Result<Real, MmError> {
+    if integer {
+        let digits = s.strip_prefix(['+', '-']).unwrap_or(s);
+        if digits.is_empty() || !digits.bytes().all(|c| c.is_ascii_digit()) {
+            return Err(parse_err(
+                line,
+                "the value must be an integer (the header says `integer`)",
+                s,
+            ));
+        }
+    }
     match s.parse::<Real>() {
         Ok(v) if v.is_finite() => Ok(v),
         Ok(_) => Err(parse_err(line, "the value must be finite", s)),
@@ -415,6 +531,64 @@ mod tests {
             let e = read(text).unwrap_err().to_string();
             assert!(e.contains(a) && e.contains(b), "{text:?}: {e}");
         }
+    }
+
+    #[test]
+    fn binary_data_and_endless_lines_are_refused_at_once() {
+        use std::io::{BufReader, Cursor, Read};
+        // /dev/zero and an endless line: refused after at most 1 MiB read
+        let e = read_matrix_market(BufReader::new(std::io::repeat(0))).unwrap_err();
+        assert!(matches!(e, MmError::Binary { offset: 0 }), "{e}");
+        assert!(e.to_string().contains("NUL byte at offset 0"), "{e}");
+        let e = read_matrix_market(BufReader::new(std::io::repeat(b'x'))).unwrap_err();
+        assert!(matches!(e, MmError::LineTooLong { line: 1 }), "{e}");
+        assert_eq!(
+            e.to_string(),
+            "line 1 is longer than 1 MiB: not a Matrix Market file"
+        );
+        let head = "%%MatrixMarket matrix coordinate real general\n% c\n";
+        let r = Cursor::new(head).chain(std::io::repeat(b'1'));
+        let e = read_matrix_market(BufReader::new(r)).unwrap_err();
+        assert!(matches!(e, MmError::LineTooLong { line: 3 }), "{e}");
+        // a NUL byte later in the first MiB, with its offset
+        let e = read(&format!("{head}1 1 1\n1 1 \0\n")).unwrap_err();
+        let at = head.len() + 6 + 4;
+        assert!(e.to_string().contains(&format!("offset {at}")), "{e}");
+        let e = read_matrix_market(Cursor::new(b"%%MatrixMarket \xff\n".to_vec())).unwrap_err();
+        assert!(matches!(e, MmError::NotUtf8 { line: 1 }), "{e}");
+        // a line of exactly the limit is read; CRLF ends lines too
+        let long = format!("%{}\n", "c".repeat(MAX_LINE - 2));
+        let text = format!("{head}{long}1 1 1\r\n1 1 2.5\r\n");
+        let MatrixMarket::Sparse(m) = read(&text).unwrap() else {
+            panic!()
+        };
+        assert_eq!(m.entries, vec![(0, 0, 2.5)]);
+        let text = format!("{head}%{}\n1 1 1\n1 1 2.5\n", "c".repeat(MAX_LINE));
+        assert!(matches!(
+            read(&text).unwrap_err(),
+            MmError::LineTooLong { line: 3 }
+        ));
+    }
+
+    #[test]
+    fn an_integer_file_holds_integers() {
+        let h = "%%MatrixMarket matrix coordinate integer general\n2 2 2\n";
+        let MatrixMarket::Sparse(m) = read(&format!("{h}1 1 -4\n2 2 +12\n")).unwrap() else {
+            panic!()
+        };
+        assert_eq!(m.entries, vec![(0, 0, -4.0), (1, 1, 12.0)]);
+        for bad in ["4.5", "1e3", "-", "0x10"] {
+            let e = read(&format!("{h}1 1 {bad}\n2 2 3\n"))
+                .unwrap_err()
+                .to_string();
+            assert!(
+                e.contains("line 3") && e.contains(&format!("{bad:?}")) && e.contains("integer"),
+                "{bad}: {e}"
+            );
+        }
+        let a = "%%MatrixMarket matrix array integer general\n2 1\n3\n4.5\n";
+        let e = read(a).unwrap_err().to_string();
+        assert!(e.contains("line 4") && e.contains("\"4.5\""), "{e}");
     }
 
     #[test]

@@ -172,3 +172,96 @@ fn bad_matrices_get_clear_errors_and_no_output() {
     let s = json(&d.run(&["solve", "a.mtx", "--format", "json"]));
     assert!(s["error_vs_ones"].as_f64().unwrap() < 1e-15);
 }
+
+/// The solution written by `solve -o`, as a vector.
+fn solution(d: &Dir, name: &str) -> Vec<f64> {
+    let f = std::fs::File::open(d.join(name)).unwrap();
+    let MatrixMarket::Dense(x) = read_matrix_market(std::io::BufReader::new(f)).unwrap() else {
+        panic!("{name} is not an array file")
+    };
+    x.values
+}
+
+#[cfg(unix)]
+#[test]
+fn endless_and_binary_inputs_are_refused_at_once() {
+    let d = Dir::new("solve-endless");
+    d.write(
+        "a.mtx",
+        "%%MatrixMarket matrix coordinate real general\n2 2 2\n1 1 2\n2 2 4\n",
+    );
+    let t = std::time::Instant::now();
+    let o = d.run(&["solve", "/dev/zero"]);
+    assert_error(
+        &o,
+        &[
+            "/dev/zero",
+            "binary data (a NUL byte at offset 0), not a text file",
+        ],
+    );
+    let o = d.run(&["solve", "a.mtx", "--rhs", "/dev/zero"]);
+    assert_error(&o, &["/dev/zero", "NUL byte at offset 0"]);
+    assert!(t.elapsed().as_secs() < 20, "took {:?}", t.elapsed());
+    // a first line of 3 MiB without a newline, and a NUL byte further on
+    d.write("long.mtx", &"%".repeat(3 << 20));
+    let o = d.run(&["solve", "long.mtx"]);
+    assert_error(
+        &o,
+        &[
+            "long.mtx",
+            "line 1 is longer than 1 MiB: not a Matrix Market file",
+        ],
+    );
+    d.write(
+        "nul.mtx",
+        "%%MatrixMarket matrix coordinate real general\n2 2 2\n1 1 2\0\n2 2 4\n",
+    );
+    assert_error(
+        &d.run(&["solve", "nul.mtx"]),
+        &["nul.mtx", "NUL byte at offset 57"],
+    );
+}
+
+#[test]
+fn no_output_replaces_an_input() {
+    let d = Dir::new("solve-clobber");
+    let a = "%%MatrixMarket matrix coordinate real general\n2 2 2\n1 1 2\n2 2 4\n";
+    let b = "%%MatrixMarket matrix array real general\n2 1\n1\n2\n";
+    d.write("a.mtx", a);
+    d.write("b.mtx", b);
+    let o = d.run(&["solve", "a.mtx", "-o", "a.mtx"]);
+    assert_error(&o, &["a.mtx"]);
+    let o = d.run(&["solve", "a.mtx", "--rhs", "b.mtx", "-o", "./b.mtx"]);
+    assert_error(&o, &["b.mtx"]);
+    assert_eq!(std::fs::read_to_string(d.join("a.mtx")).unwrap(), a);
+    assert_eq!(std::fs::read_to_string(d.join("b.mtx")).unwrap(), b);
+    // another file is written as before
+    assert!(
+        d.run(&["solve", "a.mtx", "--rhs", "b.mtx", "-o", "x.mtx"])
+            .status
+            .success()
+    );
+    assert_eq!(solution(&d, "x.mtx"), vec![0.5, 0.5]);
+}
+
+#[test]
+fn a_directory_or_a_fraction_in_an_integer_file_gets_one_clear_error() {
+    let d = Dir::new("solve-minor");
+    std::fs::create_dir_all(d.join("somedir")).unwrap();
+    let o = d.run(&["solve", "somedir"]);
+    assert_error(&o, &["somedir", "is a directory"]);
+    let err = stderr(&o);
+    assert_eq!(
+        err.to_lowercase().matches("is a directory").count(),
+        1,
+        "{err}"
+    );
+    d.write(
+        "int.mtx",
+        "%%MatrixMarket matrix coordinate integer general\n2 2 2\n1 1 4.5\n2 2 3\n",
+    );
+    assert_error(
+        &d.run(&["solve", "int.mtx"]),
+        &["int.mtx", "line 3", "integer", "\"4.5\""],
+    );
+}

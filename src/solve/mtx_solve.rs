@@ -143,11 +143,22 @@ pub enum MtxSolveError {
     },
 }
 
+/// Read the Matrix Market file at `path` (streamed; the reader refuses
+/// binary data and overlong lines), noting it as an input so that no
+/// output replaces it.
 fn read(path: &Path) -> Result<MatrixMarket, MtxSolveError> {
-    let f = std::fs::File::open(path).map_err(|source| MtxSolveError::Open {
+    let open = |source| MtxSolveError::Open {
         path: path.to_path_buf(),
         source,
-    })?;
+    };
+    let f = std::fs::File::open(path).map_err(open)?;
+    if f.metadata().map_err(open)?.is_dir() {
+        return Err(open(std::io::Error::new(
+            std::io::ErrorKind::InvalidInput,
+            "is a directory",
+        )));
+    }
+    crate::inputs::note(path);
     read_matrix_market(std::io::BufReader::new(f)).map_err(|source| MtxSolveError::Read {
         path: path.to_path_buf(),
         source,
