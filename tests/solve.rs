@@ -182,6 +182,31 @@ fn solution(d: &Dir, name: &str) -> Vec<f64> {
     x.values
 }
 
+#[test]
+fn an_empty_matrix_is_refused_whatever_the_ordering() {
+    let d = Dir::new("solve-empty");
+    let h = "%%MatrixMarket matrix coordinate real general\n";
+    d.write("zero.mtx", &format!("{h}0 0 0\n"));
+    d.write("zero3.mtx", &format!("{h}0 3 0\n"));
+    d.write(
+        "zero_array.mtx",
+        "%%MatrixMarket matrix array real general\n0 0\n",
+    );
+    for ordering in ["auto", "amd", "nd"] {
+        let o = d.run(&["solve", "zero.mtx", "--ordering", ordering, "-o", "x.mtx"]);
+        assert_error(&o, &["zero.mtx", "the matrix is empty (0 x 0)"]);
+        assert!(!d.join("x.mtx").exists());
+    }
+    assert_error(
+        &d.run(&["solve", "zero3.mtx", "--ordering", "nd"]),
+        &["zero3.mtx", "the matrix is empty (0 x 3)"],
+    );
+    assert_error(
+        &d.run(&["solve", "zero_array.mtx"]),
+        &["zero_array.mtx", "the matrix is empty (0 x 0)"],
+    );
+}
+
 #[cfg(unix)]
 #[test]
 fn endless_and_binary_inputs_are_refused_at_once() {
@@ -264,4 +289,26 @@ fn a_directory_or_a_fraction_in_an_integer_file_gets_one_clear_error() {
         &d.run(&["solve", "int.mtx"]),
         &["int.mtx", "line 3", "integer", "\"4.5\""],
     );
+}
+
+#[test]
+fn a_right_hand_side_with_no_columns_is_refused() {
+    let d = Dir::new("solve-rhs0");
+    d.write(
+        "a.mtx",
+        "%%MatrixMarket matrix coordinate real general\n2 2 3\n1 1 4\n2 2 3\n1 2 1\n",
+    );
+    d.write(
+        "rhs0.mtx",
+        "%%MatrixMarket matrix array real general\n2 0\n",
+    );
+    d.write(
+        "rhs0c.mtx",
+        "%%MatrixMarket matrix coordinate real general\n2 0 0\n",
+    );
+    for rhs in ["rhs0.mtx", "rhs0c.mtx"] {
+        let o = d.run(&["solve", "a.mtx", "--rhs", rhs, "-o", "x.mtx"]);
+        assert_error(&o, &[rhs, "no columns"]);
+        assert!(!d.join("x.mtx").exists());
+    }
 }

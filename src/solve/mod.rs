@@ -338,6 +338,20 @@ mod tests {
     }
 
     #[test]
+    fn an_empty_matrix_has_an_empty_order() {
+        let k = SparseColMat::<usize, Real>::try_new_from_triplets(0, 0, &[]).unwrap();
+        for o in [Ordering::Auto, Ordering::Amd, Ordering::NestedDissection] {
+            assert_eq!(
+                ordering::order(k.symbolic(), o).unwrap(),
+                Vec::<usize>::new()
+            );
+            let a = analyze_ordered(k.as_ref(), Kind::Ldlt, Supernodal::Always, o).unwrap();
+            assert_eq!(a.n(), 0);
+        }
+        assert_eq!(ordering::compress(k.symbolic()).n_groups(), 0);
+    }
+
+    #[test]
     fn lu_solves_an_unsymmetric_system() {
         let n = 100;
         let mut t = Vec::new();

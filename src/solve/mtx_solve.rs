@@ -176,6 +176,12 @@ fn to_csc(
         path: path.to_path_buf(),
         why,
     };
+    if m.nrows == 0 || m.ncols == 0 {
+        return Err(invalid(format!(
+            "the matrix is empty ({} x {}); `isopile solve` needs a square A with entries",
+            m.nrows, m.ncols
+        )));
+    }
     if m.nrows != m.ncols {
         return Err(invalid(format!(
             "the matrix is not square ({} x {}); `isopile solve` needs a square A",
@@ -199,7 +205,10 @@ fn to_csc(
     let a = SparseColMat::try_new_from_triplets(n, n, &trip)
         .map_err(|e| invalid(format!("building the sparse matrix: {e:?}")))?;
     let ar = a.as_ref();
+    // rows and columns with no entry, or with only zeros (explicit zeros,
+    // or duplicates that cancel: 1 and -1 listed at one position)
     let mut row_seen = vec![false; n];
+    let mut row_nonzero = vec![false; n];
     for j in 0..n {
         let rows = ar.row_idx_of_col_raw(j);
         if rows.is_empty() {
@@ -208,13 +217,30 @@ fn to_csc(
                 j + 1
             )));
         }
-        for &i in rows {
+        let mut nonzero = false;
+        for (&i, &v) in rows.iter().zip(ar.val_of_col(j)) {
             row_seen[i] = true;
+            if v != 0.0 {
+                row_nonzero[i] = true;
+                nonzero = true;
+            }
+        }
+        if !nonzero {
+            return Err(invalid(format!(
+                "the matrix is singular: column {} is zero (its entries are zeros or cancel)",
+                j + 1
+            )));
         }
     }
     if let Some(i) = row_seen.iter().position(|s| !s) {
         return Err(invalid(format!(
             "the matrix is singular: row {} has no entries",
+            i + 1
+        )));
+    }
+    if let Some(i) = row_nonzero.iter().position(|s| !s) {
+        return Err(invalid(format!(
+            "the matrix is singular: row {} is zero (its entries are zeros or cancel)",
             i + 1
         )));
     }
@@ -318,6 +344,11 @@ pub fn solve_matrix_market(
                     b
                 }
             };
+            if b.ncols() == 0 {
+                return Err(invalid(
+                    "the right-hand side has no columns: nothing to solve".into(),
+                ));
+            }
             (b, Rhs::File(p.to_path_buf()))
         }
         None => {

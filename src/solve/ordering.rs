@@ -172,6 +172,14 @@ pub fn compress(a: SymbolicSparseColMatRef<'_, usize>) -> Compressed {
 /// [`compress`] of any pattern: symmetrized (with the diagonal) first.
 fn compress_general(a: SymbolicSparseColMatRef<'_, usize>) -> Compressed {
     let n = a.ncols();
+    if n == 0 {
+        // no columns, no groups
+        return Compressed {
+            start: vec![0],
+            ptr: vec![0],
+            idx: Vec::new(),
+        };
+    }
     let (ptr, idx) = symmetric_pattern(a);
     let col = |j: usize| &idx[ptr[j]..ptr[j + 1]];
     let mut start = vec![0];
@@ -292,6 +300,9 @@ pub fn order(
     ordering: Ordering,
 ) -> Result<Vec<usize>, OrderingError> {
     let n = a.ncols();
+    if n == 0 {
+        return Ok(Vec::new());
+    }
     let c = compress(a);
     let groups = match ordering.resolve(n) {
         Ordering::NestedDissection => metis_order(&c)?,
