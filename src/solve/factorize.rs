@@ -18,10 +18,16 @@ use super::{
 };
 use crate::math::Real;
 
-/// What the pivots of an $LDL^\top$ factorization say.
+/// What the pivots of an $LDL^\top$ (or $LL^\top$) factorization say.
+///
+/// A pivot is measured against the largest entry of its column of $K$,
+/// $s_k = \max_i |K_{ik}|$ (the diagonal included), not against $K_{kk}$
+/// alone: a zero diagonal entry (a saddle-point or KKT matrix) makes no
+/// pivot zero by itself. For the stiffness matrices of piles $s_k$ is
+/// $K_{kk}$ or of its order.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct PivotReport {
-    /// Pivots with $|d_k| \le$ `pivot_tol` $K_{kk}$.
+    /// Pivots with $|d_k| \le$ `pivot_tol` $s_k$.
     pub n_zero: usize,
     /// The dof of the first of them, in elimination order.
     pub first_zero: Option<usize>,
@@ -30,7 +36,7 @@ pub struct PivotReport {
     pub n_negative: usize,
     /// The dof of the first of them.
     pub first_negative: Option<usize>,
-    /// Smallest $|d_k| / K_{kk}$.
+    /// Smallest $|d_k| / s_k$.
     pub min_ratio: Real,
 }
 
@@ -42,7 +48,7 @@ pub struct Factor<'a> {
     llt: bool,
     pub(super) l_values: Vec<Real>,
     lu: Option<Lu<usize, Real>>,
-    /// The pivot report ($LDL^\top$ only; empty for LU).
+    /// The pivot report ($LDL^\top$ and $LL^\top$; empty for LU).
     pub pivots: PivotReport,
     /// Wall time of the numeric factorization.
     pub time: Duration,
@@ -98,11 +104,12 @@ fn factorize_ldlt<'a>(
                 Default::default(),
             )
             .is_ok();
-        if ok {
-            let pivots = PivotReport {
-                min_ratio: Real::NAN,
-                ..Default::default()
-            };
+        // NOTE: LL^T succeeds on a singular K whose last pivot is a
+        // positive round-off (1e-17 of the diagonal): its pivots l_kk^2
+        // are read like those of LDL^T, and a zero one sends K to LDL^T,
+        // which reports it
+        let pivots = ok.then(|| pivot_report(sym, &l_values, k, params.pivot_tol, true));
+        if let Some(pivots) = pivots.filter(|p| p.n_zero == 0) {
             return Ok(factor(true, l_values, pivots, start.elapsed()));
         }
     }
@@ -115,7 +122,7 @@ fn factorize_ldlt<'a>(
         // done (`index = k + 1` for elimination step k).
         let step = match e {
             faer::linalg::cholesky::ldlt::factor::LdltError::ZeroPivot { index } => {
-                index.saturating_sub(1).min(n - 1)
+                index.saturating_sub(1).min(n.saturating_sub(1))
             }
         };
         let first = sym.perm().map(|p| p.arrays().0[step]).unwrap_or(step);
@@ -127,7 +134,7 @@ fn factorize_ldlt<'a>(
         });
     }
     let time = start.elapsed();
-    let pivots = pivot_report(sym, &l_values, k, params.pivot_tol);
+    let pivots = pivot_report(sym, &l_values, k, params.pivot_tol, false);
     if pivots.n_zero > 0 && params.on_zero_pivot == OnZeroPivot::Fail {
         return Err(SolveError::Singular {
             count: pivots.n_zero,
@@ -165,6 +172,24 @@ fn factorize_lu<'a>(
         pivots: PivotReport::default(),
         time: start.elapsed(),
     })
+}
+
+/// $|d| / s$, the size of a pivot against its scale (0 for a zero
+/// scale: a column with no nonzero entry makes a zero pivot).
+fn ratio_to(d: Real, s: Real) -> Real {
+    if s > 0.0 { d.abs() / s } else { 0.0 }
+}
+
+/// The scale $s_k = \max_i |K_{ik}|$ of every column (the diagonal
+/// included), against which pivots are judged.
+pub(super) fn column_scale(k: SparseColMatRef<'_, usize, Real>) -> Vec<Real> {
+    (0..k.ncols())
+        .map(|j| {
+            k.val_of_col(j)
+                .iter()
+                .fold(0.0, |m: Real, v| m.max(v.abs()))
+        })
+        .collect()
 }
 
 /// The numeric $LDL^\top$ of `k` into `l_values` (faer's, no pivoting).
@@ -223,16 +248,16 @@ pub fn null_vector(k: SparseColMatRef<'_, usize, Real>, pivot_tol: Real) -> Opti
         None => (0..n).collect(),
     };
     let diag = diagonal(k);
+    let scale = column_scale(k);
     let d = ldlt_pivots(sym, &l_values);
     let step = match res {
         // an exact zero (or NaN) pivot stops faer at that step
         Err(faer::linalg::cholesky::ldlt::factor::LdltError::ZeroPivot { index }) => {
             index.saturating_sub(1).min(n.saturating_sub(1))
         }
-        Ok(_) => (0..n).find(|&s| {
-            let kk = diag[fwd[s]].abs();
-            !d[s].is_finite() || kk == 0.0 || d[s].abs() <= pivot_tol * kk
-        })?,
+        Ok(_) => {
+            (0..n).find(|&s| !d[s].is_finite() || ratio_to(d[s], scale[fwd[s]]) <= pivot_tol)?
+        }
     };
     // L^T x = e_step by back substitution (unit lower L, CSC, diagonal
     // slot holding D).
@@ -312,27 +337,34 @@ pub(super) fn ldlt_pivots(sym: &SymbolicCholesky<usize>, l_values: &[Real]) -> V
     }
 }
 
+/// The pivots of the factor in `l_values` judged against the columns of
+/// `k`: of $LDL^\top$, or of $LL^\top$ (`llt`: the pivots are $l_{kk}^2$).
 fn pivot_report(
     sym: &SymbolicCholesky<usize>,
     l_values: &[Real],
     k: SparseColMatRef<'_, usize, Real>,
     tol: Real,
+    llt: bool,
 ) -> PivotReport {
-    let d = ldlt_pivots(sym, l_values);
+    let mut d = ldlt_pivots(sym, l_values);
+    if llt {
+        d.iter_mut().for_each(|v| *v *= *v);
+    }
     let n = d.len();
     let fwd: Vec<usize> = match sym.perm() {
         Some(p) => p.arrays().0.to_vec(),
         None => (0..n).collect(),
     };
-    let diag = diagonal(k);
+    // NOTE: against the column's largest entry, not K_kk: a zero K_kk
+    // (a KKT matrix) with a pivot of order one is no zero pivot
+    let scale = column_scale(k);
     let mut r = PivotReport {
         min_ratio: Real::INFINITY,
         ..Default::default()
     };
     for (step, &dk) in d.iter().enumerate() {
         let dof = fwd[step];
-        let kk = diag[dof].abs();
-        let ratio = if kk > 0.0 { dk.abs() / kk } else { 0.0 };
+        let ratio = ratio_to(dk, scale[dof]);
         r.min_ratio = r.min_ratio.min(ratio);
         if !dk.is_finite() || ratio <= tol {
             r.n_zero += 1;

@@ -109,7 +109,9 @@ pub enum OnZeroPivot {
 /// Knobs of the solve.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SolveParams {
-    /// A pivot $d_k$ counts as zero when $|d_k| \le$ `pivot_tol` $K_{kk}$.
+    /// A pivot $d_k$ counts as zero when $|d_k| \le$ `pivot_tol` $s_k$,
+    /// $s_k = \max_i |K_{ik}|$ the largest entry of its column (for a
+    /// stiffness matrix $K_{kk}$ or of its order; see [`PivotReport`]).
     /// Default 1e-11: round-off pivots of a floppy mode are $\sim 10^{-16}$
     /// to $10^{-13}$ of the diagonal, while the softest genuine modes of
     /// the paper's piles stay above $10^{-9}$.
@@ -142,9 +144,10 @@ pub enum Cholesky {
     Ldlt,
     /// $LL^\top$, 10-15 % faster on the supernodal factorizations of 2D disk
     /// networks (no $D$ scaling); a non-positive pivot (an indefinite or
-    /// singular $K$) falls back to $LDL^\top$. No pivot report: an $LL^\top$
-    /// that succeeds has positive pivots, and the refinement's residual
-    /// judges the rest.
+    /// singular $K$) falls back to $LDL^\top$, and so does a pivot
+    /// $l_{kk}^2$ that is zero within [`SolveParams::pivot_tol`] (a
+    /// singular $K$ whose last pivot is a positive round-off). The pivot
+    /// report of a successful $LL^\top$ has no zero or negative pivots.
     LltFirst,
 }
 
@@ -180,7 +183,7 @@ impl SolveParams {
 pub enum SolveError {
     /// Zero pivots: $K$ is singular (floppy modes left in the system).
     #[error(
-        "the stiffness matrix is singular: {count} zero pivot(s) of {n} (|d| <= {tol:e} K_kk), \
+        "the stiffness matrix is singular: {count} zero pivot(s) of {n} (|d| <= {tol:e} max_i |K_ik|), \
          the first at dof {first}; the network has floppy modes (run `isopile count` on the pile)"
     )]
     Singular {
@@ -335,6 +338,67 @@ mod tests {
             assert_eq!(f.pivots.n_negative, 1);
             assert_eq!(f.pivots.first_negative, Some(4));
         }
+    }
+
+    fn sparse(n: usize, t: &[(usize, usize, Real)]) -> SparseColMat<usize, Real> {
+        let t: Vec<_> = t.iter().map(|&(i, j, v)| Triplet::new(i, j, v)).collect();
+        SparseColMat::try_new_from_triplets(n, n, &t).unwrap()
+    }
+
+    #[test]
+    fn a_zero_diagonal_entry_is_no_zero_pivot() {
+        // KKT [[2, 0, 1], [0, 2, 1], [1, 1, 0]], det -4: the pivots are
+        // 2, 2, -1, the last one on a zero diagonal entry
+        let k = sparse(
+            3,
+            &[
+                (0, 0, 2.0),
+                (1, 1, 2.0),
+                (2, 0, 1.0),
+                (0, 2, 1.0),
+                (2, 1, 1.0),
+                (1, 2, 1.0),
+                (2, 2, 0.0),
+            ],
+        );
+        let want = [1.0, 2.0, 3.0];
+        let b = Mat::from_fn(3, 1, |i, _| mul(&k, &want)[i]);
+        for sn in [Supernodal::Never, Supernodal::Always] {
+            let a = analyze_with(k.as_ref(), Kind::Ldlt, sn).unwrap();
+            let f = factorize(&a, k.as_ref(), &SolveParams::default()).unwrap();
+            assert_eq!(f.pivots.n_zero, 0, "{sn:?}: {:?}", f.pivots);
+            assert_eq!(f.pivots.n_negative, 1, "{sn:?}");
+            let s = solve_refined(&f, k.as_ref(), &b, &SolveParams::default()).unwrap();
+            for (i, w) in want.iter().enumerate() {
+                assert!((s.x[(i, 0)] - w).abs() <= 1e-14, "{sn:?}: {:?}", s.x);
+            }
+        }
+    }
+
+    #[test]
+    fn llt_first_does_not_pass_a_round_off_zero_pivot() {
+        // [[0.1, 0.3], [0.3, 0.9]] is singular; LL^T may end on a positive
+        // round-off pivot, which must not pass for a factorization
+        let k = sparse(2, &[(0, 0, 0.1), (0, 1, 0.3), (1, 0, 0.3), (1, 1, 0.9)]);
+        let params = SolveParams {
+            cholesky: Cholesky::LltFirst,
+            ..SolveParams::default()
+        };
+        for sn in [Supernodal::Never, Supernodal::Always] {
+            let a = analyze_with(k.as_ref(), Kind::Ldlt, sn).unwrap();
+            match factorize(&a, k.as_ref(), &params) {
+                Err(SolveError::Singular { count, .. }) => assert_eq!(count, 1),
+                Err(e) => panic!("wrong error {e}"),
+                Ok(f) => panic!("{sn:?}: factorized, llt {}: {:?}", f.is_llt(), f.pivots),
+            }
+        }
+        // an SPD matrix still takes LL^T, with its pivots reported
+        let k = chain(20, 3.0, true);
+        let a = analyze(k.as_ref(), Kind::Ldlt).unwrap();
+        let f = factorize(&a, k.as_ref(), &params).unwrap();
+        assert!(f.is_llt());
+        assert!(f.pivots.n_zero == 0 && f.pivots.n_negative == 0);
+        assert!(f.pivots.min_ratio > 0.0 && f.pivots.min_ratio <= 1.0);
     }
 
     #[test]
