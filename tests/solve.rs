@@ -270,6 +270,160 @@ fn no_output_replaces_an_input() {
 }
 
 #[test]
+fn symmetric_matrices_with_zero_diagonal_entries_are_solved() {
+    let d = Dir::new("solve-kkt");
+    let sym = "%%MatrixMarket matrix coordinate real symmetric\n";
+    let general = "%%MatrixMarket matrix coordinate real general\n";
+    let arr = "%%MatrixMarket matrix array real general\n";
+    // (name, A, b, the exact x, factorization)
+    let cases = [
+        (
+            // KKT [[2, 0, 1], [0, 2, 1], [1, 1, 0]], det -4: LDL^T works
+            // (pivots 2, 2, -1)
+            "kkt3.mtx",
+            format!("{sym}3 3 5\n1 1 2\n2 2 2\n3 1 1\n3 2 1\n3 3 0\n"),
+            format!("{arr}3 1\n5\n7\n3\n"),
+            vec![1.0, 2.0, 3.0],
+            "ldlt",
+        ),
+        (
+            // [[I_4, c], [c^T, 0]], c = (1, 1, 1, 0): no diagonal entry
+            // at (5, 5) at all
+            "kkt5.mtx",
+            format!("{sym}5 5 7\n1 1 1\n2 2 1\n3 3 1\n4 4 1\n5 1 1\n5 2 1\n5 3 1\n"),
+            format!("{arr}5 1\n6\n7\n8\n4\n6\n"),
+            vec![1.0, 2.0, 3.0, 4.0, 5.0],
+            "ldlt",
+        ),
+        (
+            // [[0, 1], [1, 0]]: unpivoted LDL^T breaks down, LU does not
+            "perm.mtx",
+            format!("{sym}2 2 1\n2 1 1\n"),
+            format!("{arr}2 1\n2\n3\n"),
+            vec![3.0, 2.0],
+            "lu",
+        ),
+        (
+            // the same with an explicit zero, general header
+            "perm_gen.mtx",
+            format!("{general}2 2 3\n1 1 0\n1 2 1\n2 1 1\n"),
+            format!("{arr}2 1\n2\n3\n"),
+            vec![3.0, 2.0],
+            "lu",
+        ),
+        (
+            // [[0, 1, 0], [1, 0, 1], [0, 1, 1]], det -1
+            "kkt3b.mtx",
+            format!("{sym}3 3 4\n1 1 0\n2 1 1\n3 2 1\n3 3 1\n"),
+            format!("{arr}3 1\n2\n4\n5\n"),
+            vec![1.0, 2.0, 3.0],
+            "lu",
+        ),
+    ];
+    for (name, a, b, want, factorization) in cases {
+        d.write(name, &a);
+        d.write("b.mtx", &b);
+        for ordering in ["amd", "nd"] {
+            let o = d.run(&[
+                "solve",
+                name,
+                "--rhs",
+                "b.mtx",
+                "--ordering",
+                ordering,
+                "--format",
+                "json",
+                "-o",
+                "x.mtx",
+            ]);
+            let s = json(&o);
+            assert_eq!(s["factorization"], factorization, "{name}: {s}");
+            assert_eq!(s["symmetric"], true, "{name}");
+            if factorization == "lu" {
+                let kind = s["kind"].as_str().unwrap();
+                assert!(kind.contains("LDL^T had a zero pivot"), "{name}: {kind}");
+            }
+            let r = s["relative_residual"].as_f64().unwrap();
+            assert!(r <= 1e-12, "{name}: residual {r}");
+            let x = solution(&d, "x.mtx");
+            assert_eq!(x.len(), want.len());
+            for (got, w) in x.iter().zip(&want) {
+                assert!((got - w).abs() <= 1e-12, "{name} {ordering}: {x:?}");
+            }
+        }
+        // the table says so too
+        let o = d.run(&["solve", name]);
+        assert!(o.status.success(), "{name}: {}", stderr(&o));
+        if factorization == "lu" {
+            assert!(
+                stdout(&o).contains("lu (symmetric, faer LU; LDL^T had a zero pivot)"),
+                "{}",
+                stdout(&o)
+            );
+        }
+    }
+}
+
+#[test]
+fn singular_matrices_are_named_so_with_their_column() {
+    let d = Dir::new("solve-singular");
+    let general = "%%MatrixMarket matrix coordinate real general\n";
+    let sym = "%%MatrixMarket matrix coordinate real symmetric\n";
+    let cases = [
+        // (1,1) = 1 and -1 listed: they cancel, column 1 is zero
+        (
+            "cancel.mtx",
+            format!("{general}2 2 4\n1 1 1\n1 1 -1\n2 2 3\n1 2 1\n"),
+            vec!["singular", "column 1"],
+        ),
+        // an explicit zero row
+        (
+            "zerorow.mtx",
+            format!("{general}2 2 3\n1 1 1\n2 1 0\n1 2 1\n"),
+            vec!["singular", "row 2"],
+        ),
+        // column 2 = 2 column 1, unsymmetric: LU has an exact zero pivot
+        (
+            "dependent.mtx",
+            format!("{general}2 2 4\n1 1 1\n1 2 2\n2 1 3\n2 2 6\n"),
+            vec!["singular", "zero pivot", "column 2"],
+        ),
+        // symmetric and singular: LDL^T and LU both have a zero pivot
+        (
+            "sym.mtx",
+            format!("{sym}2 2 3\n1 1 1\n2 1 1\n2 2 1\n"),
+            vec!["singular", "zero pivot", "column"],
+        ),
+        // a round-off zero pivot: [[0.1, 0.3], [0.3, 0.9]]
+        (
+            "roundoff.mtx",
+            format!("{sym}2 2 3\n1 1 0.1\n2 1 0.3\n2 2 0.9\n"),
+            vec!["singular", "zero pivot", "column"],
+        ),
+        // a free-free chain of springs: the rigid translation
+        (
+            "chain.mtx",
+            format!("{sym}3 3 5\n1 1 1\n2 1 -1\n2 2 2\n3 2 -1\n3 3 1\n"),
+            vec!["singular", "zero pivot", "column"],
+        ),
+    ];
+    for (name, text, needles) in cases {
+        d.write(name, &text);
+        for ordering in ["amd", "nd"] {
+            let o = d.run(&["solve", name, "--ordering", ordering, "-o", "x.mtx"]);
+            let mut all = needles.clone();
+            all.push(name);
+            assert_error(&o, &all);
+            let err = stderr(&o);
+            for wrong in ["NaN", "inf", "isopile count", "pile", "stiffness"] {
+                assert!(!err.contains(wrong), "{name}: {err}");
+            }
+            assert!(!d.join("x.mtx").exists());
+        }
+    }
+}
+
+#[test]
 fn a_directory_or_a_fraction_in_an_integer_file_gets_one_clear_error() {
     let d = Dir::new("solve-minor");
     std::fs::create_dir_all(d.join("somedir")).unwrap();

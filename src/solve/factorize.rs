@@ -5,10 +5,13 @@ use std::time::{Duration, Instant};
 
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::sparse::SparseColMatRef;
+use faer::sparse::linalg::SupernodalThreshold;
 use faer::sparse::linalg::cholesky::{
     LdltRef, LltRef, SymbolicCholesky, SymbolicCholeskyRaw, simplicial::SimplicialLdltRef,
     supernodal::SupernodalLdltRef,
 };
+use faer::sparse::linalg::lu::simplicial::SimplicialLu;
+use faer::sparse::linalg::lu::{LuSymbolicParams, factorize_symbolic_lu, simplicial};
 use faer::sparse::linalg::solvers::Lu;
 use faer::{Conj, MatMut, Par, Side};
 
@@ -18,7 +21,8 @@ use super::{
 };
 use crate::math::Real;
 
-/// What the pivots of an $LDL^\top$ (or $LL^\top$) factorization say.
+/// What the pivots of an $LDL^\top$ factorization (or of an $LU$, from
+/// [`lu_pivots`]) say.
 ///
 /// A pivot is measured against the largest entry of its column of $K$,
 /// $s_k = \max_i |K_{ik}|$ (the diagonal included), not against $K_{kk}$
@@ -172,6 +176,83 @@ fn factorize_lu<'a>(
         pivots: PivotReport::default(),
         time: start.elapsed(),
     })
+}
+
+/// The pivots of $LU$ with partial pivoting of `k`, for judging whether a
+/// `k` whose solve with faer's $LU$ failed is singular (faer's supernodal
+/// $LU$ does not show its $U$): faer's simplicial (left-looking) $LU$ on a
+/// COLAMD column order, several times slower than [`factorize`]'s on
+/// matrices with much fill, its pivots $u_{jj}$ read. A pivot with
+/// $|u_{jj}| \le$ `pivot_tol` $\max_i |K_{ic}|$ (c the column of $K$
+/// eliminated at step j) is zero; [`PivotReport::first_zero`] is that
+/// column. A structurally singular `k` reports the column at which no
+/// pivot was found. No negative pivots (the signs of LU pivots mean
+/// nothing).
+pub fn lu_pivots(
+    k: SparseColMatRef<'_, usize, Real>,
+    pivot_tol: Real,
+) -> Result<PivotReport, SolveError> {
+    let n = k.nrows();
+    let faer_err = |e: &dyn std::fmt::Debug| SolveError::Faer(format!("{e:?}"));
+    let symbolic = factorize_symbolic_lu(
+        k.symbolic(),
+        LuSymbolicParams {
+            supernodal_flop_ratio_threshold: SupernodalThreshold::FORCE_SIMPLICIAL,
+            ..Default::default()
+        },
+    )
+    .map_err(|e| faer_err(&e))?;
+    let (col_fwd, col_inv) = symbolic.col_perm().arrays();
+    let mut row_fwd = vec![0usize; n];
+    let mut row_inv = vec![0usize; n];
+    let mut lu = SimplicialLu::new();
+    let mut mem = MemBuffer::new(simplicial::factorize_simplicial_numeric_lu_scratch::<
+        usize,
+        Real,
+    >(n, n));
+    let res = simplicial::factorize_simplicial_numeric_lu(
+        &mut row_fwd,
+        &mut row_inv,
+        &mut lu,
+        k,
+        faer::perm::PermRef::new_checked(col_fwd, col_inv, n),
+        MemStack::new(&mut mem),
+    );
+    match res {
+        Ok(()) => {}
+        // NOTE: the index is the elimination step j, which eliminates
+        // column col_fwd[j] of K
+        Err(faer::sparse::linalg::LuError::SymbolicSingular { index }) => {
+            return Ok(PivotReport {
+                n_zero: 1,
+                first_zero: col_fwd.get(index).copied(),
+                min_ratio: 0.0,
+                ..Default::default()
+            });
+        }
+        Err(e) => return Err(faer_err(&e)),
+    }
+    let scale = column_scale(k);
+    let u = lu.u_factor_unsorted();
+    let mut pivots = PivotReport {
+        min_ratio: Real::INFINITY,
+        ..Default::default()
+    };
+    for (j, &col) in col_fwd.iter().enumerate() {
+        let ujj = u
+            .row_idx_of_col_raw(j)
+            .iter()
+            .zip(u.val_of_col(j))
+            .find(|&(&i, _)| i == j)
+            .map_or(0.0, |(_, &v)| v);
+        let ratio = ratio_to(ujj, scale[col]);
+        pivots.min_ratio = pivots.min_ratio.min(ratio);
+        if !ujj.is_finite() || ratio <= pivot_tol {
+            pivots.n_zero += 1;
+            pivots.first_zero.get_or_insert(col);
+        }
+    }
+    Ok(pivots)
 }
 
 /// $|d| / s$, the size of a pivot against its scale (0 for a zero

@@ -34,7 +34,7 @@ pub use analyze::{
     Analysis, Kind, LdltAnalysis, LuAnalysis, analyze, analyze_ordered, analyze_with,
 };
 pub use cg::{CgOutcome, conjugate_gradient};
-pub use factorize::{Factor, NullVector, PivotReport, diagonal, factorize, null_vector};
+pub use factorize::{Factor, NullVector, PivotReport, diagonal, factorize, lu_pivots, null_vector};
 pub use mtx_solve::{MtxSolve, MtxSolveError, MtxSolveParams, solve_matrix_market};
 pub use ordering::{ND_MIN_DOFS, Ordering, OrderingError};
 pub use refine::{COMPENSATED_BELOW, Solution, residual, residual_rows, solve_refined};
@@ -372,6 +372,36 @@ mod tests {
             for (i, w) in want.iter().enumerate() {
                 assert!((s.x[(i, 0)] - w).abs() <= 1e-14, "{sn:?}: {:?}", s.x);
             }
+        }
+    }
+
+    #[test]
+    fn lu_solves_what_ldlt_cannot_and_its_pivots_name_a_singular_column() {
+        // [[0, 1], [1, 0]]: unpivoted LDL^T breaks down at once
+        let k = sparse(2, &[(0, 1, 1.0), (1, 0, 1.0)]);
+        let a = analyze(k.as_ref(), Kind::Ldlt).unwrap();
+        assert!(matches!(
+            factorize(&a, k.as_ref(), &SolveParams::default()),
+            Err(SolveError::Singular { .. })
+        ));
+        let a = analyze(k.as_ref(), Kind::Lu).unwrap();
+        let f = factorize(&a, k.as_ref(), &SolveParams::default()).unwrap();
+        let b = Mat::from_fn(2, 1, |i, _| [2.0, 3.0][i]);
+        let s = solve_refined(&f, k.as_ref(), &b, &SolveParams::default()).unwrap();
+        assert_eq!((s.x[(0, 0)], s.x[(1, 0)]), (3.0, 2.0));
+        let p = lu_pivots(k.as_ref(), 1e-11).unwrap();
+        assert_eq!(p.n_zero, 0);
+        assert!((p.min_ratio - 1.0).abs() < 1e-15, "{p:?}");
+        // [[1, 2], [3, 6]]: column 2 is twice column 1; a round-off zero:
+        // [[0.1, 0.3], [0.3, 0.9]]; two columns with one row between them
+        for k in [
+            sparse(2, &[(0, 0, 1.0), (0, 1, 2.0), (1, 0, 3.0), (1, 1, 6.0)]),
+            sparse(2, &[(0, 0, 0.1), (0, 1, 0.3), (1, 0, 0.3), (1, 1, 0.9)]),
+            sparse(3, &[(0, 0, 1.0), (0, 1, 1.0), (1, 2, 1.0), (2, 2, 1.0)]),
+        ] {
+            let p = lu_pivots(k.as_ref(), 1e-11).unwrap();
+            assert_eq!(p.n_zero, 1, "{p:?}");
+            assert!(p.first_zero.is_some_and(|c| c < 2), "{p:?}");
         }
     }
 

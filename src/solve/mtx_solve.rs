@@ -6,10 +6,11 @@ use std::path::{Path, PathBuf};
 use std::time::Duration;
 
 use faer::Mat;
-use faer::sparse::{SparseColMat, Triplet};
+use faer::sparse::{SparseColMat, SparseColMatRef, Triplet};
 
 use super::{
-    Method, PivotReport, SolveError, SolveParams, analyze_ordered, factorize, solve_refined,
+    Method, PivotReport, Solution, SolveError, SolveParams, analyze_ordered, factorize, lu_pivots,
+    solve_refined,
 };
 use crate::math::Real;
 use crate::matrix_market::{MatrixMarket, MmError, SparseMatrix, Symmetry, read_matrix_market};
@@ -55,7 +56,8 @@ pub struct MtxSolve {
     pub nnz_a: usize,
     /// Storage of $L$ ($LDL^\top$ only).
     pub nnz_l: Option<usize>,
-    /// $LDL^\top$ (symmetric $A$) or $LU$.
+    /// $LDL^\top$ (symmetric $A$) or $LU$ (unsymmetric $A$, or a symmetric
+    /// one whose $LDL^\top$ failed: see [`MtxSolve::ldlt_fallback`]).
     pub method: Method,
     /// Whether the symmetric $A$ was factorized as $LL^\top$ (positive
     /// definite) rather than $LDL^\top$.
@@ -64,8 +66,15 @@ pub struct MtxSolve {
     pub symmetric: bool,
     /// Ordering name (`AMD`, `METIS ND`, `COLAMD`).
     pub ordering: &'static str,
-    /// `supernodal` or `simplicial`.
+    /// `supernodal` or `simplicial`; for the $LU$ after a failed
+    /// $LDL^\top$, which says so.
     pub kind: &'static str,
+    /// Why a symmetric $A$ was factorized as $LU$ with partial pivoting
+    /// rather than $LDL^\top$ (unpivoted $LDL^\top$ breaks down on
+    /// symmetric indefinite matrices such as $[[0, 1], [1, 0]]$): e.g.
+    /// `LDL^T had a zero pivot in column 1`. `None` when no fallback was
+    /// needed.
+    pub ldlt_fallback: Option<String>,
     /// Median analysis time (ordering and symbolic factorization), s.
     pub analyze_s: Real,
     /// Median numeric factorization time, s.
@@ -88,6 +97,20 @@ pub struct MtxSolve {
     pub error_vs_ones: Option<Real>,
     /// The solution, one column per right-hand side.
     pub x: Mat<Real>,
+}
+
+impl MtxSolve {
+    /// The factorization in a word, for reports: `llt`, `ldlt`, `lu`, or
+    /// `lu (LDL^T had a zero pivot in column 1)` when a symmetric $A$ fell
+    /// back to $LU$ ([`MtxSolve::ldlt_fallback`]).
+    pub fn factorization(&self) -> String {
+        match (self.method, &self.ldlt_fallback) {
+            (Method::Ldlt, _) if self.llt => "llt".into(),
+            (Method::Ldlt, _) => "ldlt".into(),
+            (Method::Lu, None) => "lu".into(),
+            (Method::Lu, Some(why)) => format!("lu ({why})"),
+        }
+    }
 }
 
 /// Why [`solve_matrix_market`] failed; every variant names the file.
@@ -118,9 +141,11 @@ pub enum MtxSolveError {
         /// What.
         why: String,
     },
-    /// The matrix is singular.
+    /// The matrix is singular: $LU$ with partial pivoting has a zero
+    /// pivot ($|u_{jj}| \le$ `tol` times the largest entry of its column).
     #[error(
-        "matrix file {}: the matrix is singular: {count} zero pivot(s) of {n}, the first in column {column} (1-based)",
+        "matrix file {}: the matrix is singular: {count} zero pivot(s) of {n} in LU with partial \
+         pivoting (|u_jj| <= {tol:e} max_i |a_ij|), the first zero pivot in column {column} (1-based)",
         path.display()
     )]
     Singular {
@@ -132,6 +157,22 @@ pub enum MtxSolveError {
         n: usize,
         /// 1-based column of the first.
         column: usize,
+        /// The relative pivot tolerance.
+        tol: Real,
+    },
+    /// The refined solution does not satisfy the equations, although no
+    /// pivot of $LU$ with partial pivoting is zero.
+    #[error("matrix file {}: {}", path.display(), inaccurate(*residual, *steps, *max))]
+    Inaccurate {
+        /// The file.
+        path: PathBuf,
+        /// Relative residual reached (NaN or infinite for a solution that
+        /// is not finite).
+        residual: Real,
+        /// Refinement steps taken.
+        steps: usize,
+        /// The bound.
+        max: Real,
     },
     /// The solve failed otherwise.
     #[error("matrix file {}", path.display())]
@@ -141,6 +182,21 @@ pub enum MtxSolveError {
         /// The error.
         source: SolveError,
     },
+}
+
+fn inaccurate(residual: Real, steps: usize, max: Real) -> String {
+    if residual.is_finite() {
+        format!(
+            "the solve did not converge: relative residual {residual:.3e} after {steps} \
+             refinement step(s) (accepted: {max:e}); the matrix is too badly conditioned for \
+             this solver"
+        )
+    } else {
+        "the solution is not finite (overflow in the factorization or the solve), although no \
+         pivot of LU with partial pivoting is zero: the matrix is too badly conditioned for this \
+         solver"
+            .into()
+    }
 }
 
 /// Read the Matrix Market file at `path` (streamed; the reader refuses
@@ -278,10 +334,12 @@ fn median(v: &mut [Real]) -> Real {
 
 /// Read $A$ from the Matrix Market file `a` (and $B$ from `rhs`, dense or
 /// coordinate, one column per right-hand side; without it $b = A\mathbf
-/// 1$), and solve $A X = B$: $LDL^\top$ if $A$ is symmetric, else $LU$,
-/// with iterative refinement ([`solve_refined`]). The analysis,
-/// factorization and solve are repeated `params.repeat` times and their
-/// median times reported.
+/// 1$), and solve $A X = B$: $LL^\top$ or $LDL^\top$ if $A$ is
+/// symmetric (then $LU$ with partial pivoting if $LDL^\top$ has a zero
+/// pivot or does not converge), else $LU$, with iterative refinement
+/// ([`solve_refined`]). $A$ is called singular ([`MtxSolveError::Singular`])
+/// only when $LU$ has a zero pivot. The analysis, factorization and solve
+/// are repeated `params.repeat` times and their median times reported.
 pub fn solve_matrix_market(
     a: &Path,
     rhs: Option<&Path>,
@@ -357,47 +415,25 @@ pub fn solve_matrix_market(
             (Mat::from_fn(n, 1, |i, _| ax[i]), Rhs::AOnes)
         }
     };
-    let path = a.to_path_buf();
-    let fail = |e: SolveError| match e {
-        SolveError::Singular {
-            count, n, first, ..
-        } => MtxSolveError::Singular {
-            path: path.clone(),
-            count,
-            n,
-            column: first + 1,
-        },
-        source => MtxSolveError::Solve {
-            path: path.clone(),
-            source,
-        },
-    };
-    let sp = params.solve;
     let mut runs = Vec::new();
     let mut last = None;
     for _ in 0..params.repeat.max(1) {
-        let analysis = analyze_ordered(
-            k.as_ref(),
-            super::Kind::for_symmetric(symmetric),
-            sp.supernodal,
-            sp.ordering,
-        )
-        .map_err(fail)?;
-        let factor = factorize(&analysis, k.as_ref(), &sp).map_err(fail)?;
-        let sol = solve_refined(&factor, k.as_ref(), &b, &sp).map_err(fail)?;
-        let secs = |d: Duration| d.as_secs_f64();
-        runs.push([secs(analysis.time()), secs(factor.time), secs(sol.time)]);
-        last = Some((
-            analysis.nnz_l(),
-            analysis.method(),
-            analysis.ordering(),
-            analysis.kind(),
-            factor.pivots.clone(),
-            factor.is_llt(),
-            sol,
-        ));
+        let run = solve_once(k.as_ref(), symmetric, &b, &params.solve, a)?;
+        runs.push(run.times);
+        last = Some(run);
     }
-    let Some((nnz_l, method, ordering, kind, pivots, llt, sol)) = last else {
+    let Some(Run {
+        nnz_l,
+        method,
+        ordering,
+        kind,
+        pivots,
+        llt,
+        sol,
+        ldlt_fallback,
+        ..
+    }) = last
+    else {
         unreachable!("at least one repetition")
     };
     let col = |c: usize| runs.iter().map(|r| r[c]).collect::<Vec<_>>();
@@ -416,6 +452,7 @@ pub fn solve_matrix_market(
         symmetric,
         ordering,
         kind,
+        ldlt_fallback,
         analyze_s: median(&mut col(0)),
         factor_s: median(&mut col(1)),
         solve_s: median(&mut col(2)),
@@ -428,4 +465,190 @@ pub fn solve_matrix_market(
         error_vs_ones,
         x: sol.x,
     })
+}
+
+/// What one analysis, factorization and solve gave.
+struct Run {
+    /// Seconds spent analysing, factorizing, solving (a failed $LDL^\top$
+    /// included).
+    times: [Real; 3],
+    nnz_l: Option<usize>,
+    method: Method,
+    ordering: &'static str,
+    kind: &'static str,
+    pivots: PivotReport,
+    llt: bool,
+    sol: Solution,
+    ldlt_fallback: Option<String>,
+}
+
+/// One analysis, factorization and solve of $A X = B$: $LL^\top$ or
+/// $LDL^\top$ for a symmetric $A$, falling back to $LU$ with partial
+/// pivoting when $LDL^\top$ has a zero pivot or its solve does not
+/// converge; $LU$ for any other $A$. The matrix is called singular only
+/// when $LU$ has a zero pivot ([`lu_pivots`], read when a solve with $LU$
+/// fails; after a fallback also when a generic right-hand side does not
+/// solve).
+fn solve_once(
+    k: SparseColMatRef<'_, usize, Real>,
+    symmetric: bool,
+    b: &Mat<Real>,
+    sp: &SolveParams,
+    path: &Path,
+) -> Result<Run, MtxSolveError> {
+    let other = |source: SolveError| MtxSolveError::Solve {
+        path: path.to_path_buf(),
+        source,
+    };
+    let secs = |d: Duration| d.as_secs_f64();
+    let mut times = [0.0; 3];
+    let mut ldlt_fallback = None;
+    if symmetric {
+        let analysis =
+            analyze_ordered(k, super::Kind::Ldlt, sp.supernodal, sp.ordering).map_err(other)?;
+        times[0] += secs(analysis.time());
+        match factorize(&analysis, k, sp) {
+            Ok(factor) => {
+                times[1] += secs(factor.time);
+                match solve_refined(&factor, k, b, sp) {
+                    Ok(sol) => {
+                        times[2] += secs(sol.time);
+                        return Ok(Run {
+                            times,
+                            nnz_l: analysis.nnz_l(),
+                            method: analysis.method(),
+                            ordering: analysis.ordering(),
+                            kind: analysis.kind(),
+                            pivots: factor.pivots.clone(),
+                            llt: factor.is_llt(),
+                            sol,
+                            ldlt_fallback: None,
+                        });
+                    }
+                    Err(SolveError::Inaccurate { residual, .. }) => {
+                        ldlt_fallback = Some(Fallback::NotConverged(residual));
+                    }
+                    Err(e) => return Err(other(e)),
+                }
+            }
+            Err(SolveError::Singular { first, .. }) => {
+                ldlt_fallback = Some(Fallback::ZeroPivot(first));
+            }
+            Err(e) => return Err(other(e)),
+        }
+    }
+    let analysis =
+        analyze_ordered(k, super::Kind::Lu, sp.supernodal, sp.ordering).map_err(other)?;
+    times[0] += secs(analysis.time());
+    let factor = match factorize(&analysis, k, sp) {
+        Ok(f) => f,
+        Err(SolveError::Singular {
+            count, n, first, ..
+        }) => {
+            return Err(diagnose(k, sp, path).unwrap_or(MtxSolveError::Singular {
+                path: path.to_path_buf(),
+                count,
+                n,
+                column: first + 1,
+                tol: sp.pivot_tol,
+            }));
+        }
+        Err(e) => return Err(other(e)),
+    };
+    times[1] += secs(factor.time);
+    let sol = match solve_refined(&factor, k, b, sp) {
+        Ok(sol) => sol,
+        Err(SolveError::Inaccurate {
+            residual,
+            steps,
+            max,
+        }) => {
+            return Err(diagnose(k, sp, path).unwrap_or(MtxSolveError::Inaccurate {
+                path: path.to_path_buf(),
+                residual,
+                steps,
+                max,
+            }));
+        }
+        Err(e) => return Err(other(e)),
+    };
+    times[2] += secs(sol.time);
+    if ldlt_fallback.is_some() {
+        // NOTE: LDL^T found a zero pivot, and an LU of a singular A can
+        // still solve a consistent b (A 1, say) to round-off when its
+        // zero pivot is a round-off one. A generic right-hand side is
+        // not consistent: its solve fails for a singular A, and the
+        // pivots of LU then name the column.
+        let probe = Mat::from_fn(k.nrows(), 1, |i, _| generic(i));
+        match solve_refined(&factor, k, &probe, sp) {
+            Ok(p) => times[2] += secs(p.time),
+            Err(SolveError::Inaccurate { .. }) => {
+                if let Some(e) = diagnose(k, sp, path) {
+                    return Err(e);
+                }
+            }
+            Err(e) => return Err(other(e)),
+        }
+    }
+    Ok(Run {
+        times,
+        nnz_l: analysis.nnz_l(),
+        method: analysis.method(),
+        ordering: analysis.ordering(),
+        kind: match &ldlt_fallback {
+            Some(Fallback::ZeroPivot(_)) => "faer LU; LDL^T had a zero pivot",
+            Some(Fallback::NotConverged(_)) => "faer LU; the LDL^T solve did not converge",
+            None => analysis.kind(),
+        },
+        pivots: PivotReport::default(),
+        llt: false,
+        sol,
+        ldlt_fallback: ldlt_fallback.map(|f| f.to_string()),
+    })
+}
+
+/// A deterministic right-hand side entry with no structure: the
+/// fractional part of $i \phi$ ($\phi$ the golden ratio), in $[-1, 1)$.
+fn generic(i: usize) -> Real {
+    let golden = 0.618_033_988_749_894_9;
+    2.0 * ((i as Real + 1.0) * golden).fract() - 1.0
+}
+
+/// The singular-matrix error naming the first zero pivot of $LU$ with
+/// partial pivoting ([`lu_pivots`]), after a failed solve with faer's
+/// $LU$; `None` if no pivot is zero.
+fn diagnose(
+    k: SparseColMatRef<'_, usize, Real>,
+    sp: &SolveParams,
+    path: &Path,
+) -> Option<MtxSolveError> {
+    let p = lu_pivots(k, sp.pivot_tol).ok()?;
+    (p.n_zero > 0).then(|| MtxSolveError::Singular {
+        path: path.to_path_buf(),
+        count: p.n_zero,
+        n: k.nrows(),
+        column: p.first_zero.unwrap_or(0) + 1,
+        tol: sp.pivot_tol,
+    })
+}
+
+/// Why $LDL^\top$ gave way to $LU$.
+enum Fallback {
+    /// A zero pivot at this column (0-based).
+    ZeroPivot(usize),
+    /// The refined solve stopped at this relative residual.
+    NotConverged(Real),
+}
+
+impl std::fmt::Display for Fallback {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match *self {
+            Fallback::ZeroPivot(c) => write!(f, "LDL^T had a zero pivot in column {}", c + 1),
+            Fallback::NotConverged(r) if r.is_finite() => write!(
+                f,
+                "the solve with LDL^T did not converge (relative residual {r:.1e})"
+            ),
+            Fallback::NotConverged(_) => write!(f, "the solve with LDL^T was not finite"),
+        }
+    }
 }
