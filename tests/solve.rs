@@ -172,3 +172,297 @@ fn bad_matrices_get_clear_errors_and_no_output() {
     let s = json(&d.run(&["solve", "a.mtx", "--format", "json"]));
     assert!(s["error_vs_ones"].as_f64().unwrap() < 1e-15);
 }
+
+/// The solution written by `solve -o`, as a vector.
+fn solution(d: &Dir, name: &str) -> Vec<f64> {
+    let f = std::fs::File::open(d.join(name)).unwrap();
+    let MatrixMarket::Dense(x) = read_matrix_market(std::io::BufReader::new(f)).unwrap() else {
+        panic!("{name} is not an array file")
+    };
+    x.values
+}
+
+#[test]
+fn an_empty_matrix_is_refused_whatever_the_ordering() {
+    let d = Dir::new("solve-empty");
+    let h = "%%MatrixMarket matrix coordinate real general\n";
+    d.write("zero.mtx", &format!("{h}0 0 0\n"));
+    d.write("zero3.mtx", &format!("{h}0 3 0\n"));
+    d.write(
+        "zero_array.mtx",
+        "%%MatrixMarket matrix array real general\n0 0\n",
+    );
+    for ordering in ["auto", "amd", "nd"] {
+        let o = d.run(&["solve", "zero.mtx", "--ordering", ordering, "-o", "x.mtx"]);
+        assert_error(&o, &["zero.mtx", "the matrix is empty (0 x 0)"]);
+        assert!(!d.join("x.mtx").exists());
+    }
+    assert_error(
+        &d.run(&["solve", "zero3.mtx", "--ordering", "nd"]),
+        &["zero3.mtx", "the matrix is empty (0 x 3)"],
+    );
+    assert_error(
+        &d.run(&["solve", "zero_array.mtx"]),
+        &["zero_array.mtx", "the matrix is empty (0 x 0)"],
+    );
+}
+
+#[cfg(unix)]
+#[test]
+fn endless_and_binary_inputs_are_refused_at_once() {
+    let d = Dir::new("solve-endless");
+    d.write(
+        "a.mtx",
+        "%%MatrixMarket matrix coordinate real general\n2 2 2\n1 1 2\n2 2 4\n",
+    );
+    let t = std::time::Instant::now();
+    let o = d.run(&["solve", "/dev/zero"]);
+    assert_error(
+        &o,
+        &[
+            "/dev/zero",
+            "binary data (a NUL byte at offset 0), not a text file",
+        ],
+    );
+    let o = d.run(&["solve", "a.mtx", "--rhs", "/dev/zero"]);
+    assert_error(&o, &["/dev/zero", "NUL byte at offset 0"]);
+    assert!(t.elapsed().as_secs() < 20, "took {:?}", t.elapsed());
+    // a first line of 3 MiB without a newline, and a NUL byte further on
+    d.write("long.mtx", &"%".repeat(3 << 20));
+    let o = d.run(&["solve", "long.mtx"]);
+    assert_error(
+        &o,
+        &[
+            "long.mtx",
+            "line 1 is longer than 1 MiB: not a Matrix Market file",
+        ],
+    );
+    d.write(
+        "nul.mtx",
+        "%%MatrixMarket matrix coordinate real general\n2 2 2\n1 1 2\0\n2 2 4\n",
+    );
+    assert_error(
+        &d.run(&["solve", "nul.mtx"]),
+        &["nul.mtx", "NUL byte at offset 57"],
+    );
+}
+
+#[test]
+fn no_output_replaces_an_input() {
+    let d = Dir::new("solve-clobber");
+    let a = "%%MatrixMarket matrix coordinate real general\n2 2 2\n1 1 2\n2 2 4\n";
+    let b = "%%MatrixMarket matrix array real general\n2 1\n1\n2\n";
+    d.write("a.mtx", a);
+    d.write("b.mtx", b);
+    let o = d.run(&["solve", "a.mtx", "-o", "a.mtx"]);
+    assert_error(&o, &["a.mtx"]);
+    let o = d.run(&["solve", "a.mtx", "--rhs", "b.mtx", "-o", "./b.mtx"]);
+    assert_error(&o, &["b.mtx"]);
+    assert_eq!(std::fs::read_to_string(d.join("a.mtx")).unwrap(), a);
+    assert_eq!(std::fs::read_to_string(d.join("b.mtx")).unwrap(), b);
+    // another file is written as before
+    assert!(
+        d.run(&["solve", "a.mtx", "--rhs", "b.mtx", "-o", "x.mtx"])
+            .status
+            .success()
+    );
+    assert_eq!(solution(&d, "x.mtx"), vec![0.5, 0.5]);
+}
+
+#[test]
+fn symmetric_matrices_with_zero_diagonal_entries_are_solved() {
+    let d = Dir::new("solve-kkt");
+    let sym = "%%MatrixMarket matrix coordinate real symmetric\n";
+    let general = "%%MatrixMarket matrix coordinate real general\n";
+    let arr = "%%MatrixMarket matrix array real general\n";
+    // (name, A, b, the exact x, factorization)
+    let cases = [
+        (
+            // KKT [[2, 0, 1], [0, 2, 1], [1, 1, 0]], det -4: LDL^T works
+            // (pivots 2, 2, -1)
+            "kkt3.mtx",
+            format!("{sym}3 3 5\n1 1 2\n2 2 2\n3 1 1\n3 2 1\n3 3 0\n"),
+            format!("{arr}3 1\n5\n7\n3\n"),
+            vec![1.0, 2.0, 3.0],
+            "ldlt",
+        ),
+        (
+            // [[I_4, c], [c^T, 0]], c = (1, 1, 1, 0): no diagonal entry
+            // at (5, 5) at all
+            "kkt5.mtx",
+            format!("{sym}5 5 7\n1 1 1\n2 2 1\n3 3 1\n4 4 1\n5 1 1\n5 2 1\n5 3 1\n"),
+            format!("{arr}5 1\n6\n7\n8\n4\n6\n"),
+            vec![1.0, 2.0, 3.0, 4.0, 5.0],
+            "ldlt",
+        ),
+        (
+            // [[0, 1], [1, 0]]: unpivoted LDL^T breaks down, LU does not
+            "perm.mtx",
+            format!("{sym}2 2 1\n2 1 1\n"),
+            format!("{arr}2 1\n2\n3\n"),
+            vec![3.0, 2.0],
+            "lu",
+        ),
+        (
+            // the same with an explicit zero, general header
+            "perm_gen.mtx",
+            format!("{general}2 2 3\n1 1 0\n1 2 1\n2 1 1\n"),
+            format!("{arr}2 1\n2\n3\n"),
+            vec![3.0, 2.0],
+            "lu",
+        ),
+        (
+            // [[0, 1, 0], [1, 0, 1], [0, 1, 1]], det -1
+            "kkt3b.mtx",
+            format!("{sym}3 3 4\n1 1 0\n2 1 1\n3 2 1\n3 3 1\n"),
+            format!("{arr}3 1\n2\n4\n5\n"),
+            vec![1.0, 2.0, 3.0],
+            "lu",
+        ),
+    ];
+    for (name, a, b, want, factorization) in cases {
+        d.write(name, &a);
+        d.write("b.mtx", &b);
+        for ordering in ["amd", "nd"] {
+            let o = d.run(&[
+                "solve",
+                name,
+                "--rhs",
+                "b.mtx",
+                "--ordering",
+                ordering,
+                "--format",
+                "json",
+                "-o",
+                "x.mtx",
+            ]);
+            let s = json(&o);
+            assert_eq!(s["factorization"], factorization, "{name}: {s}");
+            assert_eq!(s["symmetric"], true, "{name}");
+            if factorization == "lu" {
+                let kind = s["kind"].as_str().unwrap();
+                assert!(kind.contains("LDL^T had a zero pivot"), "{name}: {kind}");
+            }
+            let r = s["relative_residual"].as_f64().unwrap();
+            assert!(r <= 1e-12, "{name}: residual {r}");
+            let x = solution(&d, "x.mtx");
+            assert_eq!(x.len(), want.len());
+            for (got, w) in x.iter().zip(&want) {
+                assert!((got - w).abs() <= 1e-12, "{name} {ordering}: {x:?}");
+            }
+        }
+        // the table says so too
+        let o = d.run(&["solve", name]);
+        assert!(o.status.success(), "{name}: {}", stderr(&o));
+        if factorization == "lu" {
+            assert!(
+                stdout(&o).contains("lu (symmetric, faer LU; LDL^T had a zero pivot)"),
+                "{}",
+                stdout(&o)
+            );
+        }
+    }
+}
+
+#[test]
+fn singular_matrices_are_named_so_with_their_column() {
+    let d = Dir::new("solve-singular");
+    let general = "%%MatrixMarket matrix coordinate real general\n";
+    let sym = "%%MatrixMarket matrix coordinate real symmetric\n";
+    let cases = [
+        // (1,1) = 1 and -1 listed: they cancel, column 1 is zero
+        (
+            "cancel.mtx",
+            format!("{general}2 2 4\n1 1 1\n1 1 -1\n2 2 3\n1 2 1\n"),
+            vec!["singular", "column 1"],
+        ),
+        // an explicit zero row
+        (
+            "zerorow.mtx",
+            format!("{general}2 2 3\n1 1 1\n2 1 0\n1 2 1\n"),
+            vec!["singular", "row 2"],
+        ),
+        // column 2 = 2 column 1, unsymmetric: LU has an exact zero pivot
+        (
+            "dependent.mtx",
+            format!("{general}2 2 4\n1 1 1\n1 2 2\n2 1 3\n2 2 6\n"),
+            vec!["singular", "zero pivot", "column 2"],
+        ),
+        // symmetric and singular: LDL^T and LU both have a zero pivot
+        (
+            "sym.mtx",
+            format!("{sym}2 2 3\n1 1 1\n2 1 1\n2 2 1\n"),
+            vec!["singular", "zero pivot", "column"],
+        ),
+        // a round-off zero pivot: [[0.1, 0.3], [0.3, 0.9]]
+        (
+            "roundoff.mtx",
+            format!("{sym}2 2 3\n1 1 0.1\n2 1 0.3\n2 2 0.9\n"),
+            vec!["singular", "zero pivot", "column"],
+        ),
+        // a free-free chain of springs: the rigid translation
+        (
+            "chain.mtx",
+            format!("{sym}3 3 5\n1 1 1\n2 1 -1\n2 2 2\n3 2 -1\n3 3 1\n"),
+            vec!["singular", "zero pivot", "column"],
+        ),
+    ];
+    for (name, text, needles) in cases {
+        d.write(name, &text);
+        for ordering in ["amd", "nd"] {
+            let o = d.run(&["solve", name, "--ordering", ordering, "-o", "x.mtx"]);
+            let mut all = needles.clone();
+            all.push(name);
+            assert_error(&o, &all);
+            let err = stderr(&o);
+            for wrong in ["NaN", "inf", "isopile count", "pile", "stiffness"] {
+                assert!(!err.contains(wrong), "{name}: {err}");
+            }
+            assert!(!d.join("x.mtx").exists());
+        }
+    }
+}
+
+#[test]
+fn a_directory_or_a_fraction_in_an_integer_file_gets_one_clear_error() {
+    let d = Dir::new("solve-minor");
+    std::fs::create_dir_all(d.join("somedir")).unwrap();
+    let o = d.run(&["solve", "somedir"]);
+    assert_error(&o, &["somedir", "is a directory"]);
+    let err = stderr(&o);
+    assert_eq!(
+        err.to_lowercase().matches("is a directory").count(),
+        1,
+        "{err}"
+    );
+    d.write(
+        "int.mtx",
+        "%%MatrixMarket matrix coordinate integer general\n2 2 2\n1 1 4.5\n2 2 3\n",
+    );
+    assert_error(
+        &d.run(&["solve", "int.mtx"]),
+        &["int.mtx", "line 3", "integer", "\"4.5\""],
+    );
+}
+
+#[test]
+fn a_right_hand_side_with_no_columns_is_refused() {
+    let d = Dir::new("solve-rhs0");
+    d.write(
+        "a.mtx",
+        "%%MatrixMarket matrix coordinate real general\n2 2 3\n1 1 4\n2 2 3\n1 2 1\n",
+    );
+    d.write(
+        "rhs0.mtx",
+        "%%MatrixMarket matrix array real general\n2 0\n",
+    );
+    d.write(
+        "rhs0c.mtx",
+        "%%MatrixMarket matrix coordinate real general\n2 0 0\n",
+    );
+    for rhs in ["rhs0.mtx", "rhs0c.mtx"] {
+        let o = d.run(&["solve", "a.mtx", "--rhs", rhs, "-o", "x.mtx"]);
+        assert_error(&o, &[rhs, "no columns"]);
+        assert!(!d.join("x.mtx").exists());
+    }
+}

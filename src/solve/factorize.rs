@@ -5,10 +5,13 @@ use std::time::{Duration, Instant};
 
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::sparse::SparseColMatRef;
+use faer::sparse::linalg::SupernodalThreshold;
 use faer::sparse::linalg::cholesky::{
     LdltRef, LltRef, SymbolicCholesky, SymbolicCholeskyRaw, simplicial::SimplicialLdltRef,
     supernodal::SupernodalLdltRef,
 };
+use faer::sparse::linalg::lu::simplicial::SimplicialLu;
+use faer::sparse::linalg::lu::{LuSymbolicParams, factorize_symbolic_lu, simplicial};
 use faer::sparse::linalg::solvers::Lu;
 use faer::{Conj, MatMut, Par, Side};
 
@@ -18,10 +21,17 @@ use super::{
 };
 use crate::math::Real;
 
-/// What the pivots of an $LDL^\top$ factorization say.
+/// What the pivots of an $LDL^\top$ factorization (or of an $LU$, from
+/// [`lu_pivots`]) say.
+///
+/// A pivot is measured against the largest entry of its column of $K$,
+/// $s_k = \max_i |K_{ik}|$ (the diagonal included), not against $K_{kk}$
+/// alone: a zero diagonal entry (a saddle-point or KKT matrix) makes no
+/// pivot zero by itself. For the stiffness matrices of piles $s_k$ is
+/// $K_{kk}$ or of its order.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct PivotReport {
-    /// Pivots with $|d_k| \le$ `pivot_tol` $K_{kk}$.
+    /// Pivots with $|d_k| \le$ `pivot_tol` $s_k$.
     pub n_zero: usize,
     /// The dof of the first of them, in elimination order.
     pub first_zero: Option<usize>,
@@ -30,7 +40,7 @@ pub struct PivotReport {
     pub n_negative: usize,
     /// The dof of the first of them.
     pub first_negative: Option<usize>,
-    /// Smallest $|d_k| / K_{kk}$.
+    /// Smallest $|d_k| / s_k$.
     pub min_ratio: Real,
 }
 
@@ -42,7 +52,7 @@ pub struct Factor<'a> {
     llt: bool,
     pub(super) l_values: Vec<Real>,
     lu: Option<Lu<usize, Real>>,
-    /// The pivot report ($LDL^\top$ only; empty for LU).
+    /// The pivot report ($LDL^\top$ and $LL^\top$; empty for LU).
     pub pivots: PivotReport,
     /// Wall time of the numeric factorization.
     pub time: Duration,
@@ -98,11 +108,12 @@ fn factorize_ldlt<'a>(
                 Default::default(),
             )
             .is_ok();
-        if ok {
-            let pivots = PivotReport {
-                min_ratio: Real::NAN,
-                ..Default::default()
-            };
+        // NOTE: LL^T succeeds on a singular K whose last pivot is a
+        // positive round-off (1e-17 of the diagonal): its pivots l_kk^2
+        // are read like those of LDL^T, and a zero one sends K to LDL^T,
+        // which reports it
+        let pivots = ok.then(|| pivot_report(sym, &l_values, k, params.pivot_tol, true));
+        if let Some(pivots) = pivots.filter(|p| p.n_zero == 0) {
             return Ok(factor(true, l_values, pivots, start.elapsed()));
         }
     }
@@ -115,7 +126,7 @@ fn factorize_ldlt<'a>(
         // done (`index = k + 1` for elimination step k).
         let step = match e {
             faer::linalg::cholesky::ldlt::factor::LdltError::ZeroPivot { index } => {
-                index.saturating_sub(1).min(n - 1)
+                index.saturating_sub(1).min(n.saturating_sub(1))
             }
         };
         let first = sym.perm().map(|p| p.arrays().0[step]).unwrap_or(step);
@@ -127,7 +138,7 @@ fn factorize_ldlt<'a>(
         });
     }
     let time = start.elapsed();
-    let pivots = pivot_report(sym, &l_values, k, params.pivot_tol);
+    let pivots = pivot_report(sym, &l_values, k, params.pivot_tol, false);
     if pivots.n_zero > 0 && params.on_zero_pivot == OnZeroPivot::Fail {
         return Err(SolveError::Singular {
             count: pivots.n_zero,
@@ -165,6 +176,101 @@ fn factorize_lu<'a>(
         pivots: PivotReport::default(),
         time: start.elapsed(),
     })
+}
+
+/// The pivots of $LU$ with partial pivoting of `k`, for judging whether a
+/// `k` whose solve with faer's $LU$ failed is singular (faer's supernodal
+/// $LU$ does not show its $U$): faer's simplicial (left-looking) $LU$ on a
+/// COLAMD column order, several times slower than [`factorize`]'s on
+/// matrices with much fill, its pivots $u_{jj}$ read. A pivot with
+/// $|u_{jj}| \le$ `pivot_tol` $\max_i |K_{ic}|$ (c the column of $K$
+/// eliminated at step j) is zero; [`PivotReport::first_zero`] is that
+/// column. A structurally singular `k` reports the column at which no
+/// pivot was found. No negative pivots (the signs of LU pivots mean
+/// nothing).
+pub fn lu_pivots(
+    k: SparseColMatRef<'_, usize, Real>,
+    pivot_tol: Real,
+) -> Result<PivotReport, SolveError> {
+    let n = k.nrows();
+    let faer_err = |e: &dyn std::fmt::Debug| SolveError::Faer(format!("{e:?}"));
+    let symbolic = factorize_symbolic_lu(
+        k.symbolic(),
+        LuSymbolicParams {
+            supernodal_flop_ratio_threshold: SupernodalThreshold::FORCE_SIMPLICIAL,
+            ..Default::default()
+        },
+    )
+    .map_err(|e| faer_err(&e))?;
+    let (col_fwd, col_inv) = symbolic.col_perm().arrays();
+    let mut row_fwd = vec![0usize; n];
+    let mut row_inv = vec![0usize; n];
+    let mut lu = SimplicialLu::new();
+    let mut mem = MemBuffer::new(simplicial::factorize_simplicial_numeric_lu_scratch::<
+        usize,
+        Real,
+    >(n, n));
+    let res = simplicial::factorize_simplicial_numeric_lu(
+        &mut row_fwd,
+        &mut row_inv,
+        &mut lu,
+        k,
+        faer::perm::PermRef::new_checked(col_fwd, col_inv, n),
+        MemStack::new(&mut mem),
+    );
+    match res {
+        Ok(()) => {}
+        // NOTE: the index is the elimination step j, which eliminates
+        // column col_fwd[j] of K
+        Err(faer::sparse::linalg::LuError::SymbolicSingular { index }) => {
+            return Ok(PivotReport {
+                n_zero: 1,
+                first_zero: col_fwd.get(index).copied(),
+                min_ratio: 0.0,
+                ..Default::default()
+            });
+        }
+        Err(e) => return Err(faer_err(&e)),
+    }
+    let scale = column_scale(k);
+    let u = lu.u_factor_unsorted();
+    let mut pivots = PivotReport {
+        min_ratio: Real::INFINITY,
+        ..Default::default()
+    };
+    for (j, &col) in col_fwd.iter().enumerate() {
+        let ujj = u
+            .row_idx_of_col_raw(j)
+            .iter()
+            .zip(u.val_of_col(j))
+            .find(|&(&i, _)| i == j)
+            .map_or(0.0, |(_, &v)| v);
+        let ratio = ratio_to(ujj, scale[col]);
+        pivots.min_ratio = pivots.min_ratio.min(ratio);
+        if !ujj.is_finite() || ratio <= pivot_tol {
+            pivots.n_zero += 1;
+            pivots.first_zero.get_or_insert(col);
+        }
+    }
+    Ok(pivots)
+}
+
+/// $|d| / s$, the size of a pivot against its scale (0 for a zero
+/// scale: a column with no nonzero entry makes a zero pivot).
+fn ratio_to(d: Real, s: Real) -> Real {
+    if s > 0.0 { d.abs() / s } else { 0.0 }
+}
+
+/// The scale $s_k = \max_i |K_{ik}|$ of every column (the diagonal
+/// included), against which pivots are judged.
+pub(super) fn column_scale(k: SparseColMatRef<'_, usize, Real>) -> Vec<Real> {
+    (0..k.ncols())
+        .map(|j| {
+            k.val_of_col(j)
+                .iter()
+                .fold(0.0, |m: Real, v| m.max(v.abs()))
+        })
+        .collect()
 }
 
 /// The numeric $LDL^\top$ of `k` into `l_values` (faer's, no pivoting).
@@ -223,16 +329,16 @@ pub fn null_vector(k: SparseColMatRef<'_, usize, Real>, pivot_tol: Real) -> Opti
         None => (0..n).collect(),
     };
     let diag = diagonal(k);
+    let scale = column_scale(k);
     let d = ldlt_pivots(sym, &l_values);
     let step = match res {
         // an exact zero (or NaN) pivot stops faer at that step
         Err(faer::linalg::cholesky::ldlt::factor::LdltError::ZeroPivot { index }) => {
             index.saturating_sub(1).min(n.saturating_sub(1))
         }
-        Ok(_) => (0..n).find(|&s| {
-            let kk = diag[fwd[s]].abs();
-            !d[s].is_finite() || kk == 0.0 || d[s].abs() <= pivot_tol * kk
-        })?,
+        Ok(_) => {
+            (0..n).find(|&s| !d[s].is_finite() || ratio_to(d[s], scale[fwd[s]]) <= pivot_tol)?
+        }
     };
     // L^T x = e_step by back substitution (unit lower L, CSC, diagonal
     // slot holding D).
@@ -312,27 +418,34 @@ pub(super) fn ldlt_pivots(sym: &SymbolicCholesky<usize>, l_values: &[Real]) -> V
     }
 }
 
+/// The pivots of the factor in `l_values` judged against the columns of
+/// `k`: of $LDL^\top$, or of $LL^\top$ (`llt`: the pivots are $l_{kk}^2$).
 fn pivot_report(
     sym: &SymbolicCholesky<usize>,
     l_values: &[Real],
     k: SparseColMatRef<'_, usize, Real>,
     tol: Real,
+    llt: bool,
 ) -> PivotReport {
-    let d = ldlt_pivots(sym, l_values);
+    let mut d = ldlt_pivots(sym, l_values);
+    if llt {
+        d.iter_mut().for_each(|v| *v *= *v);
+    }
     let n = d.len();
     let fwd: Vec<usize> = match sym.perm() {
         Some(p) => p.arrays().0.to_vec(),
         None => (0..n).collect(),
     };
-    let diag = diagonal(k);
+    // NOTE: against the column's largest entry, not K_kk: a zero K_kk
+    // (a KKT matrix) with a pivot of order one is no zero pivot
+    let scale = column_scale(k);
     let mut r = PivotReport {
         min_ratio: Real::INFINITY,
         ..Default::default()
     };
     for (step, &dk) in d.iter().enumerate() {
         let dof = fwd[step];
-        let kk = diag[dof].abs();
-        let ratio = if kk > 0.0 { dk.abs() / kk } else { 0.0 };
+        let ratio = ratio_to(dk, scale[dof]);
         r.min_ratio = r.min_ratio.min(ratio);
         if !dk.is_finite() || ratio <= tol {
             r.n_zero += 1;
