@@ -573,3 +573,136 @@ fn study_report_tables_state_the_failed_realizations_they_leave_out() {
     let z = z.split("## ").next().unwrap();
     assert!(!z.contains("failed"), "{z}");
 }
+
+/// The synthetic response records hold k_n = 1e3 and 1e4 only, z' = z =
+/// 4.1 (frictionless) and 3.3 (frictional), and a frictional response of
+/// frictionless piles far above N/L = 3: "Differences from the paper" says
+/// what these numbers say, and "no data" where they say nothing.
+#[test]
+fn study_report_differences_are_derived_from_the_records() {
+    let spec = StudySpec::from_toml(SPEC).unwrap();
+    let recs = records(&spec, false);
+    let dir = Dir::new("study-report-derived");
+    let out = dir.join("report");
+    write_report_with(&spec, &recs, &dir.join("results"), &out, &opts()).unwrap();
+    let md = std::fs::read_to_string(out.join("report.md")).unwrap();
+    let diff = md.split("## Differences from the paper").nth(1).unwrap();
+    let diff = diff.split("## Figures").next().unwrap();
+    for needle in [
+        // no k_n = 1e6 piles: no claim about them
+        "At k_n = 1e6 there is no data for this in this study; at 1e3 our piles are looser.",
+        "which of the two the paper's stiff (k_n = 1e6) piles match: no data for this in this study",
+        // the protocol study is cited for the gap at 1e3 the records show
+        "protocol_variants",
+        // D_y of the frictional response, not N/L: said with its numbers
+        "sits at N/L or above it: its all-site mean is 11.875 here, N/L = 3",
+        // lattice and random frictional z fall alike here
+        "so these records do not show it falling more slowly from a lattice start",
+        "(the bootstrap spread is the error quoted).",
+        // no kept pile: nothing about Fig. 5's drift
+        "**Fig. 5's drift.** No frictional pile is drawn in Fig. 5: no data for this in this study",
+    ] {
+        assert!(diff.contains(needle), "lacks {needle:?}:\n{diff}");
+    }
+    for canned in [
+        "At k_n = 1e6 z' agrees with the paper",
+        "the paper's stiff piles match z'",
+        "sits at N/L exactly",
+        "falls more slowly with k_n than from a random start",
+        "psi_6",
+        "on the plateau",
+        "moves sideways by 0.1-0.5",
+        "130 %",
+    ] {
+        assert!(!diff.contains(canned), "canned {canned:?}:\n{diff}");
+    }
+
+    // z' at the paper's two k_n: agreeing at 1e6, above it at 1e3
+    let text = SPEC.replace("k_n = [1e3, 1e4]", "k_n = [1e3, 1e6]");
+    let spec = StudySpec::from_toml(&text).unwrap();
+    let paper = |procedure: &str, k: f64| match (procedure.ends_with("frictional"), k > 1e4) {
+        (false, false) => 4.86,
+        (false, true) => 3.98,
+        (true, false) => 3.75,
+        (true, true) => 3.12,
+    };
+    let with = |above_at_1e3: f64| {
+        let mut recs = records(&spec, false);
+        // the paper's response procedures at its two k_n, in both ensembles
+        for r in recs.iter_mut().filter(|r| {
+            r.procedure.starts_with("newtonian-random") && (r.k_n == 1e3 || r.k_n == 1e6)
+        }) {
+            let p = paper(&r.procedure, r.k_n);
+            let z_prime = if r.k_n > 1e4 {
+                p + 0.01
+            } else {
+                p + above_at_1e3
+            };
+            r.count = Some(CountRecord {
+                z: z_prime - 0.1,
+                z_prime,
+                ..count(z_prime)
+            });
+        }
+        let dir = Dir::new("study-report-derived-1e6");
+        let out = dir.join("report");
+        write_report_with(&spec, &recs, &dir.join("results"), &out, &opts()).unwrap();
+        std::fs::read_to_string(out.join("report.md")).unwrap()
+    };
+    let md = with(-0.4);
+    for needle in [
+        "At k_n = 1e6 z' agrees with the paper; at 1e3 our piles are looser.",
+        ", and the paper's stiff piles match z' (below)",
+        "protocol_variants",
+    ] {
+        assert!(md.contains(needle), "lacks {needle:?}:\n{md}");
+    }
+    let md = with(0.2);
+    assert!(
+        md.contains(
+            "At k_n = 1e6 z' agrees with the paper; at 1e3 our piles have more contacts than the \
+             paper's (higher z')."
+        ),
+        "{md}"
+    );
+    assert!(!md.contains("protocol_variants"), "{md}");
+}
+
+/// The committed quick study's report, made again: every table and CSV is
+/// the committed one, and report.md differs at most where a sentence the
+/// records do not back was replaced (the frictional response of
+/// frictionless piles is 20.000-20.023, not N/L = 20 exactly).
+#[test]
+fn the_quick_report_is_regenerated_but_for_sentences_its_records_do_not_back() {
+    let quick = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("data/results/quick");
+    let dir = Dir::new("quick-report");
+    let out = dir.join("report");
+    isopile::study::report::report_results(&quick, Some(&out)).unwrap();
+    let committed = quick.join("report");
+    for e in std::fs::read_dir(&committed).unwrap() {
+        let name = e.unwrap().file_name().to_string_lossy().into_owned();
+        if name.ends_with(".csv") || (name.ends_with(".md") && name != "report.md") {
+            assert_eq!(
+                std::fs::read_to_string(out.join(&name)).unwrap(),
+                std::fs::read_to_string(committed.join(&name)).unwrap(),
+                "{name}"
+            );
+        }
+    }
+    let new = std::fs::read_to_string(out.join("report.md")).unwrap();
+    let old = std::fs::read_to_string(committed.join("report.md")).unwrap();
+    let (new, old): (Vec<&str>, Vec<&str>) = (new.lines().collect(), old.lines().collect());
+    assert_eq!(new.len(), old.len());
+    for (a, b) in new.iter().zip(&old) {
+        if a != b {
+            assert!(
+                a.starts_with("**Fig. 6's averaging.**"),
+                "{a}\nagainst\n{b}"
+            );
+            assert!(
+                a.contains("sits at N/L or above it: its all-site means are 20.000-20.023 here"),
+                "{a}"
+            );
+        }
+    }
+}

@@ -28,6 +28,7 @@
 
 pub mod arrows;
 pub mod data;
+pub mod differences;
 pub mod failures;
 pub mod figures;
 pub mod fit;
@@ -46,6 +47,7 @@ type Result<T, E = StudyError> = std::result::Result<T, E>;
 use self::data::{
     Coordination, Group, ResponseSeries, groups, is_structure, response_series, same_k_n,
 };
+use self::differences::{Drift, FrictionalPanel};
 use self::failures::Failures;
 use self::fit::{mean, standard_error};
 use self::io::Csv;
@@ -215,6 +217,7 @@ pub fn write_report_with(
         sum,
         md,
         figs: String::new(),
+        fig5: FrictionalPanel::NotKept,
     };
     let rows = table1(&mut o, &structure, &structure_all, opts)?;
     fig2_fig3(&mut o, &structure, &rows)?;
@@ -231,10 +234,19 @@ pub fn write_report_with(
         mut sum,
         mut md,
         figs,
+        fig5,
         ..
     } = o;
     response_z(&mut md, &series, &pushed)?;
-    differences(&mut md, &structure, &series, opts)?;
+    differences::differences(
+        &mut md,
+        &structure,
+        &structure_all,
+        &series,
+        &pushed,
+        &fig5,
+        opts,
+    )?;
     writeln!(md, "## Figures\n\n{figs}")?;
     if !sum.not_measured.is_empty() {
         writeln!(md, "## Not drawn\n")?;
@@ -751,6 +763,8 @@ struct Out<'p> {
     sum: ReportSummary,
     md: String,
     figs: String,
+    /// What Fig. 5 drew of a frictional pile (for "Differences").
+    fig5: FrictionalPanel,
 }
 
 /// Stage a figure (PNG, SVG, drawn as [`crate::draw::save_figure`] draws
@@ -803,19 +817,28 @@ fn fig5(o: &mut Out, results: &Path, all: &[Group]) -> Result<()> {
             Friction::Frictionless => "frictionless",
             Friction::Frictional => "frictional",
         };
+        let frictional = friction == Friction::Frictional;
         let Some((g, k_n, r, path)) = found else {
             let f = Failures::of(gs.iter().copied());
-            if !gs.is_empty() && (f.failed > 0 || f.records < f.expected) {
+            let why = if !gs.is_empty() && (f.failed > 0 || f.records < f.expected) {
                 // the spec keeps such piles: none was settled (yet)
                 let why = f.no_data();
                 o.sum
                     .not_measured
                     .push(format!("Fig. 5 ({what}): no data: {why}"));
                 no_data.push(format!("{what}: {why}"));
+                why
             } else {
                 o.sum
                     .not_measured
                     .push(format!("Fig. 5 ({what}): no kept {what} pile (save_piles)"));
+                format!(
+                    "no kept {what} pile file in {}",
+                    piles_dir(results).display()
+                )
+            };
+            if frictional && !gs.is_empty() {
+                o.fig5 = FrictionalPanel::Missing(why);
             }
             continue;
         };
@@ -844,12 +867,21 @@ fn fig5(o: &mut Out, results: &Path, all: &[Group]) -> Result<()> {
                     ));
                 }
                 p.csv_rows(what, &mut csv);
+                if frictional {
+                    o.fig5 = match Drift::of(&p) {
+                        Some(d) => FrictionalPanel::Drawn(d),
+                        None => FrictionalPanel::Missing("its pile has no mobile disk".into()),
+                    };
+                }
                 panels.push(p);
             }
-            Err(e) => o
-                .sum
-                .notes
-                .push(format!("Fig. 5 ({what}): {}", crate::study::chain(&e))),
+            Err(e) => {
+                let why = crate::study::chain(&e);
+                if frictional {
+                    o.fig5 = FrictionalPanel::Missing(why.clone());
+                }
+                o.sum.notes.push(format!("Fig. 5 ({what}): {why}"));
+            }
         }
     }
     if !panels.is_empty() {
@@ -947,254 +979,6 @@ fn response_z(md: &mut String, series: &[ResponseSeries], pushed: &[&Group]) -> 
     writeln!(md)?;
     if let Some(l) = f.left_out(false) {
         writeln!(md, "{l}.\n")?;
-    }
-    Ok(())
-}
-
-/// Mean and standard error as `m ± se` (3 decimals), or `—`.
-fn mean_se(v: &[Real]) -> String {
-    match v.len() {
-        0 => "—".into(),
-        1 => format!("{:.3}", v[0]),
-        _ => format!("{:.3} ± {:.3}", mean(v), standard_error(v)),
-    }
-}
-
-/// "Differences from the paper": every row and figure against the paper,
-/// from these records where they can say it, and from the protocol study
-/// (`docs/protocol-variants.md`) where they cannot.
-fn differences(
-    md: &mut String,
-    structure: &[&Group],
-    series: &[ResponseSeries],
-    opts: &ReportOptions,
-) -> Result<()> {
-    writeln!(md, "## Differences from the paper\n")?;
-    differences_floor(md, structure, opts)?;
-    differences_k_n_1e3(md, structure, series)?;
-    differences_lattice(md, structure)?;
-    // alpha
-    writeln!(
-        md,
-        "**alpha.** The exponents are in the table above against the paper's; they depend on the k_n range \
-         and the seeds (the bootstrap spread is the error quoted), and frictional lattice-start ones on the \
-         plateau.\n"
-    )?;
-    // Fig. 5
-    writeln!(
-        md,
-        "**Fig. 5's drift.** The frictional pile's upper part moves sideways by 0.1-0.5 of the push. \
-         `isopile modes` on the bundled frictional k_n = 1e6 pile (README § Which modes carry the response) \
-         puts it in one soft extended mode, mostly horizontal translation, which carries 130 % of the drift \
-         (the rotational modes around it take 30 % back) and 2 % of |d|^2: physics of the packing, invisible \
-         in D_y.\n"
-    )?;
-    differences_fig6(md, series)
-}
-
-/// The floor: the paper's $z_\infty$ against our $z'_\infty$ (and $z_\infty$),
-/// with the exponents.
-fn differences_floor(md: &mut String, structure: &[&Group], opts: &ReportOptions) -> Result<()> {
-    use self::data::Coordination;
-    // the floor: z against z'
-    writeln!(
-        md,
-        "**The floor (z against z').** PHYSICS.md's z = (2 N_mm + N_mf)/N counts a floor contact once; \
-         the paper's counting argument (zN/2 force components) counts every contact, z' = 2 (N_mm + N_mf)/N, \
-         and the paper's stiff piles match z' (below). Table 1 is fitted in both; the paper's z_inf against \
-         our z'_inf:\n"
-    )?;
-    let rows_p = table::rows_of(
-        structure,
-        Coordination::ZPrime,
-        opts.bootstrap_replicates,
-        opts.seed,
-    );
-    let rows_z = table::rows(structure, opts.bootstrap_replicates, opts.seed);
-    writeln!(
-        md,
-        "| procedure | z_inf (z) | z'_inf (z') | paper z_inf | z'_inf − paper | alpha (z) | alpha (z') | paper alpha |\n\
-         |---|---|---|---|---|---|---|---|"
-    )?;
-    for (rz, rp) in rows_z.iter().zip(&rows_p) {
-        let f = |r: &table::Row, z: bool| match (r.fit, r.bootstrap) {
-            (Some(f), Some(b)) if z => format!("{:.3} ± {:.3}", f.z_inf, b.z_inf_sd),
-            (Some(f), Some(b)) => format!("{:.3} ± {:.3}", f.alpha, b.alpha_sd),
-            (Some(f), None) if z => format!("{:.3}", f.z_inf),
-            (Some(f), None) => format!("{:.3}", f.alpha),
-            _ => "—".into(),
-        };
-        let (pz, pa) = rp
-            .paper
-            .map(|p| (format!("{:.2}", p.0), format!("{:.2}", p.1)))
-            .unwrap_or(("—".into(), "—".into()));
-        let diff = match (rp.fit, rp.paper) {
-            (Some(f), Some(p)) => format!("{:+.3}", f.z_inf - p.0),
-            _ => "—".into(),
-        };
-        writeln!(
-            md,
-            "| {} | {} | {} | {pz} | {diff} | {} | {} | {pa} |",
-            rz.procedure,
-            f(rz, true),
-            f(rp, true),
-            f(rz, false),
-            f(rp, false)
-        )?;
-    }
-    writeln!(md)?;
-    Ok(())
-}
-
-/// $k_n = 10^3$: the paper's $z$ of its response piles against ours, and
-/// what the protocol study found.
-fn differences_k_n_1e3(
-    md: &mut String,
-    structure: &[&Group],
-    series: &[ResponseSeries],
-) -> Result<()> {
-    use self::data::Coordination;
-    // k_n = 1e3, on the response piles (and the structure piles' Newtonian random rows)
-    writeln!(
-        md,
-        "**k_n = 1e3.** The paper quotes z for its response piles (Newtonian, random start, N = 1200, \
-         L = 60): 4.86 and 3.98 frictionless, 3.75 and 3.12 frictional at k_n = 1e3 and 1e6. Ours, as z and z':\n\n\
-         | piles | procedure | k_n | piles | z | z' | paper |\n|---|---|---|---|---|---|---|"
-    )?;
-    let paper = [
-        ("newtonian-random-frictionless", 1e3, 4.86),
-        ("newtonian-random-frictionless", 1e6, 3.98),
-        ("newtonian-random-frictional", 1e3, 3.75),
-        ("newtonian-random-frictional", 1e6, 3.12),
-    ];
-    let mut seen: Vec<(String, String)> = Vec::new();
-    let groups = structure
-        .iter()
-        .copied()
-        .chain(series.iter().filter(|s| s.native()).map(|s| s.group));
-    for g in groups {
-        let key = (g.ensemble.name.clone(), g.name.clone());
-        if seen.contains(&key) {
-            continue;
-        }
-        seen.push(key);
-        for p in &g.points {
-            let Some((_, _, z_paper)) = paper
-                .iter()
-                .find(|(n, k, _)| *n == g.name && same_k_n(*k, p.k_n))
-            else {
-                continue;
-            };
-            let z = p.z();
-            if z.is_empty() {
-                continue;
-            }
-            writeln!(
-                md,
-                "| {} (N = {}, L = {}) | {} | {} | {} | {} | {} | {z_paper:.2} |",
-                g.ensemble.name,
-                g.ensemble.n,
-                g.ensemble.width,
-                g.name,
-                figures::k_label(p.k_n),
-                z.len(),
-                mean_se(&z),
-                mean_se(&p.coordination(Coordination::ZPrime)),
-            )?;
-        }
-    }
-    writeln!(
-        md,
-        "\nAt k_n = 1e6 z' agrees with the paper; at 1e3 our piles are looser. Which protocol choice the \
-         paper leaves open moves z' at 1e3 without moving it at 1e6 was measured apart \
-         (`cargo run --release --example protocol_variants`, N = 400, L = 20, 10 seeds at 1e3 and 6 at 1e6; \
-         [docs/protocol-variants.md](../../../../docs/protocol-variants.md)): counting within a distance \
-         tolerance (2e-2 σ0 reaches 4.80 at 1e3 but lifts 1e6 to 4.44 frictionless, 3.71 frictional), a taller \
-         start, half the time step, the DEM alone to KE < 1e-15, floor disks of diameter 0.9, masses in \
-         proportion to d^3 and mass-scaled damping each move z' at 1e3 by 0.04 or less, a tenth of the gap. \
-         What closes it is the load per stiffness: k_n and the damping per unit reduced mass (0.45 m0, i.e. \
-         half our stiffness per load) gives z' = 4.850 ± 0.020 and 3.730 ± 0.011 at 1e3 and 4.008 ± 0.003, \
-         3.152 ± 0.010 at 1e6 (paper 4.86 / 3.75 and 3.98 / 3.12); twice the load (k_n/2) gives 4.804 / 3.701, \
-         π times 4.996 / 3.890. So the paper's k_n most likely carries a factor of about 2 against ours \
-         (a spring per unit reduced mass, or two disk springs in series); the data do not decide which.\n"
-    )?;
-    Ok(())
-}
-
-/// The lattice-start frictional piles: $z$ per $k_n$ beside the random
-/// start, and why it falls slowly.
-fn differences_lattice(md: &mut String, structure: &[&Group]) -> Result<()> {
-    // the lattice-start frictional plateau
-    let lattice: Vec<&&Group> = structure
-        .iter()
-        .filter(|g| g.frictional() && g.preparation().ends_with("lattice"))
-        .collect();
-    if !lattice.is_empty() {
-        writeln!(
-            md,
-            "**The lattice-start frictional plateau.** From a lattice start frictional z falls more slowly with \
-             k_n than from a random start (mean z per k_n below, one standard error), so a power law toward an \
-             isostatic z_inf is poorly determined; a fitted z_inf can fall below the isostatic value, which the \
-             isostatic reference flags. Looking at the piles explains it: a lattice start settles into a \
-             polydisperse crystal. The bond-orientational order |psi_6| over geometric neighbours (centre \
-             distance below r_i + r_j + 0.2 σ0, disks above y = 2; `python3 docs/psi6.py PILE.json`) is \
-             0.95-0.96 on N = 400, k_n = 1e5 frictional lattice-start piles (seeds 1-3; 89-93 % of the disks have \
-             six neighbours) against 0.65-0.67 from a random start (18-23 %); frictionless piles order from \
-             either start (0.95 lattice, 0.90 random, seed 1), because without friction they can rearrange. \
-             With infinite friction the crystal cannot rearrange, so its z is set by which of its six \
-             near-neighbour gaps the load closes, a property of the start as much as of k_n.\n"
-        )?;
-        writeln!(md, "| procedure | {} |", {
-            let ks: Vec<String> = lattice[0]
-                .points
-                .iter()
-                .map(|p| figures::k_label(p.k_n))
-                .collect();
-            ks.join(" | ")
-        })?;
-        writeln!(md, "|---|{}", "---|".repeat(lattice[0].points.len()))?;
-        for g in structure.iter().filter(|g| g.frictional()) {
-            let cells: Vec<String> = g.points.iter().map(|p| mean_se(&p.z())).collect();
-            writeln!(md, "| {} | {} |", g.name, cells.join(" | "))?;
-        }
-        writeln!(md)?;
-    }
-    Ok(())
-}
-
-/// Fig. 6: the centre site against the all-site mean.
-fn differences_fig6(md: &mut String, series: &[ResponseSeries]) -> Result<()> {
-    // Fig. 6 averaging
-    let mut lines = Vec::new();
-    for s in series {
-        for p in &s.points {
-            let (d, c) = (p.d_y(), p.d_y_center());
-            if d.is_empty() {
-                continue;
-            }
-            lines.push(format!(
-                "| {} | {} | {} | {} | {} |",
-                s.label(),
-                figures::k_label(p.k_n),
-                d.len(),
-                mean_se(&d),
-                mean_se(&c)
-            ));
-        }
-    }
-    if !lines.is_empty() {
-        writeln!(
-            md,
-            "**Fig. 6's averaging.** The paper pushes the centre disk; we push every floor disk in turn and \
-             average, which meets the sum rule (the all-site mean D_y is N/L when no disk moves down), so the \
-             frictional response of frictionless piles sits at N/L exactly. The centre site alone, as the paper \
-             measures it, beside the all-site mean:\n\n\
-             | series | k_n | piles | D_y, all sites | D_y, centre site |\n|---|---|---|---|---|"
-        )?;
-        for l in lines {
-            writeln!(md, "{l}")?;
-        }
-        writeln!(md)?;
     }
     Ok(())
 }
