@@ -342,6 +342,10 @@ fn symmetric_matrices_with_zero_diagonal_entries_are_solved() {
             if factorization == "lu" {
                 let kind = s["kind"].as_str().unwrap();
                 assert!(kind.contains("LDL^T had a zero pivot"), "{name}: {kind}");
+                let why = s["ldlt_fallback"].as_str().unwrap();
+                assert!(why.contains("zero pivot in column"), "{name}: {why}");
+            } else {
+                assert!(s["ldlt_fallback"].is_null(), "{name}: {s}");
             }
             let r = s["relative_residual"].as_f64().unwrap();
             assert!(r <= 1e-12, "{name}: residual {r}");

@@ -50,7 +50,7 @@ pub fn solve_json(w: &mut impl Write, matrix: &Path, threads: u32, s: &MtxSolve)
 
 /// The table of `isopile solve` for the solve `s` of the matrix at `matrix`.
 pub fn solve_table(w: &mut impl Write, matrix: &Path, s: &MtxSolve) -> Result<()> {
-    let factorization = s.factorization();
+    let factorization = factorization(s);
     writeln!(w, "matrix             {}", matrix.display())?;
     writeln!(w, "n                  {}", s.n)?;
     writeln!(w, "nnz_a              {}", s.nnz_a)?;
