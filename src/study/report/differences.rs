@@ -75,7 +75,7 @@ pub enum FrictionalPanel {
 pub struct Drift {
     /// Disks in the upper part.
     pub disks: usize,
-    /// Of them, the ones that move by less than [`ARROW`] (no arrow).
+    /// Of them, the ones that move by less than `ARROW` (no arrow).
     pub still: usize,
     /// 10th and 90th percentile of $|d_i|$ over them.
     pub p10: Real,

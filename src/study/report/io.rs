@@ -1,5 +1,5 @@
 //! Atomic output: every file of a report is staged beside its final name in
-//! one [`OutputSet`](crate::report::OutputSet) and renamed when the whole
+//! one [`OutputSet`] and renamed when the whole
 //! report is ready, so a report that fails or is interrupted leaves no file
 //! of it (and the previous report as it was).
 //! The figures are drawn and saved by [`crate::draw`] ([`crate::draw::Figure`],

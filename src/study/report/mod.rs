@@ -16,7 +16,7 @@
 //! | `fig7` .. `fig10` | Figs. 7-10 | maps $\hat d_y$, $\Delta$, contours of $\Delta_y$ ([`maps`]) |
 //!
 //! Every file of a report is staged in one
-//! [`OutputSet`](crate::report::OutputSet) and lands with the others when
+//! [`OutputSet`] and lands with the others when
 //! the report is complete: a report that fails partway (an output in the
 //! way, a full disk, a pile that will not read) leaves no new file and the
 //! previous report, if any, as it was.
