@@ -7,20 +7,12 @@ use super::WriteError;
 
 type Result<T, E = WriteError> = std::result::Result<T, E>;
 
-use crate::solve::{Method, MtxSolve};
-
-fn factorization(s: &MtxSolve) -> &'static str {
-    match s.method {
-        Method::Ldlt if s.llt => "llt",
-        Method::Ldlt => "ldlt",
-        Method::Lu => "lu",
-    }
-}
+use crate::solve::MtxSolve;
 
 /// The JSON document of `isopile solve --format json` for the solve `s`
 /// of the matrix at `matrix` on `threads` threads.
 pub fn solve_json(w: &mut impl Write, matrix: &Path, threads: u32, s: &MtxSolve) -> Result<()> {
-    let factorization = factorization(s);
+    let factorization = s.factorization();
     let v = serde_json::json!({
         "matrix": matrix.display().to_string(),
         "n": s.n,
@@ -50,7 +42,7 @@ pub fn solve_json(w: &mut impl Write, matrix: &Path, threads: u32, s: &MtxSolve)
 
 /// The table of `isopile solve` for the solve `s` of the matrix at `matrix`.
 pub fn solve_table(w: &mut impl Write, matrix: &Path, s: &MtxSolve) -> Result<()> {
-    let factorization = factorization(s);
+    let factorization = s.factorization();
     writeln!(w, "matrix             {}", matrix.display())?;
     writeln!(w, "n                  {}", s.n)?;
     writeln!(w, "nnz_a              {}", s.nnz_a)?;

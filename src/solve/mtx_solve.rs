@@ -100,15 +100,14 @@ pub struct MtxSolve {
 }
 
 impl MtxSolve {
-    /// The factorization in a word, for reports: `llt`, `ldlt`, `lu`, or
-    /// `lu (LDL^T had a zero pivot in column 1)` when a symmetric $A$ fell
-    /// back to $LU$ ([`MtxSolve::ldlt_fallback`]).
-    pub fn factorization(&self) -> String {
-        match (self.method, &self.ldlt_fallback) {
-            (Method::Ldlt, _) if self.llt => "llt".into(),
-            (Method::Ldlt, _) => "ldlt".into(),
-            (Method::Lu, None) => "lu".into(),
-            (Method::Lu, Some(why)) => format!("lu ({why})"),
+    /// The factorization in a word, for reports: `llt`, `ldlt` or `lu`
+    /// (why a symmetric $A$ fell back to $LU$ is
+    /// [`MtxSolve::ldlt_fallback`]).
+    pub fn factorization(&self) -> &'static str {
+        match self.method {
+            Method::Ldlt if self.llt => "llt",
+            Method::Ldlt => "ldlt",
+            Method::Lu => "lu",
         }
     }
 }
