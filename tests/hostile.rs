@@ -1909,3 +1909,101 @@ fn import_options_a_file_does_not_use_are_named_and_csv_is_detected_past_comment
         &["h.csv", "no disks", "no rows"],
     );
 }
+
+#[test]
+fn every_command_that_solves_a_pile_says_it_is_not_static() {
+    // radii swollen by 30 %: overlaps far beyond the weight they carry
+    let mut v = frictionless();
+    for d in mobile_mut(&mut v) {
+        let r = d["radius"].as_f64().unwrap();
+        d["radius"] = Value::from(1.3 * r);
+    }
+    contacts_mut(&mut v).clear();
+    let d = dir_with("not-static", "p.json", &text(&v));
+    let warned = "not in static equilibrium";
+    for args in [
+        &["respond", "p.json"][..],
+        &["tradeoff", "p.json", "--no-md"][..],
+        &["export", "p.json", "--to", "vtk", "-o", "v"][..],
+        &["export", "p.json", "--to", "mtx", "-o", "m"][..],
+    ] {
+        let o = d.run(args);
+        let err = stderr(&o);
+        assert!(!err.contains("panicked"), "{args:?}: {err}");
+        assert!(
+            err.contains(warned),
+            "{args:?}: no imbalance warning: {err}"
+        );
+    }
+}
+
+#[test]
+fn scene_and_settle_mistakes_are_named_for_what_they_are() {
+    let d = Dir::new("scene-mistakes");
+    // contact dashpots in a viscous scene: the drag is its damping
+    d.write(
+        "v.toml",
+        "n = 10\nwidth = 4\nk_n = 1e3\ndynamics = \"viscous\"\ngamma_n = 50\n",
+    );
+    refuse(
+        &d,
+        &["settle", "v.toml", "-q", "-o", "v.json"],
+        &["gamma_n", "50", "newtonian", "gamma"],
+    );
+    // a Newtonian step far beyond stability: the energy blows up and the
+    // error names the step, not the damping
+    refuse(
+        &d,
+        &[
+            "settle",
+            "--n",
+            "10",
+            "--width",
+            "4",
+            "--dt",
+            "0.5",
+            "--max-time",
+            "50",
+            "-q",
+            "-o",
+            "p.json",
+        ],
+        &["unstable", "--dt"],
+    );
+}
+
+#[test]
+fn pile_fields_that_do_not_parse_are_named_by_their_path() {
+    let mut v = frictionless();
+    contacts_mut(&mut v)[0]["i"] = Value::from(-1);
+    let d = dir_with("json-paths", "neg.json", &text(&v));
+    refuse(&d, &["info", "neg.json"], &["contacts[0].i", "-1"]);
+    // Python's json.dump writes NaN for a float nan
+    let mut v = frictionless();
+    let t = text(&v);
+    let r = format!("\"radius\": {}", mobile_mut(&mut v)[2]["radius"]);
+    assert_eq!(t.matches(&r).count(), 1, "{r}");
+    d.write("nan.json", &t.replacen(&r, "\"radius\": NaN", 1));
+    refuse(
+        &d,
+        &["info", "nan.json"],
+        &["mobile", "radius", "NaN", "not finite"],
+    );
+}
+
+#[test]
+fn count_with_an_output_that_cannot_be_written_prints_no_report() {
+    let d = dir_with("count-out", "p.json", &text(&frictionless()));
+    let before = d.run(&["count", "p.json", "--out", "p.json"]);
+    assert_eq!(before.status.code(), Some(1), "{}", stderr(&before));
+    assert!(
+        stderr(&before).contains("not a directory"),
+        "{}",
+        stderr(&before)
+    );
+    assert!(
+        stdout(&before).is_empty(),
+        "a report from a failed run: {}",
+        stdout(&before)
+    );
+}

@@ -117,6 +117,57 @@ fn lammps_dump_data_and_csv_import_to_the_same_pile() {
     assert!(o.status.success(), "{}", stderr(&o));
 }
 
+/// `text` with every number of 17 significant digits rounded to 6, as
+/// `%g` writes them (the other fields untouched).
+fn with_six_digits(text: &str) -> String {
+    let round = |w: &str| match w.parse::<f64>() {
+        Ok(v) if w.len() > 10 => format!("{v:.5e}"),
+        _ => w.to_string(),
+    };
+    text.lines()
+        .map(|l| {
+            let sep = if l.contains(',') { "," } else { " " };
+            l.split(sep).map(round).collect::<Vec<_>>().join(sep)
+        })
+        .collect::<Vec<_>>()
+        .join("\n")
+        + "\n"
+}
+
+#[test]
+fn positions_of_six_digits_are_warned_about_in_every_format() {
+    let p = source_pile();
+    let d = Dir::new("import-coarse");
+    d.write("full.csv", &csv(&p));
+    d.write("g.dump", &with_six_digits(&lammps_dump(&p)));
+    d.write("g.data", &with_six_digits(&lammps_data(&p)));
+    d.write("g.csv", &with_six_digits(&csv(&p)));
+    let warned = "positions carry at most 7 significant digits";
+    let o = d.run(&["import", "full.csv", "-o", "full.json"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(!stderr(&o).contains(warned), "{}", stderr(&o));
+    for (file, extra) in [
+        ("g.dump", &["--floor-type", "2"][..]),
+        ("g.data", &["--floor-type", "2"][..]),
+        ("g.csv", &[][..]),
+    ] {
+        let out = format!("{file}.json");
+        let mut args = vec!["import", file, "-o", &out];
+        args.extend_from_slice(extra);
+        let o = d.run(&args);
+        assert!(o.status.success(), "{file}: {}", stderr(&o));
+        assert!(stderr(&o).contains(warned), "{file}: {}", stderr(&o));
+        // the pile file keeps the warning
+        let text = std::fs::read_to_string(d.join(&out)).unwrap();
+        assert!(text.contains(warned), "{file}: warning not stored");
+        // and every command that reads the file directly says it too
+        let mut args = vec!["info", file];
+        args.extend_from_slice(extra);
+        let o = d.run(&args);
+        assert!(stderr(&o).contains(warned), "info {file}: {}", stderr(&o));
+    }
+}
+
 #[test]
 fn bad_foreign_files_are_rejected_naming_line_and_column() {
     let p = source_pile();

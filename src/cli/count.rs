@@ -81,6 +81,10 @@ pub fn run(args: Args) -> Result<()> {
         })
         .collect::<Result<_>>()?;
     let groups = summarize(counted.iter().map(|c| (&c.loaded.pile, &c.report)));
+    // the files first: a run whose files fail prints no report
+    if let Some(dir) = &args.out {
+        write_count_files(dir, &counted, &groups, &mut |note| say!("note: {note}"))?;
+    }
     let mut w = stdout();
     match args.format {
         Format::Table => count_table(&mut w, &counted, &groups)?,
@@ -88,8 +92,5 @@ pub fn run(args: Args) -> Result<()> {
         Format::Csv => write_count_csv(&mut w, &counted)?,
     }
     w.flush()?;
-    if let Some(dir) = &args.out {
-        write_count_files(dir, &counted, &groups, &mut |note| say!("note: {note}"))?;
-    }
     Ok(())
 }

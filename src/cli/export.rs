@@ -7,10 +7,13 @@ use std::path::PathBuf;
 use anyhow::{Context, Result};
 use clap::ValueEnum;
 
-use isopile::report::{stage_pile_csv, stage_response_vtp, write_system};
+use isopile::report::{response_notes, stage_pile_csv, stage_response_vtp, write_system};
 use isopile::response::{ResponseError, ResponseParams, Site, push_floor_disk, stiffness_system};
 
-use super::args::{ImportArgs, ModelArgs, load_pile_with, one_site, parse_site, pile_or_default};
+use super::args::{
+    ImportArgs, ModelArgs, load_pile_with, one_site, parse_site, pile_or_default,
+    warn_if_not_static,
+};
 use super::util::{OutputSet, stdout};
 
 #[derive(Clone, Copy, Debug, ValueEnum, PartialEq, Eq)]
@@ -47,6 +50,10 @@ pub fn run(args: Args) -> Result<()> {
     let path = pile_or_default(&args.pile);
     let loaded = load_pile_with(&path, &args.import)?;
     let pile = &loaded.pile;
+    if args.to != To::Csv {
+        // K, and the response, assume a static pile
+        warn_if_not_static(&path, &loaded);
+    }
     let stiffness = args.model.stiffness();
     let site = one_site(
         pile,
@@ -77,6 +84,9 @@ pub fn run(args: Args) -> Result<()> {
                 },
             )
             .with_context(|| format!("response of pile {}", path.display()))?;
+            for line in response_notes(&r) {
+                say!("{line}");
+            }
             stage_response_vtp(&mut set, &args.out, pile, &r)?;
         }
         To::Csv => stage_pile_csv(&mut set, &args.out, pile)?,

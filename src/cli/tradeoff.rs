@@ -11,7 +11,9 @@ use isopile::report::{
 };
 use isopile::response::{Site, TradeoffError, TradeoffParams, resettle, settle_ends, tradeoff};
 
-use super::args::{ImportArgs, load_pile_with, one_site, parse_site, pile_or_default};
+use super::args::{
+    ImportArgs, load_pile_with, one_site, parse_site, pile_or_default, warn_if_not_static,
+};
 use super::util::stdout;
 
 /// Error against wall time of the direct solve (with and without
@@ -69,6 +71,7 @@ pub fn run(args: Args) -> Result<()> {
     }
     let path = pile_or_default(&args.pile);
     let loaded = load_pile_with(&path, &args.import)?;
+    warn_if_not_static(&path, &loaded);
     let pile = &loaded.pile;
     let site = one_site(
         pile,

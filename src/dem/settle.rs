@@ -252,11 +252,23 @@ pub fn settle_system_from<F: FrictionModel, I: Integrator>(
     let check_steps = ((rule.check_interval / dt).round() as u64).max(1);
     let mut steps = steps_done;
     let mut check = StopCheck::new(rule, stop_ke, max_time);
+    let bound = integrator.energy_bound(sys);
     loop {
         integrator.steps(sys, dt, check_steps);
         steps += check_steps;
         let time = steps as Real * dt;
         let max_ke = checked_max_kinetic_energy(sys, integrator, time, dt)?;
+        if let Some(b) = bound.filter(|&b| max_ke > b) {
+            let disk = (0..sys.n_mobile)
+                .find(|&i| integrator.kinetic_energy(sys, i) > b)
+                .unwrap_or(0);
+            return Err(SettleError::Unstable {
+                time,
+                disk,
+                what: "kinetic energy beyond all the energy the pile had (the step gains energy)",
+                dt,
+            });
+        }
         if let Some(end) = check.record(time, steps, max_ke, progress) {
             return end;
         }

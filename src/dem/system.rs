@@ -137,6 +137,12 @@ pub trait Integrator {
         let w = F::value(sys.spin[i]);
         0.5 * m * sys.vel[i].norm_squared() + 0.5 * sys.inertia(i) * w * w
     }
+    /// A bound no disk's kinetic energy can pass while the integration is
+    /// sound, from the state `sys` is in now (m0 g sigma0), or `None` when
+    /// the equation has none. Exceeding it means the step gains energy.
+    fn energy_bound<F: FrictionModel>(&self, _sys: &System<F>) -> Option<Real> {
+        None
+    }
 }
 
 /// Newton's equation $m\ddot x = F$, $I\dot\omega = \tau$ (paper eq. 1), by
@@ -182,6 +188,21 @@ impl Integrator for Newtonian {
             kick = dt;
         }
         sys.kick(half);
+    }
+
+    /// Newton's equation with dashpots dissipates: the mechanical energy
+    /// $E = U_{el} + \sum_i (\tfrac12 m_i v_i^2 + \tfrac12 I_i \omega_i^2 +
+    /// m_i g y_i)$ never grows, so no disk's kinetic energy exceeds the $E$
+    /// of the start (the floor at $y \ge 0$). The bound taken is ten times
+    /// $E$ without $U_{el}$ (small at a start without overlaps) plus
+    /// $1\,m_0 g\sigma_0$.
+    fn energy_bound<F: FrictionModel>(&self, sys: &System<F>) -> Option<Real> {
+        let e: Real = (0..sys.n_mobile)
+            .map(|i| {
+                self.kinetic_energy(sys, i) + sys.mass[i] * sys.gravity * sys.pos[i].y.max(0.0)
+            })
+            .sum();
+        Some(10.0 * e + 1.0)
     }
 }
 

@@ -128,6 +128,18 @@ pub enum PileError {
     /// Not JSON, truncated, or a field of the wrong type.
     #[error("not a valid pile document")]
     Parse(#[from] serde_json::Error),
+    /// A field that does not parse: its path in the document
+    /// (`contacts[0].i`), and what is wrong.
+    #[error("not a valid pile document: field `{path}`{hint}")]
+    Field {
+        /// Path of the field, `.`-separated, `[k]` for list entries.
+        path: String,
+        /// What is wrong.
+        #[source]
+        source: serde_json::Error,
+        /// A word on the likely cause, or nothing.
+        hint: &'static str,
+    },
     /// The `format` tag is missing or different.
     #[error("field `format` must be \"{}\", got {found}", super::FORMAT)]
     Format {

@@ -203,6 +203,8 @@ struct Raw {
     mass: Option<Real>,
     fixed: bool,
     line: usize,
+    /// Significant digits of x and y as written (the larger of the two).
+    digits: usize,
 }
 
 fn line_err(line: usize, reason: impl Into<String>) -> ImportError {
@@ -293,13 +295,12 @@ pub fn import_pile(
     opts.validate()?;
     let text = text.strip_prefix('\u{feff}').unwrap_or(text);
     let mut notes = Vec::new();
-    let mut warnings = Vec::new();
     let (raw, width) = match format {
-        ImportFormat::LammpsDump => read_dump(text, opts, &mut notes, &mut warnings)?,
+        ImportFormat::LammpsDump => read_dump(text, opts, &mut notes)?,
         ImportFormat::LammpsData => read_data(text, opts)?,
         ImportFormat::Csv => read_csv(text, opts)?,
     };
-    build(raw, width, opts, format, notes, warnings)
+    build(raw, width, opts, format, notes)
 }
 
 /// Mark the floor by type or height; `types` is empty for formats with no
@@ -472,7 +473,6 @@ fn read_dump(
     text: &str,
     opts: &ImportOptions,
     notes: &mut Vec<String>,
-    warnings: &mut Vec<String>,
 ) -> Result<(Vec<Raw>, Real), ImportError> {
     let all: Vec<&str> = text.lines().collect();
     let frames = dump_frames(&all);
@@ -666,6 +666,7 @@ fn read_dump(
             mass,
             fixed: false,
             line: ln,
+            digits: significant_digits(f[cx]).max(significant_digits(f[cy])),
         });
     }
     if ct.is_none() && !matches!(opts.floor, Some(FloorSelect::Type(_))) {
@@ -673,18 +674,6 @@ fn read_dump(
         types = vec![1; raw.len()];
     }
     mark_floor(&mut raw, &types, opts, "the LAMMPS dump")?;
-    let coarse = rows
-        .iter()
-        .filter_map(|&i| lines[i].split_whitespace().nth(cx))
-        .all(|v| significant_digits(v) <= 7);
-    if coarse {
-        warnings.push(
-            "positions carry at most 7 significant digits (LAMMPS's default %g): overlaps below \
-             ~1e-5 sigma0 are lost and contacts may be missed; write the dump with \
-             `dump_modify ID format float %.17g` or use `write_data`"
-                .into(),
-        );
-    }
     Ok((raw, width))
 }
 
@@ -822,6 +811,7 @@ fn read_data(text: &str, opts: &ImportOptions) -> Result<(Vec<Raw>, Real), Impor
             mass: Some(rho * 4.0 / 3.0 * std::f64::consts::PI * radius.powi(3)),
             fixed: false,
             line: ln,
+            digits: significant_digits(f[4]).max(significant_digits(f[5])),
         });
     }
     mark_floor(&mut raw, &types, opts, "the LAMMPS data file")?;
@@ -1016,6 +1006,7 @@ fn read_csv(text: &str, opts: &ImportOptions) -> Result<(Vec<Raw>, Real), Import
             mass,
             fixed,
             line: ln,
+            digits: significant_digits(f(cx)).max(significant_digits(f(cy))),
         });
         if raw.len() > MAX_DISKS {
             return Err(line_err(
@@ -1096,8 +1087,8 @@ fn build(
     opts: &ImportOptions,
     format: ImportFormat,
     notes: Vec<String>,
-    mut warnings: Vec<String>,
 ) -> Result<Imported, ImportError> {
+    let mut warnings = Vec::new();
     let (r_lo, r_hi) = RADIUS_RANGE;
     for r in &raw {
         if r.radius.is_nan() || r.radius <= 0.0 {
@@ -1225,6 +1216,22 @@ fn build(
             }
             e => ImportError::Content(e.to_string()),
         })?;
+    // NOTE: a pile of stiff disks overlaps by ~1e-6 sigma0; positions
+    // written with 6 or 7 digits (%g, LAMMPS's default) round that away.
+    // Every row at 7 digits or fewer is taken for such a file.
+    if raw.iter().all(|r| r.digits <= 7) {
+        let how = match format {
+            ImportFormat::LammpsDump => {
+                "write the dump with `dump_modify ID format float %.17g` or use `write_data`"
+            }
+            ImportFormat::LammpsData => "write the data file with `write_data` of LAMMPS itself",
+            ImportFormat::Csv => "write x and y with all 17 significant digits (%.17g, repr)",
+        };
+        warnings.push(format!(
+            "positions carry at most 7 significant digits (as %g writes them): overlaps below \
+             ~1e-5 sigma0 are lost and contacts may be missed; {how}"
+        ));
+    }
     if report.max_overlap_fraction > 0.1 {
         warnings.push(format!(
             "the largest overlap is {:.0} % of the smaller radius of its pair: right for a very \

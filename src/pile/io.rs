@@ -209,13 +209,63 @@ pub fn read_pile_with(
     read_pile_text(&text, opts).map(|(p, r, _)| (p, r))
 }
 
+/// `text` as a `T`, a failure named by the path of its field
+/// ([`PileError::Field`]); syntax errors outside any field, and
+/// trailing text, are [`PileError::Parse`].
+fn parse<T: serde::de::DeserializeOwned>(text: &str) -> Result<T, PileError> {
+    let mut de = serde_json::Deserializer::from_str(text);
+    let value = serde_path_to_error::deserialize(&mut de).map_err(|e| {
+        let path = e.path().to_string();
+        let source = e.into_inner();
+        if path == "." {
+            return PileError::Parse(source);
+        }
+        // the error's line and column point at the bad token
+        let line = text
+            .lines()
+            .nth(source.line().saturating_sub(1))
+            .unwrap_or("");
+        let col = source.column().saturating_sub(1).min(line.len());
+        let (before, at) = line.split_at_checked(col).unwrap_or((line, ""));
+        if ["NaN", "Infinity", "-Infinity"]
+            .iter()
+            .any(|t| at.starts_with(t))
+        {
+            // NOTE: fields read through a buffer (flattened ones) lose their
+            // path below the buffer; the key just before the token names it
+            let key = before
+                .rsplit_once(':')
+                .and_then(|(k, _)| k.trim_end().strip_suffix('"'))
+                .and_then(|k| k.rsplit_once('"'))
+                .map(|(_, k)| k);
+            let path = match key {
+                Some(k) if !path.ends_with(k) => format!("{path}` at key `{k}"),
+                _ => path,
+            };
+            return PileError::Field {
+                path,
+                source,
+                hint: " (NaN and Infinity are not JSON numbers; Python's json.dump writes them \
+                       unless allow_nan=False: the value is not finite)",
+            };
+        }
+        PileError::Field {
+            path,
+            source,
+            hint: "",
+        }
+    })?;
+    de.end()?;
+    Ok(value)
+}
+
 /// [`read_pile_with`] on the text of a file, returning the file's version
 /// too.
 pub(crate) fn read_pile_text(
     text: &str,
     opts: &CheckOptions,
 ) -> Result<(Pile, PileReport, u32), PileError> {
-    let header: Header = serde_json::from_str(text)?;
+    let header: Header = parse(text)?;
     match &header.format {
         Some(serde_json::Value::String(s)) if s == FORMAT => {}
         Some(v) => {
@@ -245,11 +295,11 @@ pub(crate) fn read_pile_text(
         }
     };
     let (mut pile, recipe) = if version == 1 {
-        let doc: PileDocV1 = serde_json::from_str(text)?;
+        let doc: PileDocV1 = parse(text)?;
         let (pile, recipe) = doc.into_pile();
         (pile, Some(recipe))
     } else {
-        let doc: PileDoc = serde_json::from_str(text)?;
+        let doc: PileDoc = parse(text)?;
         let pile = Pile {
             width: doc.width,
             floor: doc.floor,

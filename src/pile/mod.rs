@@ -38,6 +38,7 @@ pub use load::{
     default_pile, load, load_as, piles_or_bundled, read_scene, read_text,
 };
 pub use recipe::Recipe;
+pub(crate) use scene::MIN_MASS;
 pub use scene::{
     DEFAULT_DRAG, DEFAULT_FINISH_FROM, DEFAULT_IMPLICIT_TOLERANCE, Dynamics, Finish,
     IMPLICIT_MIN_K_N, Init, Integration, MAX_STEPS, Scene, SceneError, SettleParams, StopRule,

@@ -168,6 +168,22 @@ impl Recipe {
                 }
             }
         }
+        if self.dynamics == Dynamics::Viscous {
+            // NOTE: with contact dashpots the viscous velocity v = F(v)/gamma
+            // is an implicit equation in v, which the explicit step iterates;
+            // it diverges whatever dt once the dashpots of a disk add up to
+            // its drag gamma. The drag is the viscous scene's damping.
+            for (f, v) in [("gamma_n", self.gamma_n), ("gamma_t", self.gamma_t)] {
+                if let Some(v) = v.filter(|&v| v != 0.0) {
+                    return bad(
+                        f,
+                        v,
+                        "applies to dynamics = \"newtonian\" only: viscous contacts are \
+                         undamped, the drag gamma damps the motion (set gamma instead)",
+                    );
+                }
+            }
+        }
         match (self.friction, self.k_t) {
             (Friction::Frictional, Some(v)) if v <= 0.0 => {
                 return bad(

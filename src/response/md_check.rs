@@ -8,12 +8,16 @@ use super::{
 };
 use crate::dem::{PushError, PushOutcome, PushParams, slow_push};
 use crate::math::Real;
-use crate::pile::Pile;
+use crate::pile::{Dynamics, MIN_MASS, Pile};
 use crate::stiffness::StiffnessParams;
 
 /// Smallest push force $k_n |\delta r_0|$ (m0 g) the MD can tell from the
 /// round-off of its contact forces.
 pub const MIN_PUSH_FORCE: Real = 1e-12;
+
+/// Particle-steps of one relaxation above which [`md_check`] warns that
+/// the push may run for hours (about an hour at 3e7 particle-steps/s).
+pub const LONG_PUSH_WORK: Real = 1e11;
 
 /// What [`md_check`] found: the MD push, the linear response of the same
 /// site, and how far apart they are.
@@ -100,6 +104,27 @@ pub fn md_check(
             p.push,
             leftover / p.push,
             0.5 * k_n * (1e-2 * p.push).powi(2)
+        ));
+    }
+    // NOTE: a relaxation stops at max_time at the latest; its work is
+    // steps x disks, at some 3e7 particle-steps/s. Said when the step is
+    // far below the settle rule for the paper's lightest disk (a light
+    // disk, or --dt), not for a stiff pile at its usual step.
+    let work = p.max_time / p.dt * pile.mobile.len() as Real;
+    let usual = 0.05 * (MIN_MASS / k_n).sqrt();
+    if work > LONG_PUSH_WORK && p.dt < 0.1 * usual && p.dynamics == Dynamics::Newtonian {
+        warn(format!(
+            "each relaxation of this push may take up to {:.1e} steps of dt = {:e} for {} disks \
+             (max_time = {}): hours, with nothing printed meanwhile; a dt this small comes from \
+             the lightest disk (mass {:e} m0) or --dt",
+            p.max_time / p.dt,
+            p.dt,
+            pile.mobile.len(),
+            p.max_time,
+            pile.mobile
+                .iter()
+                .map(|d| d.mass)
+                .fold(Real::INFINITY, Real::min)
         ));
     }
     let frictional = stiffness.frictional(pile.law.friction);

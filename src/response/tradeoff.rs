@@ -222,10 +222,9 @@ pub fn tradeoff(
     let e = compare(&translational(&r.d[0]), &d_ref);
     rows.push(row(method, "no refinement".into(), Some(e), s));
 
-    // conjugate gradients on the same K (symmetric case)
-    if reference.diagnostics.symmetric {
-        cg_rows(pile, site, &d_ref, &mut rows)?;
-    } else {
+    // conjugate gradients on the same K (symmetric positive definite case)
+    let negative = reference.diagnostics.pivots.n_negative;
+    if !reference.diagnostics.symmetric {
         rows.push(TradeoffRow {
             note: Some(
                 "not run: K is not symmetric (tangential springs under prestress), and CG needs \
@@ -234,6 +233,16 @@ pub fn tradeoff(
             ),
             ..row("CG (Jacobi)", "-".into(), None, 0.0)
         });
+    } else if negative > 0 {
+        rows.push(TradeoffRow {
+            note: Some(format!(
+                "not run: K is indefinite ({negative} negative pivot(s): the pile is unstable \
+                 under its prestress), and CG needs a positive definite K"
+            )),
+            ..row("CG (Jacobi)", "-".into(), None, 0.0)
+        });
+    } else {
+        cg_rows(pile, site, &d_ref, &mut rows)?;
     }
     md_rows(pile, site, params, &d_ref, &mut rows)?;
     Ok(rows)

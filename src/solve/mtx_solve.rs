@@ -143,8 +143,10 @@ pub enum MtxSolveError {
     /// The matrix is singular: $LU$ with partial pivoting has a zero
     /// pivot ($|u_{jj}| \le$ `tol` times the largest entry of its column).
     #[error(
-        "matrix file {}: the matrix is singular: {count} zero pivot(s) of {n} in LU with partial \
-         pivoting (|u_jj| <= {tol:e} max_i |a_ij|), the first zero pivot in column {column} (1-based)",
+        "matrix file {}: the matrix is singular to working precision: {count} zero pivot(s) of {n} \
+         in LU with partial pivoting (|u_jj| <= {tol:e} max_i |a_ij|), the first zero pivot in \
+         column {column} (1-based); if its rows are in very different units, it may be only badly \
+         scaled: equilibrate them",
         path.display()
     )]
     Singular {
