@@ -10,7 +10,7 @@ use std::time::{Duration, Instant};
 use isopile::study::store::{load_records, read_jsonl};
 use isopile::study::{Record, StudySpec};
 
-use crate::util::{Dir, assert_error, stderr};
+use crate::util::{Dir, assert_error, stderr, stdout};
 
 /// Two k_n, two seeds, N = 60: a structure ensemble (count, zeta) and a
 /// response ensemble (count, D_y at every site, maps, both models).
@@ -246,7 +246,21 @@ fn two_shards_merged_equal_the_unsharded_run() {
     }
     let o = d.run(&["study", "merge", "a", "b", "--out", "m"]);
     assert!(o.status.success(), "{}", stderr(&o));
+    assert!(!stderr(&o).contains("torn"), "{}", stderr(&o));
     assert_eq!(std::fs::read(d.join("m/records.jsonl")).unwrap(), *expected);
+    // a shard cut short mid-line: its torn last record is dropped, and said
+    let cut = d.join("b/records.shard-2-of-2.jsonl");
+    let text = std::fs::read_to_string(&cut).unwrap();
+    std::fs::write(&cut, &text[..text.len() - 20]).unwrap();
+    let o = d.run(&["study", "merge", "a", "b", "--out", "mt"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("records.shard-2-of-2.jsonl: line 8 is torn"),
+        "{}",
+        stderr(&o)
+    );
+    assert!(stdout(&o).contains("1 missing"), "{}", stdout(&o));
+    std::fs::write(&cut, &text).unwrap();
     let kept: Vec<String> = std::fs::read_dir(d.join("m/piles"))
         .unwrap()
         .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())

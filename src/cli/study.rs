@@ -89,6 +89,9 @@ pub fn run_cli(a: Args) -> Result<()> {
     match a.command {
         Some(StudyCommand::Merge(m)) => {
             let s = merge(&m.dirs, &m.out)?;
+            for t in &s.torn {
+                say!("warning: {t}");
+            }
             Ok(write_merge_summary(&mut out, &s, &m.out)?)
         }
         Some(StudyCommand::Report(r)) => {

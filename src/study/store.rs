@@ -434,6 +434,9 @@ pub struct MergeSummary {
     pub missing: usize,
     /// Kept piles copied.
     pub piles: usize,
+    /// Torn last lines of the inputs' records and costs, dropped (their
+    /// realizations count as missing and run again on `--resume`).
+    pub torn: Vec<TornLine>,
 }
 
 /// Merge the results directories `inputs` (shards of one study, e.g. from
@@ -458,6 +461,7 @@ pub fn merge(inputs: &[PathBuf], out: &Path) -> Result<MergeSummary> {
         .map_err(StudyError::io("reading", &spec_path))?;
     let mut by_key = BTreeMap::new();
     let mut costs = BTreeMap::new();
+    let mut torn = Vec::new();
     for dir in inputs {
         let s = load_spec(dir)?;
         if s != spec {
@@ -467,11 +471,16 @@ pub fn merge(inputs: &[PathBuf], out: &Path) -> Result<MergeSummary> {
             });
         }
         for path in record_files(dir)? {
-            let (records, _) = read_jsonl::<Record>(&path)?;
+            let (records, t) = read_jsonl_torn::<Record>(&path)?;
+            torn.extend(t);
             insert_records(&mut by_key, records, &path)?;
         }
-        for c in load_costs(dir)? {
-            costs.insert(c.key.clone(), c);
+        for path in files_like(dir, "costs")? {
+            let (c, t) = read_jsonl_torn::<CostRecord>(&path)?;
+            torn.extend(t);
+            for c in c {
+                costs.insert(c.key.clone(), c);
+            }
         }
     }
     std::fs::create_dir_all(out).map_err(StudyError::io("creating", out))?;
@@ -523,6 +532,7 @@ pub fn merge(inputs: &[PathBuf], out: &Path) -> Result<MergeSummary> {
         records: records.len(),
         missing: total.saturating_sub(records.len()),
         piles,
+        torn,
     })
 }
 
