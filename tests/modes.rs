@@ -1,21 +1,24 @@
 //! `isopile modes`: the lowest eigenpairs of K against an independent
 //! dense solve (nalgebra's SymmetricEigen of the assembled K), the dense
-//! path against shift-invert Lanczos, and the CLI outputs.
+//! path against shift-invert Lanczos, a very light disk against an
+//! independent generalized solve, and the CLI outputs.
 
-use isopile::modes::{EigenSolver, Mass, ModeKind, ModesParams, soft_modes};
+use isopile::modes::{EigenSolver, Mass, ModeKind, ModesError, ModesParams, soft_modes};
 use isopile::network::{ContactNetwork, RattlerRule};
-use isopile::pile::{Pile, read_pile};
-use isopile::stiffness::{StiffnessParams, Tangential, assemble};
+use isopile::pile::{Pile, read_pile, write_pile};
+use isopile::stiffness::{Component, Stiffness, StiffnessParams, Tangential, assemble};
+use nalgebra::{DMatrix, DVector};
 
-use crate::util::{Dir, assert_error, data, stdout};
+use crate::util::{Dir, assert_error, data, settled, stderr, stdout};
 
 fn pile(name: &str) -> Pile {
     let f = std::fs::File::open(data(&format!("piles/{name}.json"))).unwrap();
     read_pile(std::io::BufReader::new(f)).unwrap()
 }
 
-/// The lowest `k` eigenvalues of K_ff by nalgebra (dense, all of them).
-fn nalgebra_lowest(p: &Pile, k: usize) -> Vec<f64> {
+/// The assembled stiffness (default model) and the symmetric part of K_ff,
+/// dense.
+fn dense_k(p: &Pile) -> (Stiffness, DMatrix<f64>) {
     let sp = StiffnessParams::default();
     let rule = if sp.frictional(p.law.friction) {
         RattlerRule::Frictional
@@ -30,6 +33,12 @@ fn nalgebra_lowest(p: &Pile, k: usize) -> Vec<f64> {
     } else {
         (&a + a.transpose()) * 0.5
     };
+    (s, a)
+}
+
+/// The lowest `k` eigenvalues of K_ff by nalgebra (dense, all of them).
+fn nalgebra_lowest(p: &Pile, k: usize) -> Vec<f64> {
+    let (_, a) = dense_k(p);
     let mut v: Vec<f64> = a.symmetric_eigenvalues().iter().copied().collect();
     v.sort_by(|a, b| a.total_cmp(b));
     v.truncate(k);
@@ -191,4 +200,173 @@ fn cli_json_keys_and_out_files() {
     assert_error(&o, &["one site"]);
     let o = dir.run(&["modes", pile.to_str().unwrap(), "--site", "99"]);
     assert_error(&o, &["out of range"]);
+}
+
+/// The lowest `k` eigenvalues of K v = lambda M v by nalgebra, each with
+/// the relative accuracy of the reduction used: lambda = 1 / mu with mu the
+/// eigenvalues of B = M^{1/2} K^{-1} M^{1/2} (K positive definite). mu_max
+/// = 1 / lambda_min is resolved to about n eps ||B|| absolute, so the low
+/// lambda to about n eps cond(K) relative, whatever the masses; the badly
+/// scaled M^{-1/2} K M^{-1/2} would lose the digits the tool is tested for.
+fn generalized_lowest(p: &Pile, k: usize) -> (Vec<f64>, f64) {
+    let (s, a) = dense_k(p);
+    let n = a.nrows();
+    let m = DVector::from_fn(n, |q, _| {
+        let (i, c) = s.dofs.owner(q);
+        let d = &p.mobile[i as usize];
+        match c {
+            Component::Theta => 0.5 * d.mass * d.radius * d.radius,
+            _ => d.mass,
+        }
+    });
+    let ev = a.clone().symmetric_eigenvalues();
+    let (lo, hi) = (ev.min(), ev.max());
+    assert!(lo > 0.0, "K must be positive definite here: lowest {lo}");
+    let kinv = a.cholesky().expect("K positive definite").inverse();
+    let sq = m.map(f64::sqrt);
+    let b = DMatrix::from_fn(n, n, |i, j| sq[i] * kinv[(i, j)] * sq[j]);
+    let b = (&b + b.transpose()) * 0.5;
+    let mut lambda: Vec<f64> = b
+        .symmetric_eigenvalues()
+        .iter()
+        .map(|mu| 1.0 / mu)
+        .collect();
+    lambda.sort_by(|a, b| a.total_cmp(b));
+    lambda.truncate(k);
+    (lambda, 10.0 * n as f64 * f64::EPSILON * hi / lo)
+}
+
+/// One interior disk of `p` made `factor` times lighter, and its index.
+fn with_light_disk(p: &Pile, factor: f64) -> (Pile, u32) {
+    let (s, _) = dense_k(p);
+    // the disk with the largest K_xx: well inside the network
+    let (q, _) = (0..s.dofs.n_dof())
+        .filter(|&q| s.dofs.owner(q).1 == Component::Ux)
+        .map(|q| (q, s.ff_dense()[(q, q)]))
+        .fold((0, 0.0), |a, b| if b.1 > a.1 { b } else { a });
+    let i = s.dofs.owner(q).0;
+    let mut light = p.clone();
+    light.mobile[i as usize].mass *= factor;
+    (light, i)
+}
+
+#[test]
+fn a_light_disk_keeps_accurate_eigenvalues_and_no_false_zero_modes() {
+    // frictionless (x, y) and frictional (x, y, theta with I = m R^2 / 2)
+    for (name, base) in [("frictionless", &settled().0), ("frictional", &settled().1)] {
+        let (p, disk) = with_light_disk(base, 1e-8);
+        let (want, slack) = generalized_lowest(&p, 8);
+        for solver in [EigenSolver::Dense, EigenSolver::Lanczos] {
+            let m = soft_modes(
+                &p,
+                &ModesParams {
+                    count: 8,
+                    solver,
+                    ..Default::default()
+                },
+            )
+            .unwrap();
+            // badly scaled: lambda_scale over 1e8 times the lowest mode
+            assert!(m.lambda_scale > 1e8 * want[0], "{name}: {}", m.lambda_scale);
+            let w = m.scaling.as_ref().expect("a scaling warning");
+            assert_eq!(w.disk, disk, "{name} {solver:?}: {w}");
+            for (k, (mode, w)) in m.modes.iter().zip(&want).enumerate() {
+                let rel = (mode.eigenvalue - w).abs() / w;
+                eprintln!(
+                    "{name} {solver:?} mode {k}: {:.12e} vs {w:.12e}, rel {rel:.1e}, residual {:.1e}",
+                    mode.eigenvalue, mode.residual
+                );
+                assert_eq!(mode.kind, ModeKind::Positive, "{name} {solver:?} mode {k}");
+                assert!(
+                    rel <= mode.residual + slack,
+                    "{name} {solver:?} mode {k}: {} vs {w}: rel {rel:e} above its residual {:e}",
+                    mode.eigenvalue,
+                    mode.residual
+                );
+                // the bound says something: a few digits at least
+                assert!(mode.residual < 1e-2, "{name} {solver:?} mode {k}");
+            }
+            if solver == EigenSolver::Dense {
+                assert_eq!((m.spectrum_zero, m.spectrum_negative), (Some(0), Some(0)));
+                let dos = m.dos.as_ref().unwrap();
+                assert_eq!((dos.n_zero, dos.n_negative), (0, 0));
+            }
+        }
+        // the same pile with equal masses has no warning
+        let m = soft_modes(base, &ModesParams::default()).unwrap();
+        assert!(m.scaling.is_none(), "{name}: {:?}", m.scaling);
+    }
+}
+
+#[test]
+fn a_mass_below_round_off_is_refused_and_never_printed() {
+    let (p, disk) = with_light_disk(&settled().0, 1e-300);
+    let e = soft_modes(&p, &ModesParams::default()).unwrap_err();
+    assert!(
+        matches!(e, ModesError::MassRange { disk: d, .. } if d == disk),
+        "{e}"
+    );
+    // K alone does not care
+    let off = soft_modes(
+        &p,
+        &ModesParams {
+            mass: Mass::Off,
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    assert!(
+        off.modes
+            .iter()
+            .all(|m| m.eigenvalue.is_finite() && m.residual.is_finite())
+    );
+    // the CLI: exit 1 naming the disk, no number printed; a light disk warns
+    let dir = Dir::new("modes-light");
+    for (file, pile) in [
+        ("tiny.json", &p),
+        ("light.json", &with_light_disk(&settled().0, 1e-8).0),
+    ] {
+        let mut buf = Vec::new();
+        write_pile(pile, &mut buf).unwrap();
+        dir.write(file, std::str::from_utf8(&buf).unwrap());
+    }
+    for solver in ["dense", "lanczos"] {
+        let o = dir.run(&["modes", "tiny.json", "--solver", solver]);
+        assert_error(&o, &[&format!("mobile disk {disk}"), "--mass off"]);
+        assert!(stdout(&o).is_empty(), "{}", stdout(&o));
+        let o = dir.run(&[
+            "modes",
+            "light.json",
+            "--solver",
+            solver,
+            "--format",
+            "json",
+        ]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        assert!(
+            stderr(&o).contains("badly scaled")
+                && stderr(&o).contains(&format!("mobile disk {disk}")),
+            "{}",
+            stderr(&o)
+        );
+        // every eigenvalue and residual a number (JSON writes null for a
+        // non-finite one), every mode positive
+        let v: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
+        for key in ["eigenvalues", "residual"] {
+            let x = v[key].as_array().unwrap();
+            assert!(
+                x.len() == 10 && x.iter().all(|x| x.is_f64()),
+                "{key}: {x:?}"
+            );
+        }
+        assert!(
+            v["kind"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .all(|k| k == "positive"),
+            "{}",
+            v["kind"]
+        );
+    }
 }

@@ -60,6 +60,9 @@ pub fn run(args: Args) -> Result<()> {
     };
     let m =
         soft_modes(&pile, &params).with_context(|| format!("modes of pile {}", path.display()))?;
+    if let Some(w) = &m.scaling {
+        say!("warning: {}: {w}", path.display());
+    }
     if m.modes.len() < args.count as usize {
         say!(
             "note: --count {} asks for more modes than K_ff has dofs ({}): all {} are reported",

@@ -36,10 +36,39 @@
 //!   $c_k^2 / (d^\top M d)$ of $d$ (all modes together carry 1). Since
 //!   $c_k = v_k^\top f / \lambda_k$, soft modes dominate.
 //!
+//! Each eigenvalue is the Rayleigh quotient $\lambda = v^\top K v / v^\top
+//! M v$ of its computed vector (both solvers), and its `residual`
+//! $\|A y - \lambda y\| / \max(|\lambda|, \lambda_0)$ of the unit vector
+//! $y = M^{1/2} v$ bounds its relative error: $A$ is symmetric, so some
+//! eigenvalue of $A$ lies within $\|A y - \lambda y\|$ of $\lambda$
+//! ($\lambda_0$ is the zero threshold below, in $\lambda$ units).
+//!
 //! Zero and negative eigenvalues are reported, never dropped: a zero
-//! eigenvalue ($|\lambda| \le$ `zero_tol` $\lambda_{scale}$) is a floppy
-//! mode left in the system, a negative one an instability of the
-//! prestressed pile. An unsymmetric $K$ (tangential prestress) has the
+//! eigenvalue is a floppy mode left in the system, a negative one an
+//! instability of the prestressed pile. A floppy mode is a null vector of
+//! $K$ whatever the masses, so the sign is read off $K$ alone, by the
+//! Euclidean Rayleigh quotient of the displacement field,
+//! $\kappa = v^\top K v / v^\top v$ (same sign as $\lambda$): the mode is
+//! zero when $|\kappa| \le \kappa_0 = $ `zero_tol` $\max_q K_{qq}$, negative
+//! when $\kappa < -\kappa_0$. In $\lambda$ units the threshold of a mode
+//! is $\lambda_0 = \kappa_0\, v^\top v / v^\top M v$ (with equal masses
+//! $m$: $\kappa_0 / m \approx$ `zero_tol` $\lambda_{scale}$, with
+//! $\lambda_{scale} = \max_q K_{qq} / M_{qq}$). The dense solver classifies
+//! every eigenvector so (spectrum counts, density of states); Lanczos
+//! classifies the modes it finds, and counts the negative eigenvalues of
+//! the whole spectrum by Sylvester from the pivots of $K$ (also free of
+//! $M$: $A$ and $K$ are congruent), not the zero ones.
+//!
+//! Masses far apart make $A$ badly scaled: a dense solve resolves its
+//! eigenvalues to about $10^{-16} \lambda_{scale}$ absolute, so one very
+//! light disk costs the low modes digits. [`Modes::scaling`] says so when
+//! the lowest non-zero eigenvalue found is below [`SCALING_WARN`]
+//! $\lambda_{scale}$; a mass or moment of inertia below the round-off of
+//! the largest ($M$ singular in double precision) is refused
+//! ([`ModesError::MassRange`]), and a non-finite eigenpair is an error
+//! ([`ModesError::NonFinite`]), never a result.
+//!
+//! An unsymmetric $K$ (tangential prestress) has the
 //! modes of its symmetric part $(K + K^\top)/2$, which governs the elastic
 //! energy $\frac12 q^\top K q$; [`Modes::asymmetry`] says how large the
 //! neglected part is.
@@ -91,6 +120,13 @@ pub enum EigenSolver {
 /// s dense, 0.1 s by Lanczos) go to Lanczos unless asked.
 pub const DENSE_MAX_DOFS: usize = 2500;
 
+/// [`Modes::scaling`] warns when the lowest non-zero $|\lambda|$ found is
+/// below this fraction of $\lambda_{scale} = \max_q K_{qq} / M_{qq}$: the
+/// round-off of the dense solve ($\sim 10^{-16} \lambda_{scale}$) is then
+/// more than $10^{-8}$ of it (the bundled piles sit at $3 \cdot 10^{-6}$ to
+/// $2 \cdot 10^{-4}$).
+pub const SCALING_WARN: Real = 1e-8;
+
 /// Knobs of [`soft_modes`].
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ModesParams {
@@ -106,10 +142,10 @@ pub struct ModesParams {
     pub site: Site,
     /// Ordering and pivot checks of the sparse factorizations.
     pub solve: SolveParams,
-    /// An eigenvalue is zero when $|\lambda| \le$ `zero_tol`
-    /// $\lambda_{scale}$, with $\lambda_{scale} = \max_i K_{ii}/M_{ii}$ (an
-    /// estimate of the largest eigenvalue). Default 1e-10, a little above
-    /// the round-off of a dense solve ($\sim 10^{-13}$).
+    /// A mode is zero when $|\kappa| \le$ `zero_tol` $\max_q K_{qq}$, with
+    /// $\kappa = v^\top K v / v^\top v$ its Euclidean Rayleigh quotient
+    /// (independent of $M$). Default 1e-10, a little above the round-off of
+    /// a dense solve ($\sim 10^{-13}$ of the largest eigenvalue).
     pub zero_tol: Real,
     /// Lanczos: a Ritz pair is converged at relative residual `tol`
     /// (default 1e-10; the Rayleigh quotient that gives $\lambda$ is then
@@ -138,15 +174,27 @@ impl Default for ModesParams {
 /// The sign of an eigenvalue.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum ModeKind {
-    /// $\lambda < -$ `zero_tol` $\lambda_{scale}$: unstable under the prestress.
+    /// $\kappa < -$ `zero_tol` $\max_q K_{qq}$: unstable under the prestress.
     Negative,
-    /// $|\lambda| \le$ `zero_tol` $\lambda_{scale}$: a floppy mode.
+    /// $|\kappa| \le$ `zero_tol` $\max_q K_{qq}$: a floppy mode.
     Zero,
     /// A stable mode.
     Positive,
 }
 
 impl ModeKind {
+    /// The kind of a mode of Euclidean Rayleigh quotient `kappa`
+    /// ($v^\top K v / v^\top v$) at threshold `zero` ($\kappa_0$).
+    pub fn of(kappa: Real, zero: Real) -> Self {
+        if kappa < -zero {
+            ModeKind::Negative
+        } else if kappa <= zero {
+            ModeKind::Zero
+        } else {
+            ModeKind::Positive
+        }
+    }
+
     /// `negative`, `zero` or `positive`.
     pub fn as_str(self) -> &'static str {
         match self {
@@ -160,9 +208,13 @@ impl ModeKind {
 /// One eigenpair.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Mode {
-    /// $\lambda$ ($= \omega^2$ with mass on).
+    /// $\lambda$ ($= \omega^2$ with mass on): the Rayleigh quotient
+    /// $v^\top K v / v^\top M v$.
     pub eigenvalue: Real,
-    /// Its sign.
+    /// $\kappa = v^\top K v / v^\top v$, free of $M$ (= $\lambda$ with mass
+    /// off).
+    pub stiffness_quotient: Real,
+    /// Its sign, from $\kappa$.
     pub kind: ModeKind,
     /// Participation ratio $P \in [1/N, 1]$.
     pub participation: Real,
@@ -172,8 +224,11 @@ pub struct Mode {
     pub push_coefficient: Option<Real>,
     /// $c^2 / (d^\top M d)$: the fraction of $d$ this mode carries.
     pub push_overlap: Option<Real>,
-    /// Backward error $\|A y - \lambda y\| / \lambda_{scale}$ of the unit
-    /// vector $y = M^{1/2} v$.
+    /// Relative error bound $\|A y - \lambda y\| / \max(|\lambda|,
+    /// \lambda_0)$ of the unit vector $y = M^{1/2} v$: some eigenvalue of
+    /// $A$ lies within `residual` $\max(|\lambda|, \lambda_0)$ of
+    /// $\lambda$, with $\lambda_0 =$ `zero_tol` $\max_q K_{qq}\, v^\top v /
+    /// v^\top M v$ the zero threshold of this shape.
     pub residual: Real,
     /// $(v_x, v_y, v_\theta)$ per mobile disk (0 for rattlers),
     /// normalized $v^\top M v = 1$.
@@ -274,14 +329,22 @@ pub struct Modes {
     pub symmetric: bool,
     /// $\|K - K^\top\|_F / \|K + K^\top\|_F$ (0 when symmetric).
     pub asymmetry: Real,
-    /// $\lambda_{scale} = \max_i K_{ii} / M_{ii}$.
+    /// $\lambda_{scale} = \max_q K_{qq} / M_{qq}$.
     pub lambda_scale: Real,
-    /// Negative eigenvalues in the whole spectrum (dense: counted;
-    /// Lanczos: Sylvester's count from the pivots of $K$), `None` when
-    /// $K$ is singular and the count is not defined by the pivots.
+    /// The zero threshold $\kappa_0 =$ `zero_tol` $\max_q K_{qq}$ of
+    /// [`Mode::stiffness_quotient`].
+    pub zero_threshold: Real,
+    /// Negative eigenvalues in the whole spectrum (dense: $\kappa <
+    /// -\kappa_0$ counted over all eigenvectors; Lanczos: Sylvester's count
+    /// from the pivots of $K$), `None` when $K$ is singular and the count
+    /// is not defined by the pivots.
     pub spectrum_negative: Option<usize>,
-    /// Zero eigenvalues in the whole spectrum (dense only).
+    /// Zero eigenvalues ($|\kappa| \le \kappa_0$) in the whole spectrum
+    /// (dense only).
     pub spectrum_zero: Option<usize>,
+    /// Set when the mass-weighted problem is badly scaled (see
+    /// [`SCALING_WARN`]).
+    pub scaling: Option<MassScaling>,
     /// The push response, or why there is none.
     pub push: Result<PushOverlap, NoPush>,
     /// Density of states (dense only).
@@ -292,6 +355,45 @@ pub struct Modes {
     pub dofs: DofMap,
     /// Stage times.
     pub timings: ModesTimings,
+}
+
+/// The warning of a badly scaled mass-weighted problem: the lowest non-zero
+/// eigenvalue found is below [`SCALING_WARN`] $\lambda_{scale}$.
+#[derive(Clone, Debug, PartialEq)]
+pub struct MassScaling {
+    /// The mobile disk of the largest $K_{qq} / M_{qq}$.
+    pub disk: u32,
+    /// Its mass.
+    pub mass: Real,
+    /// Its radius.
+    pub radius: Real,
+    /// The median mass of the disks in the system.
+    pub median_mass: Real,
+    /// $\lambda_{scale} = \max_q K_{qq} / M_{qq}$ (reached at `disk`).
+    pub lambda_scale: Real,
+    /// The lowest non-zero $|\lambda|$ found.
+    pub lowest: Real,
+}
+
+impl std::fmt::Display for MassScaling {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "K v = omega^2 M v is badly scaled: lambda_scale = max K_qq / M_qq = {:.3e} at mobile disk {} \
+             (mass {:.3e}, radius {:.3e}; median mass {:.3e}) is {:.1e} times the lowest non-zero eigenvalue \
+             found ({:.6e}): the round-off of the solve, of order 1e-16 lambda_scale, is {:.1e} of it, so the \
+             low eigenvalues may keep only a few digits (each mode's residual bounds its relative error); \
+             check the masses' units, or use --mass off",
+            self.lambda_scale,
+            self.disk,
+            self.mass,
+            self.radius,
+            self.median_mass,
+            self.lambda_scale / self.lowest,
+            self.lowest,
+            Real::EPSILON * self.lambda_scale / self.lowest,
+        )
+    }
 }
 
 /// Why the modes could not be computed.
@@ -316,6 +418,31 @@ pub enum ModesError {
     /// The dense eigensolver failed.
     #[error("dense eigendecomposition did not converge")]
     Dense,
+    /// A mass or moment of inertia of the system is at or below the
+    /// round-off of the largest one: $M$ is singular in double precision.
+    #[error(
+        "mobile disk {disk} (mass {mass:e}, radius {radius:e}) has a mass or moment of inertia {ratio:.1e} times \
+         the largest in the system, below double-precision round-off: K v = omega^2 M v cannot be resolved; \
+         check the masses' units, or use --mass off"
+    )]
+    MassRange {
+        /// The mobile disk of the smallest mass or moment of inertia.
+        disk: u32,
+        /// Its mass.
+        mass: Real,
+        /// Its radius.
+        radius: Real,
+        /// Its smallest $M_{qq}$ over the largest.
+        ratio: Real,
+    },
+    /// A number of the eigenproblem over- or underflowed.
+    #[error(
+        "{what} is not finite in double precision: check the units of the masses and stiffnesses, or use --mass off"
+    )]
+    NonFinite {
+        /// Which number.
+        what: String,
+    },
     /// Lanczos did not converge.
     #[error(
         "shift-invert Lanczos did not converge: {converged} of {wanted} eigenpairs after {restarts} restarts; \
@@ -427,11 +554,31 @@ pub fn soft_modes(pile: &Pile, params: &ModesParams) -> Result<Modes, ModesError
             }
         })
         .collect();
+    let disk_of = |q: usize| k.dofs.owner(q).0;
+    if params.mass == Mass::On {
+        let lightest = (0..n).min_by(|&a, &b| mass[a].total_cmp(&mass[b]));
+        let heaviest = mass.iter().fold(0.0, |a: Real, &m| a.max(m));
+        if let Some(q) = lightest.filter(|&q| mass[q] <= Real::EPSILON * heaviest) {
+            let d = &pile.mobile[disk_of(q) as usize];
+            return Err(ModesError::MassRange {
+                disk: disk_of(q),
+                mass: d.mass,
+                radius: d.radius,
+                ratio: mass[q] / heaviest,
+            });
+        }
+    }
     let diag = solve::diagonal(ks.as_ref());
-    let lambda_scale = diag
-        .iter()
-        .zip(&mass)
-        .fold(0.0, |a: Real, (d, m)| a.max(d / m));
+    // lambda_scale = max K_qq / M_qq, and the dof where it is reached
+    let (scale_dof, lambda_scale) = (0..n)
+        .map(|q| (q, diag[q] / mass[q]))
+        .fold((0, 0.0), |a, b| if b.1 > a.1 { b } else { a });
+    if !lambda_scale.is_finite() {
+        return Err(ModesError::NonFinite {
+            what: "lambda_scale = max K_qq / M_qq".into(),
+        });
+    }
+    let zero = params.zero_tol * diag.iter().fold(0.0, |a: Real, &d| a.max(d));
     let assembly = t.elapsed();
 
     let t = Instant::now();
@@ -442,7 +589,6 @@ pub fn soft_modes(pile: &Pile, params: &ModesParams) -> Result<Modes, ModesError
         EigenSolver::Auto => n <= DENSE_MAX_DOFS,
     };
     let inv_sqrt_m: Vec<Real> = mass.iter().map(|m| 1.0 / m.sqrt()).collect();
-    let zero = params.zero_tol * lambda_scale;
     // (eigenvalue, unit vector y = M^{1/2} v) pairs, ascending
     let (pairs, solver, spectrum_negative, spectrum_zero, dos) = if use_dense {
         let kr = ks.as_ref();
@@ -455,15 +601,30 @@ pub fn soft_modes(pile: &Pile, params: &ModesParams) -> Result<Modes, ModesError
         let evd = a
             .self_adjoint_eigen(Side::Lower)
             .map_err(|_| ModesError::Dense)?;
-        let s = evd.S().column_vector();
         let u = evd.U();
-        let values: Vec<Real> = (0..n).map(|i| s[i]).collect();
-        let pairs: Vec<(Real, Vec<Real>)> = (0..count)
-            .map(|c| (values[c], (0..n).map(|i| u[(i, c)]).collect()))
+        let column = |c: usize| -> Vec<Real> { (0..n).map(|i| u[(i, c)]).collect() };
+        // the Rayleigh quotients and kinds of every eigenvector, ascending
+        let mut all: Vec<(Real, ModeKind, usize)> = (0..n)
+            .map(|c| {
+                let q = quotients(&ks, &inv_sqrt_m, &column(c));
+                (q.lambda, ModeKind::of(q.kappa, zero), c)
+            })
             .collect();
-        let n_neg = values.iter().filter(|&&v| v < -zero).count();
-        let n_zero = values.iter().filter(|&&v| v.abs() <= zero).count();
-        let dos = density_of_states(&values, zero, params.dos_bins);
+        if all.iter().any(|a| !a.0.is_finite()) {
+            return Err(ModesError::NonFinite {
+                what: "an eigenvalue of the dense solve".into(),
+            });
+        }
+        all.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let pairs: Vec<EigenPair> = all[..count]
+            .iter()
+            .map(|&(l, _, c)| (l, column(c)))
+            .collect();
+        let values: Vec<Real> = all.iter().map(|a| a.0).collect();
+        let kinds: Vec<ModeKind> = all.iter().map(|a| a.1).collect();
+        let n_neg = kinds.iter().filter(|&&k| k == ModeKind::Negative).count();
+        let n_zero = kinds.iter().filter(|&&k| k == ModeKind::Zero).count();
+        let dos = density_of_states(&values, &kinds, params.dos_bins);
         (
             pairs,
             SolverUsed::Dense,
@@ -525,10 +686,10 @@ pub fn soft_modes(pile: &Pile, params: &ModesParams) -> Result<Modes, ModesError
         .as_ref()
         .ok()
         .map(|d| d.iter().zip(&mass).map(|(x, m)| m * x * x).sum::<Real>());
-    let kr = ks.as_ref();
     let mut modes = Vec::with_capacity(pairs.len());
-    for (lambda, y) in &pairs {
-        let v: Vec<Real> = y.iter().zip(&inv_sqrt_m).map(|(y, s)| y * s).collect();
+    for (index, (_, y)) in pairs.iter().enumerate() {
+        let q = quotients(&ks, &inv_sqrt_m, y);
+        let v = &q.v;
         // per-disk and per-component shares of y.y = v^T M v = 1
         let mut w = vec![0.0; pile.mobile.len()];
         let mut share = [0.0; 3];
@@ -553,14 +714,14 @@ pub fn soft_modes(pile: &Pile, params: &ModesParams) -> Result<Modes, ModesError
             0.0
         };
         share.iter_mut().for_each(|s| *s /= total);
-        // residual of A y = lambda y
-        let kv = solve::mul(&ks, &v);
-        let mut r2 = 0.0;
-        for q in 0..n {
-            let r = inv_sqrt_m[q] * kv[q] - lambda * y[q];
-            r2 += r * r;
+        // relative to |lambda|, or to the zero threshold in lambda units
+        let lambda0 = zero * q.vv / q.yy;
+        let residual = q.residual / q.lambda.abs().max(lambda0);
+        if !(q.lambda.is_finite() && residual.is_finite()) {
+            return Err(ModesError::NonFinite {
+                what: format!("eigenpair {index} (eigenvalue or residual)"),
+            });
         }
-        let _ = kr;
         let (c, f) = match (&push, d_norm2) {
             (Ok(d), Some(dn)) => {
                 let c: Real = (0..n).map(|q| v[q] * mass[q] * d[q]).sum();
@@ -569,22 +730,38 @@ pub fn soft_modes(pile: &Pile, params: &ModesParams) -> Result<Modes, ModesError
             _ => (None, None),
         };
         modes.push(Mode {
-            eigenvalue: *lambda,
-            kind: if *lambda < -zero {
-                ModeKind::Negative
-            } else if lambda.abs() <= zero {
-                ModeKind::Zero
-            } else {
-                ModeKind::Positive
-            },
+            eigenvalue: q.lambda,
+            stiffness_quotient: q.kappa,
+            kind: ModeKind::of(q.kappa, zero),
             participation,
             share,
             push_coefficient: c,
             push_overlap: f,
-            residual: r2.sqrt() / lambda_scale,
+            residual,
             shape,
         });
     }
+    let lowest = modes
+        .iter()
+        .filter(|m| m.kind != ModeKind::Zero)
+        .fold(Real::INFINITY, |a, m| a.min(m.eigenvalue.abs()));
+    let scaling = (params.mass == Mass::On && lowest < SCALING_WARN * lambda_scale).then(|| {
+        let disk = disk_of(scale_dof);
+        let mut masses: Vec<Real> = (0..pile.mobile.len())
+            .filter(|&i| k.dofs.dof(i as u32, Component::Ux).is_some())
+            .map(|i| pile.mobile[i].mass)
+            .collect();
+        masses.sort_by(Real::total_cmp);
+        let d = &pile.mobile[disk as usize];
+        MassScaling {
+            disk,
+            mass: d.mass,
+            radius: d.radius,
+            median_mass: masses[masses.len() / 2],
+            lambda_scale,
+            lowest,
+        }
+    });
     let push = match (push, d_norm2) {
         (Ok(_), Some(0.0)) => Err(NoPush::MovesNothing { site }),
         (Ok(_), Some(dn)) => Ok(PushOverlap {
@@ -605,8 +782,10 @@ pub fn soft_modes(pile: &Pile, params: &ModesParams) -> Result<Modes, ModesError
         symmetric: k.symmetric,
         asymmetry,
         lambda_scale,
+        zero_threshold: zero,
         spectrum_negative,
         spectrum_zero,
+        scaling,
         push,
         dos,
         rattlers: network.rattler_ids(),
@@ -619,16 +798,17 @@ pub fn soft_modes(pile: &Pile, params: &ModesParams) -> Result<Modes, ModesError
     })
 }
 
-/// The density of states of `values` (eigenvalues $\lambda$) in
-/// $\omega = \sqrt\lambda$: `bins` equal bins from 0 to the largest
-/// $\omega$; zero ($|\lambda| \le$ `zero`) and negative eigenvalues are
+/// The density of states of `values` (eigenvalues $\lambda$, of kinds
+/// `kinds`) in $\omega = \sqrt\lambda$: `bins` equal bins from 0 to the
+/// largest $\omega$ of the positive ones; zero and negative eigenvalues are
 /// counted apart.
-pub fn density_of_states(values: &[Real], zero: Real, bins: usize) -> Dos {
+pub fn density_of_states(values: &[Real], kinds: &[ModeKind], bins: usize) -> Dos {
     let bins = bins.max(1);
     let omega: Vec<Real> = values
         .iter()
-        .filter(|&&v| v > zero)
-        .map(|v| v.sqrt())
+        .zip(kinds)
+        .filter(|(_, k)| **k == ModeKind::Positive)
+        .map(|(v, _)| v.sqrt())
         .collect();
     let top = omega.iter().fold(0.0, |a: Real, &w| a.max(w));
     let width = if top > 0.0 { top / bins as Real } else { 1.0 };
@@ -641,8 +821,47 @@ pub fn density_of_states(values: &[Real], zero: Real, bins: usize) -> Dos {
     Dos {
         edges,
         counts,
-        n_zero: values.iter().filter(|&&v| v.abs() <= zero).count(),
-        n_negative: values.iter().filter(|&&v| v < -zero).count(),
+        n_zero: kinds.iter().filter(|&&k| k == ModeKind::Zero).count(),
+        n_negative: kinds.iter().filter(|&&k| k == ModeKind::Negative).count(),
+    }
+}
+
+/// The quadratic forms of a unit vector $y = M^{1/2} v$.
+struct Quotients {
+    /// $v = M^{-1/2} y$.
+    v: Vec<Real>,
+    /// $v^\top v$.
+    vv: Real,
+    /// $y^\top y$ (1 up to round-off).
+    yy: Real,
+    /// $\lambda = v^\top K v / y^\top y$ (the Rayleigh quotient of $A$).
+    lambda: Real,
+    /// $\kappa = v^\top K v / v^\top v$ (that of $K$).
+    kappa: Real,
+    /// $\|A y - \lambda y\|$.
+    residual: Real,
+}
+
+fn quotients(k: &SparseColMat<usize, Real>, inv_sqrt_m: &[Real], y: &[Real]) -> Quotients {
+    let v: Vec<Real> = y.iter().zip(inv_sqrt_m).map(|(y, s)| y * s).collect();
+    let kv = solve::mul(k, &v);
+    let dot = |a: &[Real], b: &[Real]| -> Real { a.iter().zip(b).map(|(x, y)| x * y).sum() };
+    let (vkv, vv, yy) = (dot(&v, &kv), dot(&v, &v), dot(y, y));
+    let lambda = vkv / yy;
+    let residual = kv
+        .iter()
+        .zip(inv_sqrt_m)
+        .zip(y)
+        .map(|((kv, s), y)| (s * kv - lambda * y).powi(2))
+        .sum::<Real>()
+        .sqrt();
+    Quotients {
+        v,
+        vv,
+        yy,
+        lambda,
+        kappa: vkv / vv,
+        residual,
     }
 }
 
@@ -726,16 +945,11 @@ fn lanczos_lowest(
         });
     }
     // Rayleigh quotients with K itself: lambda = y^T A y
-    let mut pairs: Vec<(Real, Vec<Real>)> = out
+    let inv_sqrt_m: Vec<Real> = sqrt_m.iter().map(|s| 1.0 / s).collect();
+    let mut pairs: Vec<EigenPair> = out
         .vectors
         .into_iter()
-        .map(|y| {
-            let v: Vec<Real> = y.iter().zip(&sqrt_m).map(|(y, s)| y / s).collect();
-            let kv = solve::mul(k, &v);
-            let num: Real = v.iter().zip(&kv).map(|(a, b)| a * b).sum();
-            let den: Real = y.iter().map(|a| a * a).sum();
-            (num / den, y)
-        })
+        .map(|y| (quotients(k, &inv_sqrt_m, &y).lambda, y))
         .collect();
     pairs.sort_by(|a, b| a.0.total_cmp(&b.0));
     // Sylvester check just above the highest mode found
@@ -828,7 +1042,12 @@ mod tests {
 
     #[test]
     fn density_of_states_counts_zero_and_negative_apart() {
-        let d = density_of_states(&[-1.0, 0.0, 1e-14, 0.25, 4.0, 4.0], 1e-10, 2);
+        use ModeKind::*;
+        let d = density_of_states(
+            &[-1.0, 0.0, 1e-14, 0.25, 4.0, 4.0],
+            &[Negative, Zero, Zero, Positive, Positive, Positive],
+            2,
+        );
         assert_eq!((d.n_negative, d.n_zero), (1, 2));
         assert_eq!(d.counts, vec![1, 2]);
         assert_eq!(d.edges, vec![0.0, 1.0, 2.0]);

@@ -182,9 +182,10 @@ pub fn modes_table(w: &mut impl Write, path: &Path, m: &Modes) -> Result<()> {
     let count = |v: Option<usize>| v.map_or("unknown".to_string(), |v| v.to_string());
     writeln!(
         w,
-        "spectrum    negative {}, zero {} (|lambda| <= 1e-10 lambda_scale, lambda_scale = {:.3e})",
+        "spectrum    negative {}, zero {} (|v^T K v| / v^T v <= {:.3e} = 1e-10 max K_qq), lambda_scale = {:.3e}",
         count(m.spectrum_negative),
         count(m.spectrum_zero),
+        m.zero_threshold,
         m.lambda_scale
     )?;
     match &m.push {
