@@ -370,3 +370,30 @@ fn a_mass_below_round_off_is_refused_and_never_printed() {
         );
     }
 }
+
+#[test]
+fn auto_hands_a_badly_scaled_pile_to_lanczos() {
+    // a disk 1e-15 times lighter: the dense solve resolves eigenvalues only
+    // to ~1e-16 lambda_scale, about the size of the lowest mode
+    let (p, _) = with_light_disk(&settled().0, 1e-15);
+    let (want, _) = generalized_lowest(&p, 3);
+    let m = soft_modes(
+        &p,
+        &ModesParams {
+            count: 3,
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    assert!(
+        matches!(m.solver, isopile::modes::SolverUsed::Lanczos { .. }),
+        "{:?}",
+        m.solver
+    );
+    assert!(m.scaling.is_some());
+    for (mode, w) in m.modes.iter().zip(&want) {
+        let rel = (mode.eigenvalue - w).abs() / w;
+        assert!(rel < 1e-6, "{} vs {w}: rel {rel:e}", mode.eigenvalue);
+        assert_eq!(mode.kind, ModeKind::Positive);
+    }
+}

@@ -527,7 +527,30 @@ fn shifted(k: &SparseColMat<usize, Real>, m: &[Real], sigma: Real) -> SparseColM
 
 /// The lowest eigenpairs of the pile's stiffness, their statistics, their
 /// overlap with the push response, and (dense) the density of states.
+///
+/// With [`EigenSolver::Auto`], a dense solve whose mass-weighted problem
+/// is badly scaled ([`Modes::scaling`]) is done again by shift-invert
+/// Lanczos: the dense solve resolves eigenvalues only to about
+/// $10^{-16} \lambda_{scale}$ absolute, Lanczos on $K - \sigma M$ each low
+/// eigenvalue to its own size (the spectrum counts and the density of
+/// states, dense only, are then not given).
 pub fn soft_modes(pile: &Pile, params: &ModesParams) -> Result<Modes, ModesError> {
+    let m = soft_modes_by(pile, params)?;
+    if params.solver == EigenSolver::Auto
+        && matches!(m.solver, SolverUsed::Dense)
+        && m.scaling.is_some()
+    {
+        let lanczos = ModesParams {
+            solver: EigenSolver::Lanczos,
+            ..*params
+        };
+        return soft_modes_by(pile, &lanczos);
+    }
+    Ok(m)
+}
+
+/// [`soft_modes`] by the solver `params.solver` chooses, as it is.
+fn soft_modes_by(pile: &Pile, params: &ModesParams) -> Result<Modes, ModesError> {
     let site = match params.site {
         Site::All => {
             return Err(ModesError::AllSites);
@@ -633,7 +656,13 @@ pub fn soft_modes(pile: &Pile, params: &ModesParams) -> Result<Modes, ModesError
             Some(dos),
         )
     } else {
-        let (pairs, solver) = lanczos_lowest(&ks, &mass, count, lambda_scale, params)?;
+        // NOTE: the shift's scale is the stiffness over the largest mass,
+        // not lambda_scale: one very light disk makes lambda_scale huge, and
+        // a shift of 1e-8 of it would swamp the low modes (all 1/(lambda -
+        // sigma) alike); with equal masses the two are the same
+        let heaviest = mass.iter().fold(0.0, |a: Real, &m| a.max(m));
+        let shift_scale = diag.iter().fold(0.0, |a: Real, &d| a.max(d)) / heaviest;
+        let (pairs, solver) = lanczos_lowest(&ks, &mass, count, shift_scale, params)?;
         // Sylvester: negative pivots of K = negative eigenvalues of A
         let spectrum_negative = solve::analyze_ordered(
             ks.as_ref(),
@@ -869,12 +898,14 @@ fn quotients(k: &SparseColMat<usize, Real>, inv_sqrt_m: &[Real], y: &[Real]) -> 
 type EigenPair = (Real, Vec<Real>);
 
 /// Shift-invert Lanczos for the `count` lowest eigenpairs of
-/// $K v = \lambda M v$: unit vectors $y = M^{1/2} v$, ascending.
+/// $K v = \lambda M v$: unit vectors $y = M^{1/2} v$, ascending. The first
+/// shift is $\sigma = -10^{-8}$ `scale`, `scale` the size of the upper
+/// spectrum of the heavy disks ($\max_q K_{qq} / \max_q M_{qq}$).
 fn lanczos_lowest(
     k: &SparseColMat<usize, Real>,
     mass: &[Real],
     count: usize,
-    lambda_scale: Real,
+    scale: Real,
     params: &ModesParams,
 ) -> Result<(Vec<EigenPair>, SolverUsed), ModesError> {
     let n = mass.len();
@@ -892,7 +923,7 @@ fn lanczos_lowest(
         ..params.solve
     };
     // lower the shift until no eigenvalue lies below it
-    let mut sigma = -1e-8 * lambda_scale;
+    let mut sigma = -1e-8 * scale;
     let mut tries = 0;
     let (factor, ksig) = loop {
         let ksig = shifted(k, mass, sigma);
@@ -956,7 +987,7 @@ fn lanczos_lowest(
     let below_check = match pairs.last() {
         Some(&(top, _)) => {
             let gap = (top - sigma).abs();
-            let tau = top + 1e-6 * gap.max(1e-12 * lambda_scale);
+            let tau = top + 1e-6 * gap.max(1e-12 * scale);
             let kt = shifted(k, mass, tau);
             solve::factorize(&analysis, kt.as_ref(), &sp)
                 .map(|f| f.pivots.n_negative)
