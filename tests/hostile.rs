@@ -2007,3 +2007,51 @@ fn count_with_an_output_that_cannot_be_written_prints_no_report() {
         stdout(&before)
     );
 }
+
+#[test]
+fn settle_and_draw_options_hold_as_given_or_are_refused() {
+    let d = dir_with("options-as-given", "p.json", &text(&frictionless()));
+    // the max_time guard ends the run at max_time, not a check interval on
+    refuse(
+        &d,
+        &[
+            "settle",
+            "--n",
+            "10",
+            "--width",
+            "4",
+            "--kn",
+            "1e3",
+            "--max-time",
+            "0.5",
+            "-q",
+            "-o",
+            "s.json",
+        ],
+        &["max_time = 0.5", "stopped at t = 0.50"],
+    );
+    // the integrator is a choice of the viscous equation only: a Newtonian
+    // pile must not record one it did not use
+    refuse(
+        &d,
+        &[
+            "settle",
+            "--n",
+            "10",
+            "--width",
+            "4",
+            "--integrator",
+            "implicit",
+            "-q",
+            "-o",
+            "s.json",
+        ],
+        &["integrator", "implicit", "viscous"],
+    );
+    std::fs::create_dir(d.join("pics")).unwrap();
+    refuse(
+        &d,
+        &["draw", "p.json", "-o", "pics"],
+        &["pics", "is a directory"],
+    );
+}

@@ -214,11 +214,19 @@ fn a_killed_study_resumes_to_the_same_results_file() {
         "out",
         "--quiet",
         "--resume",
+        "--jobs",
+        "5000",
     ]);
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(
         crate::util::stdout(&o).contains(&format!("{} already done", partial.len())),
         "nothing finished is recomputed"
+    );
+    // the threads it ran on: one per pending realization at most
+    assert!(
+        stdout(&o).contains(&format!("on {} thread(s)", 16 - partial.len())),
+        "{}",
+        stdout(&o)
     );
     assert_eq!(std::fs::read(&records_file).unwrap(), *expected);
 }
@@ -261,6 +269,12 @@ fn two_shards_merged_equal_the_unsharded_run() {
     );
     assert!(stdout(&o).contains("1 missing"), "{}", stdout(&o));
     std::fs::write(&cut, &text).unwrap();
+    // a results directory whose only record is torn: said, not just empty
+    std::fs::create_dir(d.join("t")).unwrap();
+    std::fs::copy(d.join("a/spec.toml"), d.join("t/spec.toml")).unwrap();
+    std::fs::write(d.join("t/records.jsonl"), "{\"index\":3,\"key\":\"struc").unwrap();
+    let o = d.run(&["study", "report", "t"]);
+    assert_error(&o, &["no finished realizations", "line 1 is torn"]);
     let kept: Vec<String> = std::fs::read_dir(d.join("m/piles"))
         .unwrap()
         .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())

@@ -179,7 +179,7 @@ fn run_study(a: RunArgs, out: &mut impl Write) -> Result<()> {
     });
     bar.finish_and_clear();
     let summary = summary?;
-    write_run_summary(out, &summary, jobs, &dir)?;
+    write_run_summary(out, &summary, &dir)?;
     out.flush()?;
     // failed realizations: their records are written, the run's status is 1
     Ok(summary.check()?)

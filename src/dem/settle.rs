@@ -253,9 +253,12 @@ pub fn settle_system_from<F: FrictionModel, I: Integrator>(
     let mut steps = steps_done;
     let mut check = StopCheck::new(rule, stop_ke, max_time);
     let bound = integrator.energy_bound(sys);
+    // the last check comes at max_time, not up to a check interval after it
+    let last = (max_time / dt).ceil() as u64;
     loop {
-        integrator.steps(sys, dt, check_steps);
-        steps += check_steps;
+        let chunk = check_steps.min(last.saturating_sub(steps).max(1));
+        integrator.steps(sys, dt, chunk);
+        steps += chunk;
         let time = steps as Real * dt;
         let max_ke = checked_max_kinetic_energy(sys, integrator, time, dt)?;
         if let Some(b) = bound.filter(|&b| max_ke > b) {

@@ -186,6 +186,9 @@ pub enum DrawError {
         /// Its extension (empty if none).
         ext: String,
     },
+    /// The output is a directory.
+    #[error("output {} (-o) is a directory: name a .png or .svg file", .0.display())]
+    IsDirectory(PathBuf),
     /// The output file's directory does not exist.
     #[error("output {} (-o): the directory {} does not exist", path.display(), dir.display())]
     Directory {
@@ -553,6 +556,9 @@ impl Drawn {
 /// Check that `path` can take a picture: a `.png` or `.svg` name in a
 /// directory that exists. Returns the format.
 pub fn check_output(path: &Path) -> Result<PictureFormat, DrawError> {
+    if path.is_dir() {
+        return Err(DrawError::IsDirectory(path.to_path_buf()));
+    }
     let format = PictureFormat::from_path(path).ok_or_else(|| DrawError::Format {
         path: path.to_path_buf(),
         ext: path

@@ -168,6 +168,13 @@ impl Recipe {
                 }
             }
         }
+        if self.dynamics == Dynamics::Newtonian && self.integrator != Integration::Auto {
+            return bad(
+                "integrator",
+                self.integrator.as_str(),
+                "applies to dynamics = \"viscous\" only: the Newtonian step is velocity Verlet",
+            );
+        }
         if self.dynamics == Dynamics::Viscous {
             // NOTE: with contact dashpots the viscous velocity v = F(v)/gamma
             // is an implicit equation in v, which the explicit step iterates;
@@ -220,8 +227,9 @@ impl Recipe {
                 "k_n",
                 self.k_n,
                 format!(
-                    "is too soft for {layers:.0} layers of disks (n / width): the bottom contacts \
+                    "is too soft for {} layers of disks (n / width): the bottom contacts \
                      would overlap by about a radius; use k_n >= {:.0} m0 g/sigma0",
+                    (100.0 * layers).round() / 100.0,
                     (2.0 * layers).ceil()
                 ),
             );

@@ -112,7 +112,8 @@ pub fn md_check(
     // disk, or --dt), not for a stiff pile at its usual step.
     let work = p.max_time / p.dt * pile.mobile.len() as Real;
     let usual = 0.05 * (MIN_MASS / k_n).sqrt();
-    if work > LONG_PUSH_WORK && p.dt < 0.1 * usual && p.dynamics == Dynamics::Newtonian {
+    let valid = p.dt.is_finite() && p.dt > 0.0 && p.max_time.is_finite();
+    if valid && work > LONG_PUSH_WORK && p.dt < 0.1 * usual && p.dynamics == Dynamics::Newtonian {
         warn(format!(
             "each relaxation of this push may take up to {:.1e} steps of dt = {:e} for {} disks \
              (max_time = {}): hours, with nothing printed meanwhile; a dt this small comes from \

@@ -138,9 +138,19 @@ pub enum StudyError {
         /// Its error.
         error: String,
     },
-    /// `study report` of a results directory that holds no record yet.
-    #[error("{} holds no finished realizations", .0.display())]
-    NoRecords(PathBuf),
+    /// `study report` of a results directory that holds no record yet
+    /// (and the torn last lines dropped, if any).
+    #[error(
+        "{} holds no finished realizations{}",
+        dir.display(),
+        torn.iter().map(|t| format!(" ({t})")).collect::<String>()
+    )]
+    NoRecords {
+        /// The results directory.
+        dir: PathBuf,
+        /// Torn last lines of its records files, dropped.
+        torn: Vec<super::store::TornLine>,
+    },
     /// The merge target is a file.
     #[error("merge target {} is a file, not a directory", .0.display())]
     MergeIntoFile(PathBuf),

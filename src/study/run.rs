@@ -64,6 +64,9 @@ pub struct RunSummary {
     pub cpu_seconds: f64,
     /// Wall time of the run, seconds.
     pub wall_seconds: f64,
+    /// Worker threads the run used: `--jobs`, at most [`MAX_JOBS`] and
+    /// at most one per pending realization.
+    pub threads: usize,
 }
 
 /// Reported to the caller as realizations start and finish.
@@ -199,6 +202,7 @@ pub fn run(
         first_error: first_error.map(|(_, key, e)| (key, e)),
         cpu_seconds: cpu,
         wall_seconds: t0.elapsed().as_secs_f64(),
+        threads,
     })
 }
 
@@ -451,6 +455,7 @@ mod tests {
             }),
             cpu_seconds: 0.0,
             wall_seconds: 0.0,
+            threads: 1,
         }
     }
 

@@ -523,7 +523,12 @@ impl EnsembleSpec {
             max_time: self.max_time.unwrap_or(d.max_time),
             finish: self.finish.unwrap_or(d.finish),
             finish_from: self.finish_from,
-            integrator: self.integrator.unwrap_or(d.integrator),
+            // the key is of the viscous procedures; the Newtonian step is
+            // velocity Verlet
+            integrator: match p.dynamics {
+                Dynamics::Viscous => self.integrator.unwrap_or(d.integrator),
+                Dynamics::Newtonian => d.integrator,
+            },
             ..d
         }
     }

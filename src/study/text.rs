@@ -43,13 +43,8 @@ pub fn write_plan(
     )
 }
 
-/// What a run did on `jobs` threads, and where its results are.
-pub fn write_run_summary(
-    w: &mut impl Write,
-    s: &RunSummary,
-    jobs: usize,
-    dir: &Path,
-) -> io::Result<()> {
+/// What a run did (and on how many threads), and where its results are.
+pub fn write_run_summary(w: &mut impl Write, s: &RunSummary, dir: &Path) -> io::Result<()> {
     writeln!(
         w,
         "{} realization(s) finished ({} with errors), {} already done, {} of {} pending; \
@@ -61,7 +56,7 @@ pub fn write_run_summary(
         s.total,
         s.wall_seconds,
         s.cpu_seconds,
-        jobs
+        s.threads
     )?;
     writeln!(
         w,

@@ -143,7 +143,10 @@ pub fn report_results(dir: &Path, out: Option<&Path>) -> Result<Reported> {
     let spec = super::store::load_spec(dir)?;
     let (records, torn) = super::store::load_records_torn(dir)?;
     if records.is_empty() {
-        return Err(StudyError::NoRecords(dir.to_path_buf()));
+        return Err(StudyError::NoRecords {
+            dir: dir.to_path_buf(),
+            torn,
+        });
     }
     let out = out.map_or_else(|| dir.join("report"), Path::to_path_buf);
     let opts = ReportOptions {
