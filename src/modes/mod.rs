@@ -578,9 +578,9 @@ fn soft_modes_by(pile: &Pile, params: &ModesParams) -> Result<Modes, ModesError>
         })
         .collect();
     let disk_of = |q: usize| k.dofs.owner(q).0;
+    let heaviest = mass.iter().fold(0.0, |a: Real, &m| a.max(m));
     if params.mass == Mass::On {
         let lightest = (0..n).min_by(|&a, &b| mass[a].total_cmp(&mass[b]));
-        let heaviest = mass.iter().fold(0.0, |a: Real, &m| a.max(m));
         if let Some(q) = lightest.filter(|&q| mass[q] <= Real::EPSILON * heaviest) {
             let d = &pile.mobile[disk_of(q) as usize];
             return Err(ModesError::MassRange {
@@ -601,7 +601,8 @@ fn soft_modes_by(pile: &Pile, params: &ModesParams) -> Result<Modes, ModesError>
             what: "lambda_scale = max K_qq / M_qq".into(),
         });
     }
-    let zero = params.zero_tol * diag.iter().fold(0.0, |a: Real, &d| a.max(d));
+    let k_max = diag.iter().fold(0.0, |a: Real, &d| a.max(d));
+    let zero = params.zero_tol * k_max;
     let assembly = t.elapsed();
 
     let t = Instant::now();
@@ -660,9 +661,7 @@ fn soft_modes_by(pile: &Pile, params: &ModesParams) -> Result<Modes, ModesError>
         // not lambda_scale: one very light disk makes lambda_scale huge, and
         // a shift of 1e-8 of it would swamp the low modes (all 1/(lambda -
         // sigma) alike); with equal masses the two are the same
-        let heaviest = mass.iter().fold(0.0, |a: Real, &m| a.max(m));
-        let shift_scale = diag.iter().fold(0.0, |a: Real, &d| a.max(d)) / heaviest;
-        let (pairs, solver) = lanczos_lowest(&ks, &mass, count, shift_scale, params)?;
+        let (pairs, solver) = lanczos_lowest(&ks, &mass, count, k_max / heaviest, params)?;
         // Sylvester: negative pivots of K = negative eigenvalues of A
         let spectrum_negative = solve::analyze_ordered(
             ks.as_ref(),
