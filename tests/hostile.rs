@@ -2055,3 +2055,39 @@ fn settle_and_draw_options_hold_as_given_or_are_refused() {
         &["pics", "is a directory"],
     );
 }
+
+#[test]
+fn an_imported_frictional_pile_out_of_balance_is_told_why() {
+    // CSV carries no spring history: the friction forces that held the
+    // pile are gone, and the warning says so rather than blaming digits
+    let d = dir_with("frictional-roundtrip", "p.json", &text(&frictional()));
+    accept(&d, &["export", "p.json", "--to", "csv", "-o", "ex"], &[]);
+    let width = format!("{}", piles().1.width);
+    accept(
+        &d,
+        &[
+            "import",
+            "ex/disks.csv",
+            "-o",
+            "rt.json",
+            "--import-width",
+            &width,
+            "--import-kn",
+            "1e3",
+            "--import-friction",
+            "infinite",
+        ],
+        &[],
+    );
+    accept(
+        &d,
+        &["respond", "rt.json"],
+        &[
+            "not in static equilibrium",
+            "tangential springs start at zero",
+        ],
+    );
+    // the pile file itself is balanced: no warning
+    let o = accept(&d, &["respond", "p.json"], &[]);
+    assert!(!stderr(&o).contains("static equilibrium"), "{}", stderr(&o));
+}

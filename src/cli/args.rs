@@ -136,7 +136,7 @@ pub fn say_loaded(path: &Path, loaded: &Loaded) {
 
 /// Warn when a pile about to be analysed is not static (`respond`, `count`).
 pub fn warn_if_not_static(path: &Path, loaded: &Loaded) {
-    if let Some(w) = loaded.report.equilibrium.warning() {
+    if let Some(w) = loaded.static_warning() {
         say!("warning: {}: {w}", path.display());
     }
 }

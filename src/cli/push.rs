@@ -87,7 +87,7 @@ pub fn run(args: Args) -> Result<()> {
     let loaded = load_pile_with(&path, &args.import)?;
     let pile = &loaded.pile;
     let eq = loaded.report.equilibrium;
-    if let Some(w) = eq.warning() {
+    if let Some(w) = loaded.static_warning() {
         say!("warning: {w}");
     }
     let site = one_site(

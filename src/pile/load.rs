@@ -26,6 +26,29 @@ pub struct Loaded {
     pub warnings: Vec<String>,
 }
 
+impl Loaded {
+    /// The equilibrium warning of the pile ([`Equilibrium::warning`]),
+    /// with the likely cause for an imported frictional pile: its
+    /// tangential springs start at zero, so the friction forces that held
+    /// it are gone until it settles again.
+    ///
+    /// [`Equilibrium::warning`]: super::check::Equilibrium::warning
+    pub fn static_warning(&self) -> Option<String> {
+        let w = self.report.equilibrium.warning()?;
+        let reset = self.pile.law.friction == crate::law::Friction::Frictional
+            && matches!(self.pile.origin, Origin::Imported { .. });
+        Some(if reset {
+            format!(
+                "{w}; this frictional pile was imported, and its tangential springs start at \
+                 zero (CSV, dumps and data files carry no contact history): keep the pile file \
+                 of a frictional pile, or settle it again"
+            )
+        } else {
+            w
+        })
+    }
+}
+
 /// Why a path could not be read as a pile.
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
