@@ -2048,6 +2048,12 @@ fn settle_and_draw_options_hold_as_given_or_are_refused() {
         ],
         &["integrator", "implicit", "viscous"],
     );
+    // a trailing slash names a directory, never a file of that name
+    refuse(
+        &d,
+        &["settle", "--n", "10", "--width", "4", "-q", "-o", "newdir/"],
+        &["newdir/", "is a directory"],
+    );
     std::fs::create_dir(d.join("pics")).unwrap();
     refuse(
         &d,

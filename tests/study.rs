@@ -607,3 +607,61 @@ fn a_report_that_fails_partway_leaves_no_file_of_it() {
     assert!(dir.join("report/report.md").is_file());
     assert!(dir.join("report/fig5.svg").is_file());
 }
+
+#[test]
+fn a_second_run_into_the_same_directory_is_refused_while_the_first_lives() {
+    let d = Dir::new("study-lock");
+    let spec = d.write("tiny.toml", TINY);
+    let mut first = Command::new(env!("CARGO_BIN_EXE_isopile"))
+        .args([
+            "study",
+            spec.to_str().unwrap(),
+            "--out",
+            "out",
+            "--quiet",
+            "--jobs",
+            "1",
+        ])
+        .current_dir(&d.path)
+        .spawn()
+        .unwrap();
+    let lock = d.join("out/.isopile-lock");
+    let t0 = Instant::now();
+    while !lock.exists() {
+        assert!(t0.elapsed() < Duration::from_secs(60), "no lock taken");
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    let o = d.run(&[
+        "study",
+        spec.to_str().unwrap(),
+        "--out",
+        "out",
+        "--quiet",
+        "--resume",
+    ]);
+    let still_running = first.try_wait().unwrap().is_none();
+    first.kill().ok();
+    first.wait().unwrap();
+    assert!(
+        still_running,
+        "the first run ended before the second started"
+    );
+    assert_error(&o, &["another isopile study is running into", "out"]);
+    // another shard of the same study may run beside it
+    let o = d.run(&[
+        "study",
+        spec.to_str().unwrap(),
+        "--out",
+        "out2",
+        "--quiet",
+        "--shard",
+        "1/2",
+        "--limit",
+        "1",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(
+        !d.join("out2/.isopile-lock.shard-1-of-2").exists(),
+        "lock left behind"
+    );
+}

@@ -877,6 +877,15 @@ fn read_csv(text: &str, opts: &ImportOptions) -> Result<(Vec<Raw>, Real), Import
     // numbers skip blank lines. Comment lines (`#`) hold the width.
     let delimiter = csv_delimiter(header_line);
     let parse = |line: &str| -> Result<Vec<String>, csv::Error> {
+        // NOTE: a line without quotes is its fields between delimiters,
+        // trimmed, as the csv reader reads it; a reader per line costs
+        // ~25 us, which a file of millions of rows feels
+        if !line.contains('"') {
+            return Ok(line
+                .split(delimiter as char)
+                .map(|f| f.trim().to_string())
+                .collect());
+        }
         let mut rdr = csv::ReaderBuilder::new()
             .has_headers(false)
             .flexible(true)

@@ -78,6 +78,10 @@ fn stream_of(p: &Path) -> Option<i32> {
 /// Resolve `path` to what it names, following symbolic links (at most 40,
 /// as the kernel does).
 fn resolve(path: &Path) -> Result<Target> {
+    // `out/` names a directory, existing or not: never a file `out`
+    if path.as_os_str().to_string_lossy().ends_with('/') {
+        return Err(WriteError::IsDirectory(path.to_path_buf()));
+    }
     let mut p = path.to_path_buf();
     for _ in 0..40 {
         if let Some(fd) = stream_of(&p) {
@@ -388,6 +392,17 @@ impl OutputSet {
         }
         let mut done: Vec<(PathBuf, Option<PathBuf>)> = Vec::new();
         let mut result = Ok(());
+        // NOTE: a rename replaces its target atomically, so every target
+        // exists, old or new, at every moment. A set of several files keeps
+        // a second name (a hard link) of each old file until all are in
+        // place, to put them back if a later rename fails; one file needs
+        // none. Signals wait until the set is in place or rolled back.
+        let regular = self
+            .staged
+            .iter()
+            .filter(|s| matches!(s.target, Target::Regular(_)))
+            .count();
+        let _hold = cleanup::Hold::new();
         for s in &self.staged {
             let (Target::Regular(target), Content::File(tmp)) = (&s.target, &s.content) else {
                 continue;
@@ -396,14 +411,21 @@ impl OutputSet {
                 Ok(old) => {
                     // keep the old file's permissions
                     let _ = std::fs::set_permissions(tmp, old.permissions());
-                    let dir = target.parent().unwrap_or(Path::new("."));
-                    let name = target.file_name().unwrap_or_default().to_string_lossy();
-                    let b = temp_name(dir, &name, "bak", "");
-                    if let Err(e) = std::fs::rename(target, &b) {
-                        result = Err(WriteError::path("replacing", &s.named, e));
-                        break;
+                    if regular > 1 {
+                        let dir = target.parent().unwrap_or(Path::new("."));
+                        let name = target.file_name().unwrap_or_default().to_string_lossy();
+                        let b = temp_name(dir, &name, "bak", "");
+                        let kept = std::fs::hard_link(target, &b)
+                            .or_else(|_| std::fs::copy(target, &b).map(|_| ()));
+                        if let Err(e) = kept {
+                            let _ = std::fs::remove_file(&b);
+                            result = Err(WriteError::path("keeping the old", &s.named, e));
+                            break;
+                        }
+                        Some(b)
+                    } else {
+                        None
                     }
-                    Some(b)
                 }
                 Err(_) => None,
             };
@@ -486,7 +508,7 @@ mod cleanup {
         use std::os::unix::ffi::OsStrExt;
         use std::path::Path;
         use std::sync::Once;
-        use std::sync::atomic::{AtomicBool, AtomicPtr, Ordering};
+        use std::sync::atomic::{AtomicBool, AtomicI32, AtomicPtr, Ordering};
 
         const SLOTS: usize = 256;
         static PATHS: [AtomicPtr<libc::c_char>; SLOTS] =
@@ -495,6 +517,10 @@ mod cleanup {
         static INSTALL: Once = Once::new();
 
         extern "C" fn on_signal(sig: libc::c_int) {
+            if HOLDING.load(Ordering::Acquire) {
+                PENDING.store(sig, Ordering::Release);
+                return;
+            }
             // files first, then directories (deepest were registered last)
             for pass in [false, true] {
                 for k in (0..SLOTS).rev() {
@@ -517,6 +543,26 @@ mod cleanup {
             unsafe {
                 libc::signal(sig, libc::SIG_DFL);
                 libc::raise(sig);
+            }
+        }
+
+        /// Set while a set of outputs is renamed into place: a signal then
+        /// waits ([`PENDING`]) until the set is whole.
+        static HOLDING: AtomicBool = AtomicBool::new(false);
+        static PENDING: AtomicI32 = AtomicI32::new(0);
+
+        /// Hold signals until [`release`]; returns whether this call took
+        /// the hold (a nested hold leaves it to the outer one).
+        pub fn hold() -> bool {
+            !HOLDING.swap(true, Ordering::AcqRel)
+        }
+
+        /// End the hold, and act on a signal that came during it.
+        pub fn release() {
+            HOLDING.store(false, Ordering::Release);
+            let sig = PENDING.swap(0, Ordering::AcqRel);
+            if sig != 0 {
+                on_signal(sig);
             }
         }
 
@@ -578,6 +624,32 @@ mod cleanup {
                     let _ = cur;
                     return;
                 }
+            }
+        }
+    }
+
+    /// Signals (SIGINT, SIGTERM, SIGHUP) wait while a `Hold` lives, and
+    /// take effect when it drops: a set of outputs is renamed into place
+    /// whole.
+    pub struct Hold {
+        #[cfg(unix)]
+        took: bool,
+    }
+
+    impl Hold {
+        pub fn new() -> Self {
+            Hold {
+                #[cfg(unix)]
+                took: imp::hold(),
+            }
+        }
+    }
+
+    impl Drop for Hold {
+        fn drop(&mut self) {
+            #[cfg(unix)]
+            if self.took {
+                imp::release();
             }
         }
     }

@@ -151,6 +151,19 @@ pub enum StudyError {
         /// Torn last lines of its records files, dropped.
         torn: Vec<super::store::TornLine>,
     },
+    /// Another run is writing the same shard of the results directory.
+    #[error(
+        "another isopile study is running into {}{}: wait for it to end (then --resume), or use \
+         another --out or --shard",
+        dir.display(),
+        shard.as_ref().map(|s| format!(" ({s})")).unwrap_or_default()
+    )]
+    Busy {
+        /// The results directory.
+        dir: PathBuf,
+        /// The shard, if the run is one.
+        shard: Option<String>,
+    },
     /// The merge target is a file.
     #[error("merge target {} is a file, not a directory", .0.display())]
     MergeIntoFile(PathBuf),

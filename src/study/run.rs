@@ -117,6 +117,7 @@ pub fn run(
     on_event: &(dyn Fn(Event<'_>) + Sync),
 ) -> Result<RunSummary> {
     let t0 = Instant::now();
+    let _lock = store::lock_run(&opts.dir, opts.shard)?;
     let recorded = store::prepare(&opts.dir, spec, spec_text, opts.shard, opts.resume)?;
     let mine = |index: usize| opts.shard.is_none_or(|s| s.contains(index));
     // failed realizations already recorded: counted, never retried

@@ -387,6 +387,58 @@ fn same_dir(a: &Path, b: &Path) -> bool {
 /// empty, is one of the inputs, or holds an earlier merge of the same spec
 /// (its `spec.toml` equal, and nothing but a study's files): never one
 /// study's spec beside another's records, never over unrelated files.
+/// Name of the lock file of a run's shard ([`lock_run`]).
+fn lock_name(shard: Option<Shard>) -> String {
+    match shard {
+        None => ".isopile-lock".into(),
+        Some(s) => format!(".isopile-lock.{}", s.suffix()),
+    }
+}
+
+/// The lock of a run on its shard of a results directory: held while the
+/// run lives, its file removed when it ends.
+pub struct RunLock {
+    path: PathBuf,
+    _file: std::fs::File,
+}
+
+impl Drop for RunLock {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_file(&self.path);
+    }
+}
+
+/// Take the lock of `shard` of the results directory `dir` (created if
+/// missing): a second run of the same shard into the same directory is
+/// refused while the first lives, since both would append to one records
+/// file and the first's final rewrite would drop the second's records.
+/// Shards of one study may run into one directory at once.
+pub fn lock_run(dir: &Path, shard: Option<Shard>) -> Result<RunLock> {
+    if dir.exists() && !dir.is_dir() {
+        return Err(StudyError::ResultsIsFile(dir.to_path_buf()));
+    }
+    std::fs::create_dir_all(dir).map_err(StudyError::io("creating", dir))?;
+    let path = dir.join(lock_name(shard));
+    let file = std::fs::OpenOptions::new()
+        .create(true)
+        .truncate(false)
+        .write(true)
+        .open(&path)
+        .map_err(StudyError::io("creating the lock", &path))?;
+    #[cfg(unix)]
+    {
+        use std::os::unix::io::AsRawFd;
+        // SAFETY: flock on a file descriptor this function owns.
+        if unsafe { libc::flock(file.as_raw_fd(), libc::LOCK_EX | libc::LOCK_NB) } != 0 {
+            return Err(StudyError::Busy {
+                dir: dir.to_path_buf(),
+                shard: shard.map(|s| s.suffix()),
+            });
+        }
+    }
+    Ok(RunLock { path, _file: file })
+}
+
 fn check_merge_target(out: &Path, inputs: &[PathBuf], spec: &StudySpec) -> Result<()> {
     if out.exists() && !out.is_dir() {
         return Err(StudyError::MergeIntoFile(out.to_path_buf()));
@@ -411,7 +463,8 @@ fn check_merge_target(out: &Path, inputs: &[PathBuf], spec: &StudySpec) -> Resul
         return Err(StudyError::MergeIntoOtherStudy(out.to_path_buf()));
     }
     let study_file = |n: &str| {
-        n == "spec.toml"
+        n.starts_with(".isopile-lock")
+            || n == "spec.toml"
             || n == "piles"
             || n == "report"
             || ((n.starts_with("records.") || n.starts_with("costs.")) && n.ends_with(".jsonl"))
