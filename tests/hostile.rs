@@ -1575,6 +1575,11 @@ fn tradeoff_refuses_meaningless_options_and_keeps_other_files() {
         (vec!["--md-stop-ke=-1"], vec!["--md-stop-ke", "-1"]),
         (vec!["--md-stop-ke", "nan"], vec!["--md-stop-ke", "NaN"]),
         (vec!["--md-max-time", "0"], vec!["--md-max-time"]),
+        // a push whose force is below the round-off of the contact forces
+        (
+            vec!["--push", "1e-20"],
+            vec!["--push", "1e-20", "round-off"],
+        ),
         (vec!["--plot", "p.svg"], vec!["p.svg", ".png"]),
         (
             vec!["--plot", "nodir/p.png"],

@@ -44,6 +44,10 @@ impl TradeoffParams {
         if !(self.push.is_finite() && self.push > 0.0) {
             return Err(TradeoffError::PushSize(self.push));
         }
+        // in units of m0/k_n the push is its force k_n push, in m0 g
+        if self.push < super::md_check::MIN_PUSH_FORCE {
+            return Err(TradeoffError::PushTooSmall(self.push));
+        }
         if !(self.md_max_time.is_finite() && self.md_max_time > 0.0) {
             return Err(TradeoffError::MaxTime(self.md_max_time));
         }
@@ -98,6 +102,12 @@ pub enum TradeoffError {
     /// The MD push is not positive and finite.
     #[error("--push must be positive and finite (units of m0/k_n), got {0:?}")]
     PushSize(Real),
+    /// The MD push is below the round-off of the contact forces.
+    #[error(
+        "--push {0:?} m0/k_n: its force, {0:e} m0 g, is below the round-off of the contact forces \
+         (about 1e-12 m0 g), so the MD rows would measure round-off; push at least 1e-12"
+    )]
+    PushTooSmall(Real),
     /// The MD time guard is not positive and finite.
     #[error("--md-max-time must be positive and finite, got {0:?}")]
     MaxTime(Real),
