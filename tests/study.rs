@@ -159,13 +159,9 @@ fn a_tiny_study_runs_end_to_end_with_every_measurement() {
     assert!(mean_of(true) < mean_of(false));
 }
 
-#[test]
-fn a_killed_study_resumes_to_the_same_results_file() {
-    let (_, expected) = baseline();
-    let d = Dir::new("study-kill");
-    let spec = d.write("tiny.toml", TINY);
-    let records_file = d.join("out/records.jsonl");
-    let mut child = Command::new(env!("CARGO_BIN_EXE_isopile"))
+/// `isopile study SPEC --out out --quiet --jobs JOBS` in `d`, running.
+fn spawn_study(d: &Dir, spec: &Path, jobs: &str) -> std::process::Child {
+    Command::new(env!("CARGO_BIN_EXE_isopile"))
         .args([
             "study",
             spec.to_str().unwrap(),
@@ -173,11 +169,20 @@ fn a_killed_study_resumes_to_the_same_results_file() {
             "out",
             "--quiet",
             "--jobs",
-            "2",
+            jobs,
         ])
         .current_dir(&d.path)
         .spawn()
-        .unwrap();
+        .unwrap()
+}
+
+#[test]
+fn a_killed_study_resumes_to_the_same_results_file() {
+    let (_, expected) = baseline();
+    let d = Dir::new("study-kill");
+    let spec = d.write("tiny.toml", TINY);
+    let records_file = d.join("out/records.jsonl");
+    let mut child = spawn_study(&d, &spec, "2");
     // Kill it (SIGKILL) once some, not all, realizations are written.
     let t0 = Instant::now();
     loop {
@@ -612,19 +617,7 @@ fn a_report_that_fails_partway_leaves_no_file_of_it() {
 fn a_second_run_into_the_same_directory_is_refused_while_the_first_lives() {
     let d = Dir::new("study-lock");
     let spec = d.write("tiny.toml", TINY);
-    let mut first = Command::new(env!("CARGO_BIN_EXE_isopile"))
-        .args([
-            "study",
-            spec.to_str().unwrap(),
-            "--out",
-            "out",
-            "--quiet",
-            "--jobs",
-            "1",
-        ])
-        .current_dir(&d.path)
-        .spawn()
-        .unwrap();
+    let mut first = spawn_study(&d, &spec, "1");
     let lock = d.join("out/.isopile-lock");
     let t0 = Instant::now();
     while !lock.exists() {
