@@ -1659,7 +1659,11 @@ fn pushes_below_round_off_are_refused_and_loose_thresholds_warned() {
         &["--push", "round-off"],
     );
     let o = d.run(&["push", "p.json", "--push", "1e-12", "--max-time", "20"]);
-    assert!(stderr(&o).contains("leftover motion"), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("no longer bounds the error"),
+        "{}",
+        stderr(&o)
+    );
 }
 
 #[test]
@@ -2101,4 +2105,67 @@ fn an_imported_frictional_pile_out_of_balance_is_told_why() {
     // the pile file itself is balanced: no warning
     let o = accept(&d, &["respond", "p.json"], &[]);
     assert!(!stderr(&o).contains("static equilibrium"), "{}", stderr(&o));
+}
+
+/// An error that quotes a value from the file (an unknown name here)
+/// stays readable when the value is a megabyte long: the message is cut,
+/// saying how much was left out, and the field is still named.
+#[test]
+fn a_huge_value_in_an_error_is_cut_short() {
+    let d = Dir::new("hostile-huge-value");
+    let text = std::fs::read_to_string(data("piles/structure-frictionless-kn1e4.json")).unwrap();
+    let huge = "x".repeat(1 << 20);
+    d.write(
+        "p.json",
+        &text.replacen(
+            "\"friction\":\"none\"",
+            &format!("\"friction\":\"{huge}\""),
+            1,
+        ),
+    );
+    let o = d.run(&["info", "p.json"]);
+    assert_error(&o, &["p.json", "friction", "more bytes"]);
+    assert!(stderr(&o).len() < 10_000, "{} bytes", stderr(&o).len());
+}
+
+/// `info` on several files: a row for each pile that loads, an error for
+/// each that does not, and a failing exit.
+#[test]
+fn info_on_several_files_reports_the_good_and_names_the_bad() {
+    let d = Dir::new("hostile-info-several");
+    let good = std::fs::read_to_string(data("piles/structure-frictionless-kn1e4.json")).unwrap();
+    d.write("good.json", &good);
+    d.write("bad.json", &good.replacen("\"radius\":", "\"radius\":-", 1));
+    let o = d.run(&["info", "good.json", "missing.json", "bad.json"]);
+    assert_error(&o, &["missing.json", "bad.json", "2 of 3 pile files"]);
+    let out = stdout(&o);
+    assert!(out.contains("good.json"), "{out}");
+    assert!(
+        !out.contains("bad.json") && !out.contains("missing.json"),
+        "{out}"
+    );
+}
+
+/// `-o -` is standard output, as for most Unix tools: the pile alone on
+/// stdout (the settle report moves to stderr), and no file named `-`; an
+/// output of several files refuses it.
+#[test]
+fn dash_is_standard_output_and_never_a_file() {
+    let d = Dir::new("hostile-dash");
+    let o = d.run(&[
+        "settle", "--n", "12", "--width", "4", "--kn", "1e3", "-o", "-",
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let pile: serde_json::Value = serde_json::from_str(&stdout(&o)).expect("stdout is the pile");
+    assert_eq!(pile["mobile"].as_array().map(|m| m.len()), Some(12));
+    assert!(stderr(&o).contains("settled"), "{}", stderr(&o));
+    let p = data("piles/structure-frictionless-kn1e4.json");
+    let p = p.to_str().unwrap();
+    for args in [
+        vec!["export", p, "--to", "csv", "-o", "-"],
+        vec!["count", p, "--out", "-"],
+    ] {
+        assert_error(&d.run(&args), &["standard output", "directory"]);
+    }
+    assert!(!d.join("-").exists());
 }

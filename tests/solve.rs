@@ -470,3 +470,36 @@ fn a_right_hand_side_with_no_columns_is_refused() {
         assert!(!d.join("x.mtx").exists());
     }
 }
+
+/// faer's LU reports a structurally singular matrix by the elimination
+/// step that found no pivot; the error must name the column of K, which
+/// differs from the step once the column order is not the identity.
+#[test]
+fn a_structurally_singular_unsymmetric_matrix_names_its_empty_column() {
+    use isopile::solve::{Kind, SolveError, SolveParams, analyze, factorize};
+    // 5 x 5, unsymmetric, column `empty` has no entry at all (and row
+    // `empty` none either): LU cannot find a pivot for that column
+    for empty in 0..5 {
+        let mut t = Vec::new();
+        for i in 0..5usize {
+            if i == empty {
+                continue;
+            }
+            t.push(Triplet::new(i, i, 4.0 + i as f64));
+            for j in [(i + 1) % 5, (i + 3) % 5] {
+                if j != empty {
+                    t.push(Triplet::new(i, j, 1.0 + 0.1 * j as f64));
+                }
+            }
+        }
+        let k = SparseColMat::<usize, f64>::try_new_from_triplets(5, 5, &t).unwrap();
+        let a = analyze(k.as_ref(), Kind::Lu).unwrap();
+        match factorize(&a, k.as_ref(), &SolveParams::default()) {
+            Err(SolveError::Singular { first, .. }) => {
+                assert_eq!(first, empty, "empty column {empty}")
+            }
+            Err(e) => panic!("empty column {empty}: {e}"),
+            Ok(_) => panic!("empty column {empty}: factorized"),
+        }
+    }
+}

@@ -28,7 +28,7 @@ pub struct Args {
     /// Output pile file.
     #[arg(short = 'o', long, default_value = "pile.json")]
     output: PathBuf,
-    /// Input format [default: auto, from the file's first lines].
+    /// Input format (`auto` guesses it from the file's first lines).
     #[arg(long, value_enum, default_value = "auto")]
     format: FormatArg,
     #[command(flatten)]

@@ -3,7 +3,7 @@
 use std::io::Write;
 use std::path::PathBuf;
 
-use anyhow::Result;
+use anyhow::{Result, bail};
 
 use isopile::report::info_table;
 
@@ -22,12 +22,37 @@ pub struct Args {
 
 pub fn run(args: Args) -> Result<()> {
     let paths = piles_or_bundled(&args.piles)?;
-    let piles = paths
-        .iter()
-        .map(|p| load_pile_with(p, &args.import))
-        .collect::<Result<Vec<_>>>()?;
-    let mut out = stdout();
-    info_table(&mut out, &paths, &piles)?;
-    out.flush()?;
+    let (mut good, mut piles, mut failed) = (Vec::new(), Vec::new(), Vec::new());
+    for p in &paths {
+        match load_pile_with(p, &args.import) {
+            Ok(l) => {
+                good.push(p.clone());
+                piles.push(l);
+            }
+            Err(e) => failed.push(e),
+        }
+    }
+    // one file: its error alone; several: a row for every file that loads,
+    // an error line for every one that does not
+    if paths.len() == 1
+        && let Some(e) = failed.pop()
+    {
+        return Err(e);
+    }
+    if !piles.is_empty() {
+        let mut out = stdout();
+        info_table(&mut out, &good, &piles)?;
+        out.flush()?;
+    }
+    for e in &failed {
+        say!("error: {}", super::error_message(e));
+    }
+    if !failed.is_empty() {
+        bail!(
+            "{} of {} pile files did not load (each named above)",
+            failed.len(),
+            paths.len()
+        );
+    }
     Ok(())
 }

@@ -106,10 +106,33 @@ pub fn run() -> i32 {
             if is_broken_pipe(&e) {
                 return 0;
             }
-            say!("error: {e:#}");
+            say!("error: {}", error_message(&e));
             1
         }
     }
+}
+
+/// `e` and its causes, `: `-separated, each [`capped`].
+fn error_message(e: &anyhow::Error) -> String {
+    let msg: Vec<String> = e.chain().map(|c| capped(&c.to_string())).collect();
+    msg.join(": ")
+}
+
+/// The longest message of one cause printed whole, in bytes.
+const MAX_CAUSE_BYTES: usize = 2000;
+
+/// `msg`, cut at [`MAX_CAUSE_BYTES`] (at a character boundary) with the
+/// number of bytes left out: an error that echoes a value from a file (an
+/// unknown name, a bad number) stays readable however long the value is.
+fn capped(msg: &str) -> String {
+    if msg.len() <= MAX_CAUSE_BYTES {
+        return msg.to_string();
+    }
+    let mut cut = MAX_CAUSE_BYTES;
+    while !msg.is_char_boundary(cut) {
+        cut -= 1;
+    }
+    format!("{}... ({} more bytes)", &msg[..cut], msg.len() - cut)
 }
 
 /// Print clap's help, version or usage error; the exit code clap gives it

@@ -36,7 +36,7 @@ pub struct Args {
     ramp_shape: ShapeArg,
     /// Relax before and after the push until every disk's kinetic energy
     /// stays below this (m0 g sigma0). Must shrink with the push.
-    #[arg(long, default_value_t = 1e-15)]
+    #[arg(long, default_value = "1e-15")]
     stop_ke: f64,
     /// Stop the relaxation after the push instead when the largest change
     /// of any d_i = delta r_i / push over one check interval (0.5 time

@@ -34,7 +34,8 @@ pub struct Args {
     #[arg(long)]
     no_md: bool,
     /// Stop thresholds of the MD rows (m0 g sigma0). A threshold below the
-    /// pile's round-off floor never holds and runs to --md-max-time.
+    /// kinetic energy the round-off of the pile's forces keeps up may never
+    /// hold; that relaxation then runs to --md-max-time.
     #[arg(
         long,
         value_delimiter = ',',

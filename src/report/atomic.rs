@@ -9,7 +9,8 @@
 //!   file keeps the old content, as with any atomic replace);
 //! - a symbolic link: followed, so the file it points to is replaced and the
 //!   link stays a link;
-//! - `/dev/stdout`, `/dev/stderr` (and `/dev/fd/1`, `/proc/self/fd/1`, ...):
+//! - `-` (standard output, as for most Unix tools), `/dev/stdout`,
+//!   `/dev/stderr` (and `/dev/fd/1`, `/proc/self/fd/1`, ...):
 //!   the process's own stream, whatever it is (a pipe, a file opened for
 //!   appending);
 //! - a character device (`/dev/null`) or a FIFO with a reader: written
@@ -24,7 +25,7 @@
 use std::fs::{File, OpenOptions};
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
 use super::error::{IoAt, WriteError};
 
@@ -54,6 +55,16 @@ pub fn write_atomic_path(
     Ok(())
 }
 
+/// Set once an output of this process names standard output (`-o -`).
+static STDOUT_IS_OUTPUT: AtomicBool = AtomicBool::new(false);
+
+/// Whether an output file of this process is its standard output (`-o -`,
+/// `-o /dev/stdout`): a command's printed report then belongs on standard
+/// error, so the output stays what a pipe expects.
+pub fn stdout_is_output() -> bool {
+    STDOUT_IS_OUTPUT.load(Ordering::Relaxed)
+}
+
 /// Where an output lands.
 #[derive(Clone, Debug, PartialEq)]
 enum Target {
@@ -69,7 +80,7 @@ enum Target {
 /// The stream a path names, if it is one of the process's own.
 fn stream_of(p: &Path) -> Option<i32> {
     match p.to_str()? {
-        "/dev/stdout" | "/dev/fd/1" | "/proc/self/fd/1" => Some(1),
+        "-" | "/dev/stdout" | "/dev/fd/1" | "/proc/self/fd/1" => Some(1),
         "/dev/stderr" | "/dev/fd/2" | "/proc/self/fd/2" => Some(2),
         _ => None,
     }
@@ -85,6 +96,9 @@ fn resolve(path: &Path) -> Result<Target> {
     let mut p = path.to_path_buf();
     for _ in 0..40 {
         if let Some(fd) = stream_of(&p) {
+            if fd == 1 {
+                STDOUT_IS_OUTPUT.store(true, Ordering::Relaxed);
+            }
             return Ok(Target::Stream(fd));
         }
         let meta = match std::fs::symlink_metadata(&p) {
@@ -194,9 +208,22 @@ fn open_special(p: &Path) -> Result<File> {
 
 static COUNTER: AtomicUsize = AtomicUsize::new(0);
 
+/// Bytes in one path component on the common file systems (ext4, xfs,
+/// btrfs, tmpfs): `NAME_MAX`.
+const NAME_MAX: usize = 255;
+
+/// `.<name>.<what>-<pid>-<k><suffix>` in `dir`, unique in this process;
+/// `name` is shortened (at a character boundary) when the whole would not
+/// fit in [`NAME_MAX`] bytes, so a target whose own name fits always gets
+/// a temporary file.
 fn temp_name(dir: &Path, name: &str, what: &str, suffix: &str) -> PathBuf {
     let k = COUNTER.fetch_add(1, Ordering::Relaxed);
-    dir.join(format!(".{name}.{what}-{}-{k}{suffix}", std::process::id()))
+    let tail = format!(".{what}-{}-{k}{suffix}", std::process::id());
+    let mut cut = name.len().min(NAME_MAX.saturating_sub(1 + tail.len()));
+    while !name.is_char_boundary(cut) {
+        cut -= 1;
+    }
+    dir.join(format!(".{}{tail}", &name[..cut]))
 }
 
 /// The content of a staged output.
@@ -239,6 +266,9 @@ impl OutputSet {
     /// Create `dir` (and its missing parents) for the outputs; the ones this
     /// call creates are removed again if the set does not commit.
     pub fn dir(&mut self, dir: &Path) -> Result<()> {
+        if dir.as_os_str() == "-" {
+            return Err(WriteError::StdoutDirectory);
+        }
         if dir.exists() && !dir.is_dir() {
             return Err(WriteError::DirIsFile(dir.to_path_buf()));
         }
@@ -706,6 +736,21 @@ mod tests {
         drop(set);
         assert_eq!(listing(&d), vec!["a.txt"]);
         assert_eq!(std::fs::read_to_string(d.join("a.txt")).unwrap(), "old a");
+        let _ = std::fs::remove_dir_all(&d);
+    }
+
+    #[test]
+    fn a_name_as_long_as_the_file_system_allows_is_written_and_replaced() {
+        let d = tmpdir("long");
+        // 255 bytes with a two-byte character at the cut of the temporary
+        // name; written twice: once new, once replacing (with a backup)
+        let name = format!("{}é{}.json", "a".repeat(200), "b".repeat(48));
+        assert_eq!(name.len(), NAME_MAX);
+        for body in ["first", "second"] {
+            write_atomic(&d.join(&name), |w| Ok(w.write_all(body.as_bytes())?)).unwrap();
+            assert_eq!(std::fs::read_to_string(d.join(&name)).unwrap(), body);
+            assert_eq!(listing(&d), vec![name.clone()]);
+        }
         let _ = std::fs::remove_dir_all(&d);
     }
 

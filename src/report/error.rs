@@ -42,6 +42,12 @@ pub enum WriteError {
         /// Its missing directory.
         dir: PathBuf,
     },
+    /// `-` (standard output) given where a directory of files is written.
+    #[error(
+        "output - is standard output, which cannot hold a directory of several files; name a \
+         directory"
+    )]
+    StdoutDirectory,
     /// An output file names a directory.
     #[error("output {} is a directory; give a file name", .0.display())]
     IsDirectory(PathBuf),

@@ -69,8 +69,9 @@ pub enum MdCheckError {
 /// Push floor disk `params.site` of `pile` slowly in MD (`params`, its
 /// friction and law replaced by the model's) and compare the displacement
 /// field with the linear response under `stiffness`. `warn` hears, before
-/// the MD runs, when the leftover motion at `params.stop_ke` is not small
-/// against the push.
+/// the MD runs, when the motion the stop rule still allows at
+/// `params.stop_ke` is not small against the push (the rule then no longer
+/// bounds the MD's error).
 pub fn md_check(
     pile: &Pile,
     stiffness: StiffnessParams,
@@ -97,9 +98,12 @@ pub fn md_check(
     let leftover = (2.0 * p.stop_ke / k_n).sqrt();
     if p.push.is_finite() && p.push > 0.0 && leftover > 1e-2 * p.push {
         warn(format!(
-            "at --stop-ke {:e} the pile's leftover motion, about sqrt(2 stop_ke/k_n) = \
-             {leftover:.1e} sigma0, is not small against the push {:.1e}: expect an error of d \
-             of about {:.0e}; lower --stop-ke to about {:.0e}",
+            "at --stop-ke {:e} a disk may stop while still moving with an amplitude of up to \
+             sqrt(2 stop_ke/k_n) = {leftover:.1e} sigma0, which is not small against the push \
+             {:.1e}: the stop rule no longer bounds the error of the MD's d (up to {:.0e} of it; \
+             from a static pile it is usually far smaller, set by how slowly the push ramps, \
+             and the error measured is printed below); for a bound of 1e-2, lower --stop-ke to \
+             about {:.0e}",
             p.stop_ke,
             p.push,
             leftover / p.push,

@@ -162,7 +162,7 @@ fn factorize_lu<'a>(
         faer::sparse::linalg::LuError::SymbolicSingular { index } => SolveError::Singular {
             count: 1,
             n: a.n,
-            first: index,
+            first: lu_step_column(k, index),
             tol: 0.0,
         },
         e => SolveError::Faer(format!("{e:?}")),
@@ -176,6 +176,20 @@ fn factorize_lu<'a>(
         pivots: PivotReport::default(),
         time: start.elapsed(),
     })
+}
+
+/// The column of `k` that faer's sparse $LU$ eliminates at `step`.
+///
+/// faer reports a structurally singular $K$ by the elimination step at
+/// which no pivot was found, in its fill-reducing column order; the
+/// high-level [`Lu`] does not show that order, so it is computed again
+/// here (the same call `SymbolicLu::try_new` makes, deterministic). Only
+/// on the error path.
+fn lu_step_column(k: SparseColMatRef<'_, usize, Real>, step: usize) -> usize {
+    factorize_symbolic_lu(k.symbolic(), Default::default())
+        .ok()
+        .and_then(|s| s.col_perm().arrays().0.get(step).copied())
+        .unwrap_or(step)
 }
 
 /// The pivots of $LU$ with partial pivoting of `k`, for judging whether a
