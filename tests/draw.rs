@@ -472,3 +472,82 @@ fn fig5_of_the_study_report_is_drawn_by_the_draw_code() {
     let svg = isopile::draw::render_svg(&fig).unwrap();
     assert_eq!(count_of(&svg, "polyline"), a.arrows.len());
 }
+
+/// A centre floor disk touched only by a rattler moves nothing when
+/// pushed: `--site center` passes to the nearest floor disk that a disk
+/// carrying load touches, says so, and draws its arrows; Fig. 5's fields
+/// committed with the quick study push the site the rule picks.
+#[test]
+fn a_centre_touched_only_by_a_rattler_passes_to_a_loaded_site() {
+    use isopile::law::{ContactLaw, Friction};
+    use isopile::pile::{Disk, Recipe};
+    let disk = |x: f64, y: f64, r: f64| Disk {
+        x,
+        y,
+        radius: r,
+        mass: 4.0 * r * r,
+    };
+    let (r, y) = (0.501, 0.866);
+    // two disks in the pockets over floor disks 0-1 and 1-2, touching
+    // each other (they carry load), and a disk touching floor disk 3
+    // alone, off its top (it cannot carry its weight: a rattler); the
+    // centre of the 8-wide strip is floor disk 3
+    let recipe = Recipe {
+        n: 3,
+        width: 8,
+        k_n: 1e3,
+        friction: Friction::Frictionless,
+        ..Recipe::default()
+    };
+    let pile = Pile {
+        width: 8.0,
+        floor: (0..8).map(|k| disk(k as f64 + 0.5, 0.0, 0.5)).collect(),
+        mobile: vec![disk(1.0, y, r), disk(2.0, y, r), disk(3.2, 0.9, r)],
+        contacts: Vec::new(),
+        law: ContactLaw::frictionless(1e3),
+        origin: hand_origin(&recipe, 0.0),
+        isopile_version: "test".into(),
+    };
+    assert_eq!(center_site(&pile), 3);
+    assert_eq!(network(&pile, false).rattler_ids(), vec![2]);
+    assert_eq!(push_site(&pile), Some(2));
+    let d = Dir::new("draw-rattler-centre");
+    let f = write_pile_file(&d, "p.json", &pile);
+    let o = d.run(&["draw", &f, "--what", "response", "-o", "c.svg"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stderr(&o).contains("or only rattlers"), "{}", stderr(&o));
+    assert!(
+        stdout(&o).contains("unit push of floor disk 2 "),
+        "{}",
+        stdout(&o)
+    );
+    let svg = std::fs::read_to_string(d.join("c.svg")).unwrap();
+    assert!(
+        count_of(&svg, "polyline") > 0,
+        "the push of site 2 moves disks"
+    );
+
+    // the committed Fig. 5 fields: the site the rule picks today
+    let dir = data("results/quick/piles");
+    let mut seen = 0;
+    for e in std::fs::read_dir(&dir).unwrap() {
+        let p = e.unwrap().path();
+        let name = p.file_name().unwrap().to_string_lossy().into_owned();
+        let Some(stem) = name.strip_suffix(".fig5.json") else {
+            continue;
+        };
+        let field: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(&p).unwrap()).unwrap();
+        let pile = isopile::pile::read_pile(
+            std::fs::File::open(dir.join(format!("{stem}.json"))).unwrap(),
+        )
+        .unwrap();
+        assert_eq!(
+            Some(field["site"].as_u64().unwrap() as u32),
+            push_site(&pile),
+            "{name}"
+        );
+        seen += 1;
+    }
+    assert_eq!(seen, 8);
+}

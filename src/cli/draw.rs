@@ -25,7 +25,8 @@ pub struct Args {
     what: What,
     /// Push site of `--what response` (and of a mode's push overlap):
     /// `center` (the centre floor disk, or for a response the nearest one a
-    /// mobile disk touches) or a floor disk index.
+    /// mobile disk carrying load touches, not only rattlers) or a floor
+    /// disk index.
     #[arg(long, default_value = "center", value_parser = parse_site)]
     site: Site,
     /// The soft mode of `--what mode`, from 0 (the lowest; as `isopile modes` numbers them).

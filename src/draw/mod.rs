@@ -118,9 +118,9 @@ pub struct DrawParams {
     pub what: What,
     /// The push site of a response, and the site a mode's push overlap is
     /// measured at (one site; default the centre). A response at
-    /// [`Site::Center`] pushes [`push_site`]: the centre floor disk, or the
-    /// nearest one a mobile disk touches (a push of an untouched floor disk
-    /// moves nothing). An index beyond the floor is an error whatever is
+    /// [`Site::Center`] pushes [`push_site_in`]: the centre floor disk, or
+    /// the nearest one a mobile disk carrying load touches (a push of a
+    /// floor disk that touches none, or only rattlers, moves nothing). An index beyond the floor is an error whatever is
     /// drawn.
     pub site: Site,
     /// Index of the mode drawn, from 0 (the lowest).
@@ -337,24 +337,43 @@ fn one_site(pile: &Pile, site: Site) -> Result<u32, DrawError> {
 }
 
 /// The site a response picture pushes for `--site center` (and the study
-/// report's Fig. 5 pushes): the centre site
-/// ([`center_site`]) if a mobile disk
-/// touches it, else the nearest site (in floor index, periodically; lower
-/// first) that one touches. `None` if no mobile disk touches the floor.
+/// report's Fig. 5 pushes): the centre site ([`center_site`]) if a mobile
+/// disk that carries load touches it, else the nearest site (in floor
+/// index, periodically; lower first) that one touches. A push of a site
+/// that touches no mobile disk, or only rattlers, moves nothing. Rattlers
+/// by the rule of the native response (tangential springs as the pile was
+/// made). `None` if no such disk touches the floor.
 pub fn push_site(pile: &Pile) -> Option<u32> {
+    let rule = StiffnessParams::default().rattler_rule(pile.law.friction);
+    match ContactNetwork::from_pile(pile, rule) {
+        Ok(net) => push_site_in(pile, &net),
+        // a pile whose network does not build fails in its response
+        // anyway: the centre, by the stored contacts
+        Err(_) => nearest_site(pile, |k| pile.contacts.iter().any(|c| c.floor && c.j == k)),
+    }
+}
+
+/// [`push_site`] with the rattlers of `net` (the model a picture draws).
+pub fn push_site_in(pile: &Pile, net: &ContactNetwork) -> Option<u32> {
+    use crate::pile::Body;
+    nearest_site(pile, |k| {
+        net.active_contacts().any(|c| c.j == Body::Floor(k))
+    })
+}
+
+/// The floor site nearest the centre (lower first) for which `touched`
+/// holds.
+fn nearest_site(pile: &Pile, touched: impl Fn(u32) -> bool) -> Option<u32> {
     let n = pile.floor.len() as i64;
     if n == 0 {
         return None;
     }
-    let touched = |k: i64| {
+    let at = |k: i64| {
         let k = k.rem_euclid(n) as u32;
-        pile.contacts
-            .iter()
-            .any(|c| c.floor && c.j == k)
-            .then_some(k)
+        touched(k).then_some(k)
     };
     let c = center_site(pile) as i64;
-    (0..=n / 2).find_map(|d| touched(c - d).or_else(|| touched(c + d)))
+    (0..=n / 2).find_map(|d| at(c - d).or_else(|| at(c + d)))
 }
 
 /// Draw `pile` as `params` say: compute what the kind needs (network,
@@ -399,14 +418,14 @@ pub fn draw(pile: &Pile, params: &DrawParams) -> Result<Drawing, DrawError> {
         What::Response => {
             let centre = center_site(pile);
             let k = match params.site {
-                Site::Center => push_site(pile).unwrap_or(centre),
+                Site::Center => push_site_in(pile, &net).unwrap_or(centre),
                 s => one_site(pile, s)?,
             };
             if params.site == Site::Center && k != centre {
                 warnings.push(format!(
-                    "the centre floor disk {centre} touches no mobile disk; pushing the nearest \
-                     one that does, {k} (as the study report's Fig. 5 does); name another with \
-                     --site"
+                    "the centre floor disk {centre} touches no mobile disk (or only rattlers); \
+                     pushing the nearest one that touches a disk carrying load, {k} (as the \
+                     study report's Fig. 5 does); name another with --site"
                 ));
             }
             site = Some(k);
