@@ -2,10 +2,12 @@
 //!
 //! Reads `%%MatrixMarket matrix coordinate {real|integer}
 //! {general|symmetric|skew-symmetric}` and `%%MatrixMarket matrix array
-//! {real|integer} general` (NIST's format, as written by scipy, Julia,
-//! MATLAB and `isopile export`). Symmetric and skew-symmetric files store
-//! one triangle; the reader expands it, so a [`SparseMatrix`] always holds
-//! every entry. Duplicate entries of a general file are summed (as scipy
+//! {real|integer} {general|symmetric|skew-symmetric}` (NIST's format, as
+//! written by scipy, Julia, MATLAB and `isopile export`; scipy writes every
+//! symmetric square array, a 1x1 right-hand side among them, as a
+//! symmetric array). Symmetric and skew-symmetric files store one
+//! triangle; the reader expands it, so a [`SparseMatrix`] or
+//! [`DenseMatrix`] always holds every entry. Duplicate entries of a general file are summed (as scipy
 //! does).
 //!
 //! Every error names the line and the offending text. Nothing is allocated
@@ -279,9 +281,6 @@ pub fn read_matrix_market(r: impl BufRead) -> Result<MatrixMarket, MmError> {
         "array" => false,
         _ => return Err(unsupported("unknown format (expected coordinate or array)")),
     };
-    if !coordinate && symmetry != Symmetry::General {
-        return Err(unsupported("symmetric array files are not supported"));
-    }
     let value = |s: &str, line: usize| parse_value(s, line, integer);
 
     // data lines: comments and blank lines skipped
@@ -419,9 +418,21 @@ pub fn read_matrix_market(r: impl BufRead) -> Result<MatrixMarket, MmError> {
             entries,
         }))
     } else {
-        let declared = nrows
-            .checked_mul(ncols)
-            .ok_or_else(|| parse_err(size_line, "ROWS x COLS overflows", &size))?;
+        // a symmetric (skew-symmetric) array lists the lower triangle with
+        // (without) the diagonal, column by column
+        if symmetry != Symmetry::General && nrows != ncols {
+            return Err(parse_err(
+                size_line,
+                "a symmetric or skew-symmetric array must be square",
+                &size,
+            ));
+        }
+        let declared = match symmetry {
+            Symmetry::General => nrows.checked_mul(ncols),
+            Symmetry::Symmetric => nrows.checked_mul(nrows + 1).map(|v| v / 2),
+            Symmetry::SkewSymmetric => nrows.checked_mul(nrows.saturating_sub(1)).map(|v| v / 2),
+        }
+        .ok_or_else(|| parse_err(size_line, "ROWS x COLS overflows", &size))?;
         let mut values = Vec::with_capacity(declared.min(CAP));
         while let Some((line, text)) = lines.next_data()? {
             for tok in text.split_whitespace() {
@@ -441,6 +452,28 @@ pub fn read_matrix_market(r: impl BufRead) -> Result<MatrixMarket, MmError> {
                 declared,
                 found: values.len(),
             });
+        }
+        if symmetry != Symmetry::General {
+            let n = nrows;
+            let mut full = vec![0.0; n * n];
+            let mut it = values.into_iter();
+            for j in 0..n {
+                let first = if symmetry == Symmetry::Symmetric {
+                    j
+                } else {
+                    j + 1
+                };
+                for i in first..n {
+                    let v = it.next().unwrap_or(0.0);
+                    full[i + j * n] = v;
+                    full[j + i * n] = if symmetry == Symmetry::Symmetric {
+                        v
+                    } else {
+                        -v
+                    };
+                }
+            }
+            values = full;
         }
         Ok(MatrixMarket::Dense(DenseMatrix {
             nrows,
@@ -464,15 +497,83 @@ fn parse_value(s: &str, line: usize, integer: bool) -> Result<Real, MmError> {
         }
     }
     match s.parse::<Real>() {
+        // NOTE: a nonzero literal that reads as 0 (1e-400) underflowed:
+        // taken as 0 it would make a column look zero for no visible reason
+        Ok(v) if v == 0.0 && mantissa_nonzero(s) => Err(parse_err(
+            line,
+            "the value underflows to zero in double precision (below 4.9e-324): rescale the \
+             matrix",
+            s,
+        )),
         Ok(v) if v.is_finite() => Ok(v),
         Ok(_) => Err(parse_err(line, "the value must be finite", s)),
         Err(_) => Err(parse_err(line, "the value must be a number", s)),
     }
 }
 
+/// Whether the mantissa of the decimal literal `s` has a nonzero digit.
+fn mantissa_nonzero(s: &str) -> bool {
+    s.split(['e', 'E'])
+        .next()
+        .is_some_and(|m| m.bytes().any(|c| (b'1'..=b'9').contains(&c)))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn symmetric_and_skew_arrays_are_expanded() {
+        // lower triangle by columns: (0,0) (1,0) (2,0) (1,1) (2,1) (2,2)
+        let Ok(MatrixMarket::Dense(d)) =
+            read("%%MatrixMarket matrix array real symmetric\n3 3\n1\n2\n3\n4\n5\n6\n")
+        else {
+            panic!("dense expected")
+        };
+        assert_eq!(d.values, vec![1.0, 2.0, 3.0, 2.0, 4.0, 5.0, 3.0, 5.0, 6.0]);
+        let Ok(MatrixMarket::Dense(d)) =
+            read("%%MatrixMarket matrix array real skew-symmetric\n3 3\n1\n2\n3\n")
+        else {
+            panic!("dense expected")
+        };
+        assert_eq!(
+            d.values,
+            vec![0.0, 1.0, 2.0, -1.0, 0.0, 3.0, -2.0, -3.0, 0.0]
+        );
+        // scipy's 1x1 right-hand side
+        let Ok(MatrixMarket::Dense(d)) =
+            read("%%MatrixMarket matrix array real symmetric\n1 1\n7.0\n")
+        else {
+            panic!("dense expected")
+        };
+        assert_eq!(d.values, vec![7.0]);
+        assert!(read("%%MatrixMarket matrix array real symmetric\n2 3\n1\n").is_err());
+        let e = read("%%MatrixMarket matrix array real symmetric\n3 3\n1\n2\n").unwrap_err();
+        assert!(
+            matches!(
+                e,
+                MmError::Truncated {
+                    declared: 6,
+                    found: 2,
+                    ..
+                }
+            ),
+            "{e:?}"
+        );
+    }
+
+    #[test]
+    fn an_underflowing_value_is_refused_and_zeros_are_not() {
+        for zero in ["0", "-0.0", "0e-400", "0.000e5"] {
+            assert_eq!(parse_value(zero, 1, false).unwrap(), 0.0, "{zero}");
+        }
+        assert!(
+            parse_value("1e-310", 1, false).unwrap() > 0.0,
+            "subnormals are kept"
+        );
+        let e = parse_value("1e-400", 7, false).unwrap_err().to_string();
+        assert!(e.contains("underflows") && e.contains("1e-400"), "{e}");
+    }
 
     fn read(s: &str) -> Result<MatrixMarket, MmError> {
         read_matrix_market(std::io::Cursor::new(s.as_bytes()))

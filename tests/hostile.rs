@@ -2169,3 +2169,13 @@ fn dash_is_standard_output_and_never_a_file() {
     }
     assert!(!d.join("-").exists());
 }
+
+/// A Newtonian MD push of a law without damping never relaxes: refused at
+/// once, naming the field, instead of running to --max-time and blaming it.
+#[test]
+fn an_undamped_pile_is_refused_by_push() {
+    let mut v = frictionless();
+    v["law"]["gamma_n"] = Value::from(0.0);
+    let d = dir_with("push-undamped", "p.json", &text(&v));
+    refuse(&d, &["push", "p.json"], &["gamma_n = 0", "never relaxes"]);
+}

@@ -503,3 +503,152 @@ fn a_structurally_singular_unsymmetric_matrix_names_its_empty_column() {
         }
     }
 }
+
+/// `%%MatrixMarket coordinate real general` text of the entries
+/// `(row, column, value)` (0-based) of an n x n matrix.
+fn general_mtx(n: usize, entries: &[(usize, usize, f64)]) -> String {
+    let mut s = format!(
+        "%%MatrixMarket matrix coordinate real general\n{n} {n} {}\n",
+        entries.len()
+    );
+    for &(i, j, v) in entries {
+        s += &format!("{} {} {v:e}\n", i + 1, j + 1);
+    }
+    s
+}
+
+/// A block singular to working precision beside a block 1e9 times larger:
+/// the residual of the whole is small, the solution of the small block has
+/// no correct digit. The forward error bound sees it; the same matrix
+/// without the singular block solves, with a bound near round-off.
+#[test]
+fn a_singular_block_hidden_beside_a_large_one_is_refused_by_the_error_bound() {
+    let d = Dir::new("solve-hidden-singular");
+    // 8 x 8 well-conditioned block (diagonally dominant, unsymmetric), x 1e9
+    let mut big = Vec::new();
+    for i in 0..8 {
+        big.push((i, i, 4e9));
+        big.push((i, (i + 1) % 8, 1e9));
+        big.push(((i + 3) % 8, i, -0.5e9));
+    }
+    // det = c/3 - 0.3/7 ~ 1e-17: singular to working precision (cond ~ 1e16)
+    let c = (0.3f64 * 3.0 / 7.0).next_up();
+    let mut hidden = big.clone();
+    hidden.extend([(8, 8, 1.0 / 3.0), (8, 9, 1.0 / 7.0), (9, 8, 0.3), (9, 9, c)]);
+    d.write("hidden.mtx", &general_mtx(10, &hidden));
+    let rhs = |n: usize| {
+        let mut s = format!("%%MatrixMarket matrix array real general\n{n} 1\n");
+        for i in 0..n {
+            s += &format!(
+                "{}\n",
+                if i < 8 {
+                    1e9 * (1.0 + i as f64)
+                } else {
+                    1.0 - 2.0 * (i - 8) as f64
+                }
+            );
+        }
+        s
+    };
+    d.write("b10.mtx", &rhs(10));
+    for ordering in ["amd", "nd"] {
+        let o = d.run(&[
+            "solve",
+            "hidden.mtx",
+            "--rhs",
+            "b10.mtx",
+            "--ordering",
+            ordering,
+            "-o",
+            "x.mtx",
+        ]);
+        assert_error(&o, &["hidden.mtx", "forward error bound", "no digit"]);
+        assert!(!d.join("x.mtx").exists());
+    }
+    // the well-conditioned part alone: solved, and the bound says so
+    let mut good = big;
+    good.extend([(8, 8, 1.0), (9, 9, 2.0)]);
+    d.write("good.mtx", &general_mtx(10, &good));
+    let v = json(&d.run(&["solve", "good.mtx", "--rhs", "b10.mtx", "--format", "json"]));
+    let bound = v["forward_error_bound"].as_f64().unwrap();
+    assert!(bound > 0.0 && bound < 1e-12, "bound {bound}");
+}
+
+/// A `general` file is solved as symmetric only if every pair agrees to
+/// round-off of its own size: one large entry elsewhere must not make 2
+/// and 1.5 "equal" (LDL^T of one triangle would solve another matrix).
+#[test]
+fn a_large_entry_does_not_make_an_unsymmetric_matrix_symmetric() {
+    let d = Dir::new("solve-near-symmetric");
+    let a = general_mtx(
+        3,
+        &[
+            (0, 0, 1e14),
+            (1, 1, 1.0),
+            (1, 2, 2.0),
+            (2, 1, 1.5),
+            (2, 2, 1.0),
+        ],
+    );
+    d.write("a.mtx", &a);
+    d.write(
+        "b.mtx",
+        "%%MatrixMarket matrix array real general\n3 1\n1e14\n1\n0\n",
+    );
+    let v = json(&d.run(&[
+        "solve", "a.mtx", "--rhs", "b.mtx", "--format", "json", "-o", "x.mtx",
+    ]));
+    assert_eq!(v["symmetric"], false);
+    // [[1, 2], [1.5, 1]] (x2, x3) = (1, 0): x2 = -1/2, x3 = 3/4
+    let x = solution(&d, "x.mtx");
+    for (got, want) in x.iter().zip([1.0, -0.5, 0.75]) {
+        assert!((got - want).abs() < 1e-14, "{x:?}");
+    }
+    // and a symmetric one up to its round-off still is
+    let s = general_mtx(
+        2,
+        &[
+            (0, 0, 1e6),
+            (0, 1, 0.3),
+            (1, 0, 0.3 * (1.0 + 1e-15)),
+            (1, 1, 2.0),
+        ],
+    );
+    d.write("s.mtx", &s);
+    assert_eq!(
+        json(&d.run(&["solve", "s.mtx", "--format", "json"]))["symmetric"],
+        true
+    );
+}
+
+/// scipy's `mmwrite` writes a symmetric square array (every 1x1 array
+/// among them) as `array real symmetric`: read as the full matrix.
+#[test]
+fn symmetric_arrays_as_scipy_writes_them_are_read() {
+    let d = Dir::new("solve-symmetric-array");
+    d.write(
+        "a.mtx",
+        "%%MatrixMarket matrix array real symmetric\n2 2\n4\n1\n3\n",
+    );
+    d.write(
+        "b.mtx",
+        "%%MatrixMarket matrix array real general\n2 1\n5\n4\n",
+    );
+    d.write(
+        "one.mtx",
+        "%%MatrixMarket matrix array real symmetric\n1 1\n2\n",
+    );
+    d.write(
+        "one-a.mtx",
+        "%%MatrixMarket matrix coordinate real general\n1 1 1\n1 1 4\n",
+    );
+    // [[4, 1], [1, 3]] x = (5, 4): x = (1, 1)
+    let o = d.run(&["solve", "a.mtx", "--rhs", "b.mtx", "-o", "x.mtx"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    for v in solution(&d, "x.mtx") {
+        assert!((v - 1.0).abs() < 1e-15);
+    }
+    let o = d.run(&["solve", "one-a.mtx", "--rhs", "one.mtx", "-o", "y.mtx"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(solution(&d, "y.mtx"), vec![0.5]);
+}

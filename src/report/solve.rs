@@ -30,6 +30,7 @@ pub fn solve_json(w: &mut impl Write, matrix: &Path, threads: u32, s: &MtxSolve)
         "solve_s": s.solve_s,
         "runs": s.runs,
         "relative_residual": s.relative_residual,
+        "forward_error_bound": s.forward_error_bound,
         "initial_residual": s.initial_residual,
         "refinement_steps": s.refinement_steps,
         "negative_pivots": s.pivots.n_negative,
@@ -68,6 +69,12 @@ pub fn solve_table(w: &mut impl Write, matrix: &Path, s: &MtxSolve) -> Result<()
         w,
         "relative_residual  {:.3e} (after {} refinement step(s), {:.3e} before)",
         s.relative_residual, s.refinement_steps, s.initial_residual
+    )?;
+    writeln!(
+        w,
+        "error_bound        {:.1e} (||x - x_true||_inf / ||x||_inf, LAPACK's forward error \
+         bound)",
+        s.forward_error_bound
     )?;
     if let Some(e) = s.error_vs_ones {
         writeln!(w, "rhs                b = A 1; max |x - 1| = {e:.3e}")?;

@@ -58,6 +58,16 @@ pub enum MdCheckError {
         /// The pile's normal stiffness.
         k_n: Real,
     },
+    /// A Newtonian MD push of an undamped law: the pile cannot relax.
+    #[error(
+        "the pile's contact law has no normal damping (gamma_n = {gamma_n}): a Newtonian MD push \
+         never relaxes, so the MD cannot check the linear response (give the pile file's \
+         law.gamma_n a positive value, e.g. the settle default 2 sqrt(k_n))"
+    )]
+    Undamped {
+        /// The law's normal damping.
+        gamma_n: Real,
+    },
     /// The MD push failed.
     #[error(transparent)]
     Push(PushError),
@@ -92,6 +102,11 @@ pub fn md_check(
     let (p, k_n) = (&params, pile.law.k_n);
     if p.push.is_finite() && p.push > 0.0 && p.push * k_n < MIN_PUSH_FORCE {
         return Err(MdCheckError::TooSmall { push: p.push, k_n });
+    }
+    if p.dynamics == Dynamics::Newtonian && (p.law.gamma_n.is_nan() || p.law.gamma_n <= 0.0) {
+        return Err(MdCheckError::Undamped {
+            gamma_n: p.law.gamma_n,
+        });
     }
     // PHYSICS.md: the leftover motion at the stop threshold sets a position
     // error, about the amplitude of a contact spring holding that energy

@@ -127,13 +127,16 @@ pub enum ResponseError {
     /// Floppy modes: the material part of $K$ (the rigidity matrix) is
     /// singular. The disk named carries the largest share of the zero mode.
     #[error(
-        "the stiffness matrix is singular: its material part has {count} zero pivot(s) among \
-         {n_dof} degrees of freedom, a floppy mode that moves mobile disk {disk} at (x, y) = \
+        "the stiffness matrix is singular: its material part (of {n_dof} degrees of freedom) \
+         has a floppy mode that moves mobile disk {disk} at (x, y) = \
          ({x:.3}, {y:.3}) most (its {component}){others}; the network has floppy modes that the \
          rattler rule does not remove (run `isopile count` on the pile)"
     )]
     Singular {
-        /// Number of zero pivots.
+        /// Number of zero pivots of the material part's $LDL^\top$ (at
+        /// least 1). Not the number of floppy modes: an elimination
+        /// without pivoting can meet fewer zero pivots than the null space
+        /// has dimensions; `isopile count` gives that number. Not printed.
         count: usize,
         /// Number of dofs.
         n_dof: usize,

@@ -519,4 +519,16 @@ impl Factor<'_> {
                 .solve_in_place_with_conj(Conj::No, rhs);
         }
     }
+
+    /// Overwrite `rhs` with $K^{-\top}$ `rhs` (the same as
+    /// [`Factor::solve_in_place`] for a symmetric $K$).
+    pub fn solve_transpose_in_place(&self, rhs: MatMut<'_, Real>) {
+        match &self.lu {
+            Some(lu) => {
+                use faer::linalg::solvers::SolveCore;
+                lu.solve_transpose_in_place_with_conj(Conj::No, rhs);
+            }
+            None => self.solve_in_place(rhs),
+        }
+    }
 }

@@ -37,7 +37,9 @@ pub use cg::{CgOutcome, conjugate_gradient};
 pub use factorize::{Factor, NullVector, PivotReport, diagonal, factorize, lu_pivots, null_vector};
 pub use mtx_solve::{MtxSolve, MtxSolveError, MtxSolveParams, solve_matrix_market};
 pub use ordering::{ND_MIN_DOFS, Ordering, OrderingError};
-pub use refine::{COMPENSATED_BELOW, Solution, residual, residual_rows, solve_refined};
+pub use refine::{
+    COMPENSATED_BELOW, Solution, forward_error_bound, residual, residual_rows, solve_refined,
+};
 
 #[cfg(test)]
 use factorize::ldlt_pivots;

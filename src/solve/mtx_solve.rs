@@ -9,8 +9,8 @@ use faer::Mat;
 use faer::sparse::{SparseColMat, SparseColMatRef, Triplet};
 
 use super::{
-    Method, PivotReport, Solution, SolveError, SolveParams, analyze_ordered, factorize, lu_pivots,
-    solve_refined,
+    Method, PivotReport, Solution, SolveError, SolveParams, analyze_ordered, factorize,
+    forward_error_bound, lu_pivots, solve_refined,
 };
 use crate::math::Real;
 use crate::matrix_market::{MatrixMarket, MmError, SparseMatrix, Symmetry, read_matrix_market};
@@ -85,6 +85,10 @@ pub struct MtxSolve {
     pub runs: Vec<[Real; 3]>,
     /// $\max_c \|b_c - A x_c\| / \|b_c\|$ after refinement.
     pub relative_residual: Real,
+    /// LAPACK's forward error bound of the solution, largest over the
+    /// columns: $\|x - x_\text{true}\|_\infty / \|x\|_\infty$ is at
+    /// most about this ([`forward_error_bound`]).
+    pub forward_error_bound: Real,
     /// The same before refinement.
     pub initial_residual: Real,
     /// Refinement steps.
@@ -140,13 +144,29 @@ pub enum MtxSolveError {
         /// What.
         why: String,
     },
+    /// The solution solves the equations to round-off as a whole, but its
+    /// forward error bound says some part of it has no correct digit.
+    #[error(
+        "matrix file {}: the matrix is singular or too badly conditioned to working precision: \
+         the solution's forward error bound is {bound:.1e} (||x - x_true||_inf / ||x||_inf, \
+         LAPACK's estimate), so no digit of some of its entries can be trusted, although the \
+         residual as a whole is small (a badly conditioned part of the matrix hidden beside \
+         much larger entries?)",
+        path.display()
+    )]
+    NoCorrectDigits {
+        /// The file.
+        path: PathBuf,
+        /// The bound.
+        bound: Real,
+    },
     /// The matrix is singular: $LU$ with partial pivoting has a zero
     /// pivot ($|u_{jj}| \le$ `tol` times the largest entry of its column).
     #[error(
-        "matrix file {}: the matrix is singular to working precision: {count} zero pivot(s) of {n} \
-         in LU with partial pivoting (|u_jj| <= {tol:e} max_i |a_ij|), the first zero pivot in \
-         column {column} (1-based); if its rows are in very different units, it may be only badly \
-         scaled: equilibrate them",
+        "matrix file {}: the matrix is singular to working precision, or too badly conditioned \
+         for this solver: {count} zero pivot(s) of {n} in LU with partial pivoting (|u_jj| <= \
+         {tol:e} max_i |a_ij|), the first zero pivot in column {column} (1-based); if its rows \
+         are in very different units, it may be only badly scaled: equilibrate them",
         path.display()
     )]
     Singular {
@@ -304,8 +324,11 @@ fn to_csc(
     let symmetric = match m.symmetry {
         Symmetry::Symmetric => true,
         Symmetry::SkewSymmetric => false,
+        // NOTE: each pair is judged by its own size (and that of the two
+        // diagonal entries it couples), never by the largest entry of the
+        // matrix: one entry of 1e14 must not make 2 and 1.5 "equal"
         Symmetry::General => {
-            let max = ar.val().iter().fold(0.0, |a: Real, v| a.max(v.abs()));
+            let diag = super::diagonal(ar);
             let at = ar
                 .transpose()
                 .to_col_major()
@@ -314,12 +337,40 @@ fn to_csc(
             (0..n).all(|j| {
                 let (ri, rv) = (ar.row_idx_of_col_raw(j), ar.val_of_col(j));
                 let (ti, tv) = (atr.row_idx_of_col_raw(j), atr.val_of_col(j));
-                ri == ti && rv.iter().zip(tv).all(|(a, b)| (a - b).abs() <= 1e-13 * max)
+                ri == ti
+                    && ri.iter().zip(rv.iter().zip(tv)).all(|(&i, (a, b))| {
+                        let scale = a.abs().max(b.abs()).max((diag[i] * diag[j]).abs().sqrt());
+                        (a - b).abs() <= SYMMETRY_TOL * scale
+                    })
             })
         }
     };
     Ok((a, symmetric))
 }
+
+/// $\max_c \|b_c - A x_c\|_2 / \|b_c\|_2$ in compensated arithmetic.
+fn compensated_relative_residual(
+    k: SparseColMatRef<'_, usize, Real>,
+    x: &Mat<Real>,
+    b: &Mat<Real>,
+) -> Real {
+    let r = super::residual(k, x, b);
+    (0..b.ncols()).fold(0.0, |m: Real, c| {
+        let bn = b.col(c).norm_l2();
+        let v = r.col(c).norm_l2() / if bn > 0.0 { bn } else { 1.0 };
+        if v.is_nan() { Real::NAN } else { m.max(v) }
+    })
+}
+
+/// A `general` matrix is solved as symmetric when every pair differs by
+/// at most this fraction of its larger entry (or of the geometric mean of
+/// the two diagonal entries it couples): round-off of an assembly, not a
+/// different matrix.
+pub const SYMMETRY_TOL: Real = 1e-13;
+
+/// A solution whose forward error bound reaches this is refused: it has no
+/// correct digit somewhere.
+pub const MAX_FORWARD_ERROR: Real = 1.0;
 
 fn median(v: &mut [Real]) -> Real {
     v.sort_by(|a, b| a.total_cmp(b));
@@ -418,12 +469,14 @@ pub fn solve_matrix_market(
     };
     let mut runs = Vec::new();
     let mut last = None;
-    for _ in 0..params.repeat.max(1) {
-        let run = solve_once(k.as_ref(), symmetric, &b, &params.solve, a)?;
+    let repeat = params.repeat.max(1);
+    for r in 0..repeat {
+        let run = solve_once(k.as_ref(), symmetric, &b, &params.solve, a, r + 1 == repeat)?;
         runs.push(run.times);
         last = Some(run);
     }
     let Some(Run {
+        forward_error_bound,
         nnz_l,
         method,
         ordering,
@@ -437,6 +490,27 @@ pub fn solve_matrix_market(
     else {
         unreachable!("at least one repetition")
     };
+    let forward_error_bound = forward_error_bound.unwrap_or(Real::INFINITY);
+    // NOTE: the residual printed is the one the written x has: a plain f64
+    // residual far below eps |A||x| / |b| is rounding noise (1e-31 where
+    // the true one is 1e-15), so it is accumulated in double-double here
+    let mut sol = sol;
+    if !sol.compensated {
+        sol.relative_residual = compensated_relative_residual(k.as_ref(), &sol.x, &b);
+        if sol.refinement_steps == 0 {
+            sol.initial_residual = sol.relative_residual;
+        }
+    }
+    // NOTE: the residual judges the solution as a whole; the bound sees a
+    // part of it with no correct digit that a residual dominated by a
+    // large, well-conditioned part hides (a singular block beside a block
+    // 1e9 times larger)
+    if forward_error_bound.is_nan() || forward_error_bound >= MAX_FORWARD_ERROR {
+        return Err(MtxSolveError::NoCorrectDigits {
+            path: a.to_path_buf(),
+            bound: forward_error_bound,
+        });
+    }
     let col = |c: usize| runs.iter().map(|r| r[c]).collect::<Vec<_>>();
     let error_vs_ones = (source == Rhs::AOnes).then(|| {
         sol.x
@@ -459,6 +533,7 @@ pub fn solve_matrix_market(
         solve_s: median(&mut col(2)),
         runs,
         relative_residual: sol.relative_residual,
+        forward_error_bound,
         initial_residual: sol.initial_residual,
         refinement_steps: sol.refinement_steps,
         pivots,
@@ -473,6 +548,9 @@ struct Run {
     /// Seconds spent analysing, factorizing, solving (a failed $LDL^\top$
     /// included).
     times: [Real; 3],
+    /// [`forward_error_bound`] of the solution (largest over the
+    /// columns), if asked for.
+    forward_error_bound: Option<Real>,
     nnz_l: Option<usize>,
     method: Method,
     ordering: &'static str,
@@ -496,7 +574,23 @@ fn solve_once(
     b: &Mat<Real>,
     sp: &SolveParams,
     path: &Path,
+    bound: bool,
 ) -> Result<Run, MtxSolveError> {
+    // the forward error bound of the solution (untimed; only when asked)
+    let ferr =
+        |factor: &super::Factor<'_>, sol: &Solution| -> Result<Option<Real>, MtxSolveError> {
+            if !bound {
+                return Ok(None);
+            }
+            let rows = k.to_row_major().map_err(|e| MtxSolveError::Solve {
+                path: path.to_path_buf(),
+                source: SolveError::Faer(format!("{e:?}")),
+            })?;
+            let e = forward_error_bound(factor, rows.as_ref(), &sol.x, b);
+            Ok(Some(e.into_iter().fold(0.0, |a: Real, v| {
+                if v.is_nan() { Real::INFINITY } else { a.max(v) }
+            })))
+        };
     let other = |source: SolveError| MtxSolveError::Solve {
         path: path.to_path_buf(),
         source,
@@ -514,8 +608,10 @@ fn solve_once(
                 match solve_refined(&factor, k, b, sp) {
                     Ok(sol) => {
                         times[2] += secs(sol.time);
+                        let forward_error_bound = ferr(&factor, &sol)?;
                         return Ok(Run {
                             times,
+                            forward_error_bound,
                             nnz_l: analysis.nnz_l(),
                             method: analysis.method(),
                             ordering: analysis.ordering(),
@@ -591,8 +687,10 @@ fn solve_once(
             Err(e) => return Err(other(e)),
         }
     }
+    let forward_error_bound = ferr(&factor, &sol)?;
     Ok(Run {
         times,
+        forward_error_bound,
         nnz_l: analysis.nnz_l(),
         method: analysis.method(),
         ordering: analysis.ordering(),

@@ -21,7 +21,7 @@ pub struct Solution {
     pub initial_residual: Real,
     /// Refinement steps taken (each one a solve with the residual).
     pub refinement_steps: usize,
-    /// Whether the residuals were accumulated in compensated
+    /// Whether the refinement's residuals were accumulated in compensated
     /// (double-double) arithmetic: switched on when the plain f64 residual
     /// is above [`COMPENSATED_BELOW`], where its own rounding could matter.
     pub compensated: bool,
@@ -116,6 +116,125 @@ pub fn solve_refined(
         compensated,
         time: start.elapsed(),
     })
+}
+
+/// LAPACK's forward error bound (`dgerfs`' FERR) of every column of `x`,
+/// a solution of $K x = b$ by `factor`:
+/// $\|x - x_\text{true}\|_\infty / \|x\|_\infty \le
+/// \| |K^{-1}| w \|_\infty / \|x\|_\infty$ with
+/// $w = |r| + (m + 1)\,\epsilon\,(|K||x| + |b|)$, $r = b - K x$
+/// (compensated), m the most entries in a row. The norm of $|K^{-1}| w$ is
+/// estimated by Hager and Higham's 1-norm estimator (LAPACK's `dlacn2`)
+/// on $\operatorname{diag}(w) K^{-\top}$: a few solves with $K$ and
+/// $K^\top$. Unlike a residual it sees an error that a badly conditioned
+/// part of $K$ hides behind a large, well-conditioned one, and unlike a
+/// condition number it is not fooled by rows in different units. An
+/// estimate (almost always within a factor of 3, never below the true
+/// value in practice); 0 for a zero column.
+pub fn forward_error_bound(
+    factor: &Factor<'_>,
+    rows: faer::sparse::SparseRowMatRef<'_, usize, Real>,
+    x: &Mat<Real>,
+    b: &Mat<Real>,
+) -> Vec<Real> {
+    let (n, m) = (x.nrows(), x.ncols());
+    if n == 0 {
+        return vec![0.0; m];
+    }
+    let r = residual_rows(rows, x, b, true);
+    let row_nnz = (0..n)
+        .map(|i| rows.col_idx_of_row_raw(i).len())
+        .max()
+        .unwrap_or(0);
+    let eps = (row_nnz + 1) as Real * Real::EPSILON;
+    let w = Mat::from_fn(n, m, |i, c| {
+        let ax: Real = rows
+            .col_idx_of_row_raw(i)
+            .iter()
+            .zip(rows.val_of_row(i))
+            .map(|(&j, &v)| (v * x[(j, c)]).abs())
+            .sum();
+        r[(i, c)].abs() + eps * (ax + b[(i, c)].abs())
+    });
+    // B v = diag(w) K^-T v and B^T v = K^-1 diag(w) v, column by column
+    let apply_b = |v: &Mat<Real>| {
+        let mut y = v.clone();
+        factor.solve_transpose_in_place(y.as_mut());
+        Mat::from_fn(n, m, |i, c| w[(i, c)] * y[(i, c)])
+    };
+    let apply_bt = |v: &Mat<Real>| {
+        let mut y = Mat::from_fn(n, m, |i, c| w[(i, c)] * v[(i, c)]);
+        factor.solve_in_place(y.as_mut());
+        y
+    };
+    let norm1 = |y: &Mat<Real>, c: usize| y.col(c).iter().map(|v| v.abs()).sum::<Real>();
+    let sign = |v: Real| if v >= 0.0 { 1.0 } else { -1.0 };
+    let mut v = Mat::from_fn(n, m, |_, _| 1.0 / n as Real);
+    let mut y = apply_b(&v);
+    let mut est: Vec<Real> = (0..m).map(|c| norm1(&y, c)).collect();
+    let mut done = vec![false; m];
+    let mut xi = Mat::from_fn(n, m, |i, c| sign(y[(i, c)]));
+    for _ in 0..4 {
+        let z = apply_bt(&xi);
+        for c in 0..m {
+            if done[c] {
+                continue;
+            }
+            let (j, zj) = (0..n)
+                .map(|i| (i, z[(i, c)].abs()))
+                .fold((0, -1.0), |a, b| if b.1 > a.1 { b } else { a });
+            let ztv: Real = (0..n).map(|i| z[(i, c)] * v[(i, c)]).sum();
+            if zj <= ztv {
+                done[c] = true;
+                continue;
+            }
+            for i in 0..n {
+                v[(i, c)] = if i == j { 1.0 } else { 0.0 };
+            }
+        }
+        if done.iter().all(|&d| d) {
+            break;
+        }
+        y = apply_b(&v);
+        for c in 0..m {
+            if done[c] {
+                continue;
+            }
+            let e = norm1(&y, c);
+            let same = (0..n).all(|i| sign(y[(i, c)]) == xi[(i, c)]);
+            if e <= est[c] || same {
+                est[c] = est[c].max(e);
+                done[c] = true;
+                continue;
+            }
+            est[c] = e;
+            for i in 0..n {
+                xi[(i, c)] = sign(y[(i, c)]);
+            }
+        }
+        if done.iter().all(|&d| d) {
+            break;
+        }
+    }
+    // Higham's extra test vector guards against the estimator's blind spots
+    let alt = Mat::from_fn(n, m, |i, _| {
+        let s = if i % 2 == 0 { 1.0 } else { -1.0 };
+        s * (1.0 + i as Real / (n.max(2) - 1) as Real)
+    });
+    let y = apply_b(&alt);
+    (0..m)
+        .map(|c| {
+            let e = est[c].max(2.0 * norm1(&y, c) / (3.0 * n as Real));
+            let xmax = x.col(c).iter().fold(0.0, |a: Real, v| a.max(v.abs()));
+            if xmax > 0.0 {
+                e / xmax
+            } else if e > 0.0 {
+                Real::INFINITY
+            } else {
+                0.0
+            }
+        })
+        .collect()
 }
 
 /// $b - K x$ for every column, from the rows of $K$ (CSR), one sparse dot
