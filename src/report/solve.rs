@@ -76,6 +76,15 @@ pub fn solve_table(w: &mut impl Write, matrix: &Path, s: &MtxSolve) -> Result<()
          bound)",
         s.forward_error_bound
     )?;
+    if s.forward_error_bound > 1e-8 {
+        writeln!(
+            w,
+            "note               A is badly conditioned: x has at least about {} correct digit(s) (its \
+             error bound is {:.1e}), whatever its residual",
+            (-s.forward_error_bound.log10()).floor().max(0.0),
+            s.forward_error_bound
+        )?;
+    }
     if let Some(e) = s.error_vs_ones {
         writeln!(w, "rhs                b = A 1; max |x - 1| = {e:.3e}")?;
     }
