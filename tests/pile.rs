@@ -307,8 +307,8 @@ fn an_imported_pile_round_trips_with_its_origin() {
         }
         o => panic!("not imported: {o:?}"),
     }
-    // labelled as version 1 labelled it
-    assert_eq!(p.procedure(), "newtonian-random-frictionless");
+    // labelled as what it is, never as a procedure it did not go through
+    assert_eq!(p.procedure(), "imported-csv-frictionless");
     assert_eq!(p.seed(), 1);
     let mut a = Vec::new();
     write_pile(&p, &mut a).unwrap();

@@ -399,8 +399,8 @@ impl Recipe {
     ///
     /// Imported piles have no recipe (their origin says where they came
     /// from), but what isopile prints and refuses for them is kept as it
-    /// was: the tables label them with this recipe's procedure
-    /// (`newtonian-random-<friction>`) and seed (1), the slow push takes
+    /// was: the tables give them this recipe's seed (1; their procedure is
+    /// `imported-<format>-<friction>`, [`Pile::procedure`](super::Pile::procedure)), the slow push takes
     /// its dynamics and time step, and the pile check holds them to its
     /// limits (a k_n too soft for the pile's layers is refused).
     pub fn for_import(n: usize, width: Real, law: &ContactLaw) -> Recipe {

@@ -4,7 +4,7 @@ use super::import::ImportFormat;
 use super::recipe::Recipe;
 use super::scene::{Dynamics, Scene, SettleParams, procedure_name};
 use crate::geometry::{ContactGeometry, contact_geometry};
-use crate::law::ContactLaw;
+use crate::law::{ContactLaw, Friction};
 use crate::math::{Real, Vec2};
 
 /// A disk of a pile by index: a mobile disk or a floor disk.
@@ -190,15 +190,26 @@ impl Pile {
     }
 
     /// The paper's procedure name `dynamics-init-friction` of a settled
-    /// pile; an imported one is labelled as version 1 labelled it,
-    /// `newtonian-random-<friction>` ([`Recipe::for_import`]).
+    /// pile; `imported-<format>-<friction>` for an imported one (`imported-
+    /// csv-frictionless`): its dynamics and start are not known, and a
+    /// label of a procedure it never went through would read as
+    /// provenance.
     pub fn procedure(&self) -> String {
         match &self.origin {
             Origin::Settled { scene, settle, .. } => {
                 procedure_name(settle.dynamics, scene.init, self.law.friction)
             }
-            Origin::Imported { .. } => {
-                Recipe::for_import(self.mobile.len(), self.width, &self.law).procedure()
+            Origin::Imported { format, .. } => {
+                let f = match format {
+                    ImportFormat::LammpsDump => "lammps-dump",
+                    ImportFormat::LammpsData => "lammps-data",
+                    ImportFormat::Csv => "csv",
+                };
+                let friction = match self.law.friction {
+                    Friction::Frictionless => "frictionless",
+                    Friction::Frictional => "frictional",
+                };
+                format!("imported-{f}-{friction}")
             }
         }
     }
