@@ -500,6 +500,16 @@ pub fn solve_matrix_market(
         if sol.refinement_steps == 0 {
             sol.initial_residual = sol.relative_residual;
         }
+        // the plain residual passed the test; the true one must pass too
+        let max = params.solve.max_residual;
+        if sol.relative_residual.is_nan() || sol.relative_residual > max {
+            return Err(MtxSolveError::Inaccurate {
+                path: a.to_path_buf(),
+                residual: sol.relative_residual,
+                steps: sol.refinement_steps,
+                max,
+            });
+        }
     }
     // NOTE: the residual judges the solution as a whole; the bound sees a
     // part of it with no correct digit that a residual dominated by a
