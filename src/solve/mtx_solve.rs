@@ -354,12 +354,8 @@ fn compensated_relative_residual(
     x: &Mat<Real>,
     b: &Mat<Real>,
 ) -> Real {
-    let r = super::residual(k, x, b);
-    (0..b.ncols()).fold(0.0, |m: Real, c| {
-        let bn = b.col(c).norm_l2();
-        let v = r.col(c).norm_l2() / if bn > 0.0 { bn } else { 1.0 };
-        if v.is_nan() { Real::NAN } else { m.max(v) }
-    })
+    let b_norm: Vec<Real> = (0..b.ncols()).map(|c| b.col(c).norm_l2()).collect();
+    super::refine::max_relative(&super::residual(k, x, b), &b_norm)
 }
 
 /// A `general` matrix is solved as symmetric when every pair differs by

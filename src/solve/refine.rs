@@ -56,23 +56,7 @@ pub fn solve_refined(
     let mut compensated = false;
     let mut r = residual_rows(rows, &x, b, compensated);
     let b_norm: Vec<Real> = (0..b.ncols()).map(|c| b.col(c).norm_l2()).collect();
-    let rel = |r: &Mat<Real>| -> Real {
-        (0..r.ncols())
-            .map(|c| {
-                if b_norm[c] > 0.0 {
-                    r.col(c).norm_l2() / b_norm[c]
-                } else {
-                    r.col(c).norm_l2()
-                }
-            })
-            .fold(0.0, |a: Real, v| {
-                if v.is_nan() || a.is_nan() {
-                    Real::NAN
-                } else {
-                    a.max(v)
-                }
-            })
-    };
+    let rel = |r: &Mat<Real>| max_relative(r, &b_norm);
     let mut current = rel(&r);
     if current > COMPENSATED_BELOW {
         compensated = true;
@@ -235,6 +219,27 @@ pub fn forward_error_bound(
             }
         })
         .collect()
+}
+
+/// $\max_c \|r_c\|_2 / \|b_c\|_2$ over the columns of the residual `r`
+/// (`b_norm` the norms of b's columns; a zero column counts absolutely);
+/// NaN if any column's is.
+pub(super) fn max_relative(r: &Mat<Real>, b_norm: &[Real]) -> Real {
+    (0..r.ncols())
+        .map(|c| {
+            if b_norm[c] > 0.0 {
+                r.col(c).norm_l2() / b_norm[c]
+            } else {
+                r.col(c).norm_l2()
+            }
+        })
+        .fold(0.0, |a: Real, v| {
+            if v.is_nan() || a.is_nan() {
+                Real::NAN
+            } else {
+                a.max(v)
+            }
+        })
 }
 
 /// $b - K x$ for every column, from the rows of $K$ (CSR), one sparse dot
