@@ -589,6 +589,36 @@ fn stiff_near_isostatic_piles_are_solved_to_round_off() {
                     let e = (num / den.max(1e-300)).sqrt();
                     assert!(e <= 1e-9, "{t:?} {pre:?} site {site}: sparse vs dense {e}");
                 }
+                // the forward error bound: above the error against the dense
+                // solve's (which has an error of its own of ~1e-15 of K's
+                // condition), yet small enough to mean something
+                let bound = r.diagnostics.forward_error_bound;
+                assert!(bound > 0.0 && bound <= 1e-6, "{t:?} {pre:?}: bound {bound}");
+                for (s, &site) in r.sites.iter().enumerate() {
+                    let b = nalgebra::DVector::from_vec(k.push_rhs(site));
+                    let x = lu.solve(&b).unwrap();
+                    let mut err = 0.0f64;
+                    for (i, di) in r.d[s].iter().enumerate() {
+                        for (slot, comp) in [Component::Ux, Component::Uy, Component::Theta]
+                            .iter()
+                            .enumerate()
+                        {
+                            if let Some(q) = k.dofs.dof(i as u32, *comp) {
+                                err = err.max((di[slot] - x[q]).abs());
+                            }
+                        }
+                    }
+                    if x.amax() == 0.0 {
+                        // the site touches no load-carrying disk
+                        assert_eq!(err, 0.0, "site {site}");
+                        continue;
+                    }
+                    let e_inf = err / x.amax();
+                    assert!(
+                        e_inf <= bound,
+                        "{t:?} {pre:?} site {site}: error {e_inf} above the bound {bound}"
+                    );
+                }
             }
         }
     }

@@ -167,6 +167,19 @@ pub fn response_table(
         "residual      {:.2e}  relative, after {} refinement step(s) ({:.2e} before)",
         dg.relative_residual, dg.refinement_steps, dg.initial_residual
     )?;
+    writeln!(
+        w,
+        "error bound   {:.2e}  of max |d| (forward, LAPACK's FERR){}",
+        dg.forward_error_bound,
+        if dg.forward_error_bound > 1e-8 {
+            format!(
+                "; about {} correct digit(s)",
+                (-dg.forward_error_bound.log10()).floor().max(0.0)
+            )
+        } else {
+            String::new()
+        }
+    )?;
     let lim = r.smallest_linear_limit();
     let first = r
         .linear_limit
@@ -273,6 +286,7 @@ pub fn response_json(w: &mut impl Write, path: &Path, loaded: &Loaded, r: &Respo
         "D_y_sites": r.d_y,
         "relative_residual": dg.relative_residual,
         "initial_residual": dg.initial_residual,
+        "forward_error_bound": dg.forward_error_bound,
         "refinement_steps": dg.refinement_steps,
         "n_dof": dg.n_dof,
         "nnz_k": dg.nnz_k,

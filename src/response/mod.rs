@@ -165,6 +165,20 @@ pub enum ResponseError {
         /// Residual reached.
         residual: Real,
     },
+    /// The solution has no correct digit although its residual is small:
+    /// a badly conditioned part of $K$ hides behind the rest.
+    #[error(
+        "the response has no correct digit: its forward error bound is {bound:.1e} of the largest \
+         displacement (LAPACK's FERR), although the relative residual is {residual:.1e}; K is \
+         singular to working precision in some part (a nearly floppy region or a soft prestress \
+         mode): try --prestress off, or `isopile modes` to see the soft modes"
+    )]
+    NoCorrectDigits {
+        /// The forward error bound.
+        bound: Real,
+        /// The relative residual reached.
+        residual: Real,
+    },
     /// Any other failure of the solve.
     #[error(transparent)]
     Solve(SolveError),
@@ -221,6 +235,12 @@ pub struct Diagnostics {
     pub initial_residual: Real,
     /// Refinement steps.
     pub refinement_steps: usize,
+    /// LAPACK's forward error bound of the solution, largest over the
+    /// sites: $\|d - d_\text{true}\|_\infty / \|d\|_\infty$ is at most
+    /// about this ([`solve::forward_error_bound`]). Unlike the residual it
+    /// sees an error that a badly conditioned part of $K$ (a nearly floppy
+    /// region, a soft prestress mode) hides behind the stiff rest.
+    pub forward_error_bound: Real,
     /// Pivot report of $K$ ($LDL^\top$); for LU, the zero-pivot part of the
     /// material check, and no sign information.
     pub pivots: PivotReport,
@@ -406,11 +426,21 @@ pub fn push_floor_disk(pile: &Pile, params: &ResponseParams) -> Result<Response,
     let b = solve::columns(n, &rhs);
     let sol = solve::solve_refined(&factor, k.ff.as_ref(), &b, &params.solve)
         .map_err(|e| indefinite(e, &sign_pivots, &k.dofs))?;
-    timings.solve = sol.time;
+    let t = Instant::now();
+    let forward_error_bound = error_bound(&factor, &k.ff, &sol.x, &b)?;
+    timings.solve = sol.time + t.elapsed();
+    if forward_error_bound.is_nan() || forward_error_bound >= solve::MAX_FORWARD_ERROR {
+        return Err(ResponseError::NoCorrectDigits {
+            bound: forward_error_bound,
+            residual: sol.relative_residual,
+        });
+    }
 
     let fields = SiteFields::of(&sites, &sol.x, &k.dofs, &network, pile.mobile.len());
     let material_pivots = material.as_ref().map(|(_, m)| m);
-    let diagnostics = Diagnostics::of(&k, &analysis, &sol, sign_pivots, material_pivots, timings);
+    let mut diagnostics =
+        Diagnostics::of(&k, &analysis, &sol, sign_pivots, material_pivots, timings);
+    diagnostics.forward_error_bound = forward_error_bound;
     Ok(Response {
         sites,
         d: fields.d,
@@ -461,10 +491,33 @@ impl Diagnostics {
             relative_residual: sol.relative_residual,
             initial_residual: sol.initial_residual,
             refinement_steps: sol.refinement_steps,
+            forward_error_bound: 0.0,
             pivots,
             timings,
         }
     }
+}
+
+/// The largest [`solve::forward_error_bound`] over the columns of `x`
+/// (NaN if any is).
+fn error_bound(
+    factor: &solve::Factor<'_>,
+    k: &faer::sparse::SparseColMat<usize, Real>,
+    x: &faer::Mat<Real>,
+    b: &faer::Mat<Real>,
+) -> Result<Real, ResponseError> {
+    let rows = k
+        .to_row_major()
+        .map_err(|e| ResponseError::Solve(SolveError::Faer(format!("{e:?}"))))?;
+    Ok(solve::forward_error_bound(factor, rows.as_ref(), x, b)
+        .into_iter()
+        .fold(0.0, |a: Real, v| {
+            if v.is_nan() || a.is_nan() {
+                Real::NAN
+            } else {
+                a.max(v)
+            }
+        }))
 }
 
 /// The per-site fields of a response: $d$ of every mobile disk from the

@@ -35,7 +35,9 @@ pub use analyze::{
 };
 pub use cg::{CgOutcome, conjugate_gradient};
 pub use factorize::{Factor, NullVector, PivotReport, diagonal, factorize, lu_pivots, null_vector};
-pub use mtx_solve::{MtxSolve, MtxSolveError, MtxSolveParams, solve_matrix_market};
+pub use mtx_solve::{
+    MAX_FORWARD_ERROR, MtxSolve, MtxSolveError, MtxSolveParams, solve_matrix_market,
+};
 pub use ordering::{ND_MIN_DOFS, Ordering, OrderingError};
 pub use refine::{
     COMPENSATED_BELOW, Solution, forward_error_bound, residual, residual_rows, solve_refined,
