@@ -652,3 +652,89 @@ fn symmetric_arrays_as_scipy_writes_them_are_read() {
     assert!(o.status.success(), "{}", stderr(&o));
     assert_eq!(solution(&d, "y.mtx"), vec![0.5]);
 }
+
+/// Rows and columns in very different units (D A D and D A with D from
+/// 1e-12 to 1e12, A well conditioned) are equilibrated and solved to
+/// round-off componentwise; numpy solves them too, and before the
+/// equilibration the symmetric ones were called singular. A well-scaled
+/// matrix (a frictional disk network's K, rotations beside translations)
+/// is left as it is.
+#[test]
+fn badly_scaled_rows_and_columns_are_equilibrated_and_solved() {
+    let d = Dir::new("solve-equilibrated");
+    let n = 6;
+    let a = |i: usize, j: usize| -> f64 {
+        if i == j {
+            8.0 + i as f64
+        } else {
+            1.0 / (1.0 + i as f64 + j as f64)
+        }
+    };
+    let scales = [1.0, 1e-7, 1e7, 1e-12, 1e12, 3.0];
+    // x_true = D^-1 z: the scaled problem (D A D) (D^-1 ... ) is well posed
+    let z: Vec<f64> = (0..n).map(|i| 1.0 + 0.5 * i as f64).collect();
+    for symmetric in [true, false] {
+        let m = |i: usize, j: usize| {
+            if symmetric {
+                scales[i] * a(i, j) * scales[j]
+            } else {
+                scales[i] * (a(i, j) + 0.3 * (i as f64 - j as f64))
+            }
+        };
+        let x_true: Vec<f64> = (0..n)
+            .map(|j| if symmetric { z[j] / scales[j] } else { z[j] })
+            .collect();
+        let mut entries = Vec::new();
+        for i in 0..n {
+            for j in 0..n {
+                entries.push((i, j, m(i, j)));
+            }
+        }
+        let mut text = format!(
+            "%%MatrixMarket matrix coordinate real general\n{n} {n} {}\n",
+            entries.len()
+        );
+        for &(i, j, v) in &entries {
+            text += &format!("{} {} {v:.17e}\n", i + 1, j + 1);
+        }
+        d.write("a.mtx", &text);
+        let mut rhs = format!("%%MatrixMarket matrix array real general\n{n} 1\n");
+        for i in 0..n {
+            let b: f64 = (0..n).map(|j| m(i, j) * x_true[j]).sum();
+            rhs += &format!("{b:.17e}\n");
+        }
+        d.write("b.mtx", &rhs);
+        let v = json(&d.run(&[
+            "solve", "a.mtx", "--rhs", "b.mtx", "--format", "json", "-o", "x.mtx",
+        ]));
+        assert_eq!(v["symmetric"], symmetric, "{v}");
+        assert_eq!(v["equilibrated"], true, "{v}");
+        let x = solution(&d, "x.mtx");
+        for (i, (&xi, &ti)) in x.iter().zip(&x_true).enumerate() {
+            assert!(
+                ((xi - ti) / ti).abs() < 1e-12,
+                "symmetric {symmetric}: x[{i}] = {xi:e}, true {ti:e}"
+            );
+        }
+        let bound = v["forward_error_bound"].as_f64().unwrap();
+        assert!(bound < 1e-10, "bound {bound}");
+    }
+    // a frictional pile's material K (k_t r^2 rows beside k_n rows): not
+    // scaled
+    let pile = data("piles/response-frictional-kn1e6.json")
+        .display()
+        .to_string();
+    let o = d.run(&[
+        "export",
+        &pile,
+        "--to",
+        "mtx",
+        "--prestress",
+        "off",
+        "-o",
+        "sys",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v = json(&d.run(&["solve", "sys/K_ff.mtx", "--format", "json"]));
+    assert_eq!(v["equilibrated"], false, "{v}");
+}

@@ -20,6 +20,8 @@ pub fn solve_json(w: &mut impl Write, matrix: &Path, threads: u32, s: &MtxSolve)
         "nnz_l": s.nnz_l,
         "factorization": factorization,
         "ldlt_fallback": s.ldlt_fallback,
+        "equilibrated": s.equilibration.is_some(),
+        "scaling_range": s.equilibration.map(|(lo, hi)| [lo, hi]),
         "symmetric": s.symmetric,
         "ordering": s.ordering,
         "kind": s.kind,
@@ -62,6 +64,15 @@ pub fn solve_table(w: &mut impl Write, matrix: &Path, s: &MtxSolve) -> Result<()
         s.kind
     )?;
     writeln!(w, "ordering           {}", s.ordering)?;
+    if let Some((lo, hi)) = s.equilibration {
+        writeln!(
+            w,
+            "equilibrated       rows and columns in different units: R A C factorized, scalings \
+             2^{} .. 2^{} (powers of two)",
+            lo.log2().round(),
+            hi.log2().round()
+        )?;
+    }
     writeln!(w, "analyze_s          {:.6}", s.analyze_s)?;
     writeln!(w, "factor_s           {:.6}", s.factor_s)?;
     writeln!(w, "solve_s            {:.6}", s.solve_s)?;

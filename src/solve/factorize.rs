@@ -4,6 +4,7 @@
 use std::time::{Duration, Instant};
 
 use faer::dyn_stack::{MemBuffer, MemStack};
+use faer::reborrow::ReborrowMut;
 use faer::sparse::SparseColMatRef;
 use faer::sparse::linalg::SupernodalThreshold;
 use faer::sparse::linalg::cholesky::{
@@ -14,6 +15,8 @@ use faer::sparse::linalg::lu::simplicial::SimplicialLu;
 use faer::sparse::linalg::lu::{LuSymbolicParams, factorize_symbolic_lu, simplicial};
 use faer::sparse::linalg::solvers::Lu;
 use faer::{Conj, MatMut, Par, Side};
+
+use super::scaling::Scaling;
 
 use super::{
     Analysis, Cholesky, LuAnalysis, Method, OnZeroPivot, SolveError, SolveParams, Supernodal,
@@ -56,6 +59,9 @@ pub struct Factor<'a> {
     pub pivots: PivotReport,
     /// Wall time of the numeric factorization.
     pub time: Duration,
+    /// The equilibration $R K C$ that was factorized, if any: the solves
+    /// undo it, so this factor solves with $K$ itself.
+    scaling: Option<Scaling>,
 }
 
 /// Numeric factorization of `k` on the pattern analysed in `analysis`.
@@ -92,6 +98,7 @@ fn factorize_ldlt<'a>(
         lu: None,
         pivots,
         time,
+        scaling: None,
     };
     let mut l_values = vec![0.0; sym.len_val()];
     if params.cholesky == Cholesky::LltFirst {
@@ -175,6 +182,7 @@ fn factorize_lu<'a>(
         lu: Some(lu),
         pivots: PivotReport::default(),
         time: start.elapsed(),
+        scaling: None,
     })
 }
 
@@ -498,9 +506,32 @@ impl Factor<'_> {
         self.llt
     }
 
+    /// This factor (of $R K C$) made to solve with $K$: $K^{-1} = C (R K
+    /// C)^{-1} R$.
+    pub(super) fn undoing(mut self, scaling: Scaling) -> Self {
+        self.scaling = Some(scaling);
+        self
+    }
+
+    /// The equilibration the factorization ran on, if any.
+    pub fn scaling(&self) -> Option<&Scaling> {
+        self.scaling.as_ref()
+    }
+
     /// Overwrite `rhs` (n x m, one right-hand side per column) with
     /// $K^{-1}$ `rhs`.
-    pub fn solve_in_place(&self, rhs: MatMut<'_, Real>) {
+    pub fn solve_in_place(&self, mut rhs: MatMut<'_, Real>) {
+        if let Some(s) = &self.scaling {
+            scale_rows(rhs.rb_mut(), &s.row);
+        }
+        self.solve_factored(rhs.rb_mut());
+        if let Some(s) = &self.scaling {
+            scale_rows(rhs, &s.col);
+        }
+    }
+
+    /// `rhs` overwritten with (the factorized matrix)$^{-1}$ `rhs`.
+    fn solve_factored(&self, rhs: MatMut<'_, Real>) {
         let par = self.par;
         if let Some(sym) = self.analysis.chol() {
             let mut mem = MemBuffer::new(sym.solve_in_place_scratch::<Real>(rhs.ncols(), par));
@@ -522,13 +553,29 @@ impl Factor<'_> {
 
     /// Overwrite `rhs` with $K^{-\top}$ `rhs` (the same as
     /// [`Factor::solve_in_place`] for a symmetric $K$).
-    pub fn solve_transpose_in_place(&self, rhs: MatMut<'_, Real>) {
+    pub fn solve_transpose_in_place(&self, mut rhs: MatMut<'_, Real>) {
+        // K^-T = R (R K C)^-T C
+        if let Some(s) = &self.scaling {
+            scale_rows(rhs.rb_mut(), &s.col);
+        }
         match &self.lu {
             Some(lu) => {
                 use faer::linalg::solvers::SolveCore;
-                lu.solve_transpose_in_place_with_conj(Conj::No, rhs);
+                lu.solve_transpose_in_place_with_conj(Conj::No, rhs.rb_mut());
             }
-            None => self.solve_in_place(rhs),
+            None => self.solve_factored(rhs.rb_mut()),
+        }
+        if let Some(s) = &self.scaling {
+            scale_rows(rhs, &s.row);
+        }
+    }
+}
+
+/// Row i of `m` times `d[i]`.
+fn scale_rows(mut m: MatMut<'_, Real>, d: &[Real]) {
+    for c in 0..m.ncols() {
+        for (i, &di) in d.iter().enumerate() {
+            m[(i, c)] *= di;
         }
     }
 }

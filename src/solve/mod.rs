@@ -30,6 +30,7 @@ mod factorize;
 mod mtx_solve;
 pub mod ordering;
 mod refine;
+pub mod scaling;
 pub use analyze::{
     Analysis, Kind, LdltAnalysis, LuAnalysis, analyze, analyze_ordered, analyze_with,
 };

@@ -3,11 +3,12 @@
 //! `isopile solve`).
 
 use std::path::{Path, PathBuf};
-use std::time::Duration;
+use std::time::{Duration, Instant};
 
 use faer::Mat;
 use faer::sparse::{SparseColMat, SparseColMatRef, Triplet};
 
+use super::scaling::equilibration;
 use super::{
     Method, PivotReport, Solution, SolveError, SolveParams, analyze_ordered, factorize,
     forward_error_bound, lu_pivots, solve_refined,
@@ -75,6 +76,10 @@ pub struct MtxSolve {
     /// `LDL^T had a zero pivot in column 1`. `None` when no fallback was
     /// needed.
     pub ldlt_fallback: Option<String>,
+    /// The smallest and largest power-of-two scaling of the rows and
+    /// columns when the matrix was equilibrated before its factorization
+    /// ([`super::scaling::equilibration`]); `None` when it was scaled well.
+    pub equilibration: Option<(Real, Real)>,
     /// Median analysis time (ordering and symbolic factorization), s.
     pub analyze_s: Real,
     /// Median numeric factorization time, s.
@@ -161,12 +166,13 @@ pub enum MtxSolveError {
         bound: Real,
     },
     /// The matrix is singular: $LU$ with partial pivoting has a zero
-    /// pivot ($|u_{jj}| \le$ `tol` times the largest entry of its column).
+    /// pivot ($|u_{jj}| \le$ `tol` times the largest entry of its column),
+    /// after rows and columns in very different units were equilibrated.
     #[error(
         "matrix file {}: the matrix is singular to working precision, or too badly conditioned \
          for this solver: {count} zero pivot(s) of {n} in LU with partial pivoting (|u_jj| <= \
-         {tol:e} max_i |a_ij|), the first zero pivot in column {column} (1-based); if its rows \
-         are in very different units, it may be only badly scaled: equilibrate them",
+         {tol:e} max_i |a_ij|), the first zero pivot in column {column} (1-based), with rows \
+         and columns equilibrated first, so different units are not the cause",
         path.display()
     )]
     Singular {
@@ -481,6 +487,7 @@ pub fn solve_matrix_market(
         llt,
         sol,
         ldlt_fallback,
+        equilibration,
         ..
     }) = last
     else {
@@ -534,6 +541,7 @@ pub fn solve_matrix_market(
         ordering,
         kind,
         ldlt_fallback,
+        equilibration,
         analyze_s: median(&mut col(0)),
         factor_s: median(&mut col(1)),
         solve_s: median(&mut col(2)),
@@ -565,6 +573,7 @@ struct Run {
     llt: bool,
     sol: Solution,
     ldlt_fallback: Option<String>,
+    equilibration: Option<(Real, Real)>,
 }
 
 /// One analysis, factorization and solve of $A X = B$: $LL^\top$ or
@@ -603,12 +612,20 @@ fn solve_once(
     };
     let secs = |d: Duration| d.as_secs_f64();
     let mut times = [0.0; 3];
+    // rows and columns in very different units: factorize R A C instead
+    // (the factor undoes it, so refinement and bound are against A)
+    let t = Instant::now();
+    let scaling = equilibration(k, symmetric);
+    let scaled = scaling.as_ref().map(|s| s.apply(k));
+    let kf = scaled.as_ref().map_or(k, |m| m.as_ref());
+    times[1] += secs(t.elapsed());
+
     let mut ldlt_fallback = None;
     if symmetric {
         let analysis =
             analyze_ordered(k, super::Kind::Ldlt, sp.supernodal, sp.ordering).map_err(other)?;
         times[0] += secs(analysis.time());
-        match factorize(&analysis, k, sp) {
+        match factorize(&analysis, kf, sp).map(|f| undo(f, &scaling)) {
             Ok(factor) => {
                 times[1] += secs(factor.time);
                 match solve_refined(&factor, k, b, sp) {
@@ -626,6 +643,7 @@ fn solve_once(
                             llt: factor.is_llt(),
                             sol,
                             ldlt_fallback: None,
+                            equilibration: scaling.as_ref().map(|s| s.range()),
                         });
                     }
                     Err(SolveError::Inaccurate { residual, .. }) => {
@@ -643,12 +661,12 @@ fn solve_once(
     let analysis =
         analyze_ordered(k, super::Kind::Lu, sp.supernodal, sp.ordering).map_err(other)?;
     times[0] += secs(analysis.time());
-    let factor = match factorize(&analysis, k, sp) {
+    let factor = match factorize(&analysis, kf, sp).map(|f| undo(f, &scaling)) {
         Ok(f) => f,
         Err(SolveError::Singular {
             count, n, first, ..
         }) => {
-            return Err(diagnose(k, sp, path).unwrap_or(MtxSolveError::Singular {
+            return Err(diagnose(kf, sp, path).unwrap_or(MtxSolveError::Singular {
                 path: path.to_path_buf(),
                 count,
                 n,
@@ -666,7 +684,7 @@ fn solve_once(
             steps,
             max,
         }) => {
-            return Err(diagnose(k, sp, path).unwrap_or(MtxSolveError::Inaccurate {
+            return Err(diagnose(kf, sp, path).unwrap_or(MtxSolveError::Inaccurate {
                 path: path.to_path_buf(),
                 residual,
                 steps,
@@ -686,7 +704,7 @@ fn solve_once(
         match solve_refined(&factor, k, &probe, sp) {
             Ok(p) => times[2] += secs(p.time),
             Err(SolveError::Inaccurate { .. }) => {
-                if let Some(e) = diagnose(k, sp, path) {
+                if let Some(e) = diagnose(kf, sp, path) {
                     return Err(e);
                 }
             }
@@ -709,7 +727,17 @@ fn solve_once(
         llt: false,
         sol,
         ldlt_fallback: ldlt_fallback.map(|f| f.to_string()),
+        equilibration: scaling.as_ref().map(|s| s.range()),
     })
+}
+
+/// `f`, a factor of the equilibrated matrix, made to solve with the
+/// matrix itself.
+fn undo<'a>(f: super::Factor<'a>, scaling: &Option<super::scaling::Scaling>) -> super::Factor<'a> {
+    match scaling {
+        Some(s) => f.undoing(s.clone()),
+        None => f,
+    }
 }
 
 /// A deterministic right-hand side entry with no structure: the
