@@ -13,8 +13,15 @@
 //!
 //! Module map: [`math`] (aliases, minimum image), [`geometry`] (contact
 //! frames, cell list), [`law`] (the contact law, shared by the DEM and the
-//! stiffness), [`pile`] (data model, file format, import), [`dem`] (settling
-//! and the slow-push MD).
+//! stiffness), [`pile`] (data model, file format, import), [`dem`] (the DEM
+//! alone: settling and the slow-push MD), [`form`] (what `isopile settle`
+//! runs: the DEM with the quasi-static Newton finish and the implicit
+//! viscous step, [`form::settle`]; [`dem::settle`] ignores
+//! `finish` and `integrator`).
+//! Every analysis validates its pile as the file readers do
+//! ([`pile::check`]); a geometry they refuse on purpose (walls in the floor
+//! list) goes through the `_unchecked` entry points.
+//! [`faer`] is re-exported, for the matrices of the [`solve`] API.
 //! The response: [`stiffness`] (sparse $K_{ff}$, $K_{fb}$ from per-contact
 //! blocks, [`stiffness::assemble`]), [`solve`] (faer $LDL^\top$ / $LU$ with
 //! iterative refinement and pivot checks), [`response`] (the floor push,
@@ -35,7 +42,7 @@
 //! The whole pipeline on 12 disks:
 //!
 //! ```
-//! use isopile::dem::settle;
+//! use isopile::form::settle;
 //! use isopile::law::ContactLaw;
 //! use isopile::pile::{Recipe, Scene};
 //! use isopile::response::{ResponseParams, push_floor_disk};
@@ -119,6 +126,10 @@ pub mod response;
 pub mod solve;
 pub mod stiffness;
 pub mod study;
+
+/// faer, at the version the [`solve`] API is written in (its sparse and
+/// dense matrix types).
+pub use faer;
 
 /// Whether `e` is a closed pipe (`isopile respond | head`): an io error of
 /// kind broken pipe, also inside the serde_json and csv errors that wrap

@@ -2,10 +2,12 @@
 
 use std::sync::OnceLock;
 
-use isopile::count::{CountParams, CountReport, NumericPolicy, Tangential, Verdict, count};
+use isopile::count::{
+    CountParams, CountReport, NumericPolicy, Tangential, Verdict, count, count_unchecked,
+};
 use isopile::law::{ContactLaw, Friction};
 use isopile::math::wrap_x;
-use isopile::pile::{Contact, Disk, Pile, Recipe, write_pile};
+use isopile::pile::{Body, Contact, Disk, Pile, Recipe, write_pile};
 
 use crate::util::*;
 
@@ -359,12 +361,14 @@ fn floppy_modes_and_self_stress_are_the_null_spaces_of_c_and_its_transpose() {
 /// less. The count must take the rank from the geometry, say that the
 /// pebble game disagrees, and report the floppy mode and the state of
 /// self-stress. (The floor here has a gap where the disk sits, which the
-/// pile readers refuse; `count` itself takes any network.)
+/// pile readers and `count` refuse; `count_unchecked` takes it as it is.)
 #[test]
 fn collinear_contacts_lose_rank_that_the_generic_count_keeps() {
     let mut p = hand_pile(8, vec![disk(3.5, 0.0, 0.5 + 1e-4)], Friction::Frictionless);
     p.floor.remove(3);
-    let r = count(
+    let e = count(&p, &CountParams::default()).unwrap_err().to_string();
+    assert!(e.contains("floor must tile the strip"), "{e}");
+    let r = count_unchecked(
         &p,
         &CountParams {
             numeric: NumericPolicy::Always,
@@ -481,6 +485,26 @@ fn counts_are_invariant_under_relabelling_and_shifting_in_x() {
             let mut q = p.clone();
             for d in q.mobile.iter_mut().chain(q.floor.iter_mut()) {
                 d.x = wrap_x(d.x + dx, q.width);
+            }
+            // the stored periodic images follow the shift (a pair that now
+            // touches across the boundary is stored through its new image)
+            let images: std::collections::HashMap<(u32, u32, bool), i32> =
+                isopile::pile::touching_pairs(&q)
+                    .unwrap()
+                    .into_iter()
+                    .map(|t| match t.j {
+                        Body::Mobile(j) => ((t.i, j, false), t.geom.image),
+                        Body::Floor(k) => ((t.i, k, true), t.geom.image),
+                    })
+                    .collect();
+            for c in &mut q.contacts {
+                let (a, b) = if c.floor || c.i < c.j {
+                    (c.i, c.j)
+                } else {
+                    (c.j, c.i)
+                };
+                let image = images[&(a, b, c.floor)];
+                c.image = if c.floor || c.i < c.j { image } else { -image };
             }
             assert_eq!(
                 fingerprint(&count_all(&q)),

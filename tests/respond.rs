@@ -7,7 +7,7 @@ use std::sync::OnceLock;
 use isopile::law::{ContactLaw, Friction};
 use isopile::network::{ContactNetwork, RattlerRule};
 use isopile::pile::{Disk, Origin, Pile, Recipe, write_pile};
-use isopile::response::{ResponseParams, Site, push_floor_disk};
+use isopile::response::{ResponseParams, Site, push_floor_disk, push_floor_disk_unchecked};
 use isopile::stiffness::{self, Component, Prestress, StiffnessParams, Tangential};
 
 use crate::util::*;
@@ -137,11 +137,12 @@ fn a_vertical_chain_above_the_pushed_floor_disk_moves_rigidly() {
         floor.push(disk(2.5 + 1.0 - 1e-9, y, 0.5));
     }
     let pile = hand_pile(6.0, floor, mobile, law, Friction::Frictionless);
-    let r = push_floor_disk(
-        &pile,
-        &params(Tangential::Auto, Prestress::Off, Site::Index(2)),
-    )
-    .unwrap();
+    // walls in the floor list are no floor that tiles the strip: refused,
+    // unless asked for as they are
+    let rp = params(Tangential::Auto, Prestress::Off, Site::Index(2));
+    let e = push_floor_disk(&pile, &rp).unwrap_err().to_string();
+    assert!(e.contains("floor must tile the strip"), "{e}");
+    let r = push_floor_disk_unchecked(&pile, &rp).unwrap();
     assert!(r.rattlers.is_empty());
     for d in &r.d[0] {
         assert!((d[0]).abs() < 1e-12 && (d[1] - 1.0).abs() < 1e-12, "{d:?}");
@@ -151,7 +152,7 @@ fn a_vertical_chain_above_the_pushed_floor_disk_moves_rigidly() {
         "D_y = {}",
         r.d_y_sum()
     );
-    let rp = push_floor_disk(
+    let rp = push_floor_disk_unchecked(
         &pile,
         &params(Tangential::Auto, Prestress::On, Site::Index(2)),
     )

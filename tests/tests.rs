@@ -10,6 +10,7 @@ mod draw;
 mod export;
 mod hostile;
 mod import;
+mod library;
 mod modes;
 mod pile;
 mod push;

@@ -60,7 +60,7 @@ pub fn run(args: Args) -> Result<()> {
         say!("{line}");
     }
     if let Some(dir) = &args.out {
-        let m = maps(pile, &r);
+        let m = maps(pile, &r)?;
         write_response_files(dir, pile, &r, &m)?;
     }
     let mut out = stdout();

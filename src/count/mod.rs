@@ -273,7 +273,26 @@ pub struct CountReport {
 /// Count a pile: coordination, rattlers, rank, clusters and $\zeta$.
 pub fn count(pile: &Pile, params: &CountParams) -> Result<CountReport, CountError> {
     let dofs = params.tangential.dofs(pile.law.friction);
-    let mut net = ContactNetwork::from_pile(pile, dofs.rattler_rule())?;
+    let net = ContactNetwork::from_pile(pile, dofs.rattler_rule())?;
+    count_network(pile, net, params)
+}
+
+/// [`count`] without the validation of the pile
+/// ([`ContactNetwork::from_pile_unchecked`]): for geometries the readers
+/// refuse on purpose; the caller answers for the pile.
+pub fn count_unchecked(pile: &Pile, params: &CountParams) -> Result<CountReport, CountError> {
+    let dofs = params.tangential.dofs(pile.law.friction);
+    let net = ContactNetwork::from_pile_unchecked(pile, dofs.rattler_rule())?;
+    count_network(pile, net, params)
+}
+
+/// The counting report of `pile` on its network `net`.
+fn count_network(
+    pile: &Pile,
+    mut net: ContactNetwork,
+    params: &CountParams,
+) -> Result<CountReport, CountError> {
+    let dofs = params.tangential.dofs(pile.law.friction);
     if !params.remove_rattlers {
         net.rattler.iter_mut().for_each(|r| *r = false);
     }

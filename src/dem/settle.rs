@@ -125,6 +125,7 @@ pub fn settle(
     progress: &mut dyn FnMut(&Progress),
 ) -> Result<Settled, SettleError> {
     Recipe::from_parts(scene, law, params).validate()?;
+    params.stop.validate()?;
     let mobile = initial_disks(scene);
     let floor = floor_disks(scene.width);
     let parts = (scene, law, params);

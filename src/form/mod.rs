@@ -103,6 +103,7 @@ pub fn settle(
         return crate::dem::settle(scene, law, params, progress);
     }
     Recipe::from_parts(scene, law, params).validate()?;
+    params.stop.validate()?;
     let mobile = initial_disks(scene);
     let floor = floor_disks(scene.width);
     let parts = (scene, law, params);

@@ -35,7 +35,71 @@ pub struct ContactLaw {
     pub gamma_t: Real,
 }
 
+/// Accepted normal stiffness $k_n$, m0 g / sigma0. Below it a pile of a
+/// few layers overlaps by more than a radius; above it the overlaps
+/// ($< 10^{-11}$ sigma0 per unit load) sink into the round-off of the
+/// positions.
+pub const K_N_RANGE: (Real, Real) = (1e-2, 1e12);
+
+/// A contact law's parameter outside what isopile accepts.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[error("law.{field} = {value:?} {reason}")]
+pub struct LawError {
+    /// The parameter (`k_n`, `k_t`, `gamma_n`, `gamma_t`).
+    pub field: &'static str,
+    /// Its value.
+    pub value: Real,
+    /// What it must be.
+    pub reason: String,
+}
+
 impl ContactLaw {
+    /// Refuse a law no pile file could hold: $k_n$ outside [`K_N_RANGE`]
+    /// or not finite; $k_t$, $\gamma_n$, $\gamma_t$ negative, not finite or
+    /// above the range; a frictional law without tangential springs
+    /// ($k_t = 0$) or a frictionless one with them.
+    pub fn validate(&self) -> Result<(), LawError> {
+        let (k_lo, k_hi) = K_N_RANGE;
+        if !(self.k_n.is_finite() && (k_lo..=k_hi).contains(&self.k_n)) {
+            return Err(LawError {
+                field: "k_n",
+                value: self.k_n,
+                reason: format!("must lie in [{k_lo:e}, {k_hi:e}] m0 g/sigma0"),
+            });
+        }
+        for (field, value) in [
+            ("k_t", self.k_t),
+            ("gamma_n", self.gamma_n),
+            ("gamma_t", self.gamma_t),
+        ] {
+            if !(value.is_finite() && (0.0..=k_hi).contains(&value)) {
+                return Err(LawError {
+                    field,
+                    value,
+                    reason: format!("must be non-negative and at most {k_hi:e}"),
+                });
+            }
+        }
+        // the law's friction and its tangential springs go together: a
+        // frictional law without springs (or a frictionless one with them)
+        // would be analysed with a stiffness nobody asked for
+        match self.friction {
+            Friction::Frictional if self.k_t <= 0.0 => Err(LawError {
+                field: "k_t",
+                value: self.k_t,
+                reason: "must be positive for a frictional law: its tangential springs carry \
+                         the friction"
+                    .into(),
+            }),
+            Friction::Frictionless if self.k_t != 0.0 => Err(LawError {
+                field: "k_t",
+                value: self.k_t,
+                reason: "must be 0 for a frictionless law: it has no tangential springs".into(),
+            }),
+            _ => Ok(()),
+        }
+    }
+
     /// Frictionless Newtonian: $\gamma_n = 2\sqrt{k_n}$, critical damping of
     /// a unit mass on a spring $k_n$; no tangential force.
     pub fn frictionless(k_n: Real) -> Self {

@@ -15,5 +15,7 @@
 mod force;
 mod model;
 
-pub use force::{ContactLaw, PairForce, RelativeMotion, normal_force, pair_force, slip_rate};
+pub use force::{
+    ContactLaw, K_N_RANGE, LawError, PairForce, RelativeMotion, normal_force, pair_force, slip_rate,
+};
 pub use model::{Friction, FrictionModel, Frictional, Frictionless};

@@ -33,8 +33,10 @@
 //!   ($K d = f$, [`crate::response::push_floor_disk`]): in the
 //!   $M$-orthonormal basis of all modes $d = \sum_k c_k v_k$ with
 //!   $c_k = v_k^\top M d$, and the mode carries the fraction
-//!   $c_k^2 / (d^\top M d)$ of $d$ (all modes together carry 1). Since
-//!   $c_k = v_k^\top f / \lambda_k$, soft modes dominate.
+//!   $c_k^2 / (d^\top M d)$ of $d$ (all modes together carry 1). For a
+//!   symmetric $K$, $c_k = v_k^\top f / \lambda_k$, so soft modes dominate
+//!   (for an unsymmetric $K$, frictional with prestress, the modes are
+//!   those of $(K + K^\top)/2$ and only $c_k = v_k^\top M d$ holds).
 //!
 //! Each eigenvalue is the Rayleigh quotient $\lambda = v^\top K v / v^\top
 //! M v$ of its computed vector (both solvers), and its `residual`
@@ -580,8 +582,12 @@ fn soft_modes_by(pile: &Pile, params: &ModesParams) -> Result<Modes, ModesError>
     let disk_of = |q: usize| k.dofs.owner(q).0;
     let heaviest = mass.iter().fold(0.0, |a: Real, &m| a.max(m));
     if params.mass == Mass::On {
+        // a NaN mass is refused like a vanishing one (it compares false)
         let lightest = (0..n).min_by(|&a, &b| mass[a].total_cmp(&mass[b]));
-        if let Some(q) = lightest.filter(|&q| mass[q] <= Real::EPSILON * heaviest) {
+        let bad = (0..n)
+            .find(|&q| mass[q].is_nan())
+            .or(lightest.filter(|&q| mass[q] <= Real::EPSILON * heaviest));
+        if let Some(q) = bad {
             let d = &pile.mobile[disk_of(q) as usize];
             return Err(ModesError::MassRange {
                 disk: disk_of(q),

@@ -76,6 +76,11 @@ pub enum NetworkError {
         /// The other disk.
         j: Body,
     },
+    /// The pile fails the one validation every reader runs
+    /// ([`crate::pile::check`]): a pile built in code gets the same
+    /// refusal as a file.
+    #[error("the pile is not valid: {0}")]
+    Pile(#[from] crate::pile::PileError),
 }
 
 /// The contact network of a pile and its rattlers.
@@ -103,6 +108,23 @@ impl ContactNetwork {
     /// Contacts of `pile` recomputed from its geometry (overlap > 0), springs
     /// from the file, rattlers found with `rule` (see [`find_rattlers`]).
     pub fn from_pile(pile: &Pile, rule: RattlerRule) -> Result<Self, NetworkError> {
+        // NOTE: the readers have run it on a pile from a file; a pile built
+        // in code (or edited after reading) has not, and every analysis
+        // starts here
+        crate::pile::check(
+            pile,
+            &crate::pile::CheckOptions::default(),
+            &crate::pile::FieldNames,
+        )?;
+        Self::from_pile_unchecked(pile, rule)
+    }
+
+    /// [`ContactNetwork::from_pile`] without the validation of the pile:
+    /// for geometries the readers refuse on purpose (fixed walls appended
+    /// to the floor list, a floor with a gap), analysed as they are. The
+    /// caller answers for the pile: NaN or negative radii, say, are not
+    /// caught here.
+    pub fn from_pile_unchecked(pile: &Pile, rule: RattlerRule) -> Result<Self, NetworkError> {
         let n = pile.mobile.len();
         let touching = touching_pairs(pile).map_err(|(a, j)| match a {
             Body::Mobile(i) => NetworkError::Coincident { i, j },
@@ -213,6 +235,10 @@ impl ContactNetwork {
 /// are all on one side. Asking whether the weight can be carried decides
 /// both the way a settled pile does, and it does not depend on a tolerance
 /// except for exactly degenerate geometry ([`HELD_TOLERANCE`]).
+///
+/// # Panics
+/// If a contact names a mobile disk at or beyond `n` (the contacts of a
+/// [`ContactNetwork`] of `n` mobile disks never do).
 pub fn find_rattlers(n: usize, contacts: &[NetContact], rule: RattlerRule) -> Vec<bool> {
     let mut rattler = vec![false; n];
     // (contact index, normal into the disk, arm of the disk)

@@ -55,11 +55,7 @@ pub const RADIUS_RANGE: (Real, Real) = (1e-6, 1e6);
 /// Largest disk mass accepted, m0.
 pub const MAX_MASS: Real = 1e12;
 
-/// Accepted normal stiffness $k_n$, m0 g / sigma0. Below it a pile of a
-/// few layers overlaps by more than a radius; above it the overlaps
-/// ($< 10^{-11}$ sigma0 per unit load) sink into the round-off of the
-/// coordinates.
-pub const K_N_RANGE: (Real, Real) = (1e-2, 1e12);
+pub use crate::law::K_N_RANGE;
 
 /// Largest overlap any reader accepts, as a fraction of the smaller
 /// radius. Beyond it the smaller disk's centre lies inside the other disk.
@@ -645,47 +641,9 @@ fn check_law(p: &Pile, recipe: Option<&Recipe>) -> Result<(), PileError> {
             ));
         }
     }
-    let (k_lo, k_hi) = K_N_RANGE;
-    if !(p.law.k_n.is_finite() && (k_lo..=k_hi).contains(&p.law.k_n)) {
-        return Err(invalid(
-            "law.k_n".into(),
-            p.law.k_n,
-            format!("must lie in [{k_lo:e}, {k_hi:e}] m0 g/sigma0"),
-        ));
-    }
-    for (f, v) in [
-        ("k_t", p.law.k_t),
-        ("gamma_n", p.law.gamma_n),
-        ("gamma_t", p.law.gamma_t),
-    ] {
-        if !(v.is_finite() && (0.0..=k_hi).contains(&v)) {
-            return Err(invalid(
-                format!("law.{f}"),
-                v,
-                format!("must be non-negative and at most {k_hi:e}"),
-            ));
-        }
-    }
-    // the law's friction and its tangential springs go together: a
-    // frictional law without springs (or a frictionless one with them)
-    // would be analysed with a stiffness the file does not say
-    match p.law.friction {
-        Friction::Frictional if p.law.k_t <= 0.0 => {
-            return Err(invalid(
-                "law.k_t".into(),
-                p.law.k_t,
-                "must be positive for a frictional law: its tangential springs carry the friction",
-            ));
-        }
-        Friction::Frictionless if p.law.k_t != 0.0 => {
-            return Err(invalid(
-                "law.k_t".into(),
-                p.law.k_t,
-                "must be 0 for a frictionless law: it has no tangential springs",
-            ));
-        }
-        _ => {}
-    }
+    p.law
+        .validate()
+        .map_err(|e| invalid(format!("law.{}", e.field), e.value, e.reason))?;
     match recipe {
         Some(r) => check_recipe(p, r),
         None => check_origin(p),

@@ -236,6 +236,27 @@ impl Default for StopRule {
 }
 
 impl StopRule {
+    /// Refuse a rule that cannot tell a settled pile: a check interval that
+    /// is not positive and finite, or no check at all (`checks_in_a_row`
+    /// 0 would stop at once, with the disks still falling).
+    pub fn validate(&self) -> Result<(), SceneError> {
+        if !(self.check_interval.is_finite() && self.check_interval > 0.0) {
+            return Err(SceneError::Invalid {
+                field: "stop.check_interval",
+                value: format!("{:?}", self.check_interval),
+                reason: "must be positive and finite".into(),
+            });
+        }
+        if self.checks_in_a_row == 0 {
+            return Err(SceneError::Invalid {
+                field: "stop.checks_in_a_row",
+                value: "0".into(),
+                reason: "must be at least 1".into(),
+            });
+        }
+        Ok(())
+    }
+
     /// The rule in words, as recorded in the pile file.
     pub fn describe(&self, stop_ke: Real) -> String {
         format!(

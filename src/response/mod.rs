@@ -111,7 +111,10 @@ pub struct ResponseParams {
 #[non_exhaustive]
 pub enum ResponseError {
     /// The site does not name a floor disk.
-    #[error("push site {site} is out of range: the pile has {n_floor} floor disks (sites 0 to {})", n_floor - 1)]
+    #[error(
+        "push site {site} is out of range: the pile has {n_floor} floor disks{}",
+        if *n_floor > 0 { format!(" (sites 0 to {})", n_floor - 1) } else { String::new() }
+    )]
     SiteOutOfRange {
         /// Requested site.
         site: u32,
@@ -178,6 +181,17 @@ pub enum ResponseError {
         bound: Real,
         /// The relative residual reached.
         residual: Real,
+    },
+    /// [`maps`] was given a response of another pile.
+    #[error(
+        "the response is not of this pile (the pile has {n_mobile} mobile disks, the response \
+         {response_n_mobile}, or the disks differ): compute the maps from the pile it was solved on"
+    )]
+    NotThisPile {
+        /// Mobile disks of the pile given.
+        n_mobile: usize,
+        /// Mobile disks of the response.
+        response_n_mobile: usize,
     },
     /// Any other failure of the solve.
     #[error(transparent)]
@@ -270,6 +284,9 @@ pub struct Response {
     pub dofs: DofMap,
     /// How the solve went.
     pub diagnostics: Diagnostics,
+    /// [`pile_digest`] of the pile solved, so that [`maps`] refuses a
+    /// response of another pile.
+    pub pile_digest: u64,
 }
 
 impl Response {
@@ -342,13 +359,39 @@ pub fn sites(pile: &Pile, site: Site) -> Result<Vec<u32>, ResponseError> {
 /// of `params.site`: network, assembly, analysis, one numeric
 /// factorization, one solve with every site as a right-hand side, refined.
 pub fn push_floor_disk(pile: &Pile, params: &ResponseParams) -> Result<Response, ResponseError> {
+    let t = Instant::now();
+    let rule = params.stiffness.rattler_rule(pile.law.friction);
+    let network = ContactNetwork::from_pile(pile, rule)?;
+    push_on_network(pile, network, t.elapsed(), params)
+}
+
+/// [`push_floor_disk`] without the validation of the pile
+/// ([`ContactNetwork::from_pile_unchecked`]): for geometries the readers
+/// refuse on purpose (fixed walls appended to the floor list); the caller
+/// answers for the pile.
+pub fn push_floor_disk_unchecked(
+    pile: &Pile,
+    params: &ResponseParams,
+) -> Result<Response, ResponseError> {
+    let t = Instant::now();
+    let rule = params.stiffness.rattler_rule(pile.law.friction);
+    let network = ContactNetwork::from_pile_unchecked(pile, rule)?;
+    push_on_network(pile, network, t.elapsed(), params)
+}
+
+/// The response of `pile` on its network `network` (built in `network_time`).
+fn push_on_network(
+    pile: &Pile,
+    network: ContactNetwork,
+    network_time: std::time::Duration,
+    params: &ResponseParams,
+) -> Result<Response, ResponseError> {
     let sites = sites(pile, params.site)?;
     let friction = pile.law.friction;
-    let mut timings = Timings::default();
-
-    let t = Instant::now();
-    let network = ContactNetwork::from_pile(pile, params.stiffness.rattler_rule(friction))?;
-    timings.network = t.elapsed();
+    let mut timings = Timings {
+        network: network_time,
+        ..Timings::default()
+    };
 
     // K and, with prestress, its material part, from one pass over the
     // contacts
@@ -450,6 +493,7 @@ pub fn push_floor_disk(pile: &Pile, params: &ResponseParams) -> Result<Response,
         rattlers: network.rattler_ids(),
         dofs: k.dofs,
         diagnostics,
+        pile_digest: pile_digest(pile),
     })
 }
 
@@ -796,7 +840,46 @@ pub struct Maps {
 }
 
 /// Bin the response of every site on the sigma0 grid and average.
-pub fn maps(pile: &Pile, r: &Response) -> Maps {
+///
+/// `r` must be the response of `pile` itself: a response of another pile
+/// is [`ResponseError::NotThisPile`] (the disks are compared by their
+/// digest, [`pile_digest`]).
+pub fn maps(pile: &Pile, r: &Response) -> Result<Maps, ResponseError> {
+    let digest = pile_digest(pile);
+    if digest != r.pile_digest {
+        return Err(ResponseError::NotThisPile {
+            n_mobile: pile.mobile.len(),
+            response_n_mobile: r.d.first().map_or(0, |d| d.len()),
+        });
+    }
+    Ok(bin_maps(pile, r))
+}
+
+/// A digest of what a response depends on in a pile: the width, every
+/// disk's position and radius, the contact law (FNV-1a over their bits).
+pub fn pile_digest(pile: &Pile) -> u64 {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    let mut eat = |v: Real| {
+        for b in v.to_bits().to_le_bytes() {
+            h ^= b as u64;
+            h = h.wrapping_mul(0x0100_0000_01b3);
+        }
+    };
+    eat(pile.width);
+    eat(pile.mobile.len() as Real);
+    eat(pile.floor.len() as Real);
+    for d in pile.mobile.iter().chain(&pile.floor) {
+        eat(d.x);
+        eat(d.y);
+        eat(d.radius);
+    }
+    eat(pile.law.k_n);
+    eat(pile.law.k_t);
+    h
+}
+
+/// [`maps`] of a response known to be `pile`'s.
+fn bin_maps(pile: &Pile, r: &Response) -> Maps {
     let l = pile.width;
     let nx = l.ceil() as usize;
     // y from the floor line (the pushed floor disk's centre; y = 0 for the

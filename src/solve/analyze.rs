@@ -36,6 +36,8 @@ pub struct LdltAnalysis {
     pub ordering: Ordering,
     /// Wall time of the analysis.
     pub time: Duration,
+    /// [`pattern_digest`] of the matrix analysed.
+    pub pattern: u64,
 }
 
 /// The symbolic $LU$ of an unsymmetric $K$ (COLAMD ordering).
@@ -46,6 +48,8 @@ pub struct LuAnalysis {
     pub n: usize,
     /// Wall time of the analysis.
     pub time: Duration,
+    /// [`pattern_digest`] of the matrix analysed.
+    pub pattern: u64,
 }
 
 impl Analysis {
@@ -70,6 +74,14 @@ impl Analysis {
         match self {
             Analysis::Ldlt(a) => a.symbolic.nrows(),
             Analysis::Lu(a) => a.n,
+        }
+    }
+
+    /// [`pattern_digest`] of the matrix analysed.
+    pub fn pattern(&self) -> u64 {
+        match self {
+            Analysis::Ldlt(a) => a.pattern,
+            Analysis::Lu(a) => a.pattern,
         }
     }
 
@@ -186,6 +198,7 @@ pub fn analyze_ordered(
             symbolic: s,
             ordering,
             time: start.elapsed(),
+            pattern: pattern_digest(k.symbolic()),
         }))
     } else {
         let symbolic = SymbolicLu::try_new(k.symbolic()).map_err(|e| faer_err(&e))?;
@@ -193,6 +206,26 @@ pub fn analyze_ordered(
             symbolic,
             n,
             time: start.elapsed(),
+            pattern: pattern_digest(k.symbolic()),
         }))
     }
+}
+
+/// A digest of a sparsity pattern (FNV-1a over the dimensions, the column
+/// pointers and the row indices), so a factorization can refuse a matrix
+/// whose pattern is not the one analysed.
+pub fn pattern_digest(a: faer::sparse::SymbolicSparseColMatRef<'_, usize>) -> u64 {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    let mut eat = |v: usize| {
+        h ^= v as u64;
+        h = h.wrapping_mul(0x0100_0000_01b3);
+    };
+    eat(a.nrows());
+    eat(a.ncols());
+    for j in 0..a.ncols() {
+        let rows = a.row_idx_of_col_raw(j);
+        eat(rows.len());
+        rows.iter().for_each(|&i| eat(i));
+    }
+    h
 }

@@ -74,6 +74,19 @@ pub fn factorize<'a>(
     k: SparseColMatRef<'_, usize, Real>,
     params: &SolveParams,
 ) -> Result<Factor<'a>, SolveError> {
+    if k.nrows() != analysis.n() || k.ncols() != analysis.n() {
+        return Err(SolveError::Mismatch(format!(
+            "a {} x {} matrix on the analysis of a {n} x {n} one",
+            k.nrows(),
+            k.ncols(),
+            n = analysis.n()
+        )));
+    }
+    if super::analyze::pattern_digest(k.symbolic()) != analysis.pattern() {
+        return Err(SolveError::Mismatch(
+            "the matrix's sparsity pattern is not the one analysed".into(),
+        ));
+    }
     match analysis {
         Analysis::Ldlt(a) => factorize_ldlt(analysis, &a.symbolic, k, params),
         Analysis::Lu(a) => factorize_lu(analysis, a, k, params),
@@ -495,6 +508,11 @@ pub fn diagonal(k: SparseColMatRef<'_, usize, Real>) -> Vec<Real> {
 }
 
 impl Factor<'_> {
+    /// Dimension of the matrix factorized.
+    pub fn n(&self) -> usize {
+        self.analysis.n()
+    }
+
     /// Which factorization this is.
     pub fn method(&self) -> Method {
         self.analysis.method()

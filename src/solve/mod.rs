@@ -218,6 +218,11 @@ pub enum SolveError {
     /// faer reported a failure (structurally singular, memory, overflow).
     #[error("sparse factorization failed: {0}")]
     Faer(String),
+    /// The matrix, the right-hand side and the analysis do not fit
+    /// together (their sizes, or the pattern of a matrix factorized on an
+    /// analysis of another pattern).
+    #[error("the solve's inputs do not fit together: {0}")]
+    Mismatch(String),
     /// The fill-reducing ordering failed.
     #[error(transparent)]
     Ordering(#[from] OrderingError),

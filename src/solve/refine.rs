@@ -47,6 +47,15 @@ pub fn solve_refined(
     params: &SolveParams,
 ) -> Result<Solution, SolveError> {
     let start = Instant::now();
+    if k.nrows() != k.ncols() || b.nrows() != k.nrows() || factor.n() != k.nrows() {
+        return Err(SolveError::Mismatch(format!(
+            "K is {} x {}, the factor {n} x {n}, the right-hand side has {} rows",
+            k.nrows(),
+            k.ncols(),
+            b.nrows(),
+            n = factor.n()
+        )));
+    }
     let rows = k
         .to_row_major()
         .map_err(|e| SolveError::Faer(format!("{e:?}")))?;

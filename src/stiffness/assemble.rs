@@ -47,6 +47,9 @@ pub enum StiffnessError {
     /// faer could not build the matrix (index overflow or out of memory).
     #[error("building the sparse matrix: {0:?}")]
     Sparse(faer::sparse::CreationError),
+    /// The contact law is not one a pile could have.
+    #[error("the contact law: {0}")]
+    Law(#[from] crate::law::LawError),
 }
 
 /// Assemble $K_{ff}$ and $K_{fb}$ from one [`contact_block`](super::contact_block) per active
@@ -96,6 +99,7 @@ fn assemble_into(
     params: &StiffnessParams,
     mut material: Option<&mut Vec<Triplet<usize, usize, Real>>>,
 ) -> Result<Stiffness, StiffnessError> {
+    law.validate()?;
     let frictional = params.frictional(friction);
     let k_n = law.k_n;
     let k_t = params.k_t(friction, law.k_n, law.k_t);

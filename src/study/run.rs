@@ -410,20 +410,21 @@ fn respond(pile: &Pile, model: ResponseModel, dofs: Dofs, r: &Realization) -> Re
         ..ResponseParams::default()
     };
     let center_site = Some(response::center_site(pile));
-    match response::push_floor_disk(pile, &params) {
-        Ok(resp) => {
-            let maps = with_maps.then(|| response::maps(pile, &resp));
-            ResponseRecord {
-                model,
-                tangential,
-                sites: resp.sites.clone(),
-                center_site,
-                d_y: resp.d_y.clone(),
-                relative_residual: Some(resp.diagnostics.relative_residual),
-                maps,
-                error: None,
-            }
-        }
+    let solved = response::push_floor_disk(pile, &params).and_then(|resp| {
+        let maps = with_maps.then(|| response::maps(pile, &resp)).transpose()?;
+        Ok((resp, maps))
+    });
+    match solved {
+        Ok((resp, maps)) => ResponseRecord {
+            model,
+            tangential,
+            sites: resp.sites.clone(),
+            center_site,
+            d_y: resp.d_y.clone(),
+            relative_residual: Some(resp.diagnostics.relative_residual),
+            maps,
+            error: None,
+        },
         Err(e) => ResponseRecord {
             model,
             tangential,
