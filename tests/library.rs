@@ -186,3 +186,60 @@ fn a_site_out_of_range_on_a_pile_without_floor_is_named_plainly() {
         "{e}"
     );
 }
+
+/// Knobs that would hide what a result says are refused: a NaN zero
+/// tolerance (it called every floppy mode positive), no mode, no bin, NaN
+/// solve tolerances.
+#[test]
+fn knobs_out_of_range_are_refused() {
+    use isopile::solve::SolveParams;
+    let (fl, _) = settled();
+    let base = ModesParams::default();
+    for (what, p) in [
+        (
+            "zero_tol",
+            ModesParams {
+                zero_tol: f64::NAN,
+                ..base
+            },
+        ),
+        ("count", ModesParams { count: 0, ..base }),
+        (
+            "dos_bins",
+            ModesParams {
+                dos_bins: 0,
+                ..base
+            },
+        ),
+        ("tol", ModesParams { tol: -1.0, ..base }),
+    ] {
+        let e = soft_modes(fl, &p).map(|_| ()).expect_err(what).to_string();
+        assert!(e.contains(what), "{e}");
+    }
+    for (what, solve) in [
+        (
+            "pivot_tol",
+            SolveParams {
+                pivot_tol: f64::NAN,
+                ..SolveParams::default()
+            },
+        ),
+        (
+            "max_residual",
+            SolveParams {
+                max_residual: f64::NAN,
+                ..SolveParams::default()
+            },
+        ),
+    ] {
+        let rp = ResponseParams {
+            solve,
+            ..ResponseParams::default()
+        };
+        let e = push_floor_disk(fl, &rp)
+            .map(|_| ())
+            .expect_err(what)
+            .to_string();
+        assert!(e.contains(what), "{e}");
+    }
+}

@@ -157,6 +157,42 @@ pub struct ModesParams {
     pub dos_bins: usize,
 }
 
+impl ModesParams {
+    /// Refuse knobs that would hide what the modes say: no mode asked for,
+    /// no bin, a zero or convergence tolerance that is NaN, negative or
+    /// not finite (a NaN `zero_tol` called every floppy mode positive).
+    pub fn validate(&self) -> Result<(), ModesError> {
+        let bad = |field: &'static str, value: String, reason: &'static str| {
+            Err(ModesError::Param {
+                field,
+                value,
+                reason,
+            })
+        };
+        if self.count == 0 {
+            return bad("count", "0".into(), "must be at least 1");
+        }
+        if self.dos_bins == 0 {
+            return bad("dos_bins", "0".into(), "must be at least 1");
+        }
+        if !(self.zero_tol.is_finite() && self.zero_tol >= 0.0) {
+            return bad(
+                "zero_tol",
+                format!("{:?}", self.zero_tol),
+                "must be finite and non-negative",
+            );
+        }
+        if !(self.tol.is_finite() && self.tol > 0.0) {
+            return bad(
+                "tol",
+                format!("{:?}", self.tol),
+                "must be finite and positive",
+            );
+        }
+        self.solve.validate().map_err(ModesError::Solve)
+    }
+}
+
 impl Default for ModesParams {
     fn default() -> Self {
         Self {
@@ -402,6 +438,16 @@ impl std::fmt::Display for MassScaling {
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
 pub enum ModesError {
+    /// A knob of [`ModesParams`] outside its range.
+    #[error("modes parameter {field} = {value} {reason}")]
+    Param {
+        /// The field.
+        field: &'static str,
+        /// Its value.
+        value: String,
+        /// What it must be.
+        reason: &'static str,
+    },
     /// The network could not be built.
     #[error(transparent)]
     Network(#[from] NetworkError),
@@ -537,6 +583,7 @@ fn shifted(k: &SparseColMat<usize, Real>, m: &[Real], sigma: Real) -> SparseColM
 /// eigenvalue to its own size (the spectrum counts and the density of
 /// states, dense only, are then not given).
 pub fn soft_modes(pile: &Pile, params: &ModesParams) -> Result<Modes, ModesError> {
+    params.validate()?;
     let m = soft_modes_by(pile, params)?;
     if params.solver == EigenSolver::Auto
         && matches!(m.solver, SolverUsed::Dense)

@@ -74,6 +74,7 @@ pub fn factorize<'a>(
     k: SparseColMatRef<'_, usize, Real>,
     params: &SolveParams,
 ) -> Result<Factor<'a>, SolveError> {
+    params.validate()?;
     if k.nrows() != analysis.n() || k.ncols() != analysis.n() {
         return Err(SolveError::Mismatch(format!(
             "a {} x {} matrix on the analysis of a {n} x {n} one",

@@ -172,6 +172,31 @@ impl Default for SolveParams {
 }
 
 impl SolveParams {
+    /// Refuse tolerances that would make every pivot zero or none (NaN, a
+    /// negative or non-finite tolerance) or zero threads.
+    pub fn validate(&self) -> Result<(), SolveError> {
+        for (field, value) in [
+            ("pivot_tol", self.pivot_tol),
+            ("max_residual", self.max_residual),
+        ] {
+            if !(value.is_finite() && value >= 0.0) {
+                return Err(SolveError::Param {
+                    field,
+                    value,
+                    reason: "must be finite and non-negative",
+                });
+            }
+        }
+        if self.threads == 0 {
+            return Err(SolveError::Param {
+                field: "threads",
+                value: 0.0,
+                reason: "must be at least 1",
+            });
+        }
+        Ok(())
+    }
+
     /// faer's parallelism for [`SolveParams::threads`].
     pub fn par(&self) -> Par {
         if self.threads <= 1 {
@@ -223,6 +248,16 @@ pub enum SolveError {
     /// analysis of another pattern).
     #[error("the solve's inputs do not fit together: {0}")]
     Mismatch(String),
+    /// A knob of [`SolveParams`] outside its range.
+    #[error("solve parameter {field} = {value:?} {reason}")]
+    Param {
+        /// The field.
+        field: &'static str,
+        /// Its value.
+        value: Real,
+        /// What it must be.
+        reason: &'static str,
+    },
     /// The fill-reducing ordering failed.
     #[error(transparent)]
     Ordering(#[from] OrderingError),

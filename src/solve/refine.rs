@@ -47,6 +47,7 @@ pub fn solve_refined(
     params: &SolveParams,
 ) -> Result<Solution, SolveError> {
     let start = Instant::now();
+    params.validate()?;
     if k.nrows() != k.ncols() || b.nrows() != k.nrows() || factor.n() != k.nrows() {
         return Err(SolveError::Mismatch(format!(
             "K is {} x {}, the factor {n} x {n}, the right-hand side has {} rows",
