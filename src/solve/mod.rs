@@ -33,6 +33,7 @@ mod refine;
 pub mod scaling;
 pub use analyze::{
     Analysis, Kind, LdltAnalysis, LuAnalysis, analyze, analyze_ordered, analyze_with,
+    pattern_digest,
 };
 pub use cg::{CgOutcome, conjugate_gradient};
 pub use factorize::{Factor, NullVector, PivotReport, diagonal, factorize, lu_pivots, null_vector};

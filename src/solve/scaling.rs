@@ -23,11 +23,11 @@ pub struct Scaling {
 /// Scalings whose smallest and largest differ by less than this factor
 /// are not applied: LAPACK's threshold (`dgeequ`, `dpoequ`: 0.1 on the
 /// ratio of the scalings).
-const THRESHOLD: Real = 10.0;
+pub const THRESHOLD: Real = 10.0;
 
 /// Ruiz passes for a symmetric matrix at most (each halves the spread of
 /// the row norms in a logarithmic sense).
-const RUIZ_PASSES: usize = 12;
+pub const RUIZ_PASSES: usize = 12;
 
 /// The equilibration of `k`, or `None` when `k` is scaled well enough
 /// (the scalings would lie within a factor of [`THRESHOLD`]).
