@@ -856,26 +856,21 @@ pub fn maps(pile: &Pile, r: &Response) -> Result<Maps, ResponseError> {
 }
 
 /// A digest of what a response depends on in a pile: the width, every
-/// disk's position and radius, the contact law (FNV-1a over their bits).
+/// disk's position and radius, the contact law (the bits of each number).
+/// Compared within one process only (std's hasher).
 pub fn pile_digest(pile: &Pile) -> u64 {
-    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
-    let mut eat = |v: Real| {
-        for b in v.to_bits().to_le_bytes() {
-            h ^= b as u64;
-            h = h.wrapping_mul(0x0100_0000_01b3);
-        }
-    };
-    eat(pile.width);
-    eat(pile.mobile.len() as Real);
-    eat(pile.floor.len() as Real);
-    for d in pile.mobile.iter().chain(&pile.floor) {
-        eat(d.x);
-        eat(d.y);
-        eat(d.radius);
+    use std::hash::{Hash, Hasher};
+    let mut h = std::hash::DefaultHasher::new();
+    (pile.mobile.len(), pile.floor.len()).hash(&mut h);
+    let disks = pile.mobile.iter().chain(&pile.floor);
+    let numbers = disks.flat_map(|d| [d.x, d.y, d.radius]);
+    for v in [pile.width, pile.law.k_n, pile.law.k_t]
+        .into_iter()
+        .chain(numbers)
+    {
+        v.to_bits().hash(&mut h);
     }
-    eat(pile.law.k_n);
-    eat(pile.law.k_t);
-    h
+    h.finish()
 }
 
 /// [`maps`] of a response known to be `pile`'s.

@@ -211,21 +211,15 @@ pub fn analyze_ordered(
     }
 }
 
-/// A digest of a sparsity pattern (FNV-1a over the dimensions, the column
-/// pointers and the row indices), so a factorization can refuse a matrix
-/// whose pattern is not the one analysed.
+/// A digest of a sparsity pattern (the dimensions, and each column's row
+/// indices), so a factorization can refuse a matrix whose pattern is not
+/// the one analysed. Compared within one process only (std's hasher).
 pub fn pattern_digest(a: faer::sparse::SymbolicSparseColMatRef<'_, usize>) -> u64 {
-    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
-    let mut eat = |v: usize| {
-        h ^= v as u64;
-        h = h.wrapping_mul(0x0100_0000_01b3);
-    };
-    eat(a.nrows());
-    eat(a.ncols());
+    use std::hash::{Hash, Hasher};
+    let mut h = std::hash::DefaultHasher::new();
+    (a.nrows(), a.ncols()).hash(&mut h);
     for j in 0..a.ncols() {
-        let rows = a.row_idx_of_col_raw(j);
-        eat(rows.len());
-        rows.iter().for_each(|&i| eat(i));
+        a.row_idx_of_col_raw(j).hash(&mut h);
     }
-    h
+    h.finish()
 }

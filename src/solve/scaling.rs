@@ -60,11 +60,7 @@ pub fn equilibration(k: SparseColMatRef<'_, usize, Real>, symmetric: bool) -> Op
         Scaling { row, col }
     };
     let spread = |v: &[Real]| {
-        let (lo, hi) = v
-            .iter()
-            .fold((Real::INFINITY, 0.0 as Real), |(lo, hi), &x| {
-                (lo.min(x), hi.max(x))
-            });
+        let (lo, hi) = min_max(v.iter());
         hi / lo
     };
     (spread(&s.row) >= THRESHOLD || spread(&s.col) >= THRESHOLD).then_some(s)
@@ -83,11 +79,7 @@ fn ruiz(k: SparseColMatRef<'_, usize, Real>) -> Option<Vec<Real>> {
         });
         let step: Vec<Real> = row_max.iter().map(|&m| pow2_inverse(m.sqrt())).collect();
         if pass == 0 {
-            let (lo, hi) = step
-                .iter()
-                .fold((Real::INFINITY, 0.0 as Real), |(lo, hi), &x| {
-                    (lo.min(x), hi.max(x))
-                });
+            let (lo, hi) = min_max(step.iter());
             if hi / lo < THRESHOLD {
                 return None;
             }
@@ -109,6 +101,13 @@ fn pow2_inverse(m: Real) -> Real {
     }
     let e = m.log2().round().clamp(-1000.0, 1000.0) as i32;
     (2.0 as Real).powi(-e)
+}
+
+/// The smallest and the largest of positive scalings.
+fn min_max<'a>(v: impl Iterator<Item = &'a Real>) -> (Real, Real) {
+    v.fold((Real::INFINITY, 0.0 as Real), |(lo, hi), &x| {
+        (lo.min(x), hi.max(x))
+    })
 }
 
 /// `f(i, j, k_ij)` for every stored entry.
@@ -137,12 +136,7 @@ impl Scaling {
 
     /// The largest and smallest scaling over rows and columns, for reports.
     pub fn range(&self) -> (Real, Real) {
-        self.row
-            .iter()
-            .chain(&self.col)
-            .fold((Real::INFINITY, 0.0 as Real), |(lo, hi), &x| {
-                (lo.min(x), hi.max(x))
-            })
+        min_max(self.row.iter().chain(&self.col))
     }
 }
 
