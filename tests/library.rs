@@ -10,21 +10,18 @@ use isopile::response::{ResponseParams, Site, maps, push_floor_disk};
 
 use crate::util::settled;
 
+/// The error of `r` in words, `Ok(())` if it succeeded.
+fn words<T, E: std::fmt::Display>(r: Result<T, E>) -> Result<(), String> {
+    r.map(|_| ()).map_err(|e| e.to_string())
+}
+
 /// Every analysis of `p` fails, and each error names `needle`.
 fn refused_everywhere(p: &Pile, needle: &str) {
     let errors = [
-        push_floor_disk(p, &ResponseParams::default())
-            .map(|_| ())
-            .map_err(|e| e.to_string()),
-        count(p, &CountParams::default())
-            .map(|_| ())
-            .map_err(|e| e.to_string()),
-        soft_modes(p, &ModesParams::default())
-            .map(|_| ())
-            .map_err(|e| e.to_string()),
-        draw(p, &DrawParams::default())
-            .map(|_| ())
-            .map_err(|e| e.to_string()),
+        words(push_floor_disk(p, &ResponseParams::default())),
+        words(count(p, &CountParams::default())),
+        words(soft_modes(p, &ModesParams::default())),
+        words(draw(p, &DrawParams::default())),
     ];
     for (what, e) in ["respond", "count", "modes", "draw"].iter().zip(errors) {
         let e = e.expect_err(&format!(

@@ -386,7 +386,8 @@ mod tests {
         }
     }
 
-    fn sparse(n: usize, t: &[(usize, usize, Real)]) -> SparseColMat<usize, Real> {
+    /// The n x n matrix of the entries `(row, column, value)`.
+    pub(super) fn sparse(n: usize, t: &[(usize, usize, Real)]) -> SparseColMat<usize, Real> {
         let t: Vec<_> = t.iter().map(|&(i, j, v)| Triplet::new(i, j, v)).collect();
         SparseColMat::try_new_from_triplets(n, n, &t).unwrap()
     }

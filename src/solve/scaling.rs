@@ -142,16 +142,8 @@ impl Scaling {
 
 #[cfg(test)]
 mod tests {
+    use super::super::tests::sparse as matrix;
     use super::*;
-    use faer::sparse::Triplet;
-
-    fn matrix(n: usize, entries: &[(usize, usize, Real)]) -> SparseColMat<usize, Real> {
-        let t: Vec<_> = entries
-            .iter()
-            .map(|&(i, j, v)| Triplet::new(i, j, v))
-            .collect();
-        SparseColMat::try_new_from_triplets(n, n, &t).unwrap()
-    }
 
     #[test]
     fn a_well_scaled_matrix_is_left_alone() {
