@@ -107,7 +107,9 @@ pub enum MmError {
     },
     /// The file does not start with a `%%MatrixMarket` header.
     #[error(
-        "line 1: not a Matrix Market file: expected `%%MatrixMarket matrix coordinate real general`, got {0:?}"
+        "line 1: not a Matrix Market file: expected a header such as `%%MatrixMarket matrix \
+         coordinate real general` (coordinate or array; real or integer; general, symmetric or \
+         skew-symmetric), got {0:?}"
     )]
     NoHeader(String),
     /// A header this reader does not handle.
@@ -505,6 +507,24 @@ fn parse_value(s: &str, line: usize, integer: bool) -> Result<Real, MmError> {
              matrix",
             s,
         )),
+        // NOTE: an integer beyond 2^53 that a double cannot hold would be
+        // rounded (9007199254740993 read as ...992): a different matrix
+        Ok(v)
+            if integer && v.is_finite() && v.abs() >= 9_007_199_254_740_992.0 && {
+                let digits = s
+                    .strip_prefix(['+', '-'])
+                    .unwrap_or(s)
+                    .trim_start_matches('0');
+                format!("{:.0}", v.abs()) != digits
+            } =>
+        {
+            Err(parse_err(
+                line,
+                "the integer is beyond 2^53 and not exactly representable in double precision \
+                 (it would be rounded)",
+                s,
+            ))
+        }
         Ok(v) if v.is_finite() => Ok(v),
         Ok(_) => Err(parse_err(line, "the value must be finite", s)),
         Err(_) => Err(parse_err(line, "the value must be a number", s)),
@@ -678,7 +698,23 @@ mod tests {
             panic!()
         };
         assert_eq!(m.entries, vec![(0, 0, -4.0), (1, 1, 12.0)]);
-        for bad in ["4.5", "1e3", "-", "0x10"] {
+        // integers a double holds exactly, also beyond 2^53, are read
+        let text = format!("{h}1 1 9007199254740992\n2 2 -0018014398509481984\n");
+        let MatrixMarket::Sparse(m) = read(&text).unwrap() else {
+            panic!()
+        };
+        assert_eq!(
+            m.entries,
+            vec![(0, 0, 2f64.powi(53)), (1, 1, -(2f64.powi(54)))]
+        );
+        for bad in [
+            "4.5",
+            "1e3",
+            "-",
+            "0x10",
+            "9007199254740993",
+            "-18014398509481985",
+        ] {
             let e = read(&format!("{h}1 1 {bad}\n2 2 3\n"))
                 .unwrap_err()
                 .to_string();
