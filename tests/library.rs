@@ -222,9 +222,9 @@ fn knobs_out_of_range_are_refused() {
             },
         ),
         (
-            "max_residual",
+            "max_backward_error",
             SolveParams {
-                max_residual: f64::NAN,
+                max_backward_error: f64::NAN,
                 ..SolveParams::default()
             },
         ),

@@ -418,7 +418,8 @@ fn singular_matrices_are_named_so_with_their_column() {
             let mut all = needles.clone();
             all.push(name);
             assert_error(&o, &all);
-            let err = stderr(&o);
+            // (`_inf` names a norm, not a value)
+            let err = stderr(&o).replace("_inf", "");
             for wrong in ["NaN", "inf", "isopile count", "pile", "stiffness"] {
                 assert!(!err.contains(wrong), "{name}: {err}");
             }
@@ -737,4 +738,135 @@ fn badly_scaled_rows_and_columns_are_equilibrated_and_solved() {
     assert!(o.status.success(), "{}", stderr(&o));
     let v = json(&d.run(&["solve", "sys/K_ff.mtx", "--format", "json"]));
     assert_eq!(v["equilibrated"], false, "{v}");
+}
+
+fn array_mtx(v: &[f64]) -> String {
+    let mut s = format!("%%MatrixMarket matrix array real general\n{} 1\n", v.len());
+    for x in v {
+        s += &format!("{x:.17e}\n");
+    }
+    s
+}
+
+/// Solves are judged by their backward error and their forward error
+/// bound, not by the residual relative to b nor by a pivot below 1e-11 of
+/// its column. `[[1, 1], [1, 1 + d]]` with d = 2^-42 has the exact inverse
+/// `[[1 + d, -1], [-1, 1]] / d`, so for b = (1, 0) x = (2^42 + 1, -2^42)
+/// (condition number 1.8e13, smallest pivot d); `[[1, p], [1, q]]` with
+/// p = 1.0000000000002 and q = 1.0000000001 (audit 7) gives x = (q, -1) /
+/// (q - p), with q - p exact (Sterbenz), and |b - A x| / |b| above 1e-8
+/// for x rounded. Both are solved, the true error within the bound, which
+/// is below 1.
+#[test]
+fn a_badly_conditioned_system_is_solved_within_its_error_bound() {
+    let d = Dir::new("solve-illcond");
+    let delta = 2f64.powi(-42);
+    let (p, q) = (1.0000000000002f64, 1.0000000001f64);
+    let cases = [
+        (
+            "sym.mtx",
+            "symmetric",
+            vec![(0, 0, 1.0), (1, 0, 1.0), (1, 1, 1.0 + delta)],
+            [2f64.powi(42) + 1.0, -(2f64.powi(42))],
+        ),
+        (
+            "gen.mtx",
+            "general",
+            vec![(0, 0, 1.0), (1, 0, 1.0), (0, 1, p), (1, 1, q)],
+            [q / (q - p), -1.0 / (q - p)],
+        ),
+    ];
+    d.write("b.mtx", &array_mtx(&[1.0, 0.0]));
+    for (name, header, entries, exact) in cases {
+        let mut text = format!(
+            "%%MatrixMarket matrix coordinate real {header}\n2 2 {}\n",
+            entries.len()
+        );
+        for (i, j, v) in entries {
+            text += &format!("{} {} {v:.17e}\n", i + 1, j + 1);
+        }
+        d.write(name, &text);
+        let v = json(&d.run(&[
+            "solve", name, "--rhs", "b.mtx", "--format", "json", "-o", "x.mtx",
+        ]));
+        let x = solution(&d, "x.mtx");
+        let err = (x[0] - exact[0]).abs().max((x[1] - exact[1]).abs()) / exact[0].abs();
+        let bound = v["forward_error_bound"].as_f64().unwrap();
+        assert!(
+            err <= bound && bound < 1.0,
+            "{name}: error {err:e}, bound {bound:e}"
+        );
+        assert!(v["backward_error"].as_f64().unwrap() < 1e-15, "{name}: {v}");
+    }
+}
+
+/// Entries near both ends of the range of doubles: `D A D` with D from
+/// 2^-500 to 2^500 (entries up to 2^1002, beyond where a product's
+/// Dekker split overflows) and an exact solution (x = D^-1 y, b = D A y
+/// with small integers A, y: every product exact); a 1x1 matrix of 2e300;
+/// and `[[2e-155, 1e155], [1e-155, 3e155]]`, whose column scalings
+/// (2^1029) are beyond the range of doubles, x = (4e154, 2e-156) by
+/// Cramer's rule. All solved to round-off.
+#[test]
+fn entries_near_the_ends_of_the_double_range_are_solved() {
+    let d = Dir::new("solve-extreme");
+    let n = 6;
+    let e = [-500, 500, 0, -250, 250, 499];
+    let s = |i: usize| 2f64.powi(e[i]);
+    let a = |i: usize, j: usize| -> f64 {
+        match (i as i64 - j as i64).abs() {
+            0 => 4.0,
+            1 => -1.0,
+            _ => 0.0,
+        }
+    };
+    let y: Vec<f64> = (0..n).map(|i| 1.0 + i as f64).collect();
+    let mut entries = Vec::new();
+    for i in 0..n {
+        for j in 0..n {
+            if a(i, j) != 0.0 {
+                entries.push((i, j, s(i) * a(i, j) * s(j)));
+            }
+        }
+    }
+    d.write("dad.mtx", &general_mtx(n, &entries));
+    let b: Vec<f64> = (0..n)
+        .map(|i| s(i) * (0..n).map(|j| a(i, j) * y[j]).sum::<f64>())
+        .collect();
+    d.write("dad-b.mtx", &array_mtx(&b));
+    let x_true: Vec<f64> = (0..n).map(|i| y[i] / s(i)).collect();
+    let cases: [(&str, String, Vec<f64>, Vec<f64>); 3] = [
+        ("dad.mtx", "dad-b.mtx".into(), b, x_true),
+        ("big.mtx", "one.mtx".into(), vec![1.0], vec![1.0 / 2e300]),
+        (
+            "cols.mtx",
+            "ones.mtx".into(),
+            vec![1.0, 1.0],
+            vec![4e154, 2e-156],
+        ),
+    ];
+    d.write("big.mtx", &general_mtx(1, &[(0, 0, 2e300)]));
+    d.write(
+        "cols.mtx",
+        &general_mtx(
+            2,
+            &[(0, 0, 2e-155), (0, 1, 1e155), (1, 0, 1e-155), (1, 1, 3e155)],
+        ),
+    );
+    for (name, rhs, b, x_true) in cases {
+        if name != "dad.mtx" {
+            d.write(&rhs, &array_mtx(&b));
+        }
+        let v = json(&d.run(&[
+            "solve", name, "--rhs", &rhs, "--format", "json", "-o", "x.mtx",
+        ]));
+        let x = solution(&d, "x.mtx");
+        for (i, (&xi, &ti)) in x.iter().zip(&x_true).enumerate() {
+            assert!(
+                ((xi - ti) / ti).abs() < 1e-14,
+                "{name}: x[{i}] = {xi:e}, true {ti:e}"
+            );
+        }
+        assert!(v["forward_error_bound"].as_f64().unwrap() < 1e-12, "{v}");
+    }
 }

@@ -7,7 +7,7 @@ use super::WriteError;
 
 type Result<T, E = WriteError> = std::result::Result<T, E>;
 
-use crate::solve::MtxSolve;
+use crate::solve::{Method, MtxSolve};
 
 /// The JSON document of `isopile solve --format json` for the solve `s`
 /// of the matrix at `matrix` on `threads` threads.
@@ -21,7 +21,8 @@ pub fn solve_json(w: &mut impl Write, matrix: &Path, threads: u32, s: &MtxSolve)
         "factorization": factorization,
         "ldlt_fallback": s.ldlt_fallback,
         "equilibrated": s.equilibration.is_some(),
-        "scaling_range": s.equilibration.map(|(lo, hi)| [lo, hi]),
+        "scaling_range": s.equilibration.map(|(lo, hi)| [pow2(lo), pow2(hi)]),
+        "scaling_exponents": s.equilibration.map(|(lo, hi)| [lo, hi]),
         "symmetric": s.symmetric,
         "ordering": s.ordering,
         "kind": s.kind,
@@ -32,15 +33,23 @@ pub fn solve_json(w: &mut impl Write, matrix: &Path, threads: u32, s: &MtxSolve)
         "solve_s": s.solve_s,
         "runs": s.runs,
         "relative_residual": s.relative_residual,
+        "backward_error": s.backward_error,
         "forward_error_bound": s.forward_error_bound,
         "initial_residual": s.initial_residual,
         "refinement_steps": s.refinement_steps,
-        "negative_pivots": s.pivots.n_negative,
+        // LU knows no inertia
+        "negative_pivots": (s.method == Method::Ldlt).then_some(s.pivots.n_negative),
         "error_vs_ones": s.error_vs_ones,
     });
     serde_json::to_writer_pretty(&mut *w, &v)?;
     writeln!(w)?;
     Ok(())
+}
+
+/// $2^e$ (infinite or zero beyond the range of doubles, which JSON writes
+/// as null or 0).
+fn pow2(e: i32) -> f64 {
+    2f64.powi(e)
 }
 
 /// The table of `isopile solve` for the solve `s` of the matrix at `matrix`.
@@ -69,8 +78,7 @@ pub fn solve_table(w: &mut impl Write, matrix: &Path, s: &MtxSolve) -> Result<()
             w,
             "equilibrated       rows and columns in different units: R A C factorized, scalings \
              2^{} .. 2^{} (powers of two)",
-            lo.log2().round(),
-            hi.log2().round()
+            lo, hi
         )?;
     }
     writeln!(w, "analyze_s          {:.6}", s.analyze_s)?;
@@ -80,6 +88,11 @@ pub fn solve_table(w: &mut impl Write, matrix: &Path, s: &MtxSolve) -> Result<()
         w,
         "relative_residual  {:.3e} (after {} refinement step(s), {:.3e} before)",
         s.relative_residual, s.refinement_steps, s.initial_residual
+    )?;
+    writeln!(
+        w,
+        "backward_error     {:.1e} (||b - A x||_inf / (||A||_inf ||x||_inf + ||b||_inf))",
+        s.backward_error
     )?;
     writeln!(
         w,

@@ -540,12 +540,14 @@ impl Factor<'_> {
     /// Overwrite `rhs` (n x m, one right-hand side per column) with
     /// $K^{-1}$ `rhs`.
     pub fn solve_in_place(&self, mut rhs: MatMut<'_, Real>) {
-        if let Some(s) = &self.scaling {
-            scale_rows(rhs.rb_mut(), &s.row);
-        }
-        self.solve_factored(rhs.rb_mut());
-        if let Some(s) = &self.scaling {
-            scale_rows(rhs, &s.col);
+        // K^-1 = C (R K C)^-1 R
+        match &self.scaling {
+            None => self.solve_factored(rhs),
+            Some(s) => {
+                let shift = scale_rows(rhs.rb_mut(), &s.row);
+                self.solve_factored(rhs.rb_mut());
+                unscale_rows(rhs, &s.col, &shift);
+            }
         }
     }
 
@@ -574,9 +576,10 @@ impl Factor<'_> {
     /// [`Factor::solve_in_place`] for a symmetric $K$).
     pub fn solve_transpose_in_place(&self, mut rhs: MatMut<'_, Real>) {
         // K^-T = R (R K C)^-T C
-        if let Some(s) = &self.scaling {
-            scale_rows(rhs.rb_mut(), &s.col);
-        }
+        let shift = self
+            .scaling
+            .as_ref()
+            .map(|s| scale_rows(rhs.rb_mut(), &s.col));
         match &self.lu {
             Some(lu) => {
                 use faer::linalg::solvers::SolveCore;
@@ -584,17 +587,41 @@ impl Factor<'_> {
             }
             None => self.solve_factored(rhs.rb_mut()),
         }
-        if let Some(s) = &self.scaling {
-            scale_rows(rhs, &s.row);
+        if let (Some(s), Some(shift)) = (&self.scaling, shift) {
+            unscale_rows(rhs, &s.row, &shift);
         }
     }
 }
 
-/// Row i of `m` times `d[i]`.
-fn scale_rows(mut m: MatMut<'_, Real>, d: &[Real]) {
-    for c in 0..m.ncols() {
-        for (i, &di) in d.iter().enumerate() {
-            m[(i, c)] *= di;
+/// Row i of `m` times $2^{e_i}$, each column then brought to a largest
+/// entry near 1 by a power of two, so that neither this scaling nor the
+/// one after the solve leaves the range of doubles on the way; returns
+/// the exponent of each column's power of two, for [`unscale_rows`].
+fn scale_rows(mut m: MatMut<'_, Real>, e: &[i32]) -> Vec<i32> {
+    use super::scaling::{NO_ENTRY, exponent, ldexp};
+    (0..m.ncols())
+        .map(|c| {
+            let top = (0..e.len())
+                .map(|i| exponent(m[(i, c)]).saturating_add(e[i]))
+                .max()
+                .unwrap_or(0);
+            // a zero column (every exponent far below any entry's) keeps 0
+            let shift = if top <= NO_ENTRY / 2 { 0 } else { -top };
+            for (i, &ei) in e.iter().enumerate() {
+                m[(i, c)] = ldexp(m[(i, c)], ei + shift);
+            }
+            shift
+        })
+        .collect()
+}
+
+/// Row i of `m` times $2^{e_i}$, column c divided by $2^{\text{shift}_c}$:
+/// the other half of [`scale_rows`].
+fn unscale_rows(mut m: MatMut<'_, Real>, e: &[i32], shift: &[i32]) {
+    use super::scaling::ldexp;
+    for (c, &sc) in shift.iter().enumerate() {
+        for (i, &ei) in e.iter().enumerate() {
+            m[(i, c)] = ldexp(m[(i, c)], ei - sc);
         }
     }
 }

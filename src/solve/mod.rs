@@ -42,7 +42,8 @@ pub use mtx_solve::{
 };
 pub use ordering::{ND_MIN_DOFS, Ordering, OrderingError};
 pub use refine::{
-    COMPENSATED_BELOW, Solution, forward_error_bound, residual, residual_rows, solve_refined,
+    COMPENSATED_BELOW, Solution, backward_error, forward_error_bound, norm_inf, residual,
+    residual_rows, solve_refined,
 };
 
 #[cfg(test)]
@@ -124,9 +125,11 @@ pub struct SolveParams {
     pub pivot_tol: Real,
     /// At most this many refinement steps (default 10).
     pub max_refinement: usize,
-    /// Largest relative residual accepted after refinement (default 1e-8);
-    /// above it the system is declared singular.
-    pub max_residual: Real,
+    /// Largest normwise backward error accepted after refinement (default
+    /// 1e-8; [`refine::backward_error`]); above it the solve is declared
+    /// failed (a backward-stable factorization reaches about 1e-16, a
+    /// singular or unstable one about 1).
+    pub max_backward_error: Real,
     /// Simplicial or supernodal $LDL^\top$ (default: always supernodal).
     pub supernodal: Supernodal,
     /// Zero pivots fail the factorization (default) or are reported.
@@ -162,7 +165,7 @@ impl Default for SolveParams {
         Self {
             pivot_tol: 1e-11,
             max_refinement: 10,
-            max_residual: 1e-8,
+            max_backward_error: 1e-8,
             supernodal: Supernodal::Always,
             on_zero_pivot: OnZeroPivot::Fail,
             ordering: Ordering::Auto,
@@ -178,7 +181,7 @@ impl SolveParams {
     pub fn validate(&self) -> Result<(), SolveError> {
         for (field, value) in [
             ("pivot_tol", self.pivot_tol),
-            ("max_residual", self.max_residual),
+            ("max_backward_error", self.max_backward_error),
         ] {
             if !(value.is_finite() && value >= 0.0) {
                 return Err(SolveError::Param {
@@ -229,13 +232,15 @@ pub enum SolveError {
     },
     /// The refined solution does not satisfy the equations.
     #[error(
-        "the solve did not converge: relative residual {residual:e} after {steps} refinement \
-         steps (accepted: {max:e}); the stiffness matrix is singular or too badly conditioned \
-         (run `isopile count` on the pile)"
+        "the solve did not converge: backward error {backward_error:e} (relative residual \
+         {residual:e}) after {steps} refinement steps (accepted: {max:e}); the stiffness matrix \
+         is singular or too badly conditioned (run `isopile count` on the pile)"
     )]
     Inaccurate {
         /// Relative residual reached.
         residual: Real,
+        /// Normwise backward error reached ([`backward_error`]).
+        backward_error: Real,
         /// Refinement steps taken.
         steps: usize,
         /// The bound.

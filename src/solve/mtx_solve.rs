@@ -76,10 +76,11 @@ pub struct MtxSolve {
     /// `LDL^T had a zero pivot in column 1`. `None` when no fallback was
     /// needed.
     pub ldlt_fallback: Option<String>,
-    /// The smallest and largest power-of-two scaling of the rows and
-    /// columns when the matrix was equilibrated before its factorization
+    /// The exponents of the smallest and largest power-of-two scaling of
+    /// the rows and columns when the matrix was equilibrated before its
+    /// factorization
     /// ([`super::scaling::equilibration`]); `None` when it was scaled well.
-    pub equilibration: Option<(Real, Real)>,
+    pub equilibration: Option<(i32, i32)>,
     /// Median analysis time (ordering and symbolic factorization), s.
     pub analyze_s: Real,
     /// Median numeric factorization time, s.
@@ -88,8 +89,12 @@ pub struct MtxSolve {
     pub solve_s: Real,
     /// Every repetition's (analyze, factor, solve) times, s.
     pub runs: Vec<[Real; 3]>,
-    /// $\max_c \|b_c - A x_c\| / \|b_c\|$ after refinement.
+    /// $\max_c \|b_c - A x_c\|_2 / \|b_c\|_2$ after refinement.
     pub relative_residual: Real,
+    /// The normwise backward error after refinement, largest over the
+    /// columns ([`super::backward_error`], in the $\infty$-norm): what the
+    /// solve is accepted by.
+    pub backward_error: Real,
     /// LAPACK's forward error bound of the solution, largest over the
     /// columns: $\|x - x_\text{true}\|_\infty / \|x\|_\infty$ is at
     /// most about this ([`forward_error_bound`]).
@@ -149,21 +154,30 @@ pub enum MtxSolveError {
         /// What.
         why: String,
     },
-    /// The solution solves the equations to round-off as a whole, but its
-    /// forward error bound says some part of it has no correct digit.
+    /// The solution solves the equations with a small backward error, but
+    /// its forward error bound says some part of it has no correct digit.
     #[error(
         "matrix file {}: the matrix is singular or too badly conditioned to working precision: \
          the solution's forward error bound is {bound:.1e} (||x - x_true||_inf / ||x||_inf, \
-         LAPACK's estimate), so no digit of some of its entries can be trusted, although the \
-         residual as a whole is small (a badly conditioned part of the matrix hidden beside \
-         much larger entries?)",
-        path.display()
+         LAPACK's estimate), so no digit of some of its entries can be trusted, although its \
+         backward error is small{}",
+        path.display(),
+        match pivot {
+            Some((count, column, tol)) => format!(
+                "; LU with partial pivoting has {count} zero pivot(s) (|u_jj| <= {tol:e} \
+                 max_i |a_ij|), the first in column {column} (1-based)"
+            ),
+            None => String::new(),
+        }
     )]
     NoCorrectDigits {
         /// The file.
         path: PathBuf,
         /// The bound.
         bound: Real,
+        /// The zero pivots of $LU$ with partial pivoting, if it has any:
+        /// their count, the 1-based column of the first, the tolerance.
+        pivot: Option<(usize, usize, Real)>,
     },
     /// The matrix is singular: $LU$ with partial pivoting has a zero
     /// pivot ($|u_{jj}| \le$ `tol` times the largest entry of its column),
@@ -189,13 +203,19 @@ pub enum MtxSolveError {
     },
     /// The refined solution does not satisfy the equations, although no
     /// pivot of $LU$ with partial pivoting is zero.
-    #[error("matrix file {}: {}", path.display(), inaccurate(*residual, *steps, *max))]
+    #[error(
+        "matrix file {}: {}",
+        path.display(),
+        inaccurate(*residual, *backward_error, *steps, *max)
+    )]
     Inaccurate {
         /// The file.
         path: PathBuf,
         /// Relative residual reached (NaN or infinite for a solution that
         /// is not finite).
         residual: Real,
+        /// Normwise backward error reached ([`super::backward_error`]).
+        backward_error: Real,
         /// Refinement steps taken.
         steps: usize,
         /// The bound.
@@ -211,17 +231,17 @@ pub enum MtxSolveError {
     },
 }
 
-fn inaccurate(residual: Real, steps: usize, max: Real) -> String {
-    if residual.is_finite() {
+fn inaccurate(residual: Real, backward_error: Real, steps: usize, max: Real) -> String {
+    if residual.is_finite() && backward_error.is_finite() {
         format!(
-            "the solve did not converge: relative residual {residual:.3e} after {steps} \
-             refinement step(s) (accepted: {max:e}); the matrix is too badly conditioned for \
-             this solver"
+            "the solve did not converge: backward error {backward_error:.3e} (relative residual \
+             {residual:.3e}) after {steps} refinement step(s) (accepted: {max:e}); the matrix is \
+             too badly conditioned for this solver"
         )
     } else {
-        "the solution is not finite (overflow in the factorization or the solve), although no \
-         pivot of LU with partial pivoting is zero: the matrix is too badly conditioned for this \
-         solver"
+        "the solution or its residual is not finite: it overflows the range of doubles \
+         (|x| or |A||x| beyond 1.8e308), or the matrix is too badly conditioned for this solver \
+         (no pivot of LU with partial pivoting is zero)"
             .into()
     }
 }
@@ -355,13 +375,18 @@ fn to_csc(
 }
 
 /// $\max_c \|b_c - A x_c\|_2 / \|b_c\|_2$ in compensated arithmetic.
-fn compensated_relative_residual(
+fn compensated_residuals(
     k: SparseColMatRef<'_, usize, Real>,
     x: &Mat<Real>,
     b: &Mat<Real>,
-) -> Real {
+) -> (Real, Real) {
     let b_norm: Vec<Real> = (0..b.ncols()).map(|c| b.col(c).norm_l2()).collect();
-    super::refine::max_relative(&super::residual(k, x, b), &b_norm)
+    let rows = k.to_row_major().expect("transpose fits in memory");
+    let r = super::residual_rows(rows.as_ref(), x, b, true);
+    (
+        super::refine::max_relative(&r, &b_norm),
+        super::backward_error(&r, super::norm_inf(rows.as_ref()), x, b),
+    )
 }
 
 /// A `general` matrix is solved as symmetric when every pair differs by
@@ -499,16 +524,19 @@ pub fn solve_matrix_market(
     // the true one is 1e-15), so it is accumulated in double-double here
     let mut sol = sol;
     if !sol.compensated {
-        sol.relative_residual = compensated_relative_residual(k.as_ref(), &sol.x, &b);
+        let (relative, backward) = compensated_residuals(k.as_ref(), &sol.x, &b);
+        sol.relative_residual = relative;
+        sol.backward_error = backward;
         if sol.refinement_steps == 0 {
             sol.initial_residual = sol.relative_residual;
         }
         // the plain residual passed the test; the true one must pass too
-        let max = params.solve.max_residual;
-        if sol.relative_residual.is_nan() || sol.relative_residual > max {
+        let max = params.solve.max_backward_error;
+        if backward.is_nan() || backward > max {
             return Err(MtxSolveError::Inaccurate {
                 path: a.to_path_buf(),
-                residual: sol.relative_residual,
+                residual: relative,
+                backward_error: backward,
                 steps: sol.refinement_steps,
                 max,
             });
@@ -519,9 +547,19 @@ pub fn solve_matrix_market(
     // large, well-conditioned part hides (a singular block beside a block
     // 1e9 times larger)
     if forward_error_bound.is_nan() || forward_error_bound >= MAX_FORWARD_ERROR {
+        // a zero pivot of LU, if there is one, names the column
+        let kf = super::scaling::equilibration(k.as_ref(), symmetric).map(|s| s.apply(k.as_ref()));
+        let kf = kf.as_ref().map_or(k.as_ref(), |m| m.as_ref());
+        let pivot = match diagnose(kf, &params.solve, a) {
+            Some(MtxSolveError::Singular {
+                count, column, tol, ..
+            }) => Some((count, column, tol)),
+            _ => None,
+        };
         return Err(MtxSolveError::NoCorrectDigits {
             path: a.to_path_buf(),
             bound: forward_error_bound,
+            pivot,
         });
     }
     let col = |c: usize| runs.iter().map(|r| r[c]).collect::<Vec<_>>();
@@ -547,6 +585,7 @@ pub fn solve_matrix_market(
         solve_s: median(&mut col(2)),
         runs,
         relative_residual: sol.relative_residual,
+        backward_error: sol.backward_error,
         forward_error_bound,
         initial_residual: sol.initial_residual,
         refinement_steps: sol.refinement_steps,
@@ -573,7 +612,7 @@ struct Run {
     llt: bool,
     sol: Solution,
     ldlt_fallback: Option<String>,
-    equilibration: Option<(Real, Real)>,
+    equilibration: Option<(i32, i32)>,
 }
 
 /// One analysis, factorization and solve of $A X = B$: $LL^\top$ or
@@ -681,12 +720,14 @@ fn solve_once(
         Ok(sol) => sol,
         Err(SolveError::Inaccurate {
             residual,
+            backward_error,
             steps,
             max,
         }) => {
             return Err(diagnose(kf, sp, path).unwrap_or(MtxSolveError::Inaccurate {
                 path: path.to_path_buf(),
                 residual,
+                backward_error,
                 steps,
                 max,
             }));

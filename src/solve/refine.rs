@@ -19,6 +19,12 @@ pub struct Solution {
     pub relative_residual: Real,
     /// The same before refinement.
     pub initial_residual: Real,
+    /// Largest normwise backward error over the columns,
+    /// $\max_c \|b_c - K x_c\|_\infty / (\|K\|_\infty \|x_c\|_\infty +
+    /// \|b_c\|_\infty)$ ([`backward_error`]): the relative change of K and
+    /// b of which x is the exact solution. What a solve is judged by
+    /// ([`SolveParams::max_backward_error`]).
+    pub backward_error: Real,
     /// Refinement steps taken (each one a solve with the residual).
     pub refinement_steps: usize,
     /// Whether the refinement's residuals were accumulated in compensated
@@ -38,8 +44,13 @@ pub const COMPENSATED_BELOW: Real = 1e-12;
 /// Solve $K x = b$ for every column of `b` with `factor`, then refine:
 /// $x \leftarrow x + K^{-1}(b - K x)$ while the relative residual keeps
 /// dropping by at least a factor 2, at most `params.max_refinement` times.
-/// A residual above `params.max_residual` or a non-finite solution is an
-/// error.
+/// A normwise backward error ([`backward_error`]) above
+/// `params.max_backward_error` or a non-finite solution is an error. The
+/// backward error, not the residual relative to b, is the test: the
+/// solution of a badly conditioned system rounded to double can have
+/// $\|b - K x\| \gg \|b\|$ when $|K||x| \gg |b|$, while a solve that
+/// failed (a singular or unstable factorization) has a backward error of
+/// order 1.
 pub fn solve_refined(
     factor: &Factor<'_>,
     k: SparseColMatRef<'_, usize, Real>,
@@ -95,17 +106,20 @@ pub fn solve_refined(
         }
     }
     let finite = (0..x.ncols()).all(|c| x.col_as_slice(c).iter().all(|v| v.is_finite()));
-    if !finite || current.is_nan() || current > params.max_residual {
+    let backward = backward_error(&r, norm_inf(rows), &x, b);
+    if !finite || backward.is_nan() || backward > params.max_backward_error {
         return Err(SolveError::Inaccurate {
             residual: current,
+            backward_error: backward,
             steps,
-            max: params.max_residual,
+            max: params.max_backward_error,
         });
     }
     Ok(Solution {
         x,
         relative_residual: current,
         initial_residual: initial,
+        backward_error: backward,
         refinement_steps: steps,
         compensated,
         time: start.elapsed(),
@@ -252,6 +266,55 @@ pub(super) fn max_relative(r: &Mat<Real>, b_norm: &[Real]) -> Real {
         })
 }
 
+/// $\|K\|_\infty = \max_i \sum_j |K_{ij}|$ from the rows of $K$.
+pub fn norm_inf(rows: faer::sparse::SparseRowMatRef<'_, usize, Real>) -> Real {
+    (0..rows.nrows())
+        .map(|i| rows.val_of_row(i).iter().map(|v| v.abs()).sum::<Real>())
+        .fold(0.0, Real::max)
+}
+
+/// The normwise backward error (Rigal and Gaches) of the solution `x` with
+/// residual `r = b - K x`, largest over the columns:
+/// $\eta = \|r\|_\infty / (\|K\|_\infty \|x\|_\infty + \|b\|_\infty)$, the
+/// smallest $\epsilon$ such that $(K + \Delta K)\, x = b + \Delta b$ with
+/// $\|\Delta K\| \le \epsilon \|K\|$, $\|\Delta b\| \le \epsilon \|b\|$.
+/// About 1e-16 for a backward-stable solve whatever the conditioning;
+/// 0 for a zero residual, NaN if any column's is (or an infinite one
+/// with nothing to divide by).
+pub fn backward_error(r: &Mat<Real>, k_inf: Real, x: &Mat<Real>, b: &Mat<Real>) -> Real {
+    let max_abs = |m: &Mat<Real>, c: usize| m.col(c).iter().fold(0.0, |a: Real, v| a.max(v.abs()));
+    (0..r.ncols())
+        .map(|c| {
+            let num = r.col(c).iter().fold(0.0, |a: Real, v| {
+                if v.is_nan() || a.is_nan() {
+                    Real::NAN
+                } else {
+                    a.max(v.abs())
+                }
+            });
+            let (xmax, bmax) = (max_abs(x, c), max_abs(b, c));
+            if num == 0.0 {
+                return 0.0;
+            }
+            let den = k_inf * xmax + bmax;
+            if den.is_finite() && den > 0.0 {
+                num / den
+            } else if den > 0.0 {
+                // |K| |x| beyond the range of doubles: divide in steps
+                (num / xmax) / k_inf
+            } else {
+                Real::NAN
+            }
+        })
+        .fold(0.0, |a: Real, v| {
+            if v.is_nan() || a.is_nan() {
+                Real::NAN
+            } else {
+                a.max(v)
+            }
+        })
+}
+
 /// $b - K x$ for every column, from the rows of $K$ (CSR), one sparse dot
 /// product per entry. With `compensated`, each dot product is accumulated
 /// in double-double arithmetic (Dekker's exact product, Knuth's two-sum),
@@ -298,14 +361,27 @@ pub fn residual(k: SparseColMatRef<'_, usize, Real>, x: &Mat<Real>, b: &Mat<Real
 }
 
 /// $a b = p + e$ exactly (Dekker), without relying on a hardware FMA.
+/// Values beyond $2^{996}$ are split scaled down by $2^{28}$ (exactly, a
+/// power of two), since Dekker's $(2^{27} + 1)\,v$ would overflow for
+/// them; exact whenever $p$ and the partial products are finite.
 #[inline(always)]
 fn two_product(a: Real, b: Real) -> (Real, Real) {
     const SPLIT: Real = 134_217_729.0; // 2^27 + 1
+    const BIG: Real = 6.696_928_794_914_171e299; // 2^996
+    const DOWN: Real = 3.725_290_298_461_914e-9; // 2^-28
+    const UP: Real = 268_435_456.0; // 2^28
     let p = a * b;
     let split = |v: Real| {
-        let c = SPLIT * v;
-        let hi = c - (c - v);
-        (hi, v - hi)
+        if v.abs() > BIG {
+            let v = v * DOWN;
+            let c = SPLIT * v;
+            let hi = c - (c - v);
+            (hi * UP, (v - hi) * UP)
+        } else {
+            let c = SPLIT * v;
+            let hi = c - (c - v);
+            (hi, v - hi)
+        }
     };
     let (ah, al) = split(a);
     let (bh, bl) = split(b);
@@ -319,4 +395,31 @@ fn two_sum(a: Real, b: Real) -> (Real, Real) {
     let s = a + b;
     let bb = s - a;
     (s, (a - (s - bb)) + (b - bb))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Dekker's product is exact: its error term is the one a fused
+    /// multiply-add gives, also for factors beyond 2^996, where the split
+    /// alone would overflow.
+    #[test]
+    fn the_exact_product_is_exact_near_the_top_of_the_range() {
+        let pairs = [
+            (0.1, 0.3),
+            (2e300, 5e-301),
+            (1.5e300, 1.0 + Real::EPSILON),
+            (3e305, 0.25 + 1e-17),
+            (-7e299, 3.3e-5),
+            (1.7e308, 0.999_999_999_999_9),
+        ];
+        for (a, b) in pairs {
+            for (a, b) in [(a, b), (b, a)] {
+                let (p, e) = two_product(a, b);
+                assert_eq!(p, a * b);
+                assert_eq!(e, a.mul_add(b, -p), "{a:e} * {b:e}");
+            }
+        }
+    }
 }

@@ -10,14 +10,19 @@ use faer::sparse::{SparseColMat, SparseColMatRef};
 
 use crate::math::Real;
 
-/// Diagonal scalings $R$ (rows) and $C$ (columns) with $R K C$
-/// equilibrated; $R = C$ for a symmetric $K$.
+/// Diagonal scalings $R = \operatorname{diag}(2^{r_i})$ (rows) and
+/// $C = \operatorname{diag}(2^{c_j})$ (columns) with $R K C$
+/// equilibrated; $R = C$ for a symmetric $K$. Held as exponents, since a
+/// matrix with entries near both ends of the range of doubles can need a
+/// scaling beyond it ($2^{1030}$ for a column of $10^{-155}$ in a row of
+/// $10^{155}$); every product with one is formed by [`ldexp`], exact
+/// unless its result leaves the range.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Scaling {
-    /// $R_{ii}$, powers of two.
-    pub row: Vec<Real>,
-    /// $C_{jj}$, powers of two.
-    pub col: Vec<Real>,
+    /// $r_i$, the exponents of the row scalings.
+    pub row: Vec<i32>,
+    /// $c_j$, the exponents of the column scalings.
+    pub col: Vec<i32>,
 }
 
 /// Scalings whose smallest and largest differ by less than this factor
@@ -37,8 +42,10 @@ pub const RUIZ_PASSES: usize = 12;
 /// largest entry within a factor of 2 of 1, which keeps the symmetry (and
 /// a zero diagonal, a saddle point, is no obstacle). Otherwise LAPACK's
 /// `dgeequb`: $r_i = 1/\max_j |k_{ij}|$, then $c_j = 1/\max_i r_i
-/// |k_{ij}|$. Every scaling is rounded to a power of two; an empty row or
-/// column keeps 1 (the matrix is singular, which the factorization says).
+/// |k_{ij}|$. Every scaling is a power of two, found from the binary
+/// exponents of the entries (so no product under- or overflows on the
+/// way); an empty row or column keeps 1 (the matrix is singular, which
+/// the factorization says).
 pub fn equilibration(k: SparseColMatRef<'_, usize, Real>, symmetric: bool) -> Option<Scaling> {
     let n = k.nrows();
     if n == 0 || k.ncols() != n {
@@ -51,70 +58,109 @@ pub fn equilibration(k: SparseColMatRef<'_, usize, Real>, symmetric: bool) -> Op
             col: d,
         }
     } else {
-        let mut row_max = vec![0.0 as Real; n];
-        for_each_entry(k, |i, _, v| row_max[i] = row_max[i].max(v.abs()));
-        let row: Vec<Real> = row_max.iter().map(|&m| pow2_inverse(m)).collect();
-        let mut col_max = vec![0.0 as Real; n];
-        for_each_entry(k, |i, j, v| col_max[j] = col_max[j].max((row[i] * v).abs()));
-        let col: Vec<Real> = col_max.iter().map(|&m| pow2_inverse(m)).collect();
+        let mut row_max = vec![NO_ENTRY; n];
+        for_each_entry(k, |i, _, e| row_max[i] = row_max[i].max(e));
+        let row: Vec<i32> = row_max.iter().map(|&m| inverse(m)).collect();
+        let mut col_max = vec![NO_ENTRY; n];
+        for_each_entry(k, |i, j, e| col_max[j] = col_max[j].max(e + row[i]));
+        let col: Vec<i32> = col_max.iter().map(|&m| inverse(m)).collect();
         Scaling { row, col }
     };
-    let spread = |v: &[Real]| {
-        let (lo, hi) = min_max(v.iter());
-        hi / lo
+    let spread = |v: &[i32]| {
+        let (lo, hi) = min_max(v);
+        (2.0 as Real).powi(hi - lo)
     };
     (spread(&s.row) >= THRESHOLD || spread(&s.col) >= THRESHOLD).then_some(s)
 }
 
-/// Ruiz's symmetric scaling (powers of two), `None` if the first pass
+/// Ruiz's symmetric scaling (exponents), `None` if the first pass
 /// already finds it within [`THRESHOLD`].
-fn ruiz(k: SparseColMatRef<'_, usize, Real>) -> Option<Vec<Real>> {
+fn ruiz(k: SparseColMatRef<'_, usize, Real>) -> Option<Vec<i32>> {
     let n = k.nrows();
-    let mut d = vec![1.0 as Real; n];
-    let mut row_max = vec![0.0 as Real; n];
+    let mut d = vec![0i32; n];
+    let mut row_max = vec![NO_ENTRY; n];
     for pass in 0..RUIZ_PASSES {
-        row_max.iter_mut().for_each(|m| *m = 0.0);
-        for_each_entry(k, |i, j, v| {
-            row_max[i] = row_max[i].max((d[i] * v * d[j]).abs());
+        row_max.iter_mut().for_each(|m| *m = NO_ENTRY);
+        for_each_entry(k, |i, j, e| {
+            row_max[i] = row_max[i].max(e + d[i] + d[j]);
         });
-        let step: Vec<Real> = row_max.iter().map(|&m| pow2_inverse(m.sqrt())).collect();
+        // 2^-round(m / 2): the inverse square root of the row's largest
+        let step: Vec<i32> = row_max
+            .iter()
+            .map(|&m| {
+                if m == NO_ENTRY {
+                    0
+                } else {
+                    -(m as f64 / 2.0).round() as i32
+                }
+            })
+            .collect();
         if pass == 0 {
-            let (lo, hi) = min_max(step.iter());
-            if hi / lo < THRESHOLD {
+            let (lo, hi) = min_max(&step);
+            if (2.0 as Real).powi(hi - lo) < THRESHOLD {
                 return None;
             }
         }
         // done when every row's largest entry is within a factor of 2 of 1
-        if step.iter().all(|&s| (0.5..=2.0).contains(&s)) {
+        if step.iter().all(|&s| s.abs() <= 1) {
             break;
         }
-        d.iter_mut().zip(&step).for_each(|(di, s)| *di *= s);
+        d.iter_mut().zip(&step).for_each(|(di, s)| *di += s);
     }
     Some(d)
 }
 
-/// $2^{-\mathrm{round}(\log_2 m)}$, 1 for a zero, subnormal-free or
-/// non-finite `m`.
-fn pow2_inverse(m: Real) -> Real {
-    if !(m.is_finite() && m > 0.0) {
-        return 1.0;
+/// The exponent [`exponent`] gives a zero (and the largest exponent of a
+/// row or column with no nonzero entry): far below any entry's.
+pub const NO_ENTRY: i32 = i32::MIN / 4;
+
+/// The exponent of $1 / 2^m$; 0 (a scaling of 1) for an empty row or
+/// column.
+fn inverse(m: i32) -> i32 {
+    if m == NO_ENTRY { 0 } else { -m }
+}
+
+/// $\mathrm{round}(\log_2 |v|)$ from the bits of `v` (subnormals
+/// included), [`NO_ENTRY`] for a zero or non-finite `v`.
+pub fn exponent(v: Real) -> i32 {
+    if !(v.is_finite() && v != 0.0) {
+        return NO_ENTRY;
     }
-    let e = m.log2().round().clamp(-1000.0, 1000.0) as i32;
-    (2.0 as Real).powi(-e)
+    let (v, shift) = if v.abs() < Real::MIN_POSITIVE {
+        (v * (2.0 as Real).powi(64), 64)
+    } else {
+        (v, 0)
+    };
+    let bits = v.abs().to_bits();
+    let e = ((bits >> 52) & 0x7ff) as i32 - 1023;
+    // mantissa 1.m >= sqrt(2) rounds up in the logarithmic sense
+    let m = Real::from_bits((bits & ((1u64 << 52) - 1)) | (1023u64 << 52));
+    e - shift + i32::from(m >= std::f64::consts::SQRT_2)
 }
 
-/// The smallest and the largest of positive scalings.
-fn min_max<'a>(v: impl Iterator<Item = &'a Real>) -> (Real, Real) {
-    v.fold((Real::INFINITY, 0.0 as Real), |(lo, hi), &x| {
-        (lo.min(x), hi.max(x))
-    })
+/// $x\, 2^e$, exact unless the result leaves the range of doubles (in two
+/// steps, so a factor $2^e$ beyond the range does not overflow on the
+/// way).
+pub fn ldexp(x: Real, e: i32) -> Real {
+    let e = e.clamp(-2200, 2200);
+    let h = e / 2;
+    x * (2.0 as Real).powi(h) * (2.0 as Real).powi(e - h)
 }
 
-/// `f(i, j, k_ij)` for every stored entry.
-fn for_each_entry(k: SparseColMatRef<'_, usize, Real>, mut f: impl FnMut(usize, usize, Real)) {
+/// The smallest and the largest of the exponents.
+fn min_max(v: &[i32]) -> (i32, i32) {
+    v.iter()
+        .fold((i32::MAX, i32::MIN), |(lo, hi), &x| (lo.min(x), hi.max(x)))
+}
+
+/// `f(i, j, exponent(k_ij))` for every stored nonzero entry.
+fn for_each_entry(k: SparseColMatRef<'_, usize, Real>, mut f: impl FnMut(usize, usize, i32)) {
     for j in 0..k.ncols() {
         for (i, &v) in k.row_idx_of_col(j).zip(k.val_of_col(j)) {
-            f(i, j, v);
+            let e = exponent(v);
+            if e != NO_ENTRY {
+                f(i, j, e);
+            }
         }
     }
 }
@@ -128,15 +174,18 @@ impl Scaling {
             values.extend(
                 k.row_idx_of_col(j)
                     .zip(k.val_of_col(j))
-                    .map(|(i, &v)| self.row[i] * v * cj),
+                    .map(|(i, &v)| ldexp(v, self.row[i] + cj)),
             );
         }
         SparseColMat::new(k.symbolic().to_owned().expect("pattern fits"), values)
     }
 
-    /// The largest and smallest scaling over rows and columns, for reports.
-    pub fn range(&self) -> (Real, Real) {
-        min_max(self.row.iter().chain(&self.col))
+    /// The smallest and largest scaling over rows and columns, as
+    /// exponents of 2, for reports.
+    pub fn range(&self) -> (i32, i32) {
+        let (a, b) = min_max(&self.row);
+        let (c, d) = min_max(&self.col);
+        (a.min(c), b.max(d))
     }
 }
 
@@ -181,7 +230,7 @@ mod tests {
         for j in 0..3 {
             for (i, &v) in ks.row_idx_of_col(j).zip(ks.val_of_col(j)) {
                 assert!((0.1..=8.0).contains(&v.abs()), "({i}, {j}) = {v}");
-                assert_eq!(v, s.row[i] * k[(i, j)] * s.col[j]);
+                assert_eq!(v, k[(i, j)] * (2.0 as Real).powi(s.row[i] + s.col[j]));
             }
         }
     }
@@ -228,6 +277,6 @@ mod tests {
     fn a_row_in_other_units_is_scaled_back() {
         let k = matrix(2, &[(0, 0, 2.0), (0, 1, 1.0), (1, 0, 1e-13), (1, 1, 3e-13)]);
         let s = equilibration(k.as_ref(), false).expect("badly scaled");
-        assert!(s.row[1] / s.row[0] > 1e12);
+        assert!(s.row[1] - s.row[0] >= 40, "{s:?}");
     }
 }
