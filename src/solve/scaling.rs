@@ -142,9 +142,14 @@ pub fn exponent(v: Real) -> i32 {
 /// steps, so a factor $2^e$ beyond the range does not overflow on the
 /// way).
 pub fn ldexp(x: Real, e: i32) -> Real {
-    let e = e.clamp(-2200, 2200);
+    let e = e.clamp(-2040, 2040);
     let h = e / 2;
-    x * (2.0 as Real).powi(h) * (2.0 as Real).powi(e - h)
+    x * pow2(h) * pow2(e - h)
+}
+
+/// $2^e$ for $|e| \le 1020$, from its bits.
+fn pow2(e: i32) -> Real {
+    Real::from_bits(((e + 1023) as u64) << 52)
 }
 
 /// The smallest and the largest of the exponents.
@@ -278,5 +283,25 @@ mod tests {
         let k = matrix(2, &[(0, 0, 2.0), (0, 1, 1.0), (1, 0, 1e-13), (1, 1, 3e-13)]);
         let s = equilibration(k.as_ref(), false).expect("badly scaled");
         assert!(s.row[1] - s.row[0] >= 40, "{s:?}");
+    }
+
+    /// The binary exponents of entries (subnormals too) and the two-step
+    /// products with powers of two beyond the range of doubles, against
+    /// `powi` and `log2` where those can say.
+    #[test]
+    fn exponents_and_products_with_powers_of_two_are_exact() {
+        for v in [1.0, 1.4, 1.5, 3.0, 1e300, -7e-300, 5e-324, 3e-310, 0.1] {
+            let e = exponent(v);
+            assert_eq!(e, (v as Real).abs().log2().round() as i32, "{v:e}");
+        }
+        assert_eq!(exponent(0.0), NO_ENTRY);
+        assert_eq!(exponent(Real::NAN), NO_ENTRY);
+        let tiny = (2.0 as Real).powi(-515);
+        assert_eq!(ldexp(tiny, 1029), (2.0 as Real).powi(514));
+        assert_eq!(ldexp(3.0, -1075), 2.0 * 5e-324); // 1.5 ulps, rounded to even
+        assert_eq!(ldexp(1.0, -1076), 0.0);
+        assert_eq!(ldexp(1.0, 1024), Real::INFINITY);
+        assert_eq!(ldexp(1e300, -1000), 1e300 * (2.0 as Real).powi(-1000));
+        assert_eq!(ldexp(-0.75, 7), -96.0);
     }
 }
