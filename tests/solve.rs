@@ -870,3 +870,51 @@ fn entries_near_the_ends_of_the_double_range_are_solved() {
         assert!(v["forward_error_bound"].as_f64().unwrap() < 1e-12, "{v}");
     }
 }
+
+/// A random 9 x 9 saddle point (audit 7's search, condition number 5.9e15 by
+/// numpy; H of order 1e-12) on which unpivoted LDL^T refines to a small
+/// backward error but its own error bound says 7: LU with partial pivoting
+/// solves it instead, with a bound of 3e-14, and agrees with a dense LU
+/// with full pivoting (nalgebra).
+#[test]
+fn a_saddle_point_on_which_ldlt_is_unstable_falls_back_to_lu() {
+    let a = "%%MatrixMarket matrix coordinate real symmetric\n9 9 44\n1 1 1.4675108215841549e-13\n2 1 2.7659176777064804e-13\n2 2 -1.2294430253668693e-12\n3 1 -3.6595966037385431e-13\n3 2 -9.2305109033014052e-13\n3 3 -8.3057028866509432e-13\n4 1 1.233593495594902e-12\n4 2 -1.9591575581701801e-12\n4 3 1.3961557958572905e-13\n4 4 -6.2552870156392391e-13\n5 1 519.49850861583536\n5 2 -727.26999029557987\n5 3 539.71854185933341\n5 4 30.292711507784617\n5 5 -7.5522306300288464e-05\n6 1 130.46295517510592\n6 2 -65.800540340493399\n6 3 -6.9472970980559259\n6 4 -409.3443548851298\n6 6 -1.6795720100482452e-06\n7 1 2.3921843569528201e-13\n7 2 8.0734011093918373e-13\n7 3 -5.3086933983138446e-14\n7 4 1.2797157870960391e-12\n7 5 121.30233647313351\n7 6 83.665433608055608\n7 7 -7.5799056280585286e-13\n8 1 -6.5600917850293933e-13\n8 2 5.0631762664199466e-13\n8 3 3.0231121773441032e-13\n8 4 -1.137706372476745e-12\n8 5 -125.2194395960008\n8 6 320.68504468760136\n8 7 -1.3166751496946834e-13\n8 8 -8.0455148302901598e-13\n9 1 1.1244431284518271e-12\n9 2 -2.5020179846851121e-14\n9 3 1.8973225061870873e-13\n9 4 -6.6598941301675114e-13\n9 5 -1135.7367265893847\n9 6 -68.766261547948432\n9 7 -5.803647086763806e-14\n9 8 5.0168784935875986e-13\n9 9 -4.2391628871537273e-13\n";
+    let b = "%%MatrixMarket matrix array real general\n9 1\n-1.4886053356513951\n-0.28082246790659587\n0.96354355816387705\n0.81063215682136536\n0.16883712274528664\n0.48545502178458966\n-1.832976029049822\n0.66937940149399433\n-1.6339108717928821\n";
+    let d = Dir::new("solve-unstable-ldlt");
+    d.write("a.mtx", a);
+    d.write("b.mtx", b);
+    let v = json(&d.run(&[
+        "solve", "a.mtx", "--rhs", "b.mtx", "--format", "json", "-o", "x.mtx",
+    ]));
+    assert_eq!(v["factorization"], "lu", "{v}");
+    assert!(
+        v["kind"].as_str().unwrap().contains("no certain digit"),
+        "{v}"
+    );
+    let bound = v["forward_error_bound"].as_f64().unwrap();
+    assert!(bound < 1e-12, "{v}");
+    // the same system by a dense LU with full pivoting
+    let n = 9;
+    let mut m = nalgebra::DMatrix::<f64>::zeros(n, n);
+    for line in a.lines().skip(2) {
+        let w: Vec<&str> = line.split_whitespace().collect();
+        let (i, j): (usize, usize) = (w[0].parse().unwrap(), w[1].parse().unwrap());
+        let x: f64 = w[2].parse().unwrap();
+        m[(i - 1, j - 1)] = x;
+        m[(j - 1, i - 1)] = x;
+    }
+    let rhs = nalgebra::DVector::from_iterator(
+        n,
+        b.lines().skip(2).map(|l| l.trim().parse::<f64>().unwrap()),
+    );
+    let dense = m.full_piv_lu().solve(&rhs).unwrap();
+    let x = solution(&d, "x.mtx");
+    let scale = dense.amax();
+    for (i, xi) in x.iter().enumerate() {
+        assert!(
+            (xi - dense[i]).abs() <= 1e-10 * scale,
+            "x[{i}] = {xi:e}, dense {:e}",
+            dense[i]
+        );
+    }
+}

@@ -631,11 +631,8 @@ fn solve_once(
     bound: bool,
 ) -> Result<Run, MtxSolveError> {
     // the forward error bound of the solution (untimed; only when asked)
-    let ferr =
+    let ferr_always =
         |factor: &super::Factor<'_>, sol: &Solution| -> Result<Option<Real>, MtxSolveError> {
-            if !bound {
-                return Ok(None);
-            }
             let rows = k.to_row_major().map_err(|e| MtxSolveError::Solve {
                 path: path.to_path_buf(),
                 source: SolveError::Faer(format!("{e:?}")),
@@ -645,6 +642,13 @@ fn solve_once(
                 if v.is_nan() { Real::INFINITY } else { a.max(v) }
             })))
         };
+    let ferr = |factor: &super::Factor<'_>, sol: &Solution| {
+        if bound {
+            ferr_always(factor, sol)
+        } else {
+            Ok(None)
+        }
+    };
     let other = |source: SolveError| MtxSolveError::Solve {
         path: path.to_path_buf(),
         source,
@@ -670,20 +674,37 @@ fn solve_once(
                 match solve_refined(&factor, k, b, sp) {
                     Ok(sol) => {
                         times[2] += secs(sol.time);
-                        let forward_error_bound = ferr(&factor, &sol)?;
-                        return Ok(Run {
-                            times,
-                            forward_error_bound,
-                            nnz_l: analysis.nnz_l(),
-                            method: analysis.method(),
-                            ordering: analysis.ordering(),
-                            kind: analysis.kind(),
-                            pivots: factor.pivots.clone(),
-                            llt: factor.is_llt(),
-                            sol,
-                            ldlt_fallback: None,
-                            equilibration: scaling.as_ref().map(|s| s.range()),
-                        });
+                        // NOTE: unpivoted LDL^T can be unstable on an
+                        // indefinite matrix (a saddle point with a tiny
+                        // block): its solution refines to a small backward
+                        // error, but its own error bound, from solves with
+                        // the same factor, can say 1 where LU with partial
+                        // pivoting certifies 1e-14; LL^T is stable
+                        let unstable = !factor.is_llt();
+                        let forward_error_bound = if bound || unstable {
+                            ferr_always(&factor, &sol)?
+                        } else {
+                            None
+                        };
+                        if let Some(e) =
+                            forward_error_bound.filter(|e| unstable && *e >= MAX_FORWARD_ERROR)
+                        {
+                            ldlt_fallback = Some(Fallback::NoCertainDigit(e));
+                        } else {
+                            return Ok(Run {
+                                times,
+                                forward_error_bound,
+                                nnz_l: analysis.nnz_l(),
+                                method: analysis.method(),
+                                ordering: analysis.ordering(),
+                                kind: analysis.kind(),
+                                pivots: factor.pivots.clone(),
+                                llt: factor.is_llt(),
+                                sol,
+                                ldlt_fallback: None,
+                                equilibration: scaling.as_ref().map(|s| s.range()),
+                            });
+                        }
                     }
                     Err(SolveError::Inaccurate { residual, .. }) => {
                         ldlt_fallback = Some(Fallback::NotConverged(residual));
@@ -762,6 +783,7 @@ fn solve_once(
         kind: match &ldlt_fallback {
             Some(Fallback::ZeroPivot(_)) => "faer LU; LDL^T had a zero pivot",
             Some(Fallback::NotConverged(_)) => "faer LU; the LDL^T solve did not converge",
+            Some(Fallback::NoCertainDigit(_)) => "faer LU; the LDL^T solution had no certain digit",
             None => analysis.kind(),
         },
         pivots: PivotReport::default(),
@@ -812,6 +834,8 @@ enum Fallback {
     ZeroPivot(usize),
     /// The refined solve stopped at this relative residual.
     NotConverged(Real),
+    /// The refined solution's forward error bound reached 1.
+    NoCertainDigit(Real),
 }
 
 impl std::fmt::Display for Fallback {
@@ -823,6 +847,11 @@ impl std::fmt::Display for Fallback {
                 "the solve with LDL^T did not converge (relative residual {r:.1e})"
             ),
             Fallback::NotConverged(_) => write!(f, "the solve with LDL^T was not finite"),
+            Fallback::NoCertainDigit(e) => write!(
+                f,
+                "the solution with LDL^T had a forward error bound of {e:.1e} (unpivoted LDL^T \
+                 can be unstable on an indefinite matrix)"
+            ),
         }
     }
 }
