@@ -374,7 +374,9 @@ fn to_csc(
     Ok((a, symmetric))
 }
 
-/// $\max_c \|b_c - A x_c\|_2 / \|b_c\|_2$ in compensated arithmetic.
+/// $\max_c \|b_c - A x_c\|_2 / \|b_c\|_2$ and the normwise backward
+/// error ([`super::backward_error`]), from residuals in compensated
+/// arithmetic.
 fn compensated_residuals(
     k: SparseColMatRef<'_, usize, Real>,
     x: &Mat<Real>,
