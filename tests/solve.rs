@@ -806,7 +806,11 @@ fn a_badly_conditioned_system_is_solved_within_its_error_bound() {
 /// with small integers A, y: every product exact); a 1x1 matrix of 2e300;
 /// and `[[2e-155, 1e155], [1e-155, 3e155]]`, whose column scalings
 /// (2^1029) are beyond the range of doubles, x = (4e154, 2e-156) by
-/// Cramer's rule. All solved to round-off.
+/// Cramer's rule; the identity with b of 1.7e308 (|A||x| + |b| beyond
+/// the range in the error bound); `[[1, 1], [1, -1]] 1e308`, whose LU
+/// overflows unless it is scaled (as LAPACK's `dgesvx` scales a matrix
+/// with entries beyond 2^969). All solved to round-off; `A 1` beyond the
+/// range is refused as a default right-hand side.
 #[test]
 fn entries_near_the_ends_of_the_double_range_are_solved() {
     let d = Dir::new("solve-extreme");
@@ -835,8 +839,20 @@ fn entries_near_the_ends_of_the_double_range_are_solved() {
         .collect();
     d.write("dad-b.mtx", &array_mtx(&b));
     let x_true: Vec<f64> = (0..n).map(|i| y[i] / s(i)).collect();
-    let cases: [(&str, String, Vec<f64>, Vec<f64>); 3] = [
+    let cases: [(&str, String, Vec<f64>, Vec<f64>); 5] = [
         ("dad.mtx", "dad-b.mtx".into(), b, x_true),
+        (
+            "eye.mtx",
+            "huge.mtx".into(),
+            vec![1.7e308, -1.7e308],
+            vec![1.7e308, -1.7e308],
+        ),
+        (
+            "top.mtx",
+            "top-b.mtx".into(),
+            vec![1e308, 0.0],
+            vec![0.5, 0.5],
+        ),
         ("big.mtx", "one.mtx".into(), vec![1.0], vec![1.0 / 2e300]),
         (
             "cols.mtx",
@@ -846,6 +862,14 @@ fn entries_near_the_ends_of_the_double_range_are_solved() {
         ),
     ];
     d.write("big.mtx", &general_mtx(1, &[(0, 0, 2e300)]));
+    d.write("eye.mtx", &general_mtx(2, &[(0, 0, 1.0), (1, 1, 1.0)]));
+    d.write(
+        "top.mtx",
+        &general_mtx(
+            2,
+            &[(0, 0, 1e308), (0, 1, 1e308), (1, 0, 1e308), (1, 1, -1e308)],
+        ),
+    );
     d.write(
         "cols.mtx",
         &general_mtx(
@@ -869,6 +893,8 @@ fn entries_near_the_ends_of_the_double_range_are_solved() {
         }
         assert!(v["forward_error_bound"].as_f64().unwrap() < 1e-12, "{v}");
     }
+    let o = d.run(&["solve", "top.mtx"]);
+    assert_error(&o, &["top.mtx", "A 1 overflows", "row 1", "--rhs"]);
 }
 
 /// A random 9 x 9 saddle point (audit 7's search, condition number 5.9e15 by

@@ -76,8 +76,8 @@ pub fn solve_table(w: &mut impl Write, matrix: &Path, s: &MtxSolve) -> Result<()
     if let Some((lo, hi)) = s.equilibration {
         writeln!(
             w,
-            "equilibrated       rows and columns in different units: R A C factorized, scalings \
-             2^{} .. 2^{} (powers of two)",
+            "equilibrated       R A C factorized, scalings 2^{} .. 2^{} (powers of two): rows \
+             and columns in different units, or entries near the ends of the range of doubles",
             lo, hi
         )?;
     }

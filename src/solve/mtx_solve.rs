@@ -493,6 +493,16 @@ pub fn solve_matrix_market(
         None => {
             let ones = vec![1.0; n];
             let ax = super::mul(&k, &ones);
+            if let Some(i) = ax.iter().position(|v| !v.is_finite()) {
+                return Err(MtxSolveError::Invalid {
+                    path: a.to_path_buf(),
+                    why: format!(
+                        "the default right-hand side A 1 overflows the range of doubles in row {} \
+                     (its entries sum beyond 1.8e308): give one with --rhs",
+                        i + 1
+                    ),
+                });
+            }
             (Mat::from_fn(n, 1, |i, _| ax[i]), Rhs::AOnes)
         }
     };

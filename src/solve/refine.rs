@@ -155,14 +155,16 @@ pub fn forward_error_bound(
         .max()
         .unwrap_or(0);
     let eps = (row_nnz + 1) as Real * Real::EPSILON;
+    // NOTE: eps enters each term first, so that |K||x| + |b| near the top
+    // of the range of doubles (x of 1e308) does not overflow to inf
     let w = Mat::from_fn(n, m, |i, c| {
         let ax: Real = rows
             .col_idx_of_row_raw(i)
             .iter()
             .zip(rows.val_of_row(i))
-            .map(|(&j, &v)| (v * x[(j, c)]).abs())
+            .map(|(&j, &v)| ((eps * v) * x[(j, c)]).abs())
             .sum();
-        r[(i, c)].abs() + eps * (ax + b[(i, c)].abs())
+        r[(i, c)].abs() + ax + eps * b[(i, c)].abs()
     });
     // B v = diag(w) K^-T v and B^T v = K^-1 diag(w) v, column by column
     let apply_b = |v: &Mat<Real>| {

@@ -51,8 +51,14 @@ pub fn equilibration(k: SparseColMatRef<'_, usize, Real>, symmetric: bool) -> Op
     if n == 0 || k.ncols() != n {
         return None;
     }
+    // LAPACK's dgesvx also scales a matrix whose largest entry is near the
+    // ends of the range (beyond 2^969, its 1 / (SAFMIN / EPS)), however
+    // even its rows are: its factorization could over- or underflow
+    let mut top = NO_ENTRY;
+    for_each_entry(k, |_, _, e| top = top.max(e));
+    let extreme = top != NO_ENTRY && top.abs() > EXTREME;
     let s = if symmetric {
-        let d = ruiz(k)?;
+        let d = ruiz(k, extreme)?;
         Scaling {
             row: d.clone(),
             col: d,
@@ -70,12 +76,18 @@ pub fn equilibration(k: SparseColMatRef<'_, usize, Real>, symmetric: bool) -> Op
         let (lo, hi) = min_max(v);
         (2.0 as Real).powi(hi - lo)
     };
-    (spread(&s.row) >= THRESHOLD || spread(&s.col) >= THRESHOLD).then_some(s)
+    (extreme || spread(&s.row) >= THRESHOLD || spread(&s.col) >= THRESHOLD).then_some(s)
 }
 
+/// A matrix whose largest entry is beyond $2^{\pm 969}$ is equilibrated
+/// whatever its spread (LAPACK's `dgesvx`: $1 / (\text{SAFMIN} /
+/// \epsilon)$).
+pub const EXTREME: i32 = 969;
+
 /// Ruiz's symmetric scaling (exponents), `None` if the first pass
-/// already finds it within [`THRESHOLD`].
-fn ruiz(k: SparseColMatRef<'_, usize, Real>) -> Option<Vec<i32>> {
+/// already finds it within [`THRESHOLD`] (unless the entries are
+/// `extreme`).
+fn ruiz(k: SparseColMatRef<'_, usize, Real>, extreme: bool) -> Option<Vec<i32>> {
     let n = k.nrows();
     let mut d = vec![0i32; n];
     let mut row_max = vec![NO_ENTRY; n];
@@ -97,7 +109,7 @@ fn ruiz(k: SparseColMatRef<'_, usize, Real>) -> Option<Vec<i32>> {
             .collect();
         if pass == 0 {
             let (lo, hi) = min_max(&step);
-            if (2.0 as Real).powi(hi - lo) < THRESHOLD {
+            if !extreme && (2.0 as Real).powi(hi - lo) < THRESHOLD {
                 return None;
             }
         }
