@@ -54,7 +54,7 @@
 //! // the settle knobs a scene file with this k_n gets (step, stop rule, ...)
 //! let params = Recipe { k_n: 1e3, ..Recipe::default() }.settle_params();
 //! let pile = settle(&scene, &law, &params, &mut |_| {})?.pile;
-//! assert!(pile.max_kinetic_energy() < 1e-15);
+//! assert!(pile.max_kinetic_energy().is_some_and(|ke| ke < 1e-15));
 //! // contact network, K_ff and K_fb, one factorization, solve, refinement
 //! let r = push_floor_disk(&pile, &ResponseParams::default())?;
 //! assert!(r.diagnostics.relative_residual < 1e-12);

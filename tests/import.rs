@@ -142,7 +142,8 @@ fn positions_of_six_digits_are_warned_about_in_every_format() {
     d.write("g.dump", &with_six_digits(&lammps_dump(&p)));
     d.write("g.data", &with_six_digits(&lammps_data(&p)));
     d.write("g.csv", &with_six_digits(&csv(&p)));
-    let warned = "positions carry at most 7 significant digits";
+    let warned =
+        "positions carry at most 6 significant digits (as %g writes them): a resolution of";
     let o = d.run(&["import", "full.csv", "-o", "full.json"]);
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(!stderr(&o).contains(warned), "{}", stderr(&o));
@@ -271,4 +272,86 @@ fn bad_foreign_files_are_rejected_naming_line_and_column() {
         &["noradius.dump", "line 9", "radius or diameter"],
     );
     assert!(d.files().iter().all(|f| f != "x.json"), "{:?}", d.files());
+}
+
+/// What LAMMPS writes and a reader must not take at face value: a dump cut
+/// off inside its last line (a dump still being written) is refused; a
+/// dump without masses, and a data file (which does not record its
+/// boundaries) with contacts across the x bounds, are read with a warning
+/// that says so; a triclinic box with zero tilts is the orthogonal strip,
+/// one with a tilt is refused; `info` prints no kinetic energy it does not
+/// know.
+#[test]
+fn lammps_files_are_read_for_what_they_say_and_warned_about_what_they_do_not() {
+    let p = source_pile();
+    let d = Dir::new("import-lammps-edges");
+    let dump = lammps_dump(&p);
+    // cut inside the last number
+    let cut = &dump[..dump.trim_end().len() - 3];
+    d.write("cut.dump", cut);
+    let o = d.run(&["info", "cut.dump", "--floor-type", "2"]);
+    let last = cut.lines().count().to_string();
+    assert_error(&o, &["cut.dump", &format!("line {last}"), "cut off"]);
+    // no mass column
+    let no_mass = dump
+        .replace("radius mass vx vy", "radius vx vy")
+        .lines()
+        .map(|l| {
+            let w: Vec<&str> = l.split(' ').collect();
+            if w.len() == 9 && !l.starts_with("ITEM") {
+                [&w[..6], &w[7..]].concat().join(" ")
+            } else {
+                l.to_string()
+            }
+        })
+        .collect::<Vec<_>>()
+        .join("\n")
+        + "\n";
+    d.write("nomass.dump", &no_mass);
+    let o = d.run(&["info", "nomass.dump", "--floor-type", "2"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stderr(&o).contains("no mass column"), "{}", stderr(&o));
+    // a data file: contacts across x, so it says it took x as periodic
+    d.write("pile.data", &lammps_data(&p));
+    let crossing = p.contacts.iter().filter(|c| c.image != 0).count();
+    let o = d.run(&["info", "pile.data", "--floor-type", "2"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(
+        stderr(&o).contains("does not record its boundaries"),
+        crossing > 0,
+        "{crossing} crossing contacts: {}",
+        stderr(&o)
+    );
+    assert!(crossing > 0, "the source pile should wrap");
+    // the max KE column: n/a for an imported pile
+    let line = stdout(&o)
+        .lines()
+        .find(|l| l.starts_with("pile.data"))
+        .unwrap()
+        .to_string();
+    assert!(line.contains("n/a"), "{line}");
+    // triclinic with zero tilts: the same pile; with a tilt: refused
+    let tri = dump
+        .replace(
+            "ITEM: BOX BOUNDS pp ff pp",
+            "ITEM: BOX BOUNDS xy xz yz pp ff pp",
+        )
+        .replace(
+            &format!("0.0000000000000000e+00 {:e}\n", p.width),
+            &format!("0.0000000000000000e+00 {:e} 0\n", p.width),
+        )
+        .replace("-5.0e-01 4.0e+01\n", "-5.0e-01 4.0e+01 0\n")
+        .replace("-5.0e-01 5.0e-01\n", "-5.0e-01 5.0e-01 0\n");
+    d.write("tri.dump", &tri);
+    d.write("plain.dump", &dump);
+    let a = import(&d, "tri.dump", &["--floor-type", "2"]);
+    let b = import(&d, "plain.dump", &["--floor-type", "2"]);
+    assert_eq!(a.mobile.len(), b.mobile.len());
+    for (u, v) in a.mobile.iter().zip(&b.mobile) {
+        assert_eq!((u.x, u.y, u.radius), (v.x, v.y, v.radius));
+    }
+    assert_eq!(a.contacts.len(), b.contacts.len());
+    d.write("tilt.dump", &tri.replacen(" 0\n", " 0.5\n", 1));
+    let o = d.run(&["info", "tilt.dump", "--floor-type", "2"]);
+    assert_error(&o, &["tilt.dump", "tilt"]);
 }

@@ -13,7 +13,7 @@ fn settle_small_pile_writes_a_loadable_file() {
     assert!(stdout(&o).contains("z "), "{}", stdout(&o));
     let pile = isopile::pile::read_pile(std::fs::File::open(d.join("p.json")).unwrap()).unwrap();
     assert_eq!(pile.mobile.len(), 40);
-    assert!(pile.max_kinetic_energy() < 1e-15);
+    assert!(pile.max_kinetic_energy().is_some_and(|ke| ke < 1e-15));
 }
 
 /// Run the DEM from the pile `form::settle` left and return the largest

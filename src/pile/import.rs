@@ -205,6 +205,9 @@ struct Raw {
     line: usize,
     /// Significant digits of x and y as written (the larger of the two).
     digits: usize,
+    /// The larger of |x| and |y| as written (before any shift of the
+    /// box): with the digits, the resolution of the position.
+    written: Real,
 }
 
 fn line_err(line: usize, reason: impl Into<String>) -> ImportError {
@@ -294,6 +297,20 @@ pub fn import_pile(
 ) -> Result<Imported, ImportError> {
     opts.validate()?;
     let text = text.strip_prefix('\u{feff}').unwrap_or(text);
+    // NOTE: LAMMPS ends every line it writes; a last line without its end
+    // is a file cut off (a dump still being written, a killed run), and
+    // its last number may be cut too (0.4384 of 0.43842444862829066)
+    if format != ImportFormat::Csv && !text.is_empty() && !text.ends_with('\n') {
+        let last = text.lines().count();
+        if !text.lines().last().unwrap_or("").trim().is_empty() {
+            return Err(line_err(
+                last,
+                "the file ends inside this line (no line break after it): it was cut off, as a \
+                 dump still being written or a killed run leaves it, and its last number may be \
+                 cut too; read it once LAMMPS has finished writing it",
+            ));
+        }
+    }
     let mut notes = Vec::new();
     let (raw, width) = match format {
         ImportFormat::LammpsDump => read_dump(text, opts, &mut notes)?,
@@ -526,15 +543,47 @@ fn read_dump(
     }
     let b_at = find("ITEM: BOX BOUNDS")
         .ok_or_else(|| ImportError::Content("no `ITEM: BOX BOUNDS` line".into()))?;
-    let flags: Vec<&str> = lines[b_at].split_whitespace().skip(3).collect();
+    let all_flags: Vec<&str> = lines[b_at].split_whitespace().skip(3).collect();
+    let triclinic = all_flags
+        .iter()
+        .any(|f| *f == "xy" || *f == "xz" || *f == "yz");
+    let flags: Vec<&str> = all_flags
+        .iter()
+        .copied()
+        .filter(|f| !matches!(*f, "xy" | "xz" | "yz"))
+        .collect();
     if flags.is_empty() {
         notes.push(format!(
             "line {}: the box bounds name no boundary flags; x is taken as periodic",
             b_at + 1
         ));
     }
-    if flags.iter().any(|f| *f == "xy" || *f == "xz" || *f == "yz") {
-        return Err(line_err(b_at + 1, "triclinic boxes are not supported"));
+    // a triclinic box with zero tilts (`change_box all triclinic`) is the
+    // same orthogonal strip: its bound lines end with the tilt factors
+    if triclinic {
+        for k in 1..=3 {
+            let tilt = lines
+                .get(b_at + k)
+                .and_then(|l| l.split_whitespace().nth(2))
+                .map(|v| v.parse::<Real>());
+            match tilt {
+                Some(Ok(0.0)) => {}
+                Some(Ok(t)) => {
+                    return Err(line_err(
+                        b_at + 1 + k,
+                        format!(
+                            "triclinic boxes with a tilt are not supported (tilt factor {t:?})"
+                        ),
+                    ));
+                }
+                _ => {
+                    return Err(line_err(
+                        b_at + 1 + k,
+                        "expected `lo hi tilt` of a triclinic box",
+                    ));
+                }
+            }
+        }
     }
     let xb: Vec<&str> = lines
         .get(b_at + 1)
@@ -590,6 +639,13 @@ fn read_dump(
     };
     let (ct, cm, cid) = (col(&["type"]), col(&["mass"]), col(&["id"]));
     let cz = col(&["z", "zu", "zs", "zsu"]);
+    if cz.is_none() {
+        notes.push(
+            "the dump has no z column: read as a 2D pile (a 3D run dumped without z would look \
+             like a pile of overlapping disks)"
+                .into(),
+        );
+    }
     // The rows of the frame: every non-blank line after the header.
     let rows: Vec<usize> = (a_at + 1..fr.end)
         .filter(|&i| !lines[i].trim().is_empty())
@@ -667,6 +723,7 @@ fn read_dump(
             fixed: false,
             line: ln,
             digits: significant_digits(f[cx]).max(significant_digits(f[cy])),
+            written: written_magnitude(f[cx]).max(written_magnitude(f[cy])),
         });
     }
     if ct.is_none() && !matches!(opts.floor, Some(FloorSelect::Type(_))) {
@@ -682,6 +739,12 @@ fn significant_digits(v: &str) -> usize {
     let mantissa = v.split(['e', 'E']).next().unwrap_or("");
     let digits: String = mantissa.chars().filter(|c| c.is_ascii_digit()).collect();
     digits.trim_start_matches('0').trim_end_matches('0').len()
+}
+
+/// The magnitude of a decimal number as written (before any shift of the
+/// box), 0 if it does not parse.
+fn written_magnitude(v: &str) -> Real {
+    v.parse::<Real>().map_or(0.0, Real::abs)
 }
 
 /// The fields of a data-file line, its `#` comment removed.
@@ -716,10 +779,15 @@ fn read_data(text: &str, opts: &ImportOptions) -> Result<(Vec<Raw>, Real), Impor
         if f.len() == 4 && f[2] == "xlo" && f[3] == "xhi" {
             xb = Some((k + 1, f[0], f[1]));
         }
-        if f.len() == 6 && f[3] == "xy" && f[4] == "xz" && f[5] == "yz" {
+        if f.len() == 6
+            && f[3] == "xy"
+            && f[4] == "xz"
+            && f[5] == "yz"
+            && !f[..3].iter().all(|t| t.parse::<Real>() == Ok(0.0))
+        {
             return Err(line_err(
                 k + 1,
-                "triclinic boxes (`xy xz yz` tilt factors) are not supported",
+                "triclinic boxes with a tilt (`xy xz yz` tilt factors not zero) are not supported",
             ));
         }
     }
@@ -812,6 +880,7 @@ fn read_data(text: &str, opts: &ImportOptions) -> Result<(Vec<Raw>, Real), Impor
             fixed: false,
             line: ln,
             digits: significant_digits(f[4]).max(significant_digits(f[5])),
+            written: written_magnitude(f[4]).max(written_magnitude(f[5])),
         });
     }
     mark_floor(&mut raw, &types, opts, "the LAMMPS data file")?;
@@ -1016,6 +1085,7 @@ fn read_csv(text: &str, opts: &ImportOptions) -> Result<(Vec<Raw>, Real), Import
             fixed,
             line: ln,
             digits: significant_digits(f(cx)).max(significant_digits(f(cy))),
+            written: written_magnitude(f(cx)).max(written_magnitude(f(cy))),
         });
         if raw.len() > MAX_DISKS {
             return Err(line_err(
@@ -1225,6 +1295,30 @@ fn build(
             }
             e => ImportError::Content(e.to_string()),
         })?;
+    // NOTE: a LAMMPS dump without a mass column leaves isopile's masses,
+    // m0 (d / sigma0)^2, while LAMMPS's atom style sphere has rho pi d^3 / 6:
+    // gravity, so the force balance, and `modes --mass on` change with them
+    if format == ImportFormat::LammpsDump && raw.iter().any(|r| r.mass.is_none()) {
+        warnings.push(
+            "the dump has no mass column: masses are taken as m0 (d / sigma0)^2 (isopile's \
+             convention), not the rho pi d^3 / 6 of LAMMPS's atom style sphere, so the weights, \
+             the force imbalance against them and `modes --mass on` are not the run's; add \
+             `mass` to the dump's columns (the response d does not depend on the masses)"
+                .into(),
+        );
+    }
+    // NOTE: data files do not say whether x was periodic; contacts across
+    // the x bounds exist only if it was
+    if format == ImportFormat::LammpsData {
+        let across = pile.contacts.iter().filter(|c| c.image != 0).count();
+        if across > 0 {
+            warnings.push(format!(
+                "a LAMMPS data file does not record its boundaries: x is read as periodic \
+                 (isopile's strip), and {across} contact(s) cross the x bounds; if the run had \
+                 walls in x (boundary f), this is not the pile it simulated"
+            ));
+        }
+    }
     // NOTE: a pile of stiff disks overlaps by ~1e-6 sigma0; positions
     // written with 6 or 7 digits (%g, LAMMPS's default) round that away.
     // Every row at 7 digits or fewer is taken for such a file.
@@ -1236,9 +1330,20 @@ fn build(
             ImportFormat::LammpsData => "write the data file with `write_data` of LAMMPS itself",
             ImportFormat::Csv => "write x and y with all 17 significant digits (%.17g, repr)",
         };
+        // the resolution: a unit in the last of `digits` significant
+        // digits (%g drops trailing zeros, so the most any row has) of the
+        // largest coordinate as written
+        let digits = raw.iter().map(|r| r.digits).max().unwrap_or(1).max(1) as i32;
+        let top = raw.iter().map(|r| r.written).fold(0.0 as Real, Real::max);
+        let resolution = if top > 0.0 {
+            (10.0 as Real).powi(top.log10().floor() as i32 + 1 - digits)
+        } else {
+            0.0
+        };
         warnings.push(format!(
-            "positions carry at most 7 significant digits (as %g writes them): overlaps below \
-             ~1e-5 sigma0 are lost and contacts may be missed; {how}"
+            "positions carry at most {digits} significant digits (as %g writes them): a \
+             resolution of {resolution:.0e} sigma0, so overlaps below it are lost and contacts \
+             may be missed or made up; {how}"
         ));
     }
     if report.max_overlap_fraction > 0.1 {

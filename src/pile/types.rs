@@ -240,9 +240,11 @@ impl Pile {
     }
 
     /// Largest per-disk kinetic energy at the end of the settle, m0 g
-    /// sigma0; 0 for an imported pile (read at rest).
-    pub fn max_kinetic_energy(&self) -> Real {
-        self.run().map_or(0.0, |r| r.max_kinetic_energy)
+    /// sigma0; `None` for an imported pile (its file's velocities, if it
+    /// has any, are not read: only its force imbalance says whether it is
+    /// at rest).
+    pub fn max_kinetic_energy(&self) -> Option<Real> {
+        self.run().map(|r| r.max_kinetic_energy)
     }
 
     /// The disk `b` names.

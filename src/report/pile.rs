@@ -64,7 +64,7 @@ pub fn info_table(w: &mut impl Write, paths: &[PathBuf], piles: &[Loaded]) -> Re
         };
         writeln!(
             w,
-            "{:<48} {:>5} {:>4} {:>8.0e} {:<32} {:>6} {:>6} {:>7.4} {:>10.2e} {:>10.2e}  {file}",
+            "{:<48} {:>5} {:>4} {:>8.0e} {:<32} {:>6} {:>6} {:>7.4} {:>10} {:>10.2e}  {file}",
             path.display(),
             p.mobile.len(),
             p.width,
@@ -73,13 +73,17 @@ pub fn info_table(w: &mut impl Write, paths: &[PathBuf], piles: &[Loaded]) -> Re
             r.n_mm,
             r.n_mf,
             r.z,
-            p.max_kinetic_energy(),
+            // an imported pile's velocities are not read
+            p.max_kinetic_energy()
+                .map_or("n/a".to_string(), |ke| format!("{ke:.2e}")),
             r.equilibrium.max_force.max(r.equilibrium.max_torque)
         )?;
     }
     writeln!(
         w,
-        "(contacts and z from the positions; imbalance: largest net force or torque on a mobile disk, m0 g)"
+        "(contacts and z from the positions; max KE: at the end of the settle, n/a for an imported \
+         pile, whose velocities are not read; imbalance: largest net force or torque on a mobile \
+         disk, m0 g)"
     )?;
     Ok(())
 }
