@@ -355,3 +355,63 @@ fn lammps_files_are_read_for_what_they_say_and_warned_about_what_they_do_not() {
     let o = d.run(&["info", "tilt.dump", "--floor-type", "2"]);
     assert_error(&o, &["tilt.dump", "tilt"]);
 }
+
+/// LAMMPS type labels (`write_data ... types labels`, a dump's `typelabel`
+/// column): `--floor-type wall` selects the floor by its label, and the
+/// pile is the one the numbered files give; a number where the dump has
+/// only labels, or a label it lacks, is refused naming the labels.
+#[test]
+fn lammps_type_labels_select_the_floor() {
+    let p = source_pile();
+    let d = Dir::new("import-type-labels");
+    let label = |t: &str| if t == "2" { "wall" } else { "grain" };
+    let data = lammps_data(&p);
+    let mut labelled = String::new();
+    let mut in_atoms = false;
+    for l in data.lines() {
+        if l.starts_with("Atoms") {
+            labelled += "Atom Type Labels\n\n1 grain\n2 wall\n\n";
+            in_atoms = true;
+        } else if l.starts_with("Velocities") {
+            in_atoms = false;
+        }
+        let w: Vec<&str> = l.split(' ').collect();
+        if in_atoms && w.len() == 10 {
+            let mut w = w.clone();
+            w[1] = label(w[1]);
+            labelled += &(w.join(" ") + "\n");
+        } else {
+            labelled += &(l.to_string() + "\n");
+        }
+    }
+    d.write("labels.data", &labelled);
+    d.write("plain.data", &data);
+    let dump = lammps_dump(&p).replace("id type x y", "id typelabel x y");
+    let dump: String = dump
+        .lines()
+        .map(|l| {
+            let w: Vec<&str> = l.split(' ').collect();
+            if w.len() == 9 && !l.starts_with("ITEM") {
+                let mut w = w.clone();
+                w[1] = label(w[1]);
+                w.join(" ") + "\n"
+            } else {
+                l.to_string() + "\n"
+            }
+        })
+        .collect();
+    d.write("labels.dump", &dump);
+    let reference = import(&d, "plain.data", &["--floor-type", "2"]);
+    for file in ["labels.data", "labels.dump"] {
+        let q = import(&d, file, &["--floor-type", "wall"]);
+        assert_eq!(q.floor.len(), reference.floor.len(), "{file}");
+        assert_eq!(q.mobile.len(), reference.mobile.len(), "{file}");
+        assert_eq!(q.contacts.len(), reference.contacts.len(), "{file}");
+    }
+    let o = d.run(&["info", "labels.dump", "--floor-type", "2"]);
+    assert_error(&o, &["labels.dump", "by label", "grain, wall"]);
+    let o = d.run(&["info", "labels.dump", "--floor-type", "floor"]);
+    assert_error(&o, &["labels.dump", "\"floor\"", "grain, wall"]);
+    let o = d.run(&["info", "plain.data", "--floor-type", "wall"]);
+    assert_error(&o, &["plain.data", "names no type labels"]);
+}

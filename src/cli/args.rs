@@ -14,9 +14,10 @@ use isopile::response::{Prestress, Site, StiffnessParams, Tangential, sites};
 /// takes these flags.
 #[derive(clap::Args, Debug, Clone, Default)]
 pub struct ImportArgs {
-    /// LAMMPS files (or a CSV type column): atoms of this type are the fixed floor.
+    /// LAMMPS files (or a CSV type column): atoms of this type (a number,
+    /// or a LAMMPS type label) are the fixed floor.
     #[arg(long)]
-    pub floor_type: Option<i64>,
+    pub floor_type: Option<String>,
     /// Disks whose centre lies below this height are the fixed floor.
     #[arg(long, conflicts_with = "floor_type")]
     pub floor_below: Option<f64>,
@@ -44,8 +45,15 @@ impl ImportArgs {
     pub fn options(&self) -> Result<ImportOptions> {
         let d = ImportOptions::default();
         let o = ImportOptions {
-            floor: match (self.floor_type, self.floor_below) {
-                (Some(t), _) => Some(FloorSelect::Type(t)),
+            floor: match (&self.floor_type, self.floor_below) {
+                (Some(t), _) => Some(match t.trim().parse::<i64>() {
+                    Ok(t) => FloorSelect::Type(t),
+                    Err(_) if is_type_label(t) => FloorSelect::TypeLabel(t.clone()),
+                    Err(_) => anyhow::bail!(
+                        "--floor-type {t:?}: expected a type number or a LAMMPS type label (a \
+                         word that does not start with a digit)"
+                    ),
+                }),
                 (None, Some(y)) => Some(FloorSelect::Below(y)),
                 _ => None,
             },
@@ -58,6 +66,14 @@ impl ImportArgs {
         o.validate()?;
         Ok(o)
     }
+}
+
+/// A LAMMPS type label: a non-empty word that does not start with a digit
+/// and holds no whitespace or `#`.
+fn is_type_label(t: &str) -> bool {
+    !t.is_empty()
+        && !t.starts_with(|c: char| c.is_ascii_digit())
+        && !t.contains(|c: char| c.is_whitespace() || c == '#')
 }
 
 /// The mechanical model of a response: which parts of K are on.

@@ -79,10 +79,13 @@ impl ImportFormat {
 }
 
 /// Which disks are the fixed floor.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq)]
 pub enum FloorSelect {
     /// Atoms of this LAMMPS type (or CSV rows of this `type`).
     Type(i64),
+    /// Atoms of this LAMMPS type label (a data file's `Atom Type Labels`,
+    /// a dump's `typelabel` column).
+    TypeLabel(String),
     /// Disks whose centre lies below this height.
     Below(Real),
     /// The CSV `fixed` column (1/0, true/false).
@@ -123,7 +126,7 @@ impl Frame {
 pub struct BadFrame(pub String);
 
 /// How to import.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct ImportOptions {
     /// The floor; `None`: the CSV `fixed` column, an error for LAMMPS files.
     pub floor: Option<FloorSelect>,
@@ -321,15 +324,65 @@ pub fn import_pile(
 }
 
 /// Mark the floor by type or height; `types` is empty for formats with no
-/// type column.
+/// type column, `labels` for those with no type labels per atom (a dump's
+/// `typelabel`), `label_map` for those with no `Atom Type Labels` (a data
+/// file's label -> type).
 fn mark_floor(
     raw: &mut [Raw],
     types: &[i64],
+    labels: &[String],
+    label_map: &[(String, i64)],
     opts: &ImportOptions,
     what: &str,
 ) -> Result<(), ImportError> {
-    match opts.floor {
+    let list = |mut v: Vec<String>| {
+        v.sort_unstable();
+        v.dedup();
+        v.into_iter().take(10).collect::<Vec<_>>().join(", ")
+    };
+    match &opts.floor {
+        Some(FloorSelect::TypeLabel(l)) => {
+            if !labels.is_empty() {
+                raw.iter_mut()
+                    .zip(labels)
+                    .for_each(|(r, ty)| r.fixed = ty == l);
+                if !raw.iter().any(|r| r.fixed) {
+                    return Err(ImportError::Content(format!(
+                        "--floor-type {l}: no atom of {what} has type label {l:?} (labels \
+                         present: {})",
+                        list(labels.to_vec())
+                    )));
+                }
+                return Ok(());
+            }
+            let Some(&(_, t)) = label_map.iter().find(|(name, _)| name == l) else {
+                return Err(ImportError::Content(if label_map.is_empty() {
+                    format!(
+                        "--floor-type {l}: {what} names no type labels (its types are numbers): \
+                         pass the number, or --floor-below Y"
+                    )
+                } else {
+                    format!(
+                        "--floor-type {l}: {what} has no type label {l:?} (labels: {})",
+                        list(label_map.iter().map(|(n, _)| n.clone()).collect())
+                    )
+                }));
+            };
+            let numbered = ImportOptions {
+                floor: Some(FloorSelect::Type(t)),
+                ..opts.clone()
+            };
+            return mark_floor(raw, types, &[], &[], &numbered, what);
+        }
         Some(FloorSelect::Type(t)) => {
+            let t = *t;
+            if types.is_empty() && !labels.is_empty() {
+                return Err(ImportError::Content(format!(
+                    "--floor-type {t}: {what} names its types by label (typelabel: {}), not by \
+                     number: pass --floor-type LABEL",
+                    list(labels.to_vec())
+                )));
+            }
             if types.is_empty() {
                 return Err(ImportError::Content(format!(
                     "--floor-type needs a type column, and {what} has none: mark the floor with \
@@ -340,23 +393,23 @@ fn mark_floor(
                 .zip(types)
                 .for_each(|(r, &ty)| r.fixed = ty == t);
             if !raw.iter().any(|r| r.fixed) {
-                let mut present: Vec<i64> = types.to_vec();
-                present.sort_unstable();
-                present.dedup();
-                let shown: Vec<String> = present.iter().take(10).map(|t| t.to_string()).collect();
                 return Err(ImportError::Content(format!(
                     "--floor-type {t}: no atom of {what} has type {t} (types present: {})",
-                    shown.join(", ")
+                    list(types.iter().map(|t| t.to_string()).collect())
                 )));
             }
         }
-        Some(FloorSelect::Below(y)) => raw.iter_mut().for_each(|r| r.fixed = r.y < y),
+        Some(FloorSelect::Below(y)) => {
+            let y = *y;
+            raw.iter_mut().for_each(|r| r.fixed = r.y < y)
+        }
         Some(FloorSelect::FixedColumn) | None => {
-            if types.is_empty() {
+            if types.is_empty() && labels.is_empty() {
                 return Ok(());
             }
             return Err(ImportError::Content(format!(
-                "{what} has no floor selection: pass --floor-type T (the type of the frozen floor atoms) or --floor-below Y"
+                "{what} has no floor selection: pass --floor-type T (the type, or type label, of \
+                 the frozen floor atoms) or --floor-below Y"
             )));
         }
     }
@@ -638,6 +691,7 @@ fn read_dump(
         }
     };
     let (ct, cm, cid) = (col(&["type"]), col(&["mass"]), col(&["id"]));
+    let ctl = col(&["typelabel"]);
     let cz = col(&["z", "zu", "zs", "zsu"]);
     if cz.is_none() {
         notes.push(
@@ -674,6 +728,7 @@ fn read_dump(
     }
     let mut raw = Vec::with_capacity(n);
     let mut types = Vec::new();
+    let mut labels = Vec::new();
     let mut checks = RowChecks::default();
     for &i in &rows {
         let ln = i + 1;
@@ -715,6 +770,9 @@ fn read_dump(
         if let Some(c) = ct {
             types.push(integer(ln, "type", f[c])?);
         }
+        if let Some(c) = ctl {
+            labels.push(f[c].to_string());
+        }
         raw.push(Raw {
             x,
             y,
@@ -726,11 +784,21 @@ fn read_dump(
             written: written_magnitude(f[cx]).max(written_magnitude(f[cy])),
         });
     }
-    if ct.is_none() && !matches!(opts.floor, Some(FloorSelect::Type(_))) {
+    if ct.is_none()
+        && ctl.is_none()
+        && !matches!(
+            opts.floor,
+            Some(FloorSelect::Type(_) | FloorSelect::TypeLabel(_))
+        )
+    {
         // no type column: only --floor-below can mark the floor
         types = vec![1; raw.len()];
     }
-    mark_floor(&mut raw, &types, opts, "the LAMMPS dump")?;
+    if !types.is_empty() && !labels.is_empty() && matches!(opts.floor, Some(FloorSelect::Type(_))) {
+        // both columns: the numbers select
+        labels.clear();
+    }
+    mark_floor(&mut raw, &types, &labels, &[], opts, "the LAMMPS dump")?;
     Ok((raw, width))
 }
 
@@ -802,6 +870,28 @@ fn read_data(text: &str, opts: &ImportOptions) -> Result<(Vec<Raw>, Real), Impor
         .find(|&k| lines[k].split('#').next().unwrap_or("").trim() == "Atoms")
         .ok_or_else(|| ImportError::Content("no `Atoms` section".into()))?;
     let n = atom_count(nl, ns, lines.len() - a_at)?;
+    // LAMMPS type labels (`write_data ... types labels`): `N label` lines
+    let mut label_map: Vec<(String, i64)> = Vec::new();
+    if let Some(l_at) = (1..lines.len())
+        .find(|&k| lines[k].split('#').next().unwrap_or("").trim() == "Atom Type Labels")
+    {
+        for (k, line) in lines.iter().enumerate().skip(l_at + 1) {
+            if is_section(line) {
+                break;
+            }
+            let f = strip(line);
+            match f[..] {
+                [] => {}
+                [t, label] => label_map.push((label.to_string(), integer(k + 1, "type", t)?)),
+                _ => {
+                    return Err(line_err(
+                        k + 1,
+                        "expected `type label` in the Atom Type Labels section",
+                    ));
+                }
+            }
+        }
+    }
     let style = lines[a_at].split('#').nth(1).map(str::trim);
     if let Some(style) = style.filter(|s| *s != "sphere") {
         return Err(line_err(
@@ -860,7 +950,12 @@ fn read_data(text: &str, opts: &ImportOptions) -> Result<(Vec<Raw>, Real), Impor
             ));
         }
         checks.id(ln, integer(ln, "id", f[0])?)?;
-        types.push(integer(ln, "type", f[1])?);
+        // a type label stands for the number its section gives it
+        let ty = match label_map.iter().find(|(name, _)| name == f[1]) {
+            Some(&(_, t)) => t,
+            None => integer(ln, "type", f[1])?,
+        };
+        types.push(ty);
         let d = number(ln, "diameter", f[2])?;
         let rho = number(ln, "density", f[3])?;
         let mut x = number(ln, "x", f[4])? - xlo;
@@ -883,7 +978,14 @@ fn read_data(text: &str, opts: &ImportOptions) -> Result<(Vec<Raw>, Real), Impor
             written: written_magnitude(f[4]).max(written_magnitude(f[5])),
         });
     }
-    mark_floor(&mut raw, &types, opts, "the LAMMPS data file")?;
+    mark_floor(
+        &mut raw,
+        &types,
+        &[],
+        &label_map,
+        opts,
+        "the LAMMPS data file",
+    )?;
     Ok((raw, width))
 }
 
@@ -1017,7 +1119,7 @@ fn read_csv(text: &str, opts: &ImportOptions) -> Result<(Vec<Raw>, Real), Import
     if (c_fixed.is_some() || c_kind.is_some())
         && matches!(
             opts.floor,
-            Some(FloorSelect::Below(_) | FloorSelect::Type(_))
+            Some(FloorSelect::Below(_) | FloorSelect::Type(_) | FloorSelect::TypeLabel(_))
         )
     {
         return Err(line_err(
@@ -1114,7 +1216,9 @@ fn read_csv(text: &str, opts: &ImportOptions) -> Result<(Vec<Raw>, Real), Import
     }
     match opts.floor {
         Some(FloorSelect::Below(y)) => raw.iter_mut().for_each(|r| r.fixed = r.y < y),
-        Some(FloorSelect::Type(_)) => mark_floor(&mut raw, &types, opts, "the CSV file")?,
+        Some(FloorSelect::Type(_) | FloorSelect::TypeLabel(_)) => {
+            mark_floor(&mut raw, &types, &[], &[], opts, "the CSV file")?
+        }
         Some(FloorSelect::FixedColumn) | None => {}
     }
     let tol = 1e-9 * width;
