@@ -781,7 +781,15 @@ fn read_dump(
             fixed: false,
             line: ln,
             digits: significant_digits(f[cx]).max(significant_digits(f[cy])),
-            written: written_magnitude(f[cx]).max(written_magnitude(f[cy])),
+            // scaled coordinates (xs, ys) are written in units of the box
+            written: (written_magnitude(f[cx]) * if scaled.0 { width } else { 1.0 }).max(
+                written_magnitude(f[cy])
+                    * if scaled.1 {
+                        yb.get(1).copied().unwrap_or(1.0) - yb.first().copied().unwrap_or(0.0)
+                    } else {
+                        1.0
+                    },
+            ),
         });
     }
     if ct.is_none()
