@@ -50,7 +50,7 @@ for name in $(for s in $STOPS; do echo "none-$s"; done) finish; do
     dy=$(json /dev/stdin "d['D_y']" <<<"$r")
     nc=$(json /dev/stdin "d['n_contacts']" <<<"$r")
     z=$(json "$p" "'%.4f' % ((2*sum(1 for c in d['contacts'] if not c['floor']) + sum(1 for c in d['contacts'] if c['floor'])) / len(d['mobile']))")
-    steps=$(json "$p" "d['run']['steps']")
+    steps=$(json "$p" "d['origin']['run']['steps']")
     rel=$(python3 -c "print('%.1e' % (abs($dy - $ref) / abs($ref)))")
     label="DEM alone, stop_ke ${name#none-}"
     [[ "$name" == finish ]] && label="finish (default)"

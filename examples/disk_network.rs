@@ -45,7 +45,10 @@ fn lattice_pile(side: usize, friction: Friction) -> Pile {
             });
         }
     }
-    let k_n = 1e3;
+    // Stiff enough for the layers of the largest lattices (a pile refuses
+    // k_n < 2 n / width, see `Recipe::validate`); K scales with k_n, so
+    // its value moves neither the ordering nor the timings.
+    let k_n = 1e4;
     let law = match friction {
         Friction::Frictionless => ContactLaw::frictionless(k_n),
         Friction::Frictional => ContactLaw::frictional(k_n),
