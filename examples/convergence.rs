@@ -15,7 +15,7 @@ use std::time::Instant;
 
 use clap::Parser;
 use isopile::dem::{PushParams, RampShape, Reference, slow_push};
-use isopile::pile::read_pile;
+use isopile::pile::{ImportOptions, load};
 use isopile::response::{ResponseParams, Site, center_site, push_floor_disk};
 use isopile::stiffness::{Prestress, StiffnessParams};
 
@@ -61,7 +61,7 @@ struct Args {
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let a = Args::parse();
-    let pile = read_pile(std::fs::File::open(&a.pile)?)?;
+    let pile = load(std::path::Path::new(&a.pile), &ImportOptions::default())?.pile;
     let site = a.site.unwrap_or_else(|| center_site(&pile));
     let reference = match a.reference.as_str() {
         "relaxed" => Reference::Relaxed,

@@ -11,14 +11,14 @@
 //! cargo run --release --example mode_analysis -- PILE.json [COUNT]
 //! ```
 use isopile::modes::{EigenSolver, Mass, ModesParams, soft_modes};
-use isopile::pile::read_pile;
+use isopile::pile::{ImportOptions, load};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let path = std::env::args()
         .nth(1)
         .ok_or("usage: mode_analysis PILE [COUNT]")?;
     let count: usize = std::env::args().nth(2).map_or(Ok(4000), |s| s.parse())?;
-    let pile = read_pile(std::io::BufReader::new(std::fs::File::open(&path)?))?;
+    let pile = load(std::path::Path::new(&path), &ImportOptions::default())?.pile;
     let m = soft_modes(
         &pile,
         &ModesParams {
