@@ -92,9 +92,9 @@ fn stages(c: &mut Criterion) {
         });
         let f = solve::factorize(&a, k.ff.as_ref(), &params).unwrap();
         let site = center_site(&pile);
-        let one = solve::columns(n, &[k.push_rhs(site)]);
+        let one = solve::columns(n, &[k.push_rhs(site).unwrap()]);
         let all_cols: Vec<Vec<f64>> = (0..pile.floor.len() as u32)
-            .map(|s| k.push_rhs(s))
+            .map(|s| k.push_rhs(s).unwrap())
             .collect();
         let all = solve::columns(n, &all_cols);
         g.bench_function("solve-1-site-refined", |b| {
@@ -322,7 +322,7 @@ fn large(c: &mut Criterion) {
             })
         });
         let f = solve::factorize(&a, k.ff.as_ref(), &params).unwrap();
-        let one = solve::columns(k.dofs.n_dof(), &[k.push_rhs(width / 2 - 1)]);
+        let one = solve::columns(k.dofs.n_dof(), &[k.push_rhs(width / 2 - 1).unwrap()]);
         g.bench_function("solve-1-site-refined", |b| {
             b.iter(|| solve::solve_refined(&f, k.ff.as_ref(), black_box(&one), &params).unwrap())
         });

@@ -22,8 +22,14 @@ fn refused_everywhere(p: &Pile, needle: &str) {
         words(count(p, &CountParams::default())),
         words(soft_modes(p, &ModesParams::default())),
         words(draw(p, &DrawParams::default())),
+        words(isopile::dem::slow_push(
+            p,
+            &isopile::dem::PushParams::for_pile(p, 0),
+        )),
+        words(isopile::pile::write_pile(p, Vec::new())),
     ];
-    for (what, e) in ["respond", "count", "modes", "draw"].iter().zip(errors) {
+    let what = ["respond", "count", "modes", "draw", "slow_push", "write_pile"];
+    for (what, e) in what.iter().zip(errors) {
         let e = e.expect_err(&format!(
             "{what} accepted a pile the readers refuse ({needle})"
         ));
@@ -35,7 +41,8 @@ fn refused_everywhere(p: &Pile, needle: &str) {
 type Edit = (&'static str, fn(&mut Pile));
 
 /// Hand-edited copies of a settled pile that `pile::check` (every reader)
-/// refuses: NaN, negative or zero radius, a NaN position, a disk below the
+/// refuses, and so must every analysis, the MD push (it blamed the time
+/// step) and the writer (it wrote a NaN as `null`): NaN, negative or zero radius, a NaN position, a disk below the
 /// floor, a law with k_n < 0 or NaN or a NaN spring. Before, the library
 /// dropped such a disk as a rattler and answered (D_y 9.49 against 8.05),
 /// or assembled a K of NaN.
@@ -238,5 +245,22 @@ fn knobs_out_of_range_are_refused() {
             .expect_err(what)
             .to_string();
         assert!(e.contains(what), "{e}");
+    }
+}
+
+/// The right-hand side of a push of a floor disk the pile does not have
+/// is an error naming the floor (it panicked).
+#[test]
+fn a_push_of_a_floor_disk_that_is_not_there_is_refused() {
+    let (fl, _) = settled();
+    let k = isopile::response::stiffness_system(fl, &Default::default()).unwrap();
+    let n_floor = fl.floor.len() as u32;
+    assert!(k.push_rhs(n_floor - 1).is_ok());
+    for site in [n_floor, u32::MAX] {
+        let e = k.push_rhs(site).unwrap_err().to_string();
+        assert!(
+            e.contains(&format!("no floor disk {site}")) && e.contains(&format!("has {n_floor}")),
+            "{e}"
+        );
     }
 }

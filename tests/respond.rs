@@ -203,7 +203,7 @@ fn sparse_solution_equals_dense_solve_on_small_settled_piles() {
                 assert_eq!(k.dofs, r.dofs);
                 let dense = k.ff_dense().lu();
                 for (s, &site) in r.sites.iter().enumerate() {
-                    let b = nalgebra::DVector::from_vec(k.push_rhs(site));
+                    let b = nalgebra::DVector::from_vec(k.push_rhs(site).unwrap());
                     let x = dense.solve(&b).expect("dense solve");
                     let scale = x.amax().max(1.0);
                     for q in 0..k.dofs.n_dof() {
@@ -572,7 +572,7 @@ fn stiff_near_isostatic_piles_are_solved_to_round_off() {
                     stiffness::assemble(&net, &pile.law, pile.law.friction, &rp.stiffness).unwrap();
                 let lu = k.ff_dense().full_piv_lu();
                 for (s, &site) in r.sites.iter().enumerate() {
-                    let b = nalgebra::DVector::from_vec(k.push_rhs(site));
+                    let b = nalgebra::DVector::from_vec(k.push_rhs(site).unwrap());
                     let x = lu.solve(&b).unwrap();
                     let mut num = 0.0f64;
                     let mut den = 0.0f64;
@@ -596,7 +596,7 @@ fn stiff_near_isostatic_piles_are_solved_to_round_off() {
                 let bound = r.diagnostics.forward_error_bound;
                 assert!(bound > 0.0 && bound <= 1e-6, "{t:?} {pre:?}: bound {bound}");
                 for (s, &site) in r.sites.iter().enumerate() {
-                    let b = nalgebra::DVector::from_vec(k.push_rhs(site));
+                    let b = nalgebra::DVector::from_vec(k.push_rhs(site).unwrap());
                     let x = lu.solve(&b).unwrap();
                     let mut err = 0.0f64;
                     for (i, di) in r.d[s].iter().enumerate() {

@@ -178,3 +178,47 @@ fn resettle_rows_of_the_dem_and_the_finish_agree() {
         "the DEM to 1e-15 runs longer"
     );
 }
+
+/// The finish's `residual` is the balance in the displacements Newton
+/// solved for; the written coordinates, rounded to doubles, hold it only
+/// to about k_n ulp(x). `stored_imbalance` must be what the file holds:
+/// the largest net force on a disk recomputed here, from the read-back
+/// file's positions alone (all pairs, minimum image), with the law
+/// f = k_n delta n and gravity m g.
+#[test]
+fn a_finished_pile_records_the_imbalance_its_file_holds() {
+    let d = Dir::new("settle-stored-imbalance");
+    let o = d.run(&[
+        "settle", "--n", "20", "--width", "5", "--kn", "1e9", "--seed", "1", "-o", "p.json",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let p = isopile::pile::read_pile(std::fs::File::open(d.join("p.json")).unwrap()).unwrap();
+    let f = p.run().and_then(|r| r.finish.clone()).expect("finished");
+    let (residual, stored) = (f.residual.unwrap(), f.stored_imbalance.unwrap());
+    let (w, k_n) = (p.width, p.law.k_n);
+    let mut worst = 0.0f64;
+    for (i, a) in p.mobile.iter().enumerate() {
+        let (mut fx, mut fy) = (0.0, -a.mass);
+        let others = p.mobile.iter().enumerate().filter(|&(j, _)| j != i);
+        for b in others.map(|(_, b)| b).chain(p.floor.iter()) {
+            let dx = a.x - b.x - w * ((a.x - b.x) / w).round();
+            let dy = a.y - b.y;
+            let r = dx.hypot(dy);
+            let delta = a.radius + b.radius - r;
+            if delta > 0.0 {
+                fx += k_n * delta * dx / r;
+                fy += k_n * delta * dy / r;
+            }
+        }
+        worst = worst.max(fx.hypot(fy));
+    }
+    assert!(residual <= 1e-12, "Newton's residual {residual:e}");
+    assert!(
+        (stored - worst).abs() <= 1e-3 * worst,
+        "recorded stored imbalance {stored:e}, recomputed from the file {worst:e}"
+    );
+    // at k_n = 1e9 the rounding of x ~ 5 to doubles (ulp 8.9e-16) moves a
+    // contact force by about 1e-6 m0 g: far above the solved residual
+    assert!(worst > 1e3 * residual, "{worst:e} against {residual:e}");
+    assert!(stdout(&o).contains(&format!("{stored:.1e}")), "{}", stdout(&o));
+}

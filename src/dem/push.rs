@@ -260,6 +260,9 @@ impl PushOutcome {
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
 pub enum PushError {
+    /// The pile is one the readers refuse ([`crate::pile::check`]).
+    #[error(transparent)]
+    Pile(#[from] crate::pile::PileError),
     /// No such floor disk.
     #[error("push site {site} is out of range: the pile has floor disks 0..{n_floor}")]
     SiteOutOfRange {
@@ -327,6 +330,12 @@ pub const MAX_PUSH: Real = 0.5;
 /// 3. Relax until the kinetic-energy rule holds, or the displacement rule
 ///    if `stop_dx` is set; $d_i = (x_i - x_i^{ref}) / |\delta r_0|$.
 pub fn slow_push(pile: &Pile, params: &PushParams) -> Result<PushOutcome, PushError> {
+    // a pile built or edited in code has not met the readers' check
+    crate::pile::check(
+        pile,
+        &crate::pile::CheckOptions::default(),
+        &crate::pile::FieldNames,
+    )?;
     if params.site >= pile.floor.len() {
         return Err(PushError::SiteOutOfRange {
             site: params.site,

@@ -226,6 +226,7 @@ fn run<F: FrictionModel, I: Integrator>(
                     from_ke: threshold,
                     iterations: 0,
                     residual: None,
+                    stored_imbalance: None,
                     retries,
                 }),
             };
@@ -236,7 +237,7 @@ fn run<F: FrictionModel, I: Integrator>(
         }
         match newton(&sys, floor, &params) {
             Ok((done, outcome)) => {
-                let run = RunInfo {
+                let mut run = RunInfo {
                     steps: summary.steps,
                     time: summary.time,
                     dt: mean_dt,
@@ -253,9 +254,22 @@ fn run<F: FrictionModel, I: Integrator>(
                         from_ke: threshold,
                         iterations: outcome.iterations,
                         residual: Some(outcome.residual),
+                        stored_imbalance: None,
                         retries,
                     }),
                 };
+                // What the written coordinates hold: the balance Newton
+                // found, up to their rounding to doubles (k_n ulp(x)).
+                let stored = stored_imbalance(&freeze(&done, floor, origin(run.clone())));
+                if let Some(f) = &mut run.finish {
+                    f.stored_imbalance = stored;
+                }
+                if let Some(e) = stored {
+                    run.stop_rule.push_str(&format!(
+                        " (in the displacements Newton solved for; the written coordinates, \
+                         rounded to doubles, hold it to {e:.1e} m0 g)"
+                    ));
+                }
                 return Ok(Settled {
                     pile: freeze(&done, floor, origin(run)),
                     rebuilds: sys.rebuilds,
@@ -267,4 +281,12 @@ fn run<F: FrictionModel, I: Integrator>(
             }
         }
     }
+}
+
+/// The largest force or torque imbalance of `pile` as stored, m0 g (the
+/// [`Equilibrium`](crate::pile::Equilibrium) every analysis reports);
+/// `None` if the pile does not pass its check.
+fn stored_imbalance(pile: &crate::pile::Pile) -> Option<Real> {
+    let r = crate::pile::check(pile, &crate::pile::CheckOptions::default(), &crate::pile::FieldNames).ok()?;
+    Some(r.equilibrium.max_force.max(r.equilibrium.max_torque))
 }

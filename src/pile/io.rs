@@ -133,7 +133,19 @@ struct Header {
 /// Floats are written in their shortest round-trip form, so
 /// [`read_pile`] gives back exactly the same numbers, and the same pile
 /// always gives the same bytes.
-pub fn write_pile(pile: &Pile, mut w: impl Write) -> Result<(), PileError> {
+///
+/// The pile is checked first as [`read_pile`] checks it
+/// ([`check`](super::check), default options): what this writes, the
+/// readers read back. A NaN would otherwise be written as `null` and lost.
+/// [`write_pile_unchecked`] writes a pile as it is.
+pub fn write_pile(pile: &Pile, w: impl Write) -> Result<(), PileError> {
+    super::check(pile, &CheckOptions::default(), &FieldNames)?;
+    write_pile_unchecked(pile, w)
+}
+
+/// [`write_pile`] without the check: for files the readers are meant to
+/// refuse (tests of the readers). Non-finite floats are written as `null`.
+pub fn write_pile_unchecked(pile: &Pile, mut w: impl Write) -> Result<(), PileError> {
     let j = |v: &dyn erased::Json| v.json();
     writeln!(w, "{{")?;
     writeln!(w, "  \"format\": \"{FORMAT}\",")?;

@@ -32,7 +32,9 @@ pub use check::{
 pub use import::{
     BadFrame, FloorSelect, Frame, ImportError, ImportFormat, ImportOptions, Imported, import_pile,
 };
-pub use io::{FORMAT, VERSION, read_pile, read_pile_with, write_csv, write_pile};
+pub use io::{
+    FORMAT, VERSION, read_pile, read_pile_with, write_csv, write_pile, write_pile_unchecked,
+};
 pub use load::{
     BundledError, LoadError, Loaded, MAX_FILE_BYTES, MAX_SPEC_BYTES, SceneFileError, bundled_dir,
     default_pile, load, load_as, piles_or_bundled, read_scene, read_text,

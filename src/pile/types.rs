@@ -95,9 +95,17 @@ pub struct FinishInfo {
     /// Newton iterations of the accepted attempt.
     pub iterations: u32,
     /// Largest force or torque imbalance on a disk of the network at the
-    /// end, m0 g (and m0 g sigma0), in the frame the forces were solved in
-    /// (`null` for `dem`).
+    /// end, m0 g (and m0 g sigma0), in the frame the forces were solved in:
+    /// displacements from the DEM's last positions (`null` for `dem`).
     pub residual: Option<Real>,
+    /// Largest force or torque imbalance of the pile as written, m0 g (and
+    /// m0 g sigma0): forces from the stored absolute coordinates, what
+    /// `info`, `count` and `respond` report. Coordinates rounded to doubles
+    /// hold a balance only to about k_n ulp(x) (1e-11 at k_n = 1e4 and
+    /// x ~ 20, 1e-6 at k_n = 1e9), so this exceeds `residual` on stiff
+    /// piles. `null` for `dem`, and in files written before it was recorded.
+    #[serde(default)]
+    pub stored_imbalance: Option<Real>,
     /// Attempts that failed and sent the pile back to the DEM.
     pub retries: u32,
 }

@@ -78,6 +78,10 @@ pub enum WriteError {
     /// An output directory names an existing file.
     #[error("output directory {} is a file, not a directory", .0.display())]
     DirIsFile(PathBuf),
+    /// What was to be written could not be formed (a push of a floor disk
+    /// the pile does not have).
+    #[error(transparent)]
+    Stiffness(#[from] crate::stiffness::StiffnessError),
     /// The directory a flag names for outputs is a file.
     #[error("{flag} {}: is a file, not a directory", path.display())]
     FlagDirIsFile {

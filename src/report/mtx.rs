@@ -79,7 +79,7 @@ pub fn write_system(
         k.k_n,
         k.k_t
     );
-    let rhs = k.push_rhs(site);
+    let rhs = k.push_rhs(site)?;
     let files = [("K_ff.mtx", 0), ("K_fb.mtx", 1), ("rhs.mtx", 2)];
     for (name, what) in files {
         set.file(&dir.join(name), |w| {

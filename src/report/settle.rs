@@ -121,10 +121,13 @@ pub fn settle_summary(w: &mut impl Write, output: &Path, pile: &Pile, wall: f64)
     match &run.finish {
         Some(f) if f.method == "newton" => writeln!(
             w,
-            "finish      Newton from KE < {:.0e}: {} iteration(s), residual {:.1e} m0 g{}",
+            "finish      Newton from KE < {:.0e}: {} iteration(s), residual {:.1e} m0 g{}{}",
             f.from_ke,
             f.iterations,
             f.residual.unwrap_or(f64::NAN),
+            f.stored_imbalance.map_or(String::new(), |e| format!(
+                " (as written, in coordinates rounded to doubles: {e:.1e})"
+            )),
             if f.retries > 0 {
                 format!(
                     " ({} earlier attempt(s) did not hold; the DEM went on)",

@@ -465,7 +465,10 @@ fn push_on_network(
     };
 
     let n = k.dofs.n_dof();
-    let rhs: Vec<Vec<Real>> = sites.iter().map(|&s| k.push_rhs(s)).collect();
+    let rhs = sites
+        .iter()
+        .map(|&s| k.push_rhs(s))
+        .collect::<Result<Vec<_>, _>>()?;
     let b = solve::columns(n, &rhs);
     let sol = solve::solve_refined(&factor, k.ff.as_ref(), &b, &params.solve)
         .map_err(|e| indefinite(e, &sign_pivots, &k.dofs))?;

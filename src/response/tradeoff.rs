@@ -285,7 +285,7 @@ fn cg_rows(
     for tol in CG_TOLERANCES {
         let t = Instant::now();
         let k = stiffness_system(pile, &StiffnessParams::default())?;
-        let b = k.push_rhs(site);
+        let b = k.push_rhs(site).map_err(ResponseError::from)?;
         let out = conjugate_gradient(&k.ff, &b, tol, 20 * b.len());
         let s = t.elapsed().as_secs_f64();
         let d: Vec<[Real; 2]> = (0..pile.mobile.len() as u32)

@@ -50,6 +50,14 @@ pub enum StiffnessError {
     /// The contact law is not one a pile could have.
     #[error("the contact law: {0}")]
     Law(#[from] crate::law::LawError),
+    /// A push of a floor disk the pile does not have.
+    #[error("no floor disk {site}: the pile has {n_floor} (sites 0..{n_floor})")]
+    NoFloorDisk {
+        /// The floor disk asked for.
+        site: u32,
+        /// Number of floor disks.
+        n_floor: usize,
+    },
 }
 
 /// Assemble $K_{ff}$ and $K_{fb}$ from one [`contact_block`](super::contact_block) per active
@@ -196,12 +204,17 @@ impl Stiffness {
     }
 
     /// Right-hand side of a unit push of floor disk `k` upward:
-    /// $-K_{fb} e_y$ (dense, length $N_{dof}$).
-    pub fn push_rhs(&self, k: u32) -> Vec<Real> {
+    /// $-K_{fb} e_y$ (dense, length $N_{dof}$). An error if the pile has
+    /// no floor disk `k`.
+    pub fn push_rhs(&self, k: u32) -> Result<Vec<Real>, StiffnessError> {
+        let n_floor = self.dofs.n_boundary() / self.dofs.per_disk();
+        if k as usize >= n_floor {
+            return Err(StiffnessError::NoFloorDisk { site: k, n_floor });
+        }
         let col = self
             .dofs
             .boundary(k, Component::Uy)
-            .expect("u_y always exists");
+            .expect("u_y exists for every floor disk");
         let mut b = vec![0.0; self.dofs.n_dof()];
         let fb = self.fb.as_ref();
         let rows = fb.row_idx_of_col_raw(col);
@@ -209,7 +222,7 @@ impl Stiffness {
         for (&r, &v) in rows.iter().zip(vals) {
             b[r] -= v;
         }
-        b
+        Ok(b)
     }
 
     /// $K_{ff}$ as a dense nalgebra matrix (for tests and small piles).
@@ -413,7 +426,7 @@ mod tests {
             })
             .collect();
         for site in 0..40 {
-            let b = k.push_rhs(site);
+            let b = k.push_rhs(site).unwrap();
             let nz = b.iter().any(|&v| v != 0.0);
             assert_eq!(nz, floor_sites.contains(&site), "site {site}");
         }

@@ -90,7 +90,12 @@ impl DofMap {
         }
     }
 
-    /// The boundary column of `component` of floor disk `k`.
+    /// The boundary column of `component` of floor disk `k` (`None` for
+    /// `Theta` without rotations).
+    ///
+    /// # Panics
+    /// If `k` is not a floor disk (`k >= n_floor`); check with
+    /// [`n_boundary`](Self::n_boundary) / [`per_disk`](Self::per_disk).
     #[track_caller]
     pub fn boundary(&self, k: u32, component: Component) -> Option<usize> {
         assert!((k as usize) < self.n_floor, "floor disk {k} out of range");
