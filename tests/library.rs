@@ -28,7 +28,14 @@ fn refused_everywhere(p: &Pile, needle: &str) {
         )),
         words(isopile::pile::write_pile(p, Vec::new())),
     ];
-    let what = ["respond", "count", "modes", "draw", "slow_push", "write_pile"];
+    let what = [
+        "respond",
+        "count",
+        "modes",
+        "draw",
+        "slow_push",
+        "write_pile",
+    ];
     for (what, e) in what.iter().zip(errors) {
         let e = e.expect_err(&format!(
             "{what} accepted a pile the readers refuse ({needle})"

@@ -220,5 +220,39 @@ fn a_finished_pile_records_the_imbalance_its_file_holds() {
     // at k_n = 1e9 the rounding of x ~ 5 to doubles (ulp 8.9e-16) moves a
     // contact force by about 1e-6 m0 g: far above the solved residual
     assert!(worst > 1e3 * residual, "{worst:e} against {residual:e}");
-    assert!(stdout(&o).contains(&format!("{stored:.1e}")), "{}", stdout(&o));
+    assert!(
+        stdout(&o).contains(&format!("{stored:.1e}")),
+        "{}",
+        stdout(&o)
+    );
+}
+
+/// The step-count guard bounds the fixed explicit step only: a stiff
+/// frictionless viscous scene steps implicitly with an adaptive step and
+/// settles with the default max_time (it was refused for asking 1.2e11
+/// explicit steps), while a frictional one, explicit at dt, is still
+/// refused, naming max_time.
+#[test]
+fn stiff_viscous_scenes_are_bounded_by_the_step_they_take() {
+    let d = Dir::new("settle-stiff-viscous");
+    let base = [
+        "settle",
+        "--n",
+        "20",
+        "--width",
+        "5",
+        "--kn",
+        "1e7",
+        "--dynamics",
+        "viscous",
+    ];
+    let o = d.run(&[&base[..], &["-o", "p.json"]].concat());
+    assert!(o.status.success(), "{}", stderr(&o));
+    let p = isopile::pile::read_pile(std::fs::File::open(d.join("p.json")).unwrap()).unwrap();
+    let run = p.run().unwrap();
+    assert!(run.steps < 100_000, "{} implicit steps", run.steps);
+    let f = run.finish.as_ref().and_then(|f| f.stored_imbalance);
+    assert!(f.is_some_and(|e| e < 1e-6), "{:?}", run.finish);
+    let o = d.run(&[&base[..], &["--friction", "infinite", "-o", "q.json"]].concat());
+    assert_error(&o, &["max_time", "integration steps"]);
 }

@@ -287,6 +287,11 @@ fn run<F: FrictionModel, I: Integrator>(
 /// [`Equilibrium`](crate::pile::Equilibrium) every analysis reports);
 /// `None` if the pile does not pass its check.
 fn stored_imbalance(pile: &crate::pile::Pile) -> Option<Real> {
-    let r = crate::pile::check(pile, &crate::pile::CheckOptions::default(), &crate::pile::FieldNames).ok()?;
+    let r = crate::pile::check(
+        pile,
+        &crate::pile::CheckOptions::default(),
+        &crate::pile::FieldNames,
+    )
+    .ok()?;
     Some(r.equilibrium.max_force.max(r.equilibrium.max_torque))
 }

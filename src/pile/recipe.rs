@@ -260,8 +260,16 @@ impl Recipe {
                 );
             }
         }
+        // The implicit step of a frictionless viscous scene adapts (N = 20
+        // at k_n = 1e7: about 1200 steps where dt would ask 1e11), so only
+        // the fixed explicit step is bounded here; a frictional scene's
+        // implicit step falls back to explicit steps at dt.
+        let adaptive = self.friction == Friction::Frictionless
+            && self
+                .integrator
+                .is_implicit(self.dynamics, self.friction, self.k_n);
         let steps = self.max_time / dt;
-        if steps.is_nan() || steps > MAX_STEPS {
+        if steps.is_nan() || (!adaptive && steps > MAX_STEPS) {
             return bad(
                 "max_time",
                 self.max_time,
