@@ -397,3 +397,39 @@ fn auto_hands_a_badly_scaled_pile_to_lanczos() {
         assert_eq!(mode.kind, ModeKind::Positive);
     }
 }
+
+/// A disk standing exactly upright on one floor disk, prestress off: K =
+/// diag(0, k_n) in (u_x, u_y), so the modes are 0 and k_n / m, exactly.
+/// The zero u_x entry was not stored, so the shift of shift-invert Lanczos
+/// could not reach it and every shift failed as singular; both solvers
+/// must find the zero mode and k_n / m (m = d^2 = 1).
+#[test]
+fn a_dof_no_contact_stiffens_is_a_zero_mode_for_both_solvers() {
+    let dir = Dir::new("modes-upright");
+    std::fs::write(
+        dir.join("p.csv"),
+        "# width=4\nx,y,radius,fixed\n0.5,0,0.5,1\n1.5,0,0.5,1\n2.5,0,0.5,1\n3.5,0,0.5,1\n\
+         1.5,0.9999,0.5,0\n",
+    )
+    .unwrap();
+    for solver in ["dense", "lanczos"] {
+        let o = dir.run(&[
+            "modes",
+            "p.csv",
+            "--prestress",
+            "off",
+            "--solver",
+            solver,
+            "--import-kn",
+            "1e4",
+            "--format",
+            "json",
+        ]);
+        assert!(o.status.success(), "{solver}: {}", stderr(&o));
+        let v: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
+        let ev: Vec<f64> = serde_json::from_value(v["eigenvalues"].clone()).unwrap();
+        assert_eq!(ev.len(), 2, "{solver}: {ev:?}");
+        assert!(ev[0].abs() <= 1e-9, "{solver}: zero mode {:e}", ev[0]);
+        assert!((ev[1] - 1e4).abs() <= 1e-9 * 1e4, "{solver}: {:e}", ev[1]);
+    }
+}

@@ -112,9 +112,20 @@ pub fn run() -> i32 {
     }
 }
 
-/// `e` and its causes, `: `-separated, each [`capped`].
+/// `e` and its causes, `: `-separated, each [`capped`]; a cause whose
+/// text the message above it already holds (an error that prints its
+/// source in its own message) is not repeated.
 fn error_message(e: &anyhow::Error) -> String {
-    let msg: Vec<String> = e.chain().map(|c| capped(&c.to_string())).collect();
+    let mut msg: Vec<String> = Vec::new();
+    let mut above = String::new();
+    for c in e.chain() {
+        let text = c.to_string();
+        if !above.is_empty() && above.contains(&text) {
+            continue;
+        }
+        msg.push(capped(&text));
+        above = text;
+    }
     msg.join(": ")
 }
 

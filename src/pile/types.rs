@@ -104,7 +104,7 @@ pub struct FinishInfo {
     /// hold a balance only to about k_n ulp(x) (1e-11 at k_n = 1e4 and
     /// x ~ 20, 1e-6 at k_n = 1e9), so this exceeds `residual` on stiff
     /// piles. `null` for `dem`, and in files written before it was recorded.
-    #[serde(default)]
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub stored_imbalance: Option<Real>,
     /// Attempts that failed and sent the pile back to the DEM.
     pub retries: u32,

@@ -181,6 +181,15 @@ fn assemble_into(
         }
     }
     let n = dofs.n_dof();
+    // Every diagonal entry is stored, an explicit zero where no contact
+    // stiffens the dof (u_x of a disk held only by vertical contacts, with
+    // no prestress): a shift K - sigma M then changes it like any other.
+    for q in 0..n {
+        ff.push(Triplet::new(q, q, 0.0));
+        if let Some(m) = material.as_deref_mut() {
+            m.push(Triplet::new(q, q, 0.0));
+        }
+    }
     let ff = SparseColMat::try_new_from_triplets(n, n, &ff).map_err(StiffnessError::Sparse)?;
     let fb = SparseColMat::try_new_from_triplets(n, dofs.n_boundary(), &fb)
         .map_err(StiffnessError::Sparse)?;
