@@ -433,3 +433,48 @@ fn a_dof_no_contact_stiffens_is_a_zero_mode_for_both_solvers() {
         assert!((ev[1] - 1e4).abs() <= 1e-9 * 1e4, "{solver}: {:e}", ev[1]);
     }
 }
+
+/// An indefinite K is warned about on stderr, as `respond` does, not only
+/// counted in the report: the frictional k_n = 1e6 pile without tangential
+/// springs has 6 negative eigenvalues under its prestress (nalgebra's
+/// count below), none with the prestress off.
+#[test]
+fn an_indefinite_stiffness_is_warned_about() {
+    let dir = Dir::new("modes-indefinite");
+    let p = data("piles/response-frictional-kn1e6.json");
+    let p = p.to_str().unwrap();
+    let q = pile("response-frictional-kn1e6");
+    let net = ContactNetwork::from_pile(&q, RattlerRule::Frictionless).unwrap();
+    let sp = StiffnessParams {
+        tangential: Tangential::Off,
+        ..StiffnessParams::default()
+    };
+    let s = assemble(&net, &q.law, q.law.friction, &sp).unwrap();
+    let negative = nalgebra::SymmetricEigen::new(s.ff_dense())
+        .eigenvalues
+        .iter()
+        .filter(|&&l| l < 0.0)
+        .count();
+    let o = dir.run(&["modes", p, "--tangential", "off", "--mass", "off"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains(&format!(
+            "indefinite: {negative} negative eigenvalue(s) in the whole spectrum"
+        )),
+        "nalgebra counts {negative}: {}",
+        stderr(&o)
+    );
+    let o = dir.run(&[
+        "draw",
+        p,
+        "--what",
+        "mode",
+        "--tangential",
+        "off",
+        "-o",
+        "m.svg",
+    ]);
+    assert!(stderr(&o).contains("indefinite"), "{}", stderr(&o));
+    let o = dir.run(&["modes", p, "--tangential", "off", "--prestress", "off"]);
+    assert!(!stderr(&o).contains("indefinite"), "{}", stderr(&o));
+}

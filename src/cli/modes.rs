@@ -63,6 +63,9 @@ pub fn run(args: Args) -> Result<()> {
     if let Some(w) = &m.scaling {
         say!("warning: {}: {w}", path.display());
     }
+    if let Some(w) = m.indefinite_warning() {
+        say!("warning: {}: {w}", path.display());
+    }
     if m.modes.len() < args.count as usize {
         say!(
             "note: --count {} asks for more modes than K_ff has dofs ({}): all {} are reported",

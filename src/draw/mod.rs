@@ -500,6 +500,7 @@ pub fn draw(pile: &Pile, params: &DrawParams) -> Result<Drawing, DrawError> {
                 mode.share[1],
                 mode.share[2],
             );
+            warnings.extend(m.indefinite_warning());
             let (panel, legend) = kinds::mode_panel(pile, mode, vec![title, description.clone()]);
             if panel.arrows.is_empty() {
                 warnings.push(format!(

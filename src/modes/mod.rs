@@ -157,6 +157,36 @@ pub struct ModesParams {
     pub dos_bins: usize,
 }
 
+impl Modes {
+    /// The warning `modes` and `draw --what mode` print when $K$ is
+    /// indefinite (negative eigenvalues, in the whole spectrum where it was
+    /// counted, else among the modes found): the pile is unstable under its
+    /// prestress, so its soft modes are not those of a static pile.
+    pub fn indefinite_warning(&self) -> Option<String> {
+        let found = self
+            .modes
+            .iter()
+            .filter(|m| m.kind == ModeKind::Negative)
+            .count();
+        let (n, where_) = match self.spectrum_negative {
+            Some(n) if n >= found => (n, "in the whole spectrum"),
+            _ => (found, "among the modes found"),
+        };
+        (n > 0).then(|| {
+            format!(
+                "the stiffness matrix is indefinite: {n} negative eigenvalue(s) {where_}; the \
+                 pile is unstable under {}, so these are not the modes of a static pile \
+                 (compare with --prestress off)",
+                if self.prestress {
+                    "its prestress"
+                } else {
+                    "its load"
+                }
+            )
+        })
+    }
+}
+
 impl ModesParams {
     /// Refuse knobs that would hide what the modes say: no mode asked for,
     /// no bin, a zero or convergence tolerance that is NaN, negative or
