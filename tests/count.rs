@@ -666,3 +666,47 @@ fn a_floating_band_around_the_strip_is_where_the_planar_pebble_count_falls_short
         assert!(count_all(p).clusters.pebble_exact_on_strip());
     }
 }
+
+/// Four disks on a floor, the middle one (x = 2.5) standing exactly
+/// upright between its floor disk and the big disk above: held by two
+/// collinear contacts, it moves sideways freely, one floppy mode the
+/// pebble game's generic rank (8 of 8 dofs) does not see. The SVD finds
+/// rank 7; the pebble count alone is warned about, and so are its
+/// clusters once the SVD disagrees with them.
+#[test]
+fn a_geometry_the_pebble_game_cannot_see_is_warned_about() {
+    let d = Dir::new("count-collinear");
+    let mut csv = String::from("# width=20\nx,y,radius,fixed\n");
+    for k in 0..20 {
+        csv.push_str(&format!("{},0,0.5,1\n", k as f64 + 0.5));
+    }
+    csv.push_str(
+        "1.0,0.8660242490837078,0.5,0\n4.0,0.8660242490837078,0.5,0\n2.5,0.799999,0.3,0\n\
+         2.5,4.961933517764121,3.861935517764121,0\n",
+    );
+    std::fs::write(d.join("p.csv"), csv).unwrap();
+    let o = d.run(&["count", "p.csv", "--numeric", "never", "--format", "json"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains(
+            "1 disk(s) are held by exactly two collinear contacts (the first: mobile disk 2)"
+        ),
+        "{}",
+        stderr(&o)
+    );
+    let o = d.run(&["count", "p.csv", "--format", "json"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
+    let p = &v["piles"][0];
+    assert_eq!(
+        (p["rank"].as_u64(), p["pebble_rank"].as_u64()),
+        (Some(7), Some(8)),
+        "{p}"
+    );
+    assert!(
+        stderr(&o).contains("clusters may join disks"),
+        "{}",
+        stderr(&o)
+    );
+    assert!(!stderr(&o).contains("collinear contacts"), "{}", stderr(&o));
+}

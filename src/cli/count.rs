@@ -73,6 +73,20 @@ pub fn run(args: Args) -> Result<()> {
             warn_if_not_static(path, &loaded);
             let report = count(&loaded.pile, &params)
                 .with_context(|| format!("counting pile file {}", path.display()))?;
+            let r = &report.rigidity;
+            if let Some(w) = r.generic_warning() {
+                say!("warning: {}: {w}", path.display());
+            }
+            if r.pebble_agrees() == Some(false) {
+                say!(
+                    "warning: {}: the rigid clusters come from the pebble game, whose generic \
+                     rank {} is above the exact rank {} of this geometry: the clusters may join \
+                     disks that are not rigid together",
+                    path.display(),
+                    r.pebble_rank,
+                    r.rank
+                );
+            }
             Ok(Counted {
                 path: path.clone(),
                 loaded,
@@ -80,6 +94,17 @@ pub fn run(args: Args) -> Result<()> {
             })
         })
         .collect::<Result<_>>()?;
+    for (k, a) in counted.iter().enumerate() {
+        let same = |b: &&Counted| b.loaded.pile.mobile == a.loaded.pile.mobile;
+        if let Some(b) = counted[..k].iter().find(same) {
+            say!(
+                "warning: {} holds the same disks as {}: it is counted twice in the group \
+                 statistics, as two realizations",
+                a.path.display(),
+                b.path.display()
+            );
+        }
+    }
     let groups = summarize(counted.iter().map(|c| (&c.loaded.pile, &c.report)));
     // the files first: a run whose files fail prints no report
     if let Some(dir) = &args.out {

@@ -197,9 +197,30 @@ pub struct Rigidity {
     pub numeric: Option<NumericRank>,
     /// The pebble-game rank.
     pub pebble_rank: usize,
+    /// Frictionless disks held by exactly two contacts on one line through
+    /// their centre (to 1e-9 rad), and the first of them: each has a
+    /// floppy motion across that line which the pebble game, counting the
+    /// generic rank of the contact graph, does not see (see
+    /// [`Rigidity::generic_warning`]).
+    pub collinear: (usize, Option<u32>),
 }
 
 impl Rigidity {
+    /// A warning when the rank is the pebble game's and the geometry is
+    /// not generic where it can be seen to be (a disk held by two collinear
+    /// contacts): the true rank is lower than the count says.
+    pub fn generic_warning(&self) -> Option<String> {
+        match (self.method, self.collinear) {
+            (RankMethod::Pebble, (k, Some(first))) if k > 0 => Some(format!(
+                "{k} disk(s) are held by exactly two collinear contacts (the first: mobile disk \
+                 {first}): each can move across that line, a floppy mode the pebble game's \
+                 generic rank does not count, so the rank is too high and N_f too low; \
+                 --numeric always gives the exact rank"
+            )),
+            _ => None,
+        }
+    }
+
     /// The verdict of the count.
     pub fn verdict(&self) -> Verdict {
         match (self.floppy_modes > 0, self.self_stress_states > 0) {
@@ -391,8 +412,42 @@ fn rigidity(
         method,
         numeric,
         pebble_rank,
+        collinear: match dofs {
+            Dofs::Frictionless => collinear_disks(n, &active),
+            Dofs::Frictional => (0, None),
+        },
     };
     Ok((rigidity, clusters))
+}
+
+/// Mobile disks with exactly two of the `active` contacts, on one line
+/// through the centre ($|n_1 \times n_2| \le 10^{-9}$): their number and
+/// the first (lowest index).
+fn collinear_disks(n_mobile: usize, active: &[&NetContact]) -> (usize, Option<u32>) {
+    let mut seen: Vec<(u8, crate::math::Vec2, crate::math::Vec2)> =
+        vec![(0, Default::default(), Default::default()); n_mobile];
+    let mut add = |i: u32, n: crate::math::Vec2| {
+        let e = &mut seen[i as usize];
+        match e.0 {
+            0 => e.1 = n,
+            1 => e.2 = n,
+            _ => {}
+        }
+        e.0 = e.0.saturating_add(1);
+    };
+    for c in active {
+        add(c.i, c.geom.n);
+        if let Body::Mobile(j) = c.j {
+            add(j, -c.geom.n);
+        }
+    }
+    let hits: Vec<u32> = (0..n_mobile as u32)
+        .filter(|&i| {
+            let (k, a, b) = seen[i as usize];
+            k == 2 && (a.x * b.y - a.y * b.x).abs() <= 1e-9
+        })
+        .collect();
+    (hits.len(), hits.first().copied())
 }
 
 /// Pebble-game rank with the floor pinned, and the rigid clusters.

@@ -184,7 +184,15 @@ fn assemble_into(
     // Every diagonal entry is stored, an explicit zero where no contact
     // stiffens the dof (u_x of a disk held only by vertical contacts, with
     // no prestress): a shift K - sigma M then changes it like any other.
-    for q in 0..n {
+    // Only missing ones are added, so that other piles' triplets, and the
+    // order faer sums them in, stay as they were.
+    let mut has = vec![false; n];
+    for t in &ff {
+        if t.row == t.col {
+            has[t.row] = true;
+        }
+    }
+    for q in (0..n).filter(|&q| !has[q]) {
         ff.push(Triplet::new(q, q, 0.0));
         if let Some(m) = material.as_deref_mut() {
             m.push(Triplet::new(q, q, 0.0));
