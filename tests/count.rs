@@ -710,3 +710,31 @@ fn a_geometry_the_pebble_game_cannot_see_is_warned_about() {
     );
     assert!(!stderr(&o).contains("collinear contacts"), "{}", stderr(&o));
 }
+
+/// A figure no pile of a group has (z_bulk of piles without a bulk) is
+/// said to be missing, not printed as "NaN +- n/a (1 pile)", and its
+/// groups.csv fields are empty, as summary.csv's are.
+#[test]
+fn a_figure_no_pile_has_is_missing_in_the_group_statistics() {
+    let d = Dir::new("count-missing-figure");
+    for (n, w, name) in [("1", "3", "a.json"), ("3", "5", "b.json")] {
+        let o = d.run(&[
+            "settle", "--n", n, "--width", w, "--kn", "1e3", "-o", name, "-q",
+        ]);
+        assert!(o.status.success(), "{}", stderr(&o));
+    }
+    let o = d.run(&["count", "a.json", "b.json", "--out", "out"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let out = stdout(&o);
+    let line = out
+        .lines()
+        .find(|l| l.trim_start().starts_with("z_bulk"))
+        .unwrap();
+    assert!(
+        line.contains("no pile has it") && !line.contains("NaN"),
+        "{line}"
+    );
+    let groups = std::fs::read_to_string(d.join("out/groups.csv")).unwrap();
+    let row = groups.lines().find(|l| l.contains(",z_bulk,")).unwrap();
+    assert!(row.ends_with(",z_bulk,,"), "{row}");
+}

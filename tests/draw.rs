@@ -551,3 +551,24 @@ fn a_centre_touched_only_by_a_rattler_passes_to_a_loaded_site() {
     }
     assert_eq!(seen, 8);
 }
+
+/// `-o -` is standard output, as for every command: the PNG goes there
+/// and the printed summary moves to stderr.
+#[test]
+fn a_picture_to_standard_output_is_a_png() {
+    let d = Dir::new("draw-stdout");
+    let p = data("piles/structure-frictionless-kn1e4.json");
+    let o = d.run(&["draw", p.to_str().unwrap(), "-o", "-", "--width-px", "200"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(o.stdout.starts_with(b"\x89PNG\r\n\x1a\n"), "not a PNG");
+    // the IHDR width, big-endian at bytes 16..20
+    assert_eq!(
+        u32::from_be_bytes(o.stdout[16..20].try_into().unwrap()),
+        200
+    );
+    assert!(
+        stderr(&o).contains("picture     - (PNG, 200 x"),
+        "{}",
+        stderr(&o)
+    );
+}

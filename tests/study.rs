@@ -658,3 +658,47 @@ fn a_second_run_into_the_same_directory_is_refused_while_the_first_lives() {
         "lock left behind"
     );
 }
+
+/// Only a line without its newline is torn (a single write of `line +
+/// "\n"` cut short): a complete last line that is not a record is corrupt,
+/// an error naming it, never dropped as torn and recomputed; and a records
+/// file holding only a torn line is not replaced without --resume.
+#[test]
+fn a_corrupt_last_record_is_an_error_and_a_torn_only_file_needs_resume() {
+    let (d, bytes) = baseline();
+    let spec = d.join("tiny.toml");
+    let dir = d.join("corrupt-last");
+    copy_results(&d.join("out"), &dir);
+    let mut text = bytes.clone();
+    text.extend_from_slice(b"{\"index\":1,\"key\":\"other\",\"corrupted\":true}\n");
+    std::fs::write(dir.join("records.jsonl"), &text).unwrap();
+    let o = d.run(&["study", "report", dir.to_str().unwrap()]);
+    assert_error(&o, &["records.jsonl", "line 17"]);
+    let o = d.run(&[
+        "study",
+        spec.to_str().unwrap(),
+        "--out",
+        dir.to_str().unwrap(),
+        "--quiet",
+        "--resume",
+    ]);
+    assert_error(&o, &["records.jsonl", "line 17"]);
+    assert_eq!(std::fs::read(dir.join("records.jsonl")).unwrap(), text);
+
+    let dir = d.join("torn-only");
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(dir.join("spec.toml"), std::fs::read(&spec).unwrap()).unwrap();
+    std::fs::write(dir.join("records.jsonl"), b"{\"index\":0,\"key\":\"x\"").unwrap();
+    let o = d.run(&[
+        "study",
+        spec.to_str().unwrap(),
+        "--out",
+        dir.to_str().unwrap(),
+        "--quiet",
+    ]);
+    assert_error(&o, &["--resume"]);
+    assert_eq!(
+        std::fs::read(dir.join("records.jsonl")).unwrap(),
+        b"{\"index\":0,\"key\":\"x\""
+    );
+}

@@ -123,6 +123,12 @@ impl Args {
         if let Some(v) = self.integrator {
             scene.integrator = v;
         }
+        if self.finish_from.is_some() && scene.finish == Finish::None {
+            say!(
+                "note: --finish-from is not used: with --finish none the DEM alone settles the \
+                 pile, to --stop-ke"
+            );
+        }
         match &self.scene {
             Some(path) => scene
                 .validate()

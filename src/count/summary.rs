@@ -15,6 +15,9 @@ pub struct Stat {
     /// Standard error of the mean, $s / \sqrt{m}$ with the $m - 1$ sample
     /// standard deviation (`NaN` for a single pile).
     pub stderr: Real,
+    /// Piles that have the figure (`z_bulk` is not defined for a pile
+    /// without a bulk); mean and standard error are `NaN` for none.
+    pub piles: usize,
 }
 
 impl Stat {
@@ -25,6 +28,7 @@ impl Stat {
             return Stat {
                 mean: Real::NAN,
                 stderr: Real::NAN,
+                piles: 0,
             };
         }
         let mean = v.iter().sum::<Real>() / m;
@@ -36,6 +40,7 @@ impl Stat {
         Stat {
             mean,
             stderr: (var / m).sqrt(),
+            piles: v.len(),
         }
     }
 }

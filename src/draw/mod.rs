@@ -584,8 +584,12 @@ impl Drawn {
 }
 
 /// Check that `path` can take a picture: a `.png` or `.svg` name in a
-/// directory that exists. Returns the format.
+/// directory that exists, or standard output (`-`), which takes a PNG.
+/// Returns the format.
 pub fn check_output(path: &Path) -> Result<PictureFormat, DrawError> {
+    if crate::report::names_stdout(path) {
+        return Ok(PictureFormat::Png);
+    }
     if path.is_dir() {
         return Err(DrawError::IsDirectory(path.to_path_buf()));
     }

@@ -77,6 +77,12 @@ enum Target {
     Stream(i32),
 }
 
+/// Whether `p` names the process's standard output (`-`,
+/// `/dev/stdout`, ...), which [`write_atomic`] writes directly.
+pub fn names_stdout(p: &Path) -> bool {
+    stream_of(p) == Some(1)
+}
+
 /// The stream a path names, if it is one of the process's own.
 fn stream_of(p: &Path) -> Option<i32> {
     match p.to_str()? {

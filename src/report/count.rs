@@ -93,7 +93,10 @@ fn group_json(g: &Group) -> Value {
     m.insert("k_n".into(), json!(g.k_n));
     m.insert("piles".into(), json!(g.piles));
     for (k, s) in &g.stats {
-        m.insert((*k).into(), json!({"mean": s.mean, "stderr": s.stderr}));
+        m.insert(
+            (*k).into(),
+            json!({"mean": s.mean, "stderr": s.stderr, "piles": s.piles}),
+        );
     }
     Value::Object(m)
 }
@@ -208,11 +211,15 @@ pub fn count_table(w: &mut impl Write, counted: &[Counted], groups: &[Group]) ->
         for g in groups {
             writeln!(w, "{} k_n = {:e} ({} piles)", g.procedure, g.k_n, g.piles)?;
             for (k, s) in &g.stats {
-                // one pile in the group: no standard error
+                // no pile, or one pile, with the figure: no standard error
+                if s.piles == 0 {
+                    writeln!(w, "  {:<20} {:>12} (no pile has it)", k, "n/a")?;
+                    continue;
+                }
                 let se = if s.stderr.is_finite() {
                     format!("{:.4}", s.stderr)
                 } else {
-                    "n/a (1 pile)".into()
+                    format!("n/a ({} pile)", s.piles)
                 };
                 writeln!(w, "  {:<20} {:>12.4} +- {se}", k, s.mean)?;
             }
@@ -443,7 +450,11 @@ pub fn write_count_files(
                     g.k_n.to_string(),
                     g.piles.to_string(),
                     (*k).to_string(),
-                    s.mean.to_string(),
+                    if s.mean.is_finite() {
+                        s.mean.to_string()
+                    } else {
+                        String::new()
+                    },
                     if s.stderr.is_finite() {
                         s.stderr.to_string()
                     } else {

@@ -94,8 +94,8 @@ pub enum StudyError {
     /// The results directory holds finished records and `--resume` was not
     /// given.
     #[error(
-        "{} already holds {count} finished realization(s); pass --resume to continue the study, \
-         or choose another --out",
+        "{} already holds {count} finished realization(s) (and any line cut short by an \
+         interrupted run); pass --resume to continue the study, or choose another --out",
         path.display()
     )]
     NotResumed {

@@ -170,7 +170,9 @@ pub fn read_jsonl_torn<T: DeserializeOwned>(path: &Path) -> Result<(Vec<T>, Opti
         match serde_json::from_str::<T>(line) {
             Ok(v) if !last || complete => out.push(v),
             Ok(_) => torn = Some(torn_line()),
-            Err(_) if last => torn = Some(torn_line()),
+            // a single write of `line + "\n"` cut short ends without the
+            // newline; a complete line that does not parse is corrupt
+            Err(_) if last && !complete => torn = Some(torn_line()),
             Err(error) => {
                 return Err(StudyError::BadLine {
                     path: path.to_path_buf(),
@@ -343,7 +345,8 @@ pub fn prepare(
     let own = records_path(dir, shard);
     if own.exists() {
         let (records, torn) = read_jsonl::<Record>(&own)?;
-        if !resume && !records.is_empty() {
+        // a file of only a torn line is a run that was cut short too
+        if !resume && (!records.is_empty() || torn) {
             return Err(StudyError::NotResumed {
                 path: own,
                 count: records.len(),
