@@ -77,6 +77,44 @@ enum Target {
     Stream(i32),
 }
 
+/// Remove from `dir` the temporary files (`.<name>.tmp-<pid>-<k>`) of
+/// writes whose process no longer runs: what a SIGKILL (which no handler
+/// sees) leaves behind. Only where `/proc` tells which processes run
+/// (Linux); elsewhere nothing is removed. Returns the files removed.
+pub fn remove_stale_temps(dir: &Path) -> usize {
+    let proc_ = Path::new("/proc");
+    if !proc_.join("self").exists() {
+        return 0;
+    }
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return 0;
+    };
+    let own = std::process::id();
+    let mut removed = 0;
+    for e in entries.flatten() {
+        let name = e.file_name();
+        let Some(name) = name.to_str() else { continue };
+        let Some(at) = name.rfind(".tmp-").filter(|_| name.starts_with('.')) else {
+            continue;
+        };
+        let pid: String = name[at + 5..]
+            .chars()
+            .take_while(char::is_ascii_digit)
+            .collect();
+        let Ok(pid) = pid.parse::<u32>() else {
+            continue;
+        };
+        let dead = pid != own && !proc_.join(pid.to_string()).exists();
+        if dead
+            && e.file_type().is_ok_and(|t| t.is_file())
+            && std::fs::remove_file(e.path()).is_ok()
+        {
+            removed += 1;
+        }
+    }
+    removed
+}
+
 /// Whether `p` names the process's standard output (`-`,
 /// `/dev/stdout`, ...), which [`write_atomic`] writes directly.
 pub fn names_stdout(p: &Path) -> bool {
@@ -716,6 +754,40 @@ mod tests {
         let _ = std::fs::remove_dir_all(&d);
         std::fs::create_dir_all(&d).unwrap();
         d
+    }
+
+    /// A SIGKILLed write leaves `.<name>.tmp-<pid>-<k>`: removed once its
+    /// process is gone; a live process's (this one's), a backup and the
+    /// files themselves are kept.
+    #[test]
+    fn stale_temporary_files_of_dead_processes_are_removed() {
+        if !Path::new("/proc/self").exists() {
+            return;
+        }
+        let d = tmpdir("stale");
+        let dead = (1_000_000..4_194_304u32)
+            .rev()
+            .find(|p| !Path::new("/proc").join(p.to_string()).exists())
+            .unwrap();
+        let own = std::process::id();
+        for name in [
+            format!(".fig2.png.tmp-{dead}-4"),
+            format!(".table1.md.tmp-{dead}-1"),
+            format!(".fig2.png.tmp-{own}-7"),
+            format!(".fig2.png.bak-{dead}-2"),
+            "fig2.png".to_string(),
+        ] {
+            std::fs::write(d.join(name), b"x").unwrap();
+        }
+        assert_eq!(remove_stale_temps(&d), 2);
+        assert_eq!(
+            listing(&d),
+            [
+                format!(".fig2.png.bak-{dead}-2"),
+                format!(".fig2.png.tmp-{own}-7"),
+                "fig2.png".to_string()
+            ]
+        );
     }
 
     fn listing(d: &Path) -> Vec<String> {

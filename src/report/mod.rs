@@ -22,7 +22,9 @@ mod solve;
 mod tradeoff;
 mod vtk;
 
-pub use atomic::{OutputSet, names_stdout, stdout_is_output, write_atomic, write_atomic_path};
+pub use atomic::{
+    OutputSet, names_stdout, remove_stale_temps, stdout_is_output, write_atomic, write_atomic_path,
+};
 pub use count::{Counted, count_json, count_table, write_count_csv, write_count_files};
 pub use error::{BoxError, WriteError};
 pub use font::register_font;

@@ -172,6 +172,8 @@ pub fn write_report_with(
     opts: &ReportOptions,
 ) -> Result<ReportSummary> {
     register_font()?;
+    // what an earlier report killed by SIGKILL left half-written
+    crate::report::remove_stale_temps(out_dir);
     // every file of the report lands together at the end, or none does
     let mut set = OutputSet::new();
     set.dir(out_dir)?;
