@@ -702,3 +702,31 @@ fn a_corrupt_last_record_is_an_error_and_a_torn_only_file_needs_resume() {
         b"{\"index\":0,\"key\":\"x\""
     );
 }
+
+/// The report of a study run only in part says how many realizations of
+/// the spec are still to run, in its first line.
+#[test]
+fn a_report_of_a_partial_run_says_what_is_not_run_yet() {
+    let (d, _) = baseline();
+    let spec = d.join("tiny.toml");
+    let o = d.run(&[
+        "study",
+        spec.to_str().unwrap(),
+        "--out",
+        "partial",
+        "--quiet",
+        "--limit",
+        "3",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let o = d.run(&["study", "report", "partial"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let md = std::fs::read_to_string(d.join("partial/report/report.md")).unwrap();
+    assert!(
+        md.contains(
+            "3 record(s), 0 failed realization(s), 13 realization(s) of the spec not run yet"
+        ),
+        "{}",
+        md.lines().take(6).collect::<Vec<_>>().join("\n")
+    );
+}

@@ -189,12 +189,26 @@ pub fn write_report_with(
     if !spec.description.is_empty() {
         writeln!(md, "{}\n", spec.description)?;
     }
+    let done: std::collections::HashSet<&str> = records.iter().map(|r| r.key.as_str()).collect();
+    let pending = spec
+        .realizations()
+        .iter()
+        .filter(|r| !done.contains(r.key.as_str()))
+        .count();
     writeln!(
         md,
-        "{} record(s), {} failed realization(s). Paper: Kasahara & Nakanishi, \
+        "{} record(s), {} failed realization(s){}. Paper: Kasahara & Nakanishi, \
          \"Isostaticity and Mechanical Response of Two-Dimensional Granular Piles\".\n",
         records.len(),
-        records.iter().filter(|r| r.error.is_some()).count()
+        records.iter().filter(|r| r.error.is_some()).count(),
+        if pending > 0 {
+            format!(
+                ", {pending} realization(s) of the spec not run yet (`--resume` runs them): \
+                 the tables and figures are of the records there are"
+            )
+        } else {
+            String::new()
+        }
     )?;
     for t in &opts.torn {
         writeln!(
