@@ -674,14 +674,17 @@ fn a_corrupt_last_record_is_an_error_and_a_torn_only_file_needs_resume() {
     std::fs::write(dir.join("records.jsonl"), &text).unwrap();
     let o = d.run(&["study", "report", dir.to_str().unwrap()]);
     assert_error(&o, &["records.jsonl", "line 17"]);
-    let o = d.run(&[
-        "study",
-        spec.to_str().unwrap(),
-        "--out",
-        dir.to_str().unwrap(),
-        "--quiet",
-        "--resume",
-    ]);
+    let study = |dir: &Path, more: &[&str]| {
+        let args = [
+            "study",
+            spec.to_str().unwrap(),
+            "--out",
+            dir.to_str().unwrap(),
+            "--quiet",
+        ];
+        d.run(&[&args[..], more].concat())
+    };
+    let o = study(&dir, &["--resume"]);
     assert_error(&o, &["records.jsonl", "line 17"]);
     assert_eq!(std::fs::read(dir.join("records.jsonl")).unwrap(), text);
 
@@ -689,13 +692,7 @@ fn a_corrupt_last_record_is_an_error_and_a_torn_only_file_needs_resume() {
     std::fs::create_dir_all(&dir).unwrap();
     std::fs::write(dir.join("spec.toml"), std::fs::read(&spec).unwrap()).unwrap();
     std::fs::write(dir.join("records.jsonl"), b"{\"index\":0,\"key\":\"x\"").unwrap();
-    let o = d.run(&[
-        "study",
-        spec.to_str().unwrap(),
-        "--out",
-        dir.to_str().unwrap(),
-        "--quiet",
-    ]);
+    let o = study(&dir, &[]);
     assert_error(&o, &["--resume"]);
     assert_eq!(
         std::fs::read(dir.join("records.jsonl")).unwrap(),

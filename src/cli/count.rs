@@ -77,15 +77,8 @@ pub fn run(args: Args) -> Result<()> {
             if let Some(w) = r.generic_warning() {
                 say!("warning: {}: {w}", path.display());
             }
-            if r.pebble_agrees() == Some(false) {
-                say!(
-                    "warning: {}: the rigid clusters come from the pebble game, whose generic \
-                     rank {} is above the exact rank {} of this geometry: the clusters may join \
-                     disks that are not rigid together",
-                    path.display(),
-                    r.pebble_rank,
-                    r.rank
-                );
+            if let Some(w) = r.clusters_warning() {
+                say!("warning: {}: {w}", path.display());
             }
             Ok(Counted {
                 path: path.clone(),

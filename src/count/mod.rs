@@ -221,6 +221,19 @@ impl Rigidity {
         }
     }
 
+    /// A warning when the SVD finds a lower rank than the pebble game: the
+    /// rigid clusters, which are the pebble game's, are then too large.
+    pub fn clusters_warning(&self) -> Option<String> {
+        (self.pebble_agrees() == Some(false)).then(|| {
+            format!(
+                "the rigid clusters come from the pebble game, whose generic rank {} is above \
+                 the exact rank {} of this geometry: the clusters may join disks that are not \
+                 rigid together",
+                self.pebble_rank, self.rank
+            )
+        })
+    }
+
     /// The verdict of the count.
     pub fn verdict(&self) -> Verdict {
         match (self.floppy_modes > 0, self.self_stress_states > 0) {

@@ -415,14 +415,7 @@ pub fn draw(pile: &Pile, params: &DrawParams) -> Result<Drawing, DrawError> {
             let report = count(pile, &cp).map_err(DrawError::Count)?;
             let r = &report.rigidity;
             warnings.extend(r.generic_warning());
-            if r.pebble_agrees() == Some(false) {
-                warnings.push(format!(
-                    "the rigid clusters come from the pebble game, whose generic rank {} is \
-                     above the exact rank {} of this geometry: the clusters may join disks that \
-                     are not rigid together",
-                    r.pebble_rank, r.rank
-                ));
-            }
+            warnings.extend(r.clusters_warning());
             kinds::clusters_panel(pile, &net, &report, title)
         }
         What::Response => {
