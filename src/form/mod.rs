@@ -237,7 +237,7 @@ fn run<F: FrictionModel, I: Integrator>(
         }
         match newton(&sys, floor, &params) {
             Ok((done, outcome)) => {
-                let mut run = RunInfo {
+                let run = RunInfo {
                     steps: summary.steps,
                     time: summary.time,
                     dt: mean_dt,
@@ -258,20 +258,23 @@ fn run<F: FrictionModel, I: Integrator>(
                         retries,
                     }),
                 };
+                let mut pile = freeze(&done, floor, origin(run));
                 // What the written coordinates hold: the balance Newton
                 // found, up to their rounding to doubles (k_n ulp(x)).
-                let stored = stored_imbalance(&freeze(&done, floor, origin(run.clone())));
-                if let Some(f) = &mut run.finish {
-                    f.stored_imbalance = stored;
-                }
-                if let Some(e) = stored {
-                    run.stop_rule.push_str(&format!(
-                        " (in the displacements Newton solved for; the written coordinates, \
-                         rounded to doubles, hold it to {e:.1e} m0 g)"
-                    ));
+                let stored = stored_imbalance(&pile);
+                if let Origin::Settled { run, .. } = &mut pile.origin {
+                    if let Some(f) = &mut run.finish {
+                        f.stored_imbalance = stored;
+                    }
+                    if let Some(e) = stored {
+                        run.stop_rule.push_str(&format!(
+                            " (in the displacements Newton solved for; the written \
+                             coordinates, rounded to doubles, hold it to {e:.1e} m0 g)"
+                        ));
+                    }
                 }
                 return Ok(Settled {
-                    pile: freeze(&done, floor, origin(run)),
+                    pile,
                     rebuilds: sys.rebuilds,
                 });
             }
