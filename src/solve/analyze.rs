@@ -213,13 +213,33 @@ pub fn analyze_ordered(
 
 /// A digest of a sparsity pattern (the dimensions, and each column's row
 /// indices), so a factorization can refuse a matrix whose pattern is not
-/// the one analysed. Compared within one process only (std's hasher).
+/// the one analysed. Compared within one process only; a guard against a
+/// mix-up, not against an adversary: four independent multiply-rotate
+/// lanes (so the pass runs at memory speed, about 0.05 s for the 6e7
+/// entries of a 3e6-dof K), each column's length mixed in.
 pub fn pattern_digest(a: faer::sparse::SymbolicSparseColMatRef<'_, usize>) -> u64 {
-    use std::hash::{Hash, Hasher};
-    let mut h = std::hash::DefaultHasher::new();
-    (a.nrows(), a.ncols()).hash(&mut h);
+    const K: u64 = 0x9E37_79B9_7F4A_7C15;
+    let mix = |h: u64, x: usize| (h ^ x as u64).wrapping_mul(K).rotate_left(29);
+    let mut lanes = [
+        a.nrows() as u64,
+        a.ncols() as u64,
+        0x243F_6A88_85A3_08D3,
+        0x1319_8A2E_0370_7344,
+    ];
     for j in 0..a.ncols() {
-        a.row_idx_of_col_raw(j).hash(&mut h);
+        let rows = a.row_idx_of_col_raw(j);
+        lanes[0] = mix(lanes[0], rows.len());
+        let mut chunks = rows.chunks_exact(4);
+        for c in &mut chunks {
+            for (h, &i) in lanes.iter_mut().zip(c) {
+                *h = mix(*h, i);
+            }
+        }
+        for (h, &i) in lanes.iter_mut().skip(1).zip(chunks.remainder()) {
+            *h = mix(*h, i);
+        }
     }
-    h.finish()
+    lanes
+        .iter()
+        .fold(0u64, |acc, &h| mix(acc.rotate_left(17), h as usize))
 }

@@ -397,6 +397,63 @@ mod tests {
         SparseColMat::try_new_from_triplets(n, n, &t).unwrap()
     }
 
+    /// Same size and number of entries, one off-diagonal pair moved: the
+    /// factorization refuses the matrix for the analysis of the other.
+    #[test]
+    fn a_factorization_refuses_another_pattern() {
+        let a = sparse(
+            4,
+            &[
+                (0, 0, 4.0),
+                (1, 1, 4.0),
+                (2, 2, 4.0),
+                (3, 3, 4.0),
+                (1, 0, 1.0),
+                (0, 1, 1.0),
+            ],
+        );
+        let b = sparse(
+            4,
+            &[
+                (0, 0, 4.0),
+                (1, 1, 4.0),
+                (2, 2, 4.0),
+                (3, 3, 4.0),
+                (2, 0, 1.0),
+                (0, 2, 1.0),
+            ],
+        );
+        let an = analyze(a.as_ref(), Kind::Ldlt).unwrap();
+        assert!(factorize(&an, a.as_ref(), &SolveParams::default()).is_ok());
+        assert!(matches!(
+            factorize(&an, b.as_ref(), &SolveParams::default()),
+            Err(SolveError::Mismatch(_))
+        ));
+        // and digests of a few hundred random patterns of one size differ
+        let mut seen = std::collections::HashSet::new();
+        let mut state = 12345u64;
+        let mut next = |m: usize| {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (state >> 33) as usize % m
+        };
+        for _ in 0..300 {
+            let mut t: Vec<_> = (0..20).map(|i| (i, i, 1.0)).collect();
+            for _ in 0..30 {
+                t.push((next(20), next(20), 1.0));
+            }
+            let m = sparse(20, &t);
+            let d = pattern_digest(m.symbolic());
+            let rows: Vec<Vec<usize>> = (0..20)
+                .map(|j| m.symbolic().row_idx_of_col_raw(j).to_vec())
+                .collect();
+            seen.insert((d, rows));
+        }
+        let digests: std::collections::HashSet<u64> = seen.iter().map(|(d, _)| *d).collect();
+        assert_eq!(digests.len(), seen.len(), "two patterns share a digest");
+    }
+
     #[test]
     fn a_zero_diagonal_entry_is_no_zero_pivot() {
         // KKT [[2, 0, 1], [0, 2, 1], [1, 1, 0]], det -4: the pivots are

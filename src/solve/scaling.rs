@@ -54,18 +54,18 @@ pub fn equilibration(k: SparseColMatRef<'_, usize, Real>, symmetric: bool) -> Op
     // LAPACK's dgesvx also scales a matrix whose largest entry is near the
     // ends of the range (beyond 2^969, its 1 / (SAFMIN / EPS)), however
     // even its rows are: its factorization could over- or underflow
-    let mut top = NO_ENTRY;
-    for_each_entry(k, |_, _, e| top = top.max(e));
+    // NOTE: one pass over the entries decides for a well-scaled matrix
+    // (the common case, timed as part of the factorization)
+    let row_max = row_max_exponents(k);
+    let top = row_max.iter().copied().max().unwrap_or(NO_ENTRY);
     let extreme = top != NO_ENTRY && top.abs() > EXTREME;
     let s = if symmetric {
-        let d = ruiz(k, extreme)?;
+        let d = ruiz(k, extreme, &row_max)?;
         Scaling {
             row: d.clone(),
             col: d,
         }
     } else {
-        let mut row_max = vec![NO_ENTRY; n];
-        for_each_entry(k, |i, _, e| row_max[i] = row_max[i].max(e));
         let row: Vec<i32> = row_max.iter().map(|&m| inverse(m)).collect();
         let mut col_max = vec![NO_ENTRY; n];
         for_each_entry(k, |i, j, e| col_max[j] = col_max[j].max(e + row[i]));
@@ -86,16 +86,18 @@ pub const EXTREME: i32 = 969;
 
 /// Ruiz's symmetric scaling (exponents), `None` if the first pass
 /// already finds it within [`THRESHOLD`] (unless the entries are
-/// `extreme`).
-fn ruiz(k: SparseColMatRef<'_, usize, Real>, extreme: bool) -> Option<Vec<i32>> {
+/// `extreme`). `first` is the first pass's [`row_max_exponents`] of `k`.
+fn ruiz(k: SparseColMatRef<'_, usize, Real>, extreme: bool, first: &[i32]) -> Option<Vec<i32>> {
     let n = k.nrows();
     let mut d = vec![0i32; n];
-    let mut row_max = vec![NO_ENTRY; n];
+    let mut row_max = first.to_vec();
     for pass in 0..RUIZ_PASSES {
-        row_max.iter_mut().for_each(|m| *m = NO_ENTRY);
-        for_each_entry(k, |i, j, e| {
-            row_max[i] = row_max[i].max(e + d[i] + d[j]);
-        });
+        if pass > 0 {
+            row_max.iter_mut().for_each(|m| *m = NO_ENTRY);
+            for_each_entry(k, |i, j, e| {
+                row_max[i] = row_max[i].max(e + d[i] + d[j]);
+            });
+        }
         // 2^-round(m / 2): the inverse square root of the row's largest
         let step: Vec<i32> = row_max
             .iter()
@@ -168,6 +170,24 @@ fn pow2(e: i32) -> Real {
 fn min_max(v: &[i32]) -> (i32, i32) {
     v.iter()
         .fold((i32::MAX, i32::MIN), |(lo, hi), &x| (lo.min(x), hi.max(x)))
+}
+
+/// The largest [`exponent`] of each row's stored entries ([`NO_ENTRY`] for
+/// a row with no finite nonzero entry): the exponent of the row's
+/// largest finite $|k_{ij}|$, since [`exponent`] does not decrease with
+/// $|v|$, so one float maximum per entry instead of one exponent.
+fn row_max_exponents(k: SparseColMatRef<'_, usize, Real>) -> Vec<i32> {
+    let mut top = vec![0.0 as Real; k.nrows()];
+    for j in 0..k.ncols() {
+        for (&i, &v) in k.row_idx_of_col_raw(j).iter().zip(k.val_of_col(j)) {
+            let a = v.abs();
+            // NaN fails both comparisons, like an infinity the first
+            if a < Real::INFINITY && a > top[i] {
+                top[i] = a;
+            }
+        }
+    }
+    top.into_iter().map(exponent).collect()
 }
 
 /// `f(i, j, exponent(k_ij))` for every stored nonzero entry.
@@ -295,6 +315,37 @@ mod tests {
         let k = matrix(2, &[(0, 0, 2.0), (0, 1, 1.0), (1, 0, 1e-13), (1, 1, 3e-13)]);
         let s = equilibration(k.as_ref(), false).expect("badly scaled");
         assert!(s.row[1] - s.row[0] >= 40, "{s:?}");
+    }
+
+    /// The row maxima from one float maximum per entry are the maxima of
+    /// the entries' exponents, computed one by one (zeros, subnormals,
+    /// infinities and NaN among them).
+    #[test]
+    fn row_maxima_are_the_largest_exponents() {
+        let specials = [
+            0.0,
+            5e-324,
+            -3e-310,
+            1.0,
+            -1.41,
+            1.42,
+            1e300,
+            Real::INFINITY,
+            Real::NAN,
+        ];
+        let mut t = Vec::new();
+        for i in 0..6 {
+            for j in 0..6 {
+                let v = specials[(i * 7 + j * 5) % specials.len()] * if i == j { 3.0 } else { 1.0 };
+                t.push((i, j, v));
+            }
+        }
+        t.push((5, 0, 0.0));
+        let k = matrix(6, &t);
+        let mut brute = vec![NO_ENTRY; 6];
+        for_each_entry(k.as_ref(), |i, _, e| brute[i] = brute[i].max(e));
+        assert_eq!(row_max_exponents(k.as_ref()), brute);
+        assert!(brute.iter().any(|&e| e == exponent(1e300 * 3.0)));
     }
 
     /// The binary exponents of entries (subnormals too) and the two-step
