@@ -2179,3 +2179,35 @@ fn an_undamped_pile_is_refused_by_push() {
     let d = dir_with("push-undamped", "p.json", &text(&v));
     refuse(&d, &["push", "p.json"], &["gamma_n = 0", "never relaxes"]);
 }
+
+/// With `--format json`, a refusal is also one JSON object on stdout
+/// (`{"error": ...}`, the message stderr has), for every command that
+/// writes JSON, so a script reading stdout never parses an empty output.
+#[test]
+fn a_refusal_asked_for_json_is_json_on_stdout_too() {
+    let d = dir_with("json-error", "bad.json", "{\"version\": 2, \"width\": ");
+    for cmd in ["respond", "push", "count", "modes", "solve"] {
+        let file = if cmd == "solve" {
+            "bad.mtx"
+        } else {
+            "bad.json"
+        };
+        if cmd == "solve" {
+            d.write(
+                "bad.mtx",
+                "%%MatrixMarket matrix coordinate real general\n2 2 1\n1 1 x\n",
+            );
+        }
+        let o = d.run(&[cmd, file, "--format", "json"]);
+        assert_error(&o, &[file]);
+        let v: Value = serde_json::from_str(stdout(&o).trim())
+            .unwrap_or_else(|e| panic!("{cmd}: stdout is no JSON ({e}): {:?}", stdout(&o)));
+        let msg = v["error"].as_str().unwrap_or_else(|| panic!("{cmd}: {v}"));
+        assert!(msg.contains(file), "{cmd}: {msg}");
+        assert!(stderr(&o).contains(msg), "{cmd}: stderr lacks {msg:?}");
+        // and a table run keeps stdout empty on error
+        let o = d.run(&[cmd, file]);
+        assert_error(&o, &[file]);
+        assert_eq!(stdout(&o), "", "{cmd}");
+    }
+}

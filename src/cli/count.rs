@@ -52,6 +52,14 @@ pub struct Args {
     import: ImportArgs,
 }
 
+impl Args {
+    /// Whether the output asked for is JSON (an error is then printed as
+    /// JSON on stdout too).
+    pub fn json(&self) -> bool {
+        matches!(self.format, Format::Json)
+    }
+}
+
 pub fn run(args: Args) -> Result<()> {
     let paths = piles_or_bundled(&args.piles)?;
     let params = CountParams {

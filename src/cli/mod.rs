@@ -86,6 +86,7 @@ pub fn run() -> i32 {
     // one thread per solve unless a command says otherwise (`solve
     // --threads`): studies run realizations in parallel already
     faer::set_global_parallelism(faer::Par::Seq);
+    let json = cli.command.json();
     let result = match cli.command {
         Command::Settle(a) => settle::run(a),
         Command::Info(a) => info::run(a),
@@ -106,8 +107,27 @@ pub fn run() -> i32 {
             if is_broken_pipe(&e) {
                 return 0;
             }
-            say!("error: {}", error_message(&e));
+            let msg = error_message(&e);
+            say!("error: {msg}");
+            if json {
+                // a script reading the JSON on stdout gets the error there
+                println!("{}", serde_json::json!({ "error": msg }));
+            }
             1
+        }
+    }
+}
+
+impl Command {
+    /// Whether the command was asked for JSON output (`--format json`).
+    fn json(&self) -> bool {
+        match self {
+            Command::Respond(a) => a.json(),
+            Command::Push(a) => a.json(),
+            Command::Count(a) => a.json(),
+            Command::Solve(a) => a.json(),
+            Command::Modes(a) => a.json(),
+            _ => false,
         }
     }
 }

@@ -35,6 +35,14 @@ pub struct Args {
     import: ImportArgs,
 }
 
+impl Args {
+    /// Whether the output asked for is JSON (an error is then printed as
+    /// JSON on stdout too).
+    pub fn json(&self) -> bool {
+        matches!(self.format, Format::Json)
+    }
+}
+
 pub fn run(args: Args) -> Result<()> {
     let path = pile_or_default(&args.pile);
     let loaded = load_pile_with(&path, &args.import).with_context(|| {

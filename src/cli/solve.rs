@@ -34,6 +34,14 @@ pub struct Args {
     out: Option<PathBuf>,
 }
 
+impl Args {
+    /// Whether the output asked for is JSON (an error is then printed as
+    /// JSON on stdout too).
+    pub fn json(&self) -> bool {
+        matches!(self.format, Format::Json)
+    }
+}
+
 pub fn run(args: Args) -> Result<()> {
     let params = MtxSolveParams {
         solve: SolveParams {
