@@ -738,3 +738,26 @@ fn a_figure_no_pile_has_is_missing_in_the_group_statistics() {
     let row = groups.lines().find(|l| l.contains(",z_bulk,")).unwrap();
     assert!(row.ends_with(",z_bulk,,"), "{row}");
 }
+
+/// Two files holding the same disks (a copy under another name) are
+/// counted, with a warning naming both that the group statistics count
+/// the pile twice; distinct piles raise no such warning.
+#[test]
+fn two_files_of_the_same_pile_are_warned_about() {
+    let d = Dir::new("count-duplicates");
+    let piles = random_piles();
+    write_pile_file(&d, "a.json", &piles[0]);
+    write_pile_file(&d, "copy.json", &piles[0]);
+    write_pile_file(&d, "b.json", &piles[1]);
+    let o = d.run(&["count", "a.json", "b.json", "copy.json"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let err = stderr(&o);
+    assert!(
+        err.contains("copy.json holds the same disks as a.json"),
+        "{err}"
+    );
+    assert_eq!(err.matches("holds the same disks").count(), 1, "{err}");
+    let o = d.run(&["count", "a.json", "b.json"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(!stderr(&o).contains("same disks"), "{}", stderr(&o));
+}

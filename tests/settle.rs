@@ -256,3 +256,36 @@ fn stiff_viscous_scenes_are_bounded_by_the_step_they_take() {
     let o = d.run(&[&base[..], &["--friction", "infinite", "-o", "q.json"]].concat());
     assert_error(&o, &["max_time", "integration steps"]);
 }
+
+/// `--finish-from` with `--finish none` has nothing to start: the settle
+/// runs, says so in a note, and records no finish; with the finish on,
+/// no note.
+#[test]
+fn finish_from_without_a_finish_is_noted() {
+    let d = Dir::new("settle-finish-from-note");
+    let base = [
+        "settle", "--n", "12", "--width", "4", "--kn", "1e3", "--seed", "2",
+    ];
+    let o = d.run(
+        &[
+            &base[..],
+            &["--finish", "none", "--finish-from", "1e-6", "-o", "a.json"],
+        ]
+        .concat(),
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("note: --finish-from is not used"),
+        "{}",
+        stderr(&o)
+    );
+    let p = isopile::pile::read_pile(std::fs::File::open(d.join("a.json")).unwrap()).unwrap();
+    assert!(p.run().unwrap().finish.is_none());
+    let o = d.run(&[&base[..], &["--finish-from", "1e-6", "-o", "b.json"]].concat());
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(
+        !stderr(&o).contains("--finish-from is not used"),
+        "{}",
+        stderr(&o)
+    );
+}

@@ -285,7 +285,8 @@ impl Pile {
     }
 
     /// Coordination number $z = (2 N_{mm} + N_{mf}) / N$ of the stored contacts
-    /// (rattlers included).
+    /// (rattlers included); NaN for a pile with no mobile disk (which no
+    /// reader accepts: [`crate::pile::check`]).
     pub fn coordination(&self) -> Real {
         let n_mf = self.contacts.iter().filter(|c| c.floor).count();
         let n_mm = self.contacts.len() - n_mf;

@@ -331,7 +331,9 @@ pub fn center_site(pile: &Pile) -> u32 {
     center_site_of(&pile.floor, pile.width)
 }
 
-/// [`center_site`] of a floor `floor` on a strip of width `width` (sigma0).
+/// [`center_site`] of a floor `floor` on a strip of width `width` (sigma0);
+/// 0 for an empty floor, which has no site ([`sites`] refuses it, and no
+/// reader accepts a pile without a floor).
 pub fn center_site_of(floor: &[Disk], width: Real) -> u32 {
     let mid = 0.5 * width;
     let mut best = (Real::INFINITY, 0u32);
