@@ -111,7 +111,9 @@ pub fn run() -> i32 {
             say!("error: {msg}");
             if json {
                 // a script reading the JSON on stdout gets the error there
-                println!("{}", serde_json::json!({ "error": msg }));
+                // (unless stdout is what failed: then stderr says so alone)
+                use std::io::Write;
+                let _ = writeln!(std::io::stdout(), "{}", serde_json::json!({ "error": msg }));
             }
             1
         }
