@@ -184,6 +184,38 @@ fn run(a: &SparseColMat<usize, f64>, config: &str) -> Result<(), Box<dyn std::er
     }
     let t_post = t0.elapsed().as_secs_f64();
 
+    // GROUPED=1: faer's whole symbolic analysis on this order against the
+    // grouped one `isopile solve` uses (same factor), alternately
+    if std::env::var("GROUPED").is_ok() {
+        use faer::sparse::linalg::cholesky::{
+            CholeskySymbolicParams, SymmetricOrdering, factorize_symbolic_cholesky,
+        };
+        for _ in 0..3 {
+            let t0 = Instant::now();
+            let f = factorize_symbolic_cholesky(
+                a.symbolic(),
+                Side::Lower,
+                SymmetricOrdering::Custom(faer::perm::PermRef::new_checked(&fwd, &inv, n)),
+                CholeskySymbolicParams::default(),
+            )?;
+            let t_faer = t0.elapsed().as_secs_f64();
+            let t0 = Instant::now();
+            let g = isopile::solve::symbolic::grouped(a.symbolic(), &c, &groups, 1.0)
+                .ok_or("no grouped analysis")?;
+            let t_grouped = t0.elapsed().as_secs_f64();
+            let t0 = Instant::now();
+            let tree = isopile::solve::symbolic::tree_and_counts(&c, &groups);
+            let t_tree = t0.elapsed().as_secs_f64();
+            println!(
+                "symbolic: faer {t_faer:.3} s, grouped {t_grouped:.3} s (its tree and counts \
+                 {t_tree:.3} s); storage {} and {}",
+                f.len_val(),
+                isopile::solve::symbolic::CholSymbolic::Grouped(g).len_val()
+            );
+            drop(tree);
+        }
+    }
+
     // faer's symbolic, piece by piece
     let t0 = Instant::now();
     let nnz = a.compute_nnz();

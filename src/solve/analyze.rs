@@ -7,11 +7,11 @@ use faer::Side;
 use faer::sparse::SparseColMatRef;
 use faer::sparse::linalg::SupernodalThreshold;
 use faer::sparse::linalg::cholesky::{
-    CholeskySymbolicParams, SymbolicCholesky, SymbolicCholeskyRaw, SymmetricOrdering,
-    factorize_symbolic_cholesky,
+    CholeskySymbolicParams, SymmetricOrdering, factorize_symbolic_cholesky,
 };
 use faer::sparse::linalg::solvers::SymbolicLu;
 
+use super::symbolic::{self, CholSymbolic, RawRef};
 use super::{Method, Ordering, SolveError, Supernodal, ordering};
 use crate::math::Real;
 
@@ -30,8 +30,8 @@ pub enum Analysis {
 
 /// The symbolic $LDL^\top$ of a symmetric $K$.
 pub struct LdltAnalysis {
-    /// faer's symbolic Cholesky (permutation, elimination tree, supernodes).
-    pub symbolic: SymbolicCholesky<usize>,
+    /// The symbolic Cholesky (permutation, elimination tree, supernodes).
+    pub symbolic: CholSymbolic,
     /// The fill-reducing ordering used (resolved: never `Auto`).
     pub ordering: Ordering,
     /// Wall time of the analysis.
@@ -62,7 +62,7 @@ impl Analysis {
     }
 
     /// The symbolic $LDL^\top$, if that is the method.
-    pub(super) fn chol(&self) -> Option<&SymbolicCholesky<usize>> {
+    pub(super) fn chol(&self) -> Option<&CholSymbolic> {
         match self {
             Analysis::Ldlt(a) => Some(&a.symbolic),
             Analysis::Lu(_) => None,
@@ -103,8 +103,8 @@ impl Analysis {
     pub fn kind(&self) -> &'static str {
         match self.chol() {
             Some(c) => match c.raw() {
-                SymbolicCholeskyRaw::Simplicial(_) => "simplicial",
-                SymbolicCholeskyRaw::Supernodal(_) => "supernodal",
+                RawRef::Simplicial(_) => "simplicial",
+                RawRef::Supernodal(_) => "supernodal",
             },
             None => "supernodal/simplicial (faer LU)",
         }
@@ -176,24 +176,38 @@ pub fn analyze_ordered(
             supernodal_flop_ratio_threshold: threshold,
             ..Default::default()
         };
+        let faer_custom = |fwd: &[usize]| {
+            let mut inv = vec![0; n];
+            for (step, &dof) in fwd.iter().enumerate() {
+                inv[dof] = step;
+            }
+            let perm = faer::perm::PermRef::new_checked(fwd, &inv, n);
+            factorize_symbolic_cholesky(
+                k.symbolic(),
+                Side::Lower,
+                SymmetricOrdering::Custom(perm),
+                sp,
+            )
+            .map(CholSymbolic::Faer)
+            .map_err(|e| faer_err(&e))
+        };
         let s = match ordering {
             Ordering::NestedDissection => {
-                let fwd = ordering::order(k.symbolic(), ordering)?;
-                let mut inv = vec![0; n];
-                for (step, &dof) in fwd.iter().enumerate() {
-                    inv[dof] = step;
+                let (c, groups) = ordering::nd_groups(k.symbolic())?;
+                // the tree and counts from the groups where the groups are
+                // exactly the pattern's (else faer's analysis of the dofs)
+                let grouped = (c.exact && supernodal != Supernodal::Never)
+                    .then(|| symbolic::grouped(k.symbolic(), &c, &groups, threshold.0))
+                    .flatten();
+                match grouped {
+                    Some(g) => CholSymbolic::Grouped(g),
+                    None => faer_custom(&ordering::expand(&c, &groups))?,
                 }
-                let perm = faer::perm::PermRef::new_checked(&fwd, &inv, n);
-                factorize_symbolic_cholesky(
-                    k.symbolic(),
-                    Side::Lower,
-                    SymmetricOrdering::Custom(perm),
-                    sp,
-                )
             }
-            _ => factorize_symbolic_cholesky(k.symbolic(), Side::Lower, SymmetricOrdering::Amd, sp),
-        }
-        .map_err(|e| faer_err(&e))?;
+            _ => factorize_symbolic_cholesky(k.symbolic(), Side::Lower, SymmetricOrdering::Amd, sp)
+                .map(CholSymbolic::Faer)
+                .map_err(|e| faer_err(&e))?,
+        };
         Ok(Analysis::Ldlt(LdltAnalysis {
             symbolic: s,
             ordering,

@@ -8,15 +8,15 @@ use faer::reborrow::ReborrowMut;
 use faer::sparse::SparseColMatRef;
 use faer::sparse::linalg::SupernodalThreshold;
 use faer::sparse::linalg::cholesky::{
-    LdltRef, LltRef, SymbolicCholesky, SymbolicCholeskyRaw, simplicial::SimplicialLdltRef,
-    supernodal::SupernodalLdltRef,
+    simplicial::SimplicialLdltRef, supernodal::SupernodalLdltRef,
 };
 use faer::sparse::linalg::lu::simplicial::SimplicialLu;
 use faer::sparse::linalg::lu::{LuSymbolicParams, factorize_symbolic_lu, simplicial};
 use faer::sparse::linalg::solvers::Lu;
-use faer::{Conj, MatMut, Par, Side};
+use faer::{Conj, MatMut, Par};
 
 use super::scaling::Scaling;
+use super::symbolic::{CholSymbolic, RawRef};
 
 use super::{
     Analysis, Cholesky, LuAnalysis, Method, OnZeroPivot, SolveError, SolveParams, Supernodal,
@@ -98,7 +98,7 @@ pub fn factorize<'a>(
 /// when that fails) $LDL^\top$ with its pivots read.
 fn factorize_ldlt<'a>(
     analysis: &'a Analysis,
-    sym: &SymbolicCholesky<usize>,
+    sym: &CholSymbolic,
     k: SparseColMatRef<'_, usize, Real>,
     params: &SolveParams,
 ) -> Result<Factor<'a>, SolveError> {
@@ -116,19 +116,7 @@ fn factorize_ldlt<'a>(
     };
     let mut l_values = vec![0.0; sym.len_val()];
     if params.cholesky == Cholesky::LltFirst {
-        let mut mem =
-            MemBuffer::new(sym.factorize_numeric_llt_scratch::<Real>(par, Default::default()));
-        let ok = sym
-            .factorize_numeric_llt::<Real>(
-                &mut l_values,
-                k,
-                Side::Lower,
-                Default::default(),
-                par,
-                MemStack::new(&mut mem),
-                Default::default(),
-            )
-            .is_ok();
+        let ok = sym.factorize_llt(&mut l_values, k, par);
         // NOTE: LL^T succeeds on a singular K whose last pivot is a
         // positive round-off (1e-17 of the diagonal): its pivots l_kk^2
         // are read like those of LDL^T, and a zero one sends K to LDL^T,
@@ -150,7 +138,7 @@ fn factorize_ldlt<'a>(
                 index.saturating_sub(1).min(n.saturating_sub(1))
             }
         };
-        let first = sym.perm().map(|p| p.arrays().0[step]).unwrap_or(step);
+        let first = sym.perm_fwd().map(|p| p[step]).unwrap_or(step);
         return Err(SolveError::Singular {
             count: 1,
             n,
@@ -311,23 +299,12 @@ pub(super) fn column_scale(k: SparseColMatRef<'_, usize, Real>) -> Vec<Real> {
 
 /// The numeric $LDL^\top$ of `k` into `l_values` (faer's, no pivoting).
 fn ldlt_numeric(
-    sym: &SymbolicCholesky<usize>,
+    sym: &CholSymbolic,
     l_values: &mut [Real],
     k: SparseColMatRef<'_, usize, Real>,
     par: Par,
 ) -> Result<(), faer::linalg::cholesky::ldlt::factor::LdltError> {
-    let mut mem =
-        MemBuffer::new(sym.factorize_numeric_ldlt_scratch::<Real>(par, Default::default()));
-    sym.factorize_numeric_ldlt::<Real>(
-        l_values,
-        k,
-        Side::Lower,
-        Default::default(),
-        par,
-        MemStack::new(&mut mem),
-        Default::default(),
-    )
-    .map(|_| ())
+    sym.factorize_ldlt(l_values, k, par)
 }
 
 /// A zero mode of a symmetric $K$ found from its first zero pivot.
@@ -354,14 +331,14 @@ pub struct NullVector {
 pub fn null_vector(k: SparseColMatRef<'_, usize, Real>, pivot_tol: Real) -> Option<NullVector> {
     let a = analyze_with(k, super::Kind::Ldlt, Supernodal::Never).ok()?;
     let sym = a.chol()?;
-    let SymbolicCholeskyRaw::Simplicial(ss) = sym.raw() else {
+    let RawRef::Simplicial(ss) = sym.raw() else {
         return None;
     };
     let mut l_values = vec![0.0; sym.len_val()];
     let res = ldlt_numeric(sym, &mut l_values, k, Par::Seq);
     let n = a.n();
-    let fwd: Vec<usize> = match sym.perm() {
-        Some(p) => p.arrays().0.to_vec(),
+    let fwd: Vec<usize> = match sym.perm_fwd() {
+        Some(p) => p.to_vec(),
         None => (0..n).collect(),
     };
     let diag = diagonal(k);
@@ -422,9 +399,9 @@ pub(super) fn mul_ref(k: SparseColMatRef<'_, usize, Real>, x: &[Real]) -> Vec<Re
 }
 
 /// The pivots $d_k$ of an $LDL^\top$ factor, in elimination order.
-pub(super) fn ldlt_pivots(sym: &SymbolicCholesky<usize>, l_values: &[Real]) -> Vec<Real> {
+pub(super) fn ldlt_pivots(sym: &CholSymbolic, l_values: &[Real]) -> Vec<Real> {
     match sym.raw() {
-        SymbolicCholeskyRaw::Simplicial(s) => {
+        RawRef::Simplicial(s) => {
             let l = SimplicialLdltRef::new(s, l_values);
             let (cp, ri) = (s.col_ptr(), s.row_idx());
             let vals = l.values();
@@ -439,7 +416,7 @@ pub(super) fn ldlt_pivots(sym: &SymbolicCholesky<usize>, l_values: &[Real]) -> V
                 })
                 .collect()
         }
-        SymbolicCholeskyRaw::Supernodal(s) => {
+        RawRef::Supernodal(s) => {
             let l = SupernodalLdltRef::new(s, l_values);
             let mut d = Vec::with_capacity(s.ncols());
             for sn in 0..s.n_supernodes() {
@@ -457,7 +434,7 @@ pub(super) fn ldlt_pivots(sym: &SymbolicCholesky<usize>, l_values: &[Real]) -> V
 /// The pivots of the factor in `l_values` judged against the columns of
 /// `k`: of $LDL^\top$, or of $LL^\top$ (`llt`: the pivots are $l_{kk}^2$).
 fn pivot_report(
-    sym: &SymbolicCholesky<usize>,
+    sym: &CholSymbolic,
     l_values: &[Real],
     k: SparseColMatRef<'_, usize, Real>,
     tol: Real,
@@ -468,8 +445,8 @@ fn pivot_report(
         d.iter_mut().for_each(|v| *v *= *v);
     }
     let n = d.len();
-    let fwd: Vec<usize> = match sym.perm() {
-        Some(p) => p.arrays().0.to_vec(),
+    let fwd: Vec<usize> = match sym.perm_fwd() {
+        Some(p) => p.to_vec(),
         None => (0..n).collect(),
     };
     // NOTE: against the column's largest entry, not K_kk: a zero K_kk
@@ -555,14 +532,7 @@ impl Factor<'_> {
     fn solve_factored(&self, rhs: MatMut<'_, Real>) {
         let par = self.par;
         if let Some(sym) = self.analysis.chol() {
-            let mut mem = MemBuffer::new(sym.solve_in_place_scratch::<Real>(rhs.ncols(), par));
-            if self.llt {
-                let llt = LltRef::new(sym, &self.l_values);
-                llt.solve_in_place_with_conj(Conj::No, rhs, par, MemStack::new(&mut mem));
-            } else {
-                let ldlt = LdltRef::new(sym, &self.l_values);
-                ldlt.solve_in_place_with_conj(Conj::No, rhs, par, MemStack::new(&mut mem));
-            }
+            sym.solve_in_place(self.llt, &self.l_values, rhs, par);
         } else {
             use faer::linalg::solvers::SolveCore;
             self.lu

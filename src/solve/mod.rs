@@ -31,6 +31,7 @@ mod mtx_solve;
 pub mod ordering;
 mod refine;
 pub mod scaling;
+pub mod symbolic;
 pub use analyze::{
     Analysis, Kind, LdltAnalysis, LuAnalysis, analyze, analyze_ordered, analyze_with,
     pattern_digest,

@@ -101,6 +101,10 @@ pub struct Compressed {
     pub ptr: Vec<usize>,
     /// Adjacent groups, sorted within each group.
     pub idx: Vec<usize>,
+    /// Whether the graph is that of the pattern of $A$ itself (symmetric,
+    /// with its diagonal: every column of a group holds exactly the columns
+    /// of the groups adjacent to it and its own), not of $A + A^\top$.
+    pub exact: bool,
 }
 
 impl Compressed {
@@ -178,6 +182,7 @@ fn compress_general(a: SymbolicSparseColMatRef<'_, usize>) -> Compressed {
             start: vec![0],
             ptr: vec![0],
             idx: Vec::new(),
+            exact: false,
         };
     }
     let (ptr, idx) = symmetric_pattern(a);
@@ -213,6 +218,7 @@ fn compress_general(a: SymbolicSparseColMatRef<'_, usize>) -> Compressed {
         start,
         ptr: gptr,
         idx: gidx,
+        exact: false,
     }
 }
 
@@ -280,11 +286,16 @@ fn compress_symmetric(a: SymbolicSparseColMatRef<'_, usize>) -> Option<Compresse
             return None;
         }
     }
-    Some(Compressed { start, ptr, idx })
+    Some(Compressed {
+        start,
+        ptr,
+        idx,
+        exact: true,
+    })
 }
 
 /// Expand an order of the groups into an order of the columns.
-fn expand(c: &Compressed, group_order: &[usize]) -> Vec<usize> {
+pub fn expand(c: &Compressed, group_order: &[usize]) -> Vec<usize> {
     let mut fwd = Vec::with_capacity(*c.start.last().unwrap_or(&0));
     for &g in group_order {
         fwd.extend(c.start[g]..c.start[g + 1]);
@@ -303,12 +314,25 @@ pub fn order(
     if n == 0 {
         return Ok(Vec::new());
     }
-    let c = compress(a);
-    let groups = match ordering.resolve(n) {
-        Ordering::NestedDissection => metis_order(&c)?,
-        _ => amd_order(&c)?,
+    let (c, groups) = match ordering.resolve(n) {
+        Ordering::NestedDissection => nd_groups(a)?,
+        _ => {
+            let c = compress(a);
+            let groups = amd_order(&c)?;
+            (c, groups)
+        }
     };
     Ok(expand(&c, &groups))
+}
+
+/// The compressed graph of `a` and the nested-dissection order of its
+/// groups ([`metis_order`], postordered), before [`expand`].
+pub fn nd_groups(
+    a: SymbolicSparseColMatRef<'_, usize>,
+) -> Result<(Compressed, Vec<usize>), OrderingError> {
+    let c = compress(a);
+    let groups = metis_order(&c)?;
+    Ok((c, groups))
 }
 
 /// AMD (faer) on the compressed graph.
@@ -480,6 +504,7 @@ pub fn dissect_with(
                     start: Vec::new(),
                     ptr: xadj,
                     idx: adj,
+                    exact: false,
                 };
                 let perm = amd_graph(m, &sub)?;
                 for (k, &p) in perm.iter().enumerate() {
