@@ -115,6 +115,7 @@ fn factorize_ldlt<'a>(
         scaling: None,
     };
     let mut l_values = vec![0.0; sym.len_val()];
+    super::symbolic::populate(&mut l_values);
     if params.cholesky == Cholesky::LltFirst {
         let ok = sym.factorize_llt(&mut l_values, k, par);
         // NOTE: LL^T succeeds on a singular K whose last pivot is a

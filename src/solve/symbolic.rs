@@ -109,6 +109,8 @@ impl CholSymbolic {
         let mut col_ptr = vec![0usize; n + 1];
         let mut row_idx = vec![0usize; g.a_nnz];
         let mut values = vec![0.0; g.a_nnz];
+        populate(&mut row_idx);
+        populate(&mut values);
         let mut mem = MemBuffer::new(faer::sparse::utils::permute_self_adjoint_scratch::<usize>(
             n,
         ));
@@ -261,6 +263,36 @@ impl CholSymbolic {
             }
         }
     }
+}
+
+/// Map the pages of `v` now, in one call (Linux's `MADV_POPULATE_WRITE`,
+/// since 5.14), rather than one page fault per 4 KiB page when they are
+/// first written: 3.2 GB (the factor of the frictional 3e6 matrix) took
+/// 1.1 s against 1.5 s on a quiet benchmark machine, and on a loaded one
+/// the numeric factorization of that matrix took 1.8 s less on average
+/// over six pairs (from 4.4 s less to 1.1 s more; set
+/// `ISOPILE_NO_POPULATE` to compare). Contents are kept; only for 64 MiB
+/// and more; where the call is not there, nothing changes.
+pub fn populate<T>(v: &mut [T]) {
+    let bytes = std::mem::size_of_val(v);
+    #[cfg(target_os = "linux")]
+    if bytes >= 1 << 26 && std::env::var_os("ISOPILE_NO_POPULATE").is_none() {
+        const PAGE: usize = 4096;
+        let start = v.as_mut_ptr() as usize;
+        let (a, b) = (
+            (start + PAGE - 1) & !(PAGE - 1),
+            (start + bytes) & !(PAGE - 1),
+        );
+        if b > a {
+            // SAFETY: [a, b) lies inside `v`, which we hold mutably;
+            // populating maps the pages and keeps every byte as it is; a
+            // failure (an older kernel) changes nothing
+            unsafe {
+                libc::madvise(a as *mut libc::c_void, b - a, libc::MADV_POPULATE_WRITE);
+            }
+        }
+    }
+    let _ = bytes;
 }
 
 /// faer's `CHOLESKY_SUPERNODAL_RATIO_FACTOR` (private there): the
