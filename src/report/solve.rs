@@ -40,6 +40,7 @@ pub fn solve_json(w: &mut impl Write, matrix: &Path, threads: u32, s: &MtxSolve)
         // LU knows no inertia
         "negative_pivots": (s.method == Method::Ldlt).then_some(s.pivots.n_negative),
         "error_vs_ones": s.error_vs_ones,
+        "duplicates_summed": s.duplicates_summed,
     });
     serde_json::to_writer_pretty(&mut *w, &v)?;
     writeln!(w)?;
@@ -111,6 +112,19 @@ pub fn solve_table(w: &mut impl Write, matrix: &Path, s: &MtxSolve) -> Result<()
     }
     if let Some(e) = s.error_vs_ones {
         writeln!(w, "rhs                b = A 1; max |x - 1| = {e:.3e}")?;
+    }
+    if s.duplicates_summed > 0 {
+        writeln!(
+            w,
+            "note               {} stored {} of A repeat{} a position listed before, summed into it",
+            s.duplicates_summed,
+            if s.duplicates_summed == 1 {
+                "entry"
+            } else {
+                "entries"
+            },
+            if s.duplicates_summed == 1 { "s" } else { "" }
+        )?;
     }
     if s.pivots.n_negative > 0 {
         writeln!(

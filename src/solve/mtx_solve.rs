@@ -111,6 +111,10 @@ pub struct MtxSolve {
     pub error_vs_ones: Option<Real>,
     /// The solution, one column per right-hand side.
     pub x: Mat<Real>,
+    /// Stored entries of $A$ (both triangles) at a position listed
+    /// before, summed into it (as scipy and CHOLMOD do): 0 for a file that
+    /// lists each position once.
+    pub duplicates_summed: usize,
 }
 
 impl MtxSolve {
@@ -307,7 +311,24 @@ fn to_csc(
         .collect();
     let a = SparseColMat::try_new_from_triplets(n, n, &trip)
         .map_err(|e| invalid(format!("building the sparse matrix: {e:?}")))?;
+    drop(trip);
     let ar = a.as_ref();
+    // every value read is finite; a sum of duplicates can overflow
+    for j in 0..n {
+        let rows = ar.row_idx_of_col_raw(j);
+        if let Some((&i, v)) = rows
+            .iter()
+            .zip(ar.val_of_col(j))
+            .find(|(_, v)| !v.is_finite())
+        {
+            return Err(invalid(format!(
+                "entry ({}, {}) is {v} after its duplicates are summed (they overflow the range \
+                 of doubles)",
+                i + 1,
+                j + 1
+            )));
+        }
+    }
     // rows and columns with no entry, or with only zeros (explicit zeros,
     // or duplicates that cancel: 1 and -1 listed at one position)
     let mut row_seen = vec![false; n];
@@ -397,6 +418,13 @@ fn compensated_residuals(
 /// different matrix.
 pub const SYMMETRY_TOL: Real = 1e-13;
 
+/// At most this many right-hand sides in one `--rhs` file.
+pub const MAX_RHS_COLUMNS: usize = 4096;
+
+/// At most this many values (rows x right-hand sides, 1 GiB of doubles) in
+/// a sparse `--rhs` file's dense block, checked before it is allocated.
+pub const MAX_RHS_ENTRIES: usize = 1 << 27;
+
 /// A solution whose forward error bound reaches this is refused: it has no
 /// correct digit somewhere.
 pub const MAX_FORWARD_ERROR: Real = 1.0;
@@ -441,6 +469,7 @@ pub fn solve_matrix_market(
         },
     };
     let (k, symmetric) = to_csc(&m, a)?;
+    let duplicates_summed = m.entries.len().saturating_sub(k.compute_nnz());
     drop(m);
     let n = k.nrows();
     let (b, source) = match rhs {
@@ -468,12 +497,22 @@ pub fn solve_matrix_market(
                             a.display()
                         )));
                     }
-                    // NOTE: a dense n x ncols block; ncols is bounded so a
-                    // header cannot ask for an arbitrary allocation
-                    if s.ncols > 4096 {
+                    // NOTE: a dense n x ncols block (and a few copies of
+                    // it in the solve); bounded so a header cannot ask for
+                    // an arbitrary allocation
+                    if s.ncols > MAX_RHS_COLUMNS {
                         return Err(invalid(format!(
-                            "{} right-hand sides; at most 4096 are accepted",
+                            "{} right-hand sides; at most {MAX_RHS_COLUMNS} are accepted",
                             s.ncols
+                        )));
+                    }
+                    if n.saturating_mul(s.ncols) > MAX_RHS_ENTRIES {
+                        return Err(invalid(format!(
+                            "{} right-hand sides of {n} rows make a dense block of {:.2e} \
+                             values; at most {MAX_RHS_ENTRIES} (2^27) are accepted (solve \
+                             fewer columns at a time)",
+                            s.ncols,
+                            n as f64 * s.ncols as f64
                         )));
                     }
                     let mut b = Mat::zeros(n, s.ncols);
@@ -483,6 +522,18 @@ pub fn solve_matrix_market(
                     b
                 }
             };
+            // every value read is finite; a sum of duplicates can overflow
+            for j in 0..b.ncols() {
+                if let Some(i) = b.col(j).iter().position(|v| !v.is_finite()) {
+                    return Err(invalid(format!(
+                        "entry ({}, {}) of the right-hand side is {} after its duplicates are \
+                         summed (they overflow the range of doubles)",
+                        i + 1,
+                        j + 1,
+                        b[(i, j)]
+                    )));
+                }
+            }
             if b.ncols() == 0 {
                 return Err(invalid(
                     "the right-hand side has no columns: nothing to solve".into(),
@@ -605,6 +656,7 @@ pub fn solve_matrix_market(
         rhs: source,
         error_vs_ones,
         x: sol.x,
+        duplicates_summed,
     })
 }
 
