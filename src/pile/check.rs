@@ -605,6 +605,16 @@ fn check_fields(p: &Pile, name: &dyn DiskNames) -> Result<(), PileError> {
             if !v.is_finite() {
                 return Err(invalid(format!("contacts[{k}].{f}"), v, "must be finite"));
             }
+            if v.abs() > MAX_COORDINATE {
+                return Err(invalid(
+                    format!("contacts[{k}].{f}"),
+                    v,
+                    format!(
+                        "must be at most {MAX_COORDINATE:e} sigma0 in magnitude, as a coordinate \
+                         (a length of a million disk diameters is a unit mistake)"
+                    ),
+                ));
+            }
         }
     }
     Ok(())

@@ -580,8 +580,23 @@ fn read_dump(
                 .is_some_and(|l| l.trim_start().starts_with(tag))
         })
     };
+    // a frame of a dump of several that lacks a section was cut short (a
+    // run stopped while writing it), not a file of another kind
+    let cut = |tag: &str| {
+        ImportError::Content(format!(
+            "frame {} of {nf} (timestep {}, from line {}) has no `{tag}` line: it was cut short; \
+             choose a whole frame with --frame N",
+            k + 1,
+            fr.timestep,
+            fr.start + 1
+        ))
+    };
     let n_at = find("ITEM: NUMBER OF ATOMS").ok_or_else(|| {
-        ImportError::Content("no `ITEM: NUMBER OF ATOMS` line: not a LAMMPS text dump".into())
+        if nf > 1 {
+            cut("ITEM: NUMBER OF ATOMS")
+        } else {
+            ImportError::Content("no `ITEM: NUMBER OF ATOMS` line: not a LAMMPS text dump".into())
+        }
     })?;
     let n = atom_count(
         n_at + 2,
@@ -594,8 +609,13 @@ fn read_dump(
             "the frame declares 0 atoms: an empty pile",
         ));
     }
-    let b_at = find("ITEM: BOX BOUNDS")
-        .ok_or_else(|| ImportError::Content("no `ITEM: BOX BOUNDS` line".into()))?;
+    let b_at = find("ITEM: BOX BOUNDS").ok_or_else(|| {
+        if nf > 1 {
+            cut("ITEM: BOX BOUNDS")
+        } else {
+            ImportError::Content("no `ITEM: BOX BOUNDS` line".into())
+        }
+    })?;
     let all_flags: Vec<&str> = lines[b_at].split_whitespace().skip(3).collect();
     let triclinic = all_flags
         .iter()
@@ -662,8 +682,25 @@ fn read_dump(
                 .collect()
         })
         .unwrap_or_default();
-    let a_at =
-        find("ITEM: ATOMS").ok_or_else(|| ImportError::Content("no `ITEM: ATOMS` line".into()))?;
+    // the y bounds: only scaled coordinates use them, but bounds that are
+    // not `ylo < yhi` are a damaged header
+    let y_bounds = match yb[..] {
+        [lo, hi, ..] if lo.is_finite() && hi.is_finite() && lo < hi => (lo, hi),
+        [lo, hi, ..] => {
+            return Err(line_err(
+                b_at + 3,
+                format!("the y bounds must be finite with ylo < yhi, got {lo:e} {hi:e}"),
+            ));
+        }
+        _ => return Err(line_err(b_at + 3, "expected `ylo yhi`")),
+    };
+    let a_at = find("ITEM: ATOMS").ok_or_else(|| {
+        if nf > 1 {
+            cut("ITEM: ATOMS")
+        } else {
+            ImportError::Content("no `ITEM: ATOMS` line".into())
+        }
+    })?;
     let cols: Vec<&str> = lines[a_at].split_whitespace().skip(2).collect();
     let col = |names: &[&str]| cols.iter().position(|c| names.contains(c));
     let need = |names: &[&str]| {
@@ -730,6 +767,7 @@ fn read_dump(
     let mut types = Vec::new();
     let mut labels = Vec::new();
     let mut checks = RowChecks::default();
+    let mut outside_y = OutsideY::default();
     for &i in &rows {
         let ln = i + 1;
         let f: Vec<&str> = lines[i].split_whitespace().collect();
@@ -758,12 +796,10 @@ fn read_dump(
             x -= xlo;
         }
         if scaled.1 {
-            let (lo, hi) = (
-                yb.first().copied().unwrap_or(0.0),
-                yb.get(1).copied().unwrap_or(1.0),
-            );
+            let (lo, hi) = y_bounds;
             y = lo + y * (hi - lo);
         }
+        outside_y.note(ln, y, y_bounds);
         let (c, cname, factor) = radius_col;
         let radius = factor * number(ln, cname, f[c])?;
         let mass = cm.map(|c| number(ln, "mass", f[c])).transpose()?;
@@ -785,7 +821,7 @@ fn read_dump(
             written: (written_magnitude(f[cx]) * if scaled.0 { width } else { 1.0 }).max(
                 written_magnitude(f[cy])
                     * if scaled.1 {
-                        yb.get(1).copied().unwrap_or(1.0) - yb.first().copied().unwrap_or(0.0)
+                        y_bounds.1 - y_bounds.0
                     } else {
                         1.0
                     },
@@ -806,8 +842,39 @@ fn read_dump(
         // both columns: the numbers select
         labels.clear();
     }
+    if let Some(w) = outside_y.warning(b_at + 3) {
+        notes.push(w);
+    }
     mark_floor(&mut raw, &types, &labels, &[], opts, "the LAMMPS dump")?;
     Ok((raw, width))
+}
+
+/// Atoms of a dump whose y lies outside the box's y bounds (beyond
+/// round-off): LAMMPS keeps every atom inside a fixed or shrink-wrapped
+/// box, so such rows are not what the box says.
+#[derive(Default)]
+struct OutsideY {
+    count: usize,
+    first: Option<(usize, Real)>,
+}
+
+impl OutsideY {
+    fn note(&mut self, line: usize, y: Real, (lo, hi): (Real, Real)) {
+        let slack = 1e-9 * (hi - lo).max(lo.abs()).max(hi.abs());
+        if y < lo - slack || y > hi + slack {
+            self.count += 1;
+            self.first.get_or_insert((line, y));
+        }
+    }
+
+    fn warning(&self, bounds_line: usize) -> Option<String> {
+        let (line, y) = self.first?;
+        Some(format!(
+            "{} atom(s) lie outside the box's y bounds (line {bounds_line}), the first on line \
+             {line} at y = {y}: the box is not the one the atoms were written in",
+            self.count
+        ))
+    }
 }
 
 /// Significant digits of a decimal number as written.
@@ -842,6 +909,7 @@ fn is_section(l: &str) -> bool {
 fn read_data(text: &str, opts: &ImportOptions) -> Result<(Vec<Raw>, Real), ImportError> {
     let lines: Vec<&str> = text.lines().collect();
     let mut n_line = None;
+    let mut types_line = None;
     let mut xb = None;
     // The header ends at the first section; the first line is a title.
     for (k, l) in lines.iter().enumerate().skip(1) {
@@ -851,6 +919,9 @@ fn read_data(text: &str, opts: &ImportOptions) -> Result<(Vec<Raw>, Real), Impor
         let f = strip(l);
         if f.len() == 2 && f[1] == "atoms" {
             n_line = Some((k + 1, f[0]));
+        }
+        if f.len() == 3 && f[1] == "atom" && f[2] == "types" {
+            types_line = Some((k + 1, integer(k + 1, "atom types", f[0])?));
         }
         if f.len() == 4 && f[2] == "xlo" && f[3] == "xhi" {
             xb = Some((k + 1, f[0], f[1]));
@@ -879,7 +950,7 @@ fn read_data(text: &str, opts: &ImportOptions) -> Result<(Vec<Raw>, Real), Impor
         .ok_or_else(|| ImportError::Content("no `Atoms` section".into()))?;
     let n = atom_count(nl, ns, lines.len() - a_at)?;
     // LAMMPS type labels (`write_data ... types labels`): `N label` lines
-    let mut label_map: Vec<(String, i64)> = Vec::new();
+    let mut label_map: Vec<(String, i64, usize)> = Vec::new();
     if let Some(l_at) = (1..lines.len())
         .find(|&k| lines[k].split('#').next().unwrap_or("").trim() == "Atom Type Labels")
     {
@@ -890,7 +961,25 @@ fn read_data(text: &str, opts: &ImportOptions) -> Result<(Vec<Raw>, Real), Impor
             let f = strip(line);
             match f[..] {
                 [] => {}
-                [t, label] => label_map.push((label.to_string(), integer(k + 1, "type", t)?)),
+                [t, label] => {
+                    let t = integer(k + 1, "type", t)?;
+                    if let Some((_, _, l0)) = label_map.iter().find(|(name, _, _)| name == label) {
+                        return Err(line_err(
+                            k + 1,
+                            format!(
+                                "type label {label:?} is given twice (line {l0} and here): \
+                                 which type it names is ambiguous"
+                            ),
+                        ));
+                    }
+                    if let Some((other, _, l0)) = label_map.iter().find(|(_, t0, _)| *t0 == t) {
+                        return Err(line_err(
+                            k + 1,
+                            format!("type {t} has two labels, {other:?} (line {l0}) and {label:?}"),
+                        ));
+                    }
+                    label_map.push((label.to_string(), t, k + 1));
+                }
                 _ => {
                     return Err(line_err(
                         k + 1,
@@ -959,10 +1048,19 @@ fn read_data(text: &str, opts: &ImportOptions) -> Result<(Vec<Raw>, Real), Impor
         }
         checks.id(ln, integer(ln, "id", f[0])?)?;
         // a type label stands for the number its section gives it
-        let ty = match label_map.iter().find(|(name, _)| name == f[1]) {
-            Some(&(_, t)) => t,
+        let ty = match label_map.iter().find(|(name, _, _)| name == f[1]) {
+            Some(&(_, t, _)) => t,
             None => integer(ln, "type", f[1])?,
         };
+        if let Some((tl, nt)) = types_line.filter(|&(_, nt)| !(1..=nt).contains(&ty)) {
+            return Err(line_err(
+                ln,
+                format!(
+                    "atom type {ty} lies outside the 1..={nt} atom types the header declares \
+                     (line {tl})"
+                ),
+            ));
+        }
         types.push(ty);
         let d = number(ln, "diameter", f[2])?;
         let rho = number(ln, "density", f[3])?;
@@ -986,6 +1084,7 @@ fn read_data(text: &str, opts: &ImportOptions) -> Result<(Vec<Raw>, Real), Impor
             written: written_magnitude(f[4]).max(written_magnitude(f[5])),
         });
     }
+    let label_map: Vec<(String, i64)> = label_map.into_iter().map(|(l, t, _)| (l, t)).collect();
     mark_floor(
         &mut raw,
         &types,
@@ -1161,7 +1260,15 @@ fn read_csv(text: &str, opts: &ImportOptions) -> Result<(Vec<Raw>, Real), Import
         let fixed = match c_fixed {
             Some(c) => match f(c).to_ascii_lowercase().as_str() {
                 "1" | "true" | "yes" | "t" => true,
-                "0" | "false" | "no" | "f" | "" => false,
+                "0" | "false" | "no" | "f" => false,
+                // NOTE: an empty cell is refused, not read as 0: a floor
+                // disk whose mark was lost would silently become mobile
+                "" => {
+                    return Err(line_err(
+                        ln,
+                        "column fixed is empty: expected 1/0 or true/false",
+                    ));
+                }
                 other => {
                     return Err(line_err(
                         ln,
