@@ -61,7 +61,8 @@ pub struct Args {
     /// else explicit]. Newtonian scenes use velocity Verlet.
     #[arg(long, value_enum)]
     integrator: Option<Integration>,
-    /// Local position error allowed per implicit step, sigma0 [default: 3e-4].
+    /// Local position error allowed per implicit step, sigma0, in [1e-8, 0.1]
+    /// [default: 3e-4].
     #[arg(long)]
     implicit_tol: Option<f64>,
     /// Output pile file.

@@ -71,6 +71,24 @@ pub enum SettleError {
         /// The scene's own stop threshold.
         stop_ke: Real,
     },
+    /// The adaptive implicit step cannot keep its local error below the
+    /// tolerance even at its smallest step (a tolerance far below what a
+    /// landing disk allows): it would crawl on at that step for ever.
+    #[error(
+        "the implicit step cannot meet implicit_tol = {tolerance:e} sigma0 at t = {time}: its \
+         local error is {error:.1e} sigma0 even at the smallest step, {dt_min:e}; raise \
+         --implicit-tol (default 3e-4) or use --integrator explicit"
+    )]
+    ToleranceUnreachable {
+        /// Simulated time.
+        time: Real,
+        /// The tolerance asked for, sigma0 per step.
+        tolerance: Real,
+        /// The local error at the smallest step, sigma0.
+        error: Real,
+        /// The smallest step.
+        dt_min: Real,
+    },
     /// The integration blew up.
     #[error(
         "the integration became unstable at t = {time} (disk {disk}: {what}); try a smaller --dt than {dt}"

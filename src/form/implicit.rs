@@ -925,7 +925,15 @@ pub fn settle_implicit<F: FrictionModel>(
             let (s, delta) = (step.state, step.delta);
             // local error: the change of the drift rate over the step
             let err = local_error(&s, &v_old, &w_old, dt);
-            if err > params.tolerance && dt > params.dt_min {
+            if err > params.tolerance && dt <= params.dt_min {
+                return Err(SettleError::ToleranceUnreachable {
+                    time,
+                    tolerance: params.tolerance,
+                    error: err,
+                    dt_min: params.dt_min,
+                });
+            }
+            if err > params.tolerance {
                 count(|c| c.rejected_error += 1);
                 // where a disk lands its drift rate jumps whatever the step, so
                 // the error is first order in dt there: shorten in proportion

@@ -273,6 +273,17 @@ pub enum SceneFileError {
         #[source]
         source: std::io::Error,
     },
+    /// The file holds no setting at all (empty, or only comments): a copy
+    /// that failed, most likely; to settle the defaults, give no scene.
+    #[error(
+        "scene file {} sets nothing (it is empty or holds only comments); give no scene file to \
+         settle the defaults",
+        path.display()
+    )]
+    Empty {
+        /// The file.
+        path: PathBuf,
+    },
     /// The file is no valid scene (TOML).
     #[error("reading scene file {}", path.display())]
     Toml {
@@ -291,10 +302,16 @@ pub fn read_scene(path: &Path) -> Result<Recipe, SceneFileError> {
         path: path.to_path_buf(),
         source,
     })?;
-    toml::from_str::<Recipe>(&text).map_err(|source| SceneFileError::Toml {
+    let recipe = toml::from_str::<Recipe>(&text).map_err(|source| SceneFileError::Toml {
         path: path.to_path_buf(),
         source,
-    })
+    })?;
+    if toml::from_str::<toml::Table>(&text).is_ok_and(|t| t.is_empty()) {
+        return Err(SceneFileError::Empty {
+            path: path.to_path_buf(),
+        });
+    }
+    Ok(recipe)
 }
 
 /// The directory of the bundled piles, `data/piles` of the source tree.

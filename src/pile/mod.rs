@@ -43,8 +43,8 @@ pub use recipe::Recipe;
 pub(crate) use scene::MIN_MASS;
 pub use scene::{
     DEFAULT_DRAG, DEFAULT_FINISH_FROM, DEFAULT_IMPLICIT_TOLERANCE, Dynamics, Finish,
-    IMPLICIT_MIN_K_N, Init, Integration, MAX_STEPS, Scene, SceneError, SettleParams, StopRule,
-    procedure_name,
+    IMPLICIT_MIN_K_N, Init, Integration, MAX_STEPS, MIN_IMPLICIT_TOLERANCE, Scene, SceneError,
+    SettleParams, StopRule, procedure_name,
 };
 pub use types::{Body, Contact, Disk, FinishInfo, Origin, Pile, RunInfo};
 

@@ -6,7 +6,8 @@ use serde::{Deserialize, Serialize};
 use super::check::{K_N_RANGE, MAX_COORDINATE, MAX_DISKS};
 use super::scene::{
     DEFAULT_DRAG, DEFAULT_FINISH_FROM, DEFAULT_IMPLICIT_TOLERANCE, Dynamics, Finish, Init,
-    Integration, MAX_STEPS, MIN_MASS, Scene, SceneError, SettleParams, StopRule, procedure_name,
+    Integration, MAX_STEPS, MIN_IMPLICIT_TOLERANCE, MIN_MASS, Scene, SceneError, SettleParams,
+    StopRule, procedure_name,
 };
 use crate::law::{ContactLaw, Friction};
 use crate::math::Real;
@@ -252,11 +253,15 @@ impl Recipe {
             }
         }
         if let Some(t) = self.implicit_tol {
-            if !(pos(t) && t <= 0.1) {
+            if !(MIN_IMPLICIT_TOLERANCE..=0.1).contains(&t) {
                 return bad(
                     "implicit_tol",
                     t,
-                    "must be positive and at most 0.1 sigma0 (a tenth of a disk per step)",
+                    format!(
+                        "must lie in [{MIN_IMPLICIT_TOLERANCE:e}, 0.1] sigma0 per step (below, \
+                         the adaptive step shrinks toward round-off where a disk lands and the \
+                         settle crawls; above, a tenth of a disk per step)"
+                    ),
                 );
             }
         }

@@ -172,6 +172,13 @@ pub const DEFAULT_FINISH_FROM: Real = 1e-9;
 /// about the same time.
 pub const DEFAULT_IMPLICIT_TOLERANCE: Real = 3e-4;
 
+/// Smallest [`SettleParams::implicit_tol`] a scene may ask for, sigma0 per
+/// step. The step follows a landing disk with a length in proportion to
+/// the tolerance, so the cost grows without bound as it falls: N = 10,
+/// L = 4, k_n = 1e5 settled in 0.3 s at 1e-8, 1.8 s at 1e-10, 21 s at
+/// 1e-12, and did not end at 1e-20.
+pub const MIN_IMPLICIT_TOLERANCE: Real = 1e-8;
+
 /// Default drag [`SettleParams::gamma`] of the viscous equation, 5
 /// m0 sqrt(g/sigma0) (paper Sec. 2).
 pub const DEFAULT_DRAG: Real = 5.0;

@@ -47,6 +47,14 @@ pub fn settle_preflight(output: &Path, csv: Option<&Path>) -> Result<()> {
                 p.file_name().map(|f| f.to_owned()),
             )
         };
+        // the pile file and the table directory under one name (a new
+        // name too: `-o D --csv D`)
+        if place(output) == place(dir) && place(output).0.is_some() {
+            return Err(WriteError::Twice {
+                path: output.to_path_buf(),
+                also: dir.to_path_buf(),
+            });
+        }
         for table in PILE_TABLES {
             let t = dir.join(table);
             if place(output) == place(&t) && place(output).0.is_some() {
