@@ -187,7 +187,38 @@ fn parse_failure(e: clap::Error) -> i32 {
         };
     }
     let _ = e.print();
+    if args_ask_json(std::env::args_os().skip(1)) {
+        // a script reading the JSON on stdout gets the usage error there
+        // too, as it gets every later one
+        let text = e.render().to_string();
+        let msg = text
+            .split("\n\n")
+            .next()
+            .unwrap_or_default()
+            .trim()
+            .trim_start_matches("error: ");
+        let _ = writeln!(std::io::stdout(), "{}", serde_json::json!({ "error": msg }));
+    }
     code
+}
+
+/// Whether a command line that did not parse asks a command with JSON
+/// output (`respond`, `push`, `count`, `modes`, `solve`) for it
+/// (`--format json` or `--format=json`).
+fn args_ask_json(args: impl Iterator<Item = std::ffi::OsString>) -> bool {
+    let args: Vec<_> = args.collect();
+    let command = args.iter().find(|a| !a.to_string_lossy().starts_with('-'));
+    let json_command = command.is_some_and(|c| {
+        matches!(
+            c.to_str(),
+            Some("respond" | "push" | "count" | "modes" | "solve")
+        )
+    });
+    json_command
+        && args.iter().enumerate().any(|(k, a)| {
+            a == "--format=json"
+                || (a == "--format" && args.get(k + 1).is_some_and(|v| v == "json"))
+        })
 }
 
 /// Whether a failure is a closed stdout (`| head`): any error of the chain

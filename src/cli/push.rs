@@ -11,6 +11,7 @@ use isopile::response::{MdCheckError, Prestress, Site, md_check};
 
 use super::args::{
     Format, ImportArgs, ModelArgs, load_pile_with, one_site, parse_site, pile_or_default,
+    warn_if_not_static,
 };
 use super::util::stdout;
 
@@ -95,9 +96,7 @@ pub fn run(args: Args) -> Result<()> {
     let loaded = load_pile_with(&path, &args.import)?;
     let pile = &loaded.pile;
     let eq = loaded.report.equilibrium;
-    if let Some(w) = loaded.static_warning() {
-        say!("warning: {w}");
-    }
+    warn_if_not_static(&path, &loaded);
     let site = one_site(
         pile,
         args.site,

@@ -64,14 +64,15 @@ pub fn run(args: Args) -> Result<()> {
         push: args.push,
     };
     params.validate()?;
-    if let Some(png) = &args.plot {
-        check_plot_path(png)?;
-    }
     if args.no_md {
         params.md_stop_ke.clear();
     }
     let path = pile_or_default(&args.pile);
     let loaded = load_pile_with(&path, &args.import)?;
+    // after the pile is read, so that a plot over it is refused too
+    if let Some(png) = &args.plot {
+        check_plot_path(png)?;
+    }
     warn_if_not_static(&path, &loaded);
     let pile = &loaded.pile;
     let site = one_site(

@@ -81,11 +81,9 @@ pub fn render_png(fig: &impl Figure) -> Result<Vec<u8>> {
     encode_png(&rgb, w, h)
 }
 
-/// Encode an RGB buffer (`3 w h` bytes, rows top to bottom) as a PNG:
-/// indexed (a palette) when it has at most 256 colours, else RGB; best
-/// zlib compression with adaptive row filters. Lossless either way; a
-/// pile picture of a few flat colours is 3 to 10 times smaller than the
-/// image crate's default encoding.
+/// Encode an RGB buffer (`3 w h` bytes, rows top to bottom) as a PNG
+/// ([`crate::report::encode_png`]: indexed when it has at most 256
+/// colours, else RGB; lossless, compressed hard).
 pub fn encode_png(rgb: &[u8], w: u32, h: u32) -> Result<Vec<u8>> {
     if rgb.len() != w as usize * h as usize * 3 {
         return Err(DrawError::Buffer {
@@ -94,47 +92,7 @@ pub fn encode_png(rgb: &[u8], w: u32, h: u32) -> Result<Vec<u8>> {
             h,
         });
     }
-    let mut palette: std::collections::HashMap<[u8; 3], u8> = Default::default();
-    let mut indices = Vec::with_capacity(rgb.len() / 3);
-    for p in rgb.chunks_exact(3) {
-        let c = [p[0], p[1], p[2]];
-        let next = palette.len();
-        match palette.get(&c) {
-            Some(&k) => indices.push(k),
-            None if next < 256 => {
-                palette.insert(c, next as u8);
-                indices.push(next as u8);
-            }
-            None => {
-                indices.clear();
-                break;
-            }
-        }
-    }
-    let mut out = Vec::new();
-    {
-        let mut enc = png::Encoder::new(&mut out, w, h);
-        enc.set_depth(png::BitDepth::Eight);
-        enc.set_compression(png::Compression::Best);
-        let data = if indices.is_empty() {
-            enc.set_color(png::ColorType::Rgb);
-            enc.set_adaptive_filter(png::AdaptiveFilterType::Adaptive);
-            rgb
-        } else {
-            let mut table = vec![0u8; 3 * palette.len()];
-            for (c, &k) in &palette {
-                table[3 * k as usize..3 * k as usize + 3].copy_from_slice(c);
-            }
-            enc.set_color(png::ColorType::Indexed);
-            enc.set_palette(table);
-            enc.set_filter(png::FilterType::NoFilter);
-            &indices
-        };
-        let mut writer = enc.write_header()?;
-        writer.write_image_data(data)?;
-        writer.finish()?;
-    }
-    Ok(out)
+    Ok(crate::report::encode_png(rgb, w, h)?)
 }
 
 /// Draw `fig` as the file `path`, PNG or SVG as `format` says, atomically.

@@ -130,6 +130,13 @@ fn stream_of(p: &Path) -> Option<i32> {
     }
 }
 
+/// Check now, before the work that makes it, that `path` can be written
+/// as an output: what [`write_atomic`] refuses (a directory, a missing
+/// directory, a socket, a file this process has read) is refused here.
+pub fn check_output_path(path: &Path) -> Result<()> {
+    resolve(path).map(|_| ())
+}
+
 /// Resolve `path` to what it names, following symbolic links (at most 40,
 /// as the kernel does).
 fn resolve(path: &Path) -> Result<Target> {

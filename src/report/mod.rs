@@ -15,6 +15,7 @@ mod font;
 mod modes;
 mod mtx;
 mod pile;
+mod png;
 mod push;
 mod response;
 mod settle;
@@ -23,7 +24,8 @@ mod tradeoff;
 mod vtk;
 
 pub use atomic::{
-    OutputSet, names_stdout, remove_stale_temps, stdout_is_output, write_atomic, write_atomic_path,
+    OutputSet, check_output_path, names_stdout, remove_stale_temps, stdout_is_output, write_atomic,
+    write_atomic_path,
 };
 pub use count::{Counted, count_json, count_table, write_count_csv, write_count_files};
 pub use error::{BoxError, WriteError};
@@ -31,6 +33,7 @@ pub use font::register_font;
 pub use modes::{modes_json, modes_table, write_modes};
 pub use mtx::{write_mtx, write_mtx_dense, write_mtx_vector, write_system};
 pub use pile::{PILE_TABLES, import_summary, info_table, stage_pile_csv, stage_response_vtp};
+pub use png::encode_png;
 pub use push::{PushReport, push_json, push_table};
 pub use response::{response_json, response_notes, response_table, write_response_files};
 pub use settle::{settle_preflight, settle_progress, settle_summary, write_settled};

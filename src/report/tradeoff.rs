@@ -9,7 +9,7 @@ use super::WriteError;
 type Result<T, E = WriteError> = std::result::Result<T, E>;
 use plotters::prelude::*;
 
-use super::{register_font, write_atomic_path};
+use super::{encode_png, register_font, write_atomic};
 use crate::math::Real;
 use crate::pile::{Finish, Pile};
 use crate::response::{SettleRow, TradeoffRow};
@@ -98,7 +98,8 @@ pub fn tradeoff_settle_row(
 }
 
 /// Before any work: the plot `png` of `isopile tradeoff --plot` must be a
-/// `.png` name in a directory that exists.
+/// `.png` name in a directory that exists, and a path [`super::check_output_path`]
+/// accepts (not a directory, nor a file the command reads).
 pub fn check_plot_path(png: &Path) -> Result<()> {
     let (flag, path) = ("--plot", png.to_path_buf());
     if png.extension().and_then(|e| e.to_str()) != Some("png") {
@@ -112,7 +113,7 @@ pub fn check_plot_path(png: &Path) -> Result<()> {
         let dir = dir.to_path_buf();
         return Err(WriteError::FlagNoDirectory { flag, path, dir });
     }
-    Ok(())
+    super::check_output_path(png)
 }
 
 /// Draw the rows of [`crate::response::tradeoff`] as a log-log PNG at
@@ -130,8 +131,12 @@ pub fn plot_tradeoff(png: &Path, name: &str, rows: &[TradeoffRow]) -> Result<()>
     let (t0, t1) = pts
         .iter()
         .fold((f64::MAX, f64::MIN), |(a, b), p| (a.min(p.1), b.max(p.1)));
-    write_atomic_path(png, ".png", |tmp| {
-        let root = BitMapBackend::new(tmp, (900, 600)).into_drawing_area();
+    // drawn into a buffer, then written as any output (a failed write is
+    // an I/O error naming the file, not a backend's)
+    let (w, h) = (900u32, 600u32);
+    let mut rgb = vec![0u8; w as usize * h as usize * 3];
+    {
+        let root = BitMapBackend::with_buffer(&mut rgb, (w, h)).into_drawing_area();
         root.fill(&WHITE)?;
         let mut chart = ChartBuilder::on(&root)
             .caption(format!("accuracy against time: {name}"), ("sans-serif", 22))
@@ -177,6 +182,7 @@ pub fn plot_tradeoff(png: &Path, name: &str, rows: &[TradeoffRow]) -> Result<()>
             .label_font(("sans-serif", 15))
             .draw()?;
         root.present()?;
-        Ok(())
-    })
+    }
+    let bytes = encode_png(&rgb, w, h)?;
+    write_atomic(png, |out| Ok(out.write_all(&bytes)?))
 }
