@@ -2211,3 +2211,278 @@ fn a_refusal_asked_for_json_is_json_on_stdout_too() {
         assert_eq!(stdout(&o), "", "{cmd}");
     }
 }
+
+/// A command line that does not parse, asked for JSON, is JSON on stdout
+/// too (exit 2, clap's message): a script never meets an empty stdout.
+#[test]
+fn a_usage_error_asked_for_json_is_json_on_stdout_too() {
+    let d = Dir::new("json-usage");
+    for args in [
+        vec!["respond", "p.json", "--site", "x", "--format", "json"],
+        vec!["push", "p.json", "--site", "x", "--format=json"],
+        vec![
+            "count",
+            "p.json",
+            "--tangential",
+            "bogus",
+            "--format",
+            "json",
+        ],
+        vec!["modes", "p.json", "--count", "0", "--format", "json"],
+        vec!["solve", "a.mtx", "--repeat", "0", "--format", "json"],
+    ] {
+        let o = d.run(&args);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {}", stderr(&o));
+        let v: Value = serde_json::from_str(stdout(&o).trim())
+            .unwrap_or_else(|e| panic!("{args:?}: stdout is no JSON ({e}): {:?}", stdout(&o)));
+        let msg = v["error"].as_str().unwrap();
+        assert!(msg.contains("invalid value"), "{args:?}: {msg}");
+        assert!(stderr(&o).contains(msg), "{args:?}: stderr lacks {msg:?}");
+    }
+    // without --format json stdout stays empty
+    let o = d.run(&["respond", "p.json", "--site", "x"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert_eq!(stdout(&o), "");
+}
+
+/// A sparse right-hand-side file whose header asks for a dense block
+/// beyond the limit is refused before it is allocated; duplicates that
+/// overflow are refused naming the entry and the file they are in;
+/// duplicates that do not are summed, and the report says so.
+#[test]
+fn solve_refuses_a_huge_rhs_block_and_overflowing_duplicates() {
+    let n = 40_000;
+    let mut a = format!("%%MatrixMarket matrix coordinate real general\n{n} {n} {n}\n");
+    for i in 1..=n {
+        a += &format!("{i} {i} 2\n");
+    }
+    let d = dir_with("solve-rhs", "a.mtx", &a);
+    d.write(
+        "wide.mtx",
+        &format!("%%MatrixMarket matrix coordinate real general\n{n} 4096 1\n1 1 1\n"),
+    );
+    refuse(
+        &d,
+        &["solve", "a.mtx", "--rhs", "wide.mtx", "-o", "out.json"],
+        &["wide.mtx", "4096 right-hand sides", "at most 134217728"],
+    );
+    d.write(
+        "dup.mtx",
+        "%%MatrixMarket matrix coordinate real general\n2 2 3\n1 1 4\n1 1 4\n2 2 1\n",
+    );
+    let o = accept(&d, &["solve", "dup.mtx", "--format", "json"], &[]);
+    let v: Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["duplicates_summed"], 1);
+    // A = diag(8, 1), b = A 1: the solution is 1 only if the duplicates
+    // were summed
+    assert!(v["error_vs_ones"].as_f64().unwrap() < 1e-14, "{v}");
+    let o = accept(&d, &["solve", "dup.mtx"], &[]);
+    assert!(
+        stdout(&o).contains("1 stored entry of A repeats"),
+        "{}",
+        stdout(&o)
+    );
+    d.write(
+        "inf.mtx",
+        "%%MatrixMarket matrix coordinate real general\n2 2 3\n2 1 1e308\n2 1 1e308\n2 2 1\n",
+    );
+    refuse(
+        &d,
+        &["solve", "inf.mtx"],
+        &["inf.mtx", "entry (2, 1) is inf", "duplicates"],
+    );
+    d.write(
+        "b.mtx",
+        "%%MatrixMarket matrix coordinate real general\n2 1 2\n2 1 -1e308\n2 1 -1e308\n",
+    );
+    refuse(
+        &d,
+        &["solve", "dup.mtx", "--rhs", "b.mtx"],
+        &["b.mtx", "entry (2, 1) of the right-hand side is -inf"],
+    );
+}
+
+/// An implicit tolerance below its floor is refused before any step (it
+/// made the adaptive step crawl for ever), from the flag and from a scene.
+#[test]
+fn an_implicit_tolerance_below_its_floor_is_refused() {
+    let d = dir_with(
+        "implicit-tol",
+        "s.toml",
+        "dynamics = \"viscous\"\nimplicit_tol = 1e-13\n",
+    );
+    refuse(
+        &d,
+        &["settle", "s.toml", "-q", "-o", "out.json"],
+        &["s.toml", "implicit_tol", "1e-13", "[1e-8, 0.1]"],
+    );
+    refuse(
+        &d,
+        &[
+            "settle",
+            "--n",
+            "10",
+            "--width",
+            "4",
+            "--dynamics",
+            "viscous",
+            "--implicit-tol",
+            "1e-20",
+            "-q",
+            "-o",
+            "out.json",
+        ],
+        &["implicit_tol", "1e-20"],
+    );
+}
+
+/// A scene file that sets nothing (a copy that failed) is refused, not
+/// read as the defaults; a pile file and its table directory under one
+/// name are refused before the settle, not after it.
+#[test]
+fn an_empty_scene_and_one_name_for_two_outputs_are_refused_before_settling() {
+    let d = dir_with("empty-scene", "e.toml", "");
+    d.write("c.toml", "# only a comment\n\n");
+    for f in ["e.toml", "c.toml"] {
+        refuse(
+            &d,
+            &["settle", f, "-q", "-o", "out.json"],
+            &[f, "sets nothing"],
+        );
+    }
+    // --max-time 0.01 would fail the settle: the clash is found first
+    refuse(
+        &d,
+        &[
+            "settle",
+            "--n",
+            "20",
+            "--width",
+            "6",
+            "--max-time",
+            "0.01",
+            "-q",
+            "-o",
+            "D",
+            "--csv",
+            "D",
+        ],
+        &["output D is written twice"],
+    );
+}
+
+/// A stored spring beyond the coordinate limit is a unit mistake: refused
+/// everywhere (it made the imbalance infinite, written as null in JSON).
+#[test]
+fn a_spring_beyond_the_coordinate_limit_is_refused() {
+    let mut v = frictional();
+    contacts_mut(&mut v)[0]["s"] = Value::from(1e300);
+    refused_everywhere(
+        "huge-spring",
+        &v,
+        &["contacts[0].s", "1e300", "at most 1e6"],
+    );
+}
+
+/// Data files: an atom type beyond the declared count, and a type label
+/// given to two types, are refused naming the lines (LAMMPS refuses
+/// both).
+#[test]
+fn data_file_types_beyond_the_header_and_ambiguous_labels_are_refused() {
+    let p = &piles().0;
+    let good = data_file(p, " # sphere", "");
+    let d = dir_with(
+        "data-types",
+        "t.data",
+        &good.replace("2 atom types", "1 atom types"),
+    );
+    let first_floor = 12 + p.mobile.len();
+    refuse(
+        &d,
+        &["info", "t.data", "--floor-type", "2"],
+        &[
+            "t.data",
+            &format!("line {first_floor}"),
+            "atom type 2 lies outside the 1..=1 atom types",
+            "line 4",
+        ],
+    );
+    d.write(
+        "l.data",
+        &good.replace(
+            "\nAtoms # sphere",
+            "\nAtom Type Labels\n\n1 wall\n2 wall\n\nAtoms # sphere",
+        ),
+    );
+    refuse(
+        &d,
+        &["info", "l.data", "--floor-type", "wall"],
+        &["l.data", "line 13", "\"wall\" is given twice"],
+    );
+}
+
+/// Dumps: a last frame cut after its header says so; y bounds that are
+/// not ylo < yhi are refused; atoms outside them are named in a note.
+#[test]
+fn dump_cut_frames_and_y_bounds_are_named() {
+    let p = &piles().0;
+    let good = dump_frame(p, 0, 0.0, "");
+    let d = dir_with(
+        "dump-y",
+        "cut.dump",
+        &(good.clone() + "ITEM: TIMESTEP\n100\n"),
+    );
+    refuse(
+        &d,
+        &["info", "cut.dump", "--floor-type", "2"],
+        &[
+            "cut.dump",
+            "frame 2 of 2",
+            "timestep 100",
+            "cut short",
+            "--frame",
+        ],
+    );
+    accept(
+        &d,
+        &["info", "cut.dump", "--floor-type", "2", "--frame", "1"],
+        &[],
+    );
+    d.write("inv.dump", &good.replace("\n-0.5 40\n", "\n40 -0.5\n"));
+    refuse(
+        &d,
+        &["info", "inv.dump", "--floor-type", "2"],
+        &["inv.dump", "line 7", "ylo < yhi"],
+    );
+    d.write("low.dump", &good.replace("\n-0.5 40\n", "\n-0.5 1\n"));
+    accept(
+        &d,
+        &["info", "low.dump", "--floor-type", "2"],
+        &["low.dump", "outside the box's y bounds (line 7)"],
+    );
+}
+
+/// CSV: an empty `fixed` cell is refused, not read as mobile.
+#[test]
+fn a_csv_with_an_empty_fixed_cell_is_refused() {
+    let d = dir_with(
+        "csv-fixed",
+        "p.csv",
+        "# width=3\nx,y,radius,fixed\n0.5,0,0.5,1\n1.5,0,0.5,\n2.5,0,0.5,1\n1.0,0.8,0.45,0\n",
+    );
+    refuse(
+        &d,
+        &["info", "p.csv"],
+        &["p.csv", "line 4", "column fixed is empty"],
+    );
+}
+
+/// `tradeoff --plot` over the pile it reads is refused before the table
+/// is computed, and a plot that cannot be written names the file.
+#[test]
+fn a_tradeoff_plot_over_its_input_is_refused_first() {
+    let d = dir_with("tradeoff-plot", "p.png", &text(&frictionless()));
+    let o = d.run(&["tradeoff", "p.png", "--no-md", "--plot", "p.png"]);
+    assert_error(&o, &["p.png", "reads"]);
+    assert_eq!(stdout(&o), "", "refused before the table");
+}
