@@ -727,3 +727,82 @@ fn a_report_of_a_partial_run_says_what_is_not_run_yet() {
         md.lines().take(6).collect::<Vec<_>>().join("\n")
     );
 }
+
+/// A records or costs line that is not a realization of the spec (a key
+/// edited by hand, an index moved, a line from another study) is refused
+/// by `report`, `merge` and `--resume`, naming the file and the key.
+#[test]
+fn records_that_are_not_the_specs_realizations_are_refused() {
+    let (d, bytes) = baseline();
+    let text = String::from_utf8(bytes.clone()).unwrap();
+    let first = text.lines().next().unwrap();
+    let r: serde_json::Value = serde_json::from_str(first).unwrap();
+    let key = r["key"].as_str().unwrap().to_string();
+    let edits: Vec<(&str, String, &str)> = vec![
+        (
+            "key",
+            first.replacen(&key, &key.replace("seed=", "seed=99"), 1),
+            "no realization of this key",
+        ),
+        (
+            "index",
+            first.replacen("\"index\":0", "\"index\":100000000000000", 1),
+            "its index is 100000000000000",
+        ),
+        (
+            "seed",
+            first.replacen(
+                &format!("\"seed\":{}", r["seed"]),
+                &format!("\"seed\":{}", r["seed"].as_u64().unwrap() + 7),
+                1,
+            ),
+            "differs from the spec's",
+        ),
+    ];
+    for (what, line, needle) in edits {
+        assert_ne!(line, first, "{what}: the edit changed nothing");
+        let dir = d.join(&format!("foreign-{what}"));
+        copy_results(&d.join("out"), &dir);
+        std::fs::write(dir.join("records.jsonl"), text.replacen(first, &line, 1)).unwrap();
+        let o = d.run(&["study", "report", dir.to_str().unwrap()]);
+        assert_error(&o, &["records.jsonl", "not a realization", needle]);
+        assert!(!dir.join("report").exists(), "{what}: a report was written");
+        let o = d.run(&[
+            "study",
+            "merge",
+            dir.to_str().unwrap(),
+            "--out",
+            &format!("merged-{what}"),
+        ]);
+        assert_error(&o, &["records.jsonl", "not a realization"]);
+        assert!(!d.join(&format!("merged-{what}")).exists(), "{what}");
+        let before = std::fs::read(dir.join("records.jsonl")).unwrap();
+        let o = d.run(&[
+            "study",
+            "tiny.toml",
+            "--out",
+            dir.to_str().unwrap(),
+            "--resume",
+            "--quiet",
+        ]);
+        assert_error(&o, &["records.jsonl", "not a realization"]);
+        assert_eq!(std::fs::read(dir.join("records.jsonl")).unwrap(), before);
+    }
+    // a costs line of a key the spec does not have
+    let dir = d.join("foreign-costs");
+    copy_results(&d.join("out"), &dir);
+    let costs = std::fs::read_to_string(dir.join("costs.jsonl")).unwrap();
+    let c0 = costs.lines().next().unwrap();
+    let c: serde_json::Value = serde_json::from_str(c0).unwrap();
+    let ck = c["key"].as_str().unwrap();
+    std::fs::write(
+        dir.join("costs.jsonl"),
+        costs.replacen(ck, "nowhere/x/kn=1/seed=1", 1),
+    )
+    .unwrap();
+    let o = d.run(&["study", "report", dir.to_str().unwrap()]);
+    assert_error(
+        &o,
+        &["costs.jsonl", "nowhere/x/kn=1/seed=1", "not a realization"],
+    );
+}

@@ -82,6 +82,20 @@ pub enum StudyError {
         /// The file that disagrees.
         second: PathBuf,
     },
+    /// A record (or cost line) whose key, index or recipe is not the
+    /// spec's: a records file edited by hand, or copied from another study.
+    #[error(
+        "{}: the record of {key} is not a realization of this study's spec: {why}",
+        path.display()
+    )]
+    Foreign {
+        /// The JSON-lines file.
+        path: PathBuf,
+        /// The record's key.
+        key: String,
+        /// What disagrees.
+        why: String,
+    },
     /// The results directory names a file.
     #[error("results directory {} is a file; choose another --out", .0.display())]
     ResultsIsFile(PathBuf),

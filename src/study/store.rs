@@ -251,22 +251,83 @@ pub fn load_records(dir: &Path) -> Result<Vec<Record>> {
 /// [`load_records`], and the torn last lines it dropped (one per records
 /// file at most).
 pub fn load_records_torn(dir: &Path) -> Result<(Vec<Record>, Vec<TornLine>)> {
+    let known = Known::of(&load_spec(dir)?);
     let mut by_key: BTreeMap<String, (Record, PathBuf)> = BTreeMap::new();
     let mut torn = Vec::new();
     for path in record_files(dir)? {
         let (records, t) = read_jsonl_torn::<Record>(&path)?;
         torn.extend(t);
-        insert_records(&mut by_key, records, &path)?;
+        insert_records(&mut by_key, records, &path, &known)?;
     }
     Ok((sorted(by_key), torn))
+}
+
+/// The realizations of a spec by key, to check records against.
+struct Known(std::collections::HashMap<String, super::Realization>);
+
+impl Known {
+    fn of(spec: &StudySpec) -> Known {
+        Known(
+            spec.realizations()
+                .into_iter()
+                .map(|r| (r.key.clone(), r))
+                .collect(),
+        )
+    }
+
+    /// `r` is the record of one of the spec's realizations: its key, index
+    /// and recipe (and the ensemble, procedure, k_n and seed it repeats)
+    /// are the spec's.
+    fn check(&self, r: &Record, path: &Path) -> Result<()> {
+        let foreign = |why: String| StudyError::Foreign {
+            path: path.to_path_buf(),
+            key: r.key.clone(),
+            why,
+        };
+        let Some(z) = self.0.get(&r.key) else {
+            return Err(foreign("the spec has no realization of this key".into()));
+        };
+        if r.index != z.index {
+            return Err(foreign(format!(
+                "its index is {}, the spec's {}",
+                r.index, z.index
+            )));
+        }
+        if r.scene != z.scene
+            || r.ensemble != z.ensemble
+            || r.procedure != z.scene.procedure()
+            || r.k_n != z.scene.k_n
+            || r.seed != z.scene.seed
+        {
+            return Err(foreign(
+                "its ensemble, procedure, k_n, seed or recipe differs from the spec's for this key"
+                    .into(),
+            ));
+        }
+        Ok(())
+    }
+
+    fn check_cost(&self, c: &CostRecord, path: &Path) -> Result<()> {
+        if self.0.contains_key(&c.key) {
+            Ok(())
+        } else {
+            Err(StudyError::Foreign {
+                path: path.to_path_buf(),
+                key: c.key.clone(),
+                why: "the spec has no realization of this key".into(),
+            })
+        }
+    }
 }
 
 fn insert_records(
     by_key: &mut BTreeMap<String, (Record, PathBuf)>,
     records: Vec<Record>,
     path: &Path,
+    known: &Known,
 ) -> Result<()> {
     for r in records {
+        known.check(&r, path)?;
         if let Some((old, old_path)) = by_key.get(&r.key) {
             if *old != r {
                 return Err(StudyError::Conflict {
@@ -290,10 +351,12 @@ fn sorted(by_key: BTreeMap<String, (Record, PathBuf)>) -> Vec<Record> {
 
 /// Cost records of every costs file in `dir` (last one per key wins).
 pub fn load_costs(dir: &Path) -> Result<Vec<CostRecord>> {
+    let known = Known::of(&load_spec(dir)?);
     let mut by_key = BTreeMap::new();
     for path in files_like(dir, "costs")? {
         let (costs, _) = read_jsonl::<CostRecord>(&path)?;
         for c in costs {
+            known.check_cost(&c, &path)?;
             by_key.insert(c.key.clone(), c);
         }
     }
@@ -515,6 +578,7 @@ pub fn merge(inputs: &[PathBuf], out: &Path) -> Result<MergeSummary> {
     let spec_path = inputs[0].join("spec.toml");
     let spec_text = crate::pile::read_text(&spec_path, crate::pile::MAX_SPEC_BYTES)
         .map_err(StudyError::io("reading", &spec_path))?;
+    let known = Known::of(&spec);
     let mut by_key = BTreeMap::new();
     let mut costs = BTreeMap::new();
     let mut torn = Vec::new();
@@ -529,12 +593,13 @@ pub fn merge(inputs: &[PathBuf], out: &Path) -> Result<MergeSummary> {
         for path in record_files(dir)? {
             let (records, t) = read_jsonl_torn::<Record>(&path)?;
             torn.extend(t);
-            insert_records(&mut by_key, records, &path)?;
+            insert_records(&mut by_key, records, &path, &known)?;
         }
         for path in files_like(dir, "costs")? {
             let (c, t) = read_jsonl_torn::<CostRecord>(&path)?;
             torn.extend(t);
             for c in c {
+                known.check_cost(&c, &path)?;
                 costs.insert(c.key.clone(), c);
             }
         }

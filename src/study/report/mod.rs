@@ -284,7 +284,8 @@ pub fn write_report_with(
     realizations(&mut md, &all, &series)?;
     let costs = match &opts.costs {
         Some(c) => c.clone(),
-        None => load_costs(results_dir).unwrap_or_default(),
+        // no costs file is no costs; a damaged one is an error
+        None => load_costs(results_dir)?,
     };
     cost(&mut md, &costs)?;
     set.file(&out_dir.join("report.md"), |w| {
