@@ -326,7 +326,7 @@ pub fn order(
 }
 
 /// The compressed graph of `a` and the nested-dissection order of its
-/// groups ([`metis_order`], postordered), before [`expand`].
+/// groups (METIS separators down to [`ND_LEAF`]-vertex leaves ordered by AMD, postordered), before [`expand`].
 pub fn nd_groups(
     a: SymbolicSparseColMatRef<'_, usize>,
 ) -> Result<(Compressed, Vec<usize>), OrderingError> {
