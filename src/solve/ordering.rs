@@ -326,7 +326,8 @@ pub fn order(
 }
 
 /// The compressed graph of `a` and the nested-dissection order of its
-/// groups (METIS separators down to [`ND_LEAF`]-vertex leaves ordered by AMD, postordered), before [`expand`].
+/// groups (METIS separators down to leaves of [`ND_LEAF`] vertices ordered
+/// by AMD, postordered), before [`expand`].
 pub fn nd_groups(
     a: SymbolicSparseColMatRef<'_, usize>,
 ) -> Result<(Compressed, Vec<usize>), OrderingError> {
