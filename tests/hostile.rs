@@ -2486,3 +2486,155 @@ fn a_tradeoff_plot_over_its_input_is_refused_first() {
     assert_error(&o, &["p.png", "reads"]);
     assert_eq!(stdout(&o), "", "refused before the table");
 }
+
+/// `push` says the linear regime holds only when the MD agrees with the
+/// linear solve, not merely when no contact opened: half a diameter of
+/// push on one disk on the floor keeps its two contacts and is off by
+/// about half.
+#[test]
+fn push_says_the_linear_regime_holds_only_when_md_agrees() {
+    let d = Dir::new("push-verdict");
+    accept(
+        &d,
+        &["settle", "--n", "1", "--width", "3", "-q", "-o", "one.json"],
+        &[],
+    );
+    let o = accept(
+        &d,
+        &["push", "one.json", "--site", "0", "--push", "0.5"],
+        &[],
+    );
+    let out = stdout(&o);
+    assert!(!out.contains("the linear regime holds"), "{out}");
+    assert!(out.contains("beyond the linear regime"), "{out}");
+    let o = accept(&d, &["push", "one.json", "--site", "0"], &[]);
+    assert!(
+        stdout(&o).contains("the linear regime holds"),
+        "{}",
+        stdout(&o)
+    );
+}
+
+/// A settle out of time whose kinetic energy is already below the stop
+/// threshold says the checks did not all fit, not that it is above.
+#[test]
+fn a_settle_out_of_time_below_its_threshold_says_why() {
+    let d = Dir::new("settle-why");
+    refuse(
+        &d,
+        &[
+            "settle",
+            "--n",
+            "10",
+            "--width",
+            "4",
+            "--finish",
+            "none",
+            "--max-time",
+            "2",
+            "--stop-ke",
+            "1",
+            "-q",
+            "-o",
+            "x.json",
+        ],
+        &[
+            "is below stop_ke = 1e0 now",
+            "consecutive checks",
+            "--max-time",
+        ],
+    );
+}
+
+/// An output directory the settle cannot write into is refused before the
+/// settle (a probe file), not after it; `--implicit-tol` on a scene of
+/// explicit steps is named as unused.
+#[test]
+fn settle_checks_its_output_can_be_written_before_settling() {
+    let d = Dir::new("settle-probe");
+    // /proc takes no new file; --max-time 0.01 would fail the settle itself
+    refuse(
+        &d,
+        &[
+            "settle",
+            "--n",
+            "20",
+            "--width",
+            "6",
+            "--max-time",
+            "0.01",
+            "-q",
+            "-o",
+            "/proc/isopile-pile.json",
+        ],
+        &["/proc/", "isopile-pile.json"],
+    );
+    accept(
+        &d,
+        &[
+            "settle",
+            "--n",
+            "10",
+            "--width",
+            "4",
+            "--implicit-tol",
+            "1e-3",
+            "-q",
+            "-o",
+            "p.json",
+        ],
+        &["--implicit-tol is not used"],
+    );
+}
+
+/// Study specs: a name too long for a pile file, a measurement listed
+/// twice, zeta on an ensemble with no frictional procedure; a model
+/// listed twice is named as the spec spells it; a results directory `-`
+/// is refused (it would be a directory named `-`).
+#[test]
+fn study_spec_names_measures_and_stdout_directories_are_checked() {
+    let d = Dir::new("study-spec-more");
+    let spec = |name: &str, procs: &str, measure: &str, responses: &str| {
+        format!(
+            "name = \"x\"\n[[ensemble]]\nname = \"{name}\"\nprocedures = [{procs}]\nk_n = [1e3]\n\
+             seeds = 1\nn = 10\nwidth = 4\nmeasure = [{measure}]\nresponses = [{responses}]\n"
+        )
+    };
+    let fl = "\"newtonian-random-frictionless\"";
+    let cases = [
+        (
+            spec(&"e".repeat(101), fl, "\"count\"", "\"native\""),
+            vec!["name", "at most 100 bytes"],
+        ),
+        (
+            spec("s", fl, "\"count\", \"count\"", "\"native\""),
+            vec!["measure", "count (listed twice)"],
+        ),
+        (
+            spec("s", fl, "\"zeta\"", "\"native\""),
+            vec!["measure", "zeta", "frictionless"],
+        ),
+        (
+            spec("s", fl, "\"d_y\"", "\"native\", \"native\""),
+            vec!["responses", "native (listed twice)"],
+        ),
+    ];
+    for (k, (text, needles)) in cases.iter().enumerate() {
+        let f = format!("s{k}.toml");
+        d.write(&f, text);
+        let mut all = vec![f.as_str()];
+        all.extend(needles.iter().copied());
+        refuse(&d, &["study", &f, "--out", "o", "--quiet"], &all);
+    }
+    d.write("ok.toml", &spec("s", fl, "\"count\"", "\"native\""));
+    refuse(
+        &d,
+        &["study", "ok.toml", "--out", "-", "--quiet"],
+        &["standard output"],
+    );
+    refuse(
+        &d,
+        &["study", "merge", "o", "--out", "-"],
+        &["standard output"],
+    );
+}

@@ -124,6 +124,17 @@ impl Args {
         if let Some(v) = self.integrator {
             scene.integrator = v;
         }
+        if self.implicit_tol.is_some()
+            && !scene
+                .integrator
+                .is_implicit(scene.dynamics, scene.friction, scene.k_n)
+        {
+            say!(
+                "note: --implicit-tol is not used: this scene takes explicit steps (implicit \
+                 steps are for viscous scenes, `--integrator implicit`, or `auto` when \
+                 frictionless with k_n >= 1e4)"
+            );
+        }
         if self.finish_from.is_some() && scene.finish == Finish::None {
             say!(
                 "note: --finish-from is not used: with --finish none the DEM alone settles the \

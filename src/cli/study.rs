@@ -88,6 +88,7 @@ pub fn run_cli(a: Args) -> Result<()> {
     let mut out = stdout();
     match a.command {
         Some(StudyCommand::Merge(m)) => {
+            refuse_stdout(&m.out)?;
             let s = merge(&m.dirs, &m.out)?;
             for t in &s.torn {
                 say!("warning: {t}");
@@ -137,6 +138,7 @@ fn run_study(a: RunArgs, out: &mut impl Write) -> Result<()> {
     if a.dry_run {
         return Ok(write_plan(out, &spec, a.shard, &dir)?);
     }
+    refuse_stdout(&dir)?;
     let jobs = a
         .jobs
         .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
@@ -183,4 +185,13 @@ fn run_study(a: RunArgs, out: &mut impl Write) -> Result<()> {
     out.flush()?;
     // failed realizations: their records are written, the run's status is 1
     Ok(summary.check()?)
+}
+
+/// A results directory named `-` (or `/dev/stdout`) is standard output,
+/// which cannot hold one: refused, rather than a directory named `-`.
+fn refuse_stdout(dir: &std::path::Path) -> Result<()> {
+    if isopile::report::names_stdout(dir) {
+        return Err(isopile::report::WriteError::StdoutDirectory.into());
+    }
+    Ok(())
 }

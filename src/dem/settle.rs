@@ -34,8 +34,8 @@ pub enum SettleError {
     /// `max_time` passed before the pile settled.
     #[error(
         "the pile did not settle within max_time = {max_time:?} (stopped at t = {time:.4} after \
-         {steps} steps): max kinetic energy {max_kinetic:e} is still above stop_ke = \
-         {stop_ke:e}; raise --max-time or --stop-ke"
+         {steps} steps): {}",
+        not_settled_why(*max_kinetic, *stop_ke)
     )]
     NotSettled {
         /// The guard.
@@ -103,6 +103,23 @@ pub enum SettleError {
         /// The step used.
         dt: Real,
     },
+}
+
+/// Why a settle that ran out of time did not stop: its kinetic energy, or
+/// (below the threshold at the end) the consecutive checks the stop rule
+/// asks for, which did not all fit before `max_time`.
+fn not_settled_why(max_kinetic: Real, stop_ke: Real) -> String {
+    if max_kinetic > stop_ke {
+        format!(
+            "max kinetic energy {max_kinetic:e} is still above stop_ke = {stop_ke:e}; raise \
+             --max-time or --stop-ke"
+        )
+    } else {
+        format!(
+            "max kinetic energy {max_kinetic:e} is below stop_ke = {stop_ke:e} now, but not yet \
+             for all the consecutive checks the stop rule asks for; raise --max-time"
+        )
+    }
 }
 
 /// A settled pile and what settling cost.

@@ -106,9 +106,13 @@ pub enum Mass {
 /// Which eigensolver (`isopile modes --solver`).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum)]
 pub enum EigenSolver {
-    /// Dense up to [`DENSE_MAX_DOFS`] dofs, Lanczos above.
+    /// Dense up to [`DENSE_MAX_DOFS`] dofs (and up to
+    /// [`DENSE_MANY_MODES_MAX_DOFS`] when a tenth of the modes or more are
+    /// asked for), Lanczos above.
     #[default]
-    #[value(help = "Dense up to 2500 dofs, shift-invert Lanczos above")]
+    #[value(
+        help = "Dense up to 2500 dofs (10000 for a tenth of the modes or more), shift-invert Lanczos above"
+    )]
     Auto,
     /// Dense self-adjoint eigendecomposition (all eigenpairs).
     Dense,
@@ -121,6 +125,12 @@ pub enum EigenSolver {
 /// get their density of states; the frictional ones (3600 dofs, about 15
 /// s dense, 0.1 s by Lanczos) go to Lanczos unless asked.
 pub const DENSE_MAX_DOFS: usize = 2500;
+
+/// [`EigenSolver::Auto`] is dense also up to this many dofs when at least a
+/// tenth of the modes are asked for, where shift-invert Lanczos, whose cost
+/// grows with the square of the count, is slower than the dense solver
+/// (frictional N = 1200, 3600 dofs, `--count 10000`: 155 s against 10 s).
+pub const DENSE_MANY_MODES_MAX_DOFS: usize = 10_000;
 
 /// [`Modes::scaling`] warns when the lowest non-zero $|\lambda|$ found is
 /// below this fraction of $\lambda_{scale} = \max_q K_{qq} / M_{qq}$: the
@@ -693,7 +703,11 @@ fn soft_modes_by(pile: &Pile, params: &ModesParams) -> Result<Modes, ModesError>
     let use_dense = match params.solver {
         EigenSolver::Dense => true,
         EigenSolver::Lanczos => false,
-        EigenSolver::Auto => n <= DENSE_MAX_DOFS,
+        // many modes of a mid-sized K: Lanczos's cost grows with the
+        // square of the count (3600 dofs, every mode: 155 s, dense 10 s)
+        EigenSolver::Auto => {
+            n <= DENSE_MAX_DOFS || (count.saturating_mul(10) >= n && n <= DENSE_MANY_MODES_MAX_DOFS)
+        }
     };
     let inv_sqrt_m: Vec<Real> = mass.iter().map(|m| 1.0 / m.sqrt()).collect();
     // (eigenvalue, unit vector y = M^{1/2} v) pairs, ascending

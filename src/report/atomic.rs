@@ -134,7 +134,27 @@ fn stream_of(p: &Path) -> Option<i32> {
 /// as an output: what [`write_atomic`] refuses (a directory, a missing
 /// directory, a socket, a file this process has read) is refused here.
 pub fn check_output_path(path: &Path) -> Result<()> {
-    resolve(path).map(|_| ())
+    if let Target::Regular(p) = resolve(path)? {
+        // a directory that cannot take the temporary file (permissions, a
+        // read-only file system, a name too long) fails now, not after the
+        // work: a probe is created and removed
+        let dir = p
+            .parent()
+            .filter(|d| !d.as_os_str().is_empty())
+            .unwrap_or(Path::new("."));
+        let name = p
+            .file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .ok_or_else(|| WriteError::NoFileName(path.to_path_buf()))?;
+        let probe = temp_name(dir, &name, "probe", "");
+        OpenOptions::new()
+            .write(true)
+            .create_new(true)
+            .open(&probe)
+            .map_err(|e| WriteError::path("creating a file beside", path, e))?;
+        let _ = std::fs::remove_file(&probe);
+    }
+    Ok(())
 }
 
 /// Resolve `path` to what it names, following symbolic links (at most 40,

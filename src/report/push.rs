@@ -8,6 +8,7 @@ use super::WriteError;
 type Result<T, E = WriteError> = std::result::Result<T, E>;
 
 use crate::dem::{Reference, StopReason};
+use crate::math::Real;
 use crate::pile::{Equilibrium, Pile};
 use crate::response::MdCheck;
 
@@ -72,6 +73,12 @@ pub fn push_json(w: &mut impl Write, r: &PushReport) -> Result<()> {
     writeln!(w, "{}", serde_json::to_string_pretty(&v)?)?;
     Ok(())
 }
+
+/// The largest relative error of d (and D_y) between the MD push and the
+/// linear solve for which `push` says the linear regime holds. A push of
+/// 1/k_n (the default) agrees to 1e-6 or better on the bundled piles; one
+/// of half a diameter on a single disk is off by 49 %.
+pub const LINEAR_AGREEMENT: Real = 1e-2;
 
 /// The table of `isopile push`.
 pub fn push_table(w: &mut impl Write, r: &PushReport) -> Result<()> {
@@ -164,10 +171,20 @@ pub fn push_table(w: &mut impl Write, r: &PushReport) -> Result<()> {
             md.relax_closed.len()
         )?;
     }
-    if changed == 0 && relaxed == 0 {
+    // NOTE: an unchanged network is not enough: a push that is large
+    // against the disks' own scale is nonlinear in the geometry alone
+    let agrees = rel_d.max(rel_dy) <= LINEAR_AGREEMENT;
+    if changed == 0 && relaxed == 0 && agrees {
         writeln!(
             w,
             "contacts      none opened or closed: the linear regime holds"
+        )?;
+    } else if changed == 0 && relaxed == 0 {
+        writeln!(
+            w,
+            "contacts      none opened or closed, but the MD and the linear d differ by more \
+             than {LINEAR_AGREEMENT:.0e}: the push is beyond the linear regime of the geometry \
+             (use a smaller --push)"
         )?;
     } else if changed == 0 {
         writeln!(w, "contacts      none opened or closed during the push")?;

@@ -29,6 +29,7 @@ pub fn settle_preflight(output: &Path, csv: Option<&Path>) -> Result<()> {
     if output.is_dir() {
         return Err(WriteError::IsDirectory(output.to_path_buf()));
     }
+    super::check_output_path(output)?;
     if let Some(dir) = csv {
         if dir.exists() && !dir.is_dir() {
             return Err(WriteError::FlagDirIsFile {

@@ -241,15 +241,31 @@ pub enum SpecError {
     },
 }
 
+/// A spec value as the spec file spells it (its serde name: `native`,
+/// `zeta`), for messages.
+fn spelt<T: Serialize>(v: &T) -> String {
+    match serde_json::to_value(v) {
+        Ok(serde_json::Value::String(s)) => s,
+        Ok(v) => v.to_string(),
+        Err(_) => "?".into(),
+    }
+}
+
 /// A name that can name a directory or a file: not empty or blank, not
-/// `.` or `..`, no path separator, no control character.
+/// `.` or `..`, no path separator, no control character, at most
+/// [`MAX_NAME_BYTES`] (a pile file's name holds the ensemble's name, its
+/// procedure, k_n and seed, and a file system allows 255 bytes).
 fn plain_name(s: &str) -> bool {
-    !s.trim().is_empty()
+    s.len() <= MAX_NAME_BYTES
+        && !s.trim().is_empty()
         && s != "."
         && s != ".."
         && !s.contains(['/', '\\'])
         && !s.chars().any(|c| c.is_control())
 }
+
+/// Longest study or ensemble name, bytes.
+pub const MAX_NAME_BYTES: usize = 100;
 
 /// Most realizations a study may have: a million (the paper's study has
 /// 3200). Checked before the realizations are enumerated.
@@ -321,8 +337,8 @@ impl StudySpec {
             return Err(study(
                 "name",
                 format!("{:?}", self.name),
-                "must be a plain, non-empty name without a path separator (it names the \
-                 results directory results/<name>)",
+                "must be a plain, non-empty name of at most 100 bytes without a path \
+                 separator (it names the results directory results/<name>)",
             ));
         }
         let mut names = BTreeSet::new();
@@ -338,8 +354,8 @@ impl StudySpec {
                 return Err(bad(
                     "name",
                     format!("{:?}", e.name),
-                    "must be a plain, non-empty name without a path separator or a control \
-                     character (it names realizations and files)",
+                    "must be a plain, non-empty name of at most 100 bytes without a path \
+                     separator or a control character (it names realizations and files)",
                 ));
             }
             if !names.insert(e.name.clone()) {
@@ -412,10 +428,32 @@ impl StudySpec {
                 if !seen_models.insert(*m) {
                     return Err(bad(
                         "responses",
-                        format!("{m:?} (listed twice)"),
+                        format!("{} (listed twice)", spelt(m)),
                         "must list each model once",
                     ));
                 }
+            }
+            let mut seen_measures = BTreeSet::new();
+            for m in &e.measure {
+                if !seen_measures.insert(*m) {
+                    return Err(bad(
+                        "measure",
+                        format!("{} (listed twice)", spelt(m)),
+                        "must list each measurement once",
+                    ));
+                }
+            }
+            // NOTE: zeta = |f_t| / f_n needs tangential forces: on an
+            // ensemble of frictionless procedures it would measure nothing
+            if e.measure.contains(&Measure::Zeta)
+                && procs.iter().all(|p| p.friction == Friction::Frictionless)
+            {
+                return Err(bad(
+                    "measure",
+                    "zeta".into(),
+                    "needs a frictional procedure (zeta = |f_t| / f_n), and every procedure of \
+                     this ensemble is frictionless",
+                ));
             }
             total = total.saturating_add(
                 (procs.len() as u64)
