@@ -2638,3 +2638,18 @@ fn study_spec_names_measures_and_stdout_directories_are_checked() {
         &["standard output"],
     );
 }
+
+/// An output directory that is a symbolic link to nothing is named as
+/// such (not "File exists"), and nothing is created at the link's target.
+#[test]
+fn an_output_directory_that_is_a_dangling_link_says_so() {
+    let d = Dir::new("dangling-dir");
+    d.write("p.json", &text(&frictionless()));
+    std::os::unix::fs::symlink(d.join("nowhere"), d.join("dang")).unwrap();
+    refuse(
+        &d,
+        &["export", "p.json", "--to", "mtx", "-o", "dang"],
+        &["dang", "symbolic link", "nowhere", "does not exist"],
+    );
+    assert!(!d.join("nowhere").exists());
+}

@@ -426,7 +426,7 @@ pub(crate) fn check_versioned(
         if fraction > opts.max_overlap {
             return Err(PileError::Geometry(format!(
                 "{} overlap by {:.6} sigma0, {:.1} % of the smaller radius, more than the \
-                 {} % accepted: not a pile of these disks (check the units of the radii and of \
+                 {:?} % accepted: not a pile of these disks (check the units of the radii and of \
                  the width, or raise --max-overlap up to {MAX_OVERLAP_FRACTION})",
                 name.pair(Body::Mobile(t.i), t.j),
                 t.geom.delta,

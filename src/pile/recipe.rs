@@ -281,7 +281,8 @@ impl Recipe {
                 format!(
                     "over dt = {dt:e} (at k_n = {:e}) asks for {steps:.1e} integration steps, more \
                      than the 1e11 isopile runs; lower max_time (a pile settles in 100 to 1000 \
-                     time units) or raise dt",
+                     time units), or raise dt where it can be set (a scene's `dt`, `--dt`; a \
+                     study takes the step of its k_n)",
                     self.k_n
                 ),
             );

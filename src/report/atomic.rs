@@ -346,6 +346,17 @@ impl OutputSet {
         let mut missing = Vec::new();
         let mut d = dir.to_path_buf();
         while !d.as_os_str().is_empty() && !d.exists() {
+            // a link to nothing: `exists` follows it, `create_dir` does not
+            if let Ok(to) = std::fs::read_link(&d) {
+                return Err(WriteError::path(
+                    "creating output directory",
+                    &d,
+                    std::io::Error::other(format!(
+                        "it is a symbolic link to {}, which does not exist",
+                        to.display()
+                    )),
+                ));
+            }
             missing.push(d.clone());
             match d.parent() {
                 Some(p) => d = p.to_path_buf(),

@@ -110,7 +110,12 @@ pub fn push_table(w: &mut impl Write, r: &PushReport) -> Result<()> {
         p.push,
         p.push * pile.law.k_n,
         p.ramp_shape.as_str(),
-        p.ramp,
+        // short however small (1e-300, not 300 digits)
+        if (1e-3..1e6).contains(&p.ramp) {
+            format!("{}", p.ramp)
+        } else {
+            format!("{:e}", p.ramp)
+        },
         p.stop_ke,
     )?;
     writeln!(

@@ -271,8 +271,10 @@ impl CholSymbolic {
 /// 1.1 s against 1.5 s on a quiet benchmark machine, and on a loaded one
 /// the numeric factorization of that matrix took 1.8 s less on average
 /// over six pairs (from 4.4 s less to 1.1 s more; set
-/// `ISOPILE_NO_POPULATE` to compare). Contents are kept; only for 64 MiB
-/// and more; where the call is not there, nothing changes.
+/// `ISOPILE_NO_POPULATE` to compare), while on a quiet one three pairs
+/// gave 14.7 s against 13.9 s without (within the noise). Contents are
+/// kept; only for 64 MiB and more; where the call is not there, nothing
+/// changes.
 pub fn populate<T>(v: &mut [T]) {
     let bytes = std::mem::size_of_val(v);
     #[cfg(target_os = "linux")]
