@@ -2653,3 +2653,62 @@ fn an_output_directory_that_is_a_dangling_link_says_so() {
     );
     assert!(!d.join("nowhere").exists());
 }
+
+/// Flags the kind of output does not read are named as unused: `draw
+/// --site/--mode/--scale` where the picture has no push, mode or arrows,
+/// `export --to csv` with a site or model flags.
+#[test]
+fn flags_a_picture_or_an_export_does_not_read_are_named() {
+    let d = Dir::new("unused-flags");
+    d.write("p.json", &text(&frictionless()));
+    let o = accept(
+        &d,
+        &[
+            "draw", "p.json", "--what", "forces", "--site", "2", "--mode", "1", "-o", "f.svg",
+        ],
+        &["note: --site, --mode not used by --what forces"],
+    );
+    assert!(o.status.success());
+    let o = d.run(&[
+        "draw",
+        "p.json",
+        "--what",
+        "response",
+        "--scale",
+        "continuous",
+        "-o",
+        "r.svg",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(!stderr(&o).contains("not used"), "{}", stderr(&o));
+    accept(
+        &d,
+        &[
+            "draw",
+            "p.json",
+            "--what",
+            "rattlers",
+            "--scale",
+            "continuous",
+            "-o",
+            "a.svg",
+        ],
+        &["--scale not used by --what rattlers"],
+    );
+    accept(
+        &d,
+        &[
+            "export",
+            "p.json",
+            "--to",
+            "csv",
+            "--prestress",
+            "off",
+            "-o",
+            "e",
+        ],
+        &["not used by --to csv"],
+    );
+    let o = d.run(&["export", "p.json", "--to", "csv", "-o", "e2"]);
+    assert!(!stderr(&o).contains("not used"), "{}", stderr(&o));
+}

@@ -89,6 +89,12 @@ pub struct ModelArgs {
 }
 
 impl ModelArgs {
+    /// Whether both flags are at their defaults (as the pile was made, with
+    /// prestress).
+    pub fn is_default(&self) -> bool {
+        self.tangential == Tangential::Auto && self.prestress == Prestress::On
+    }
+
     /// The library's stiffness parameters for these flags.
     pub fn stiffness(&self) -> StiffnessParams {
         StiffnessParams {

@@ -26,17 +26,18 @@ pub struct Args {
     /// Push site of `--what response` (and of a mode's push overlap):
     /// `center` (the centre floor disk, or for a response the nearest one a
     /// mobile disk carrying load touches, not only rattlers) or a floor
-    /// disk index.
-    #[arg(long, default_value = "center", value_parser = parse_site)]
-    site: Site,
-    /// The soft mode of `--what mode`, from 0 (the lowest; as `isopile modes` numbers them).
-    #[arg(long, default_value_t = 0, value_parser = clap::value_parser!(u32).range(0..=MAX_MODE as i64))]
-    mode: u32,
+    /// disk index [default: center].
+    #[arg(long, value_parser = parse_site)]
+    site: Option<Site>,
+    /// The soft mode of `--what mode`, from 0 (the lowest; as `isopile modes`
+    /// numbers them) [default: 0].
+    #[arg(long, value_parser = clap::value_parser!(u32).range(0..=MAX_MODE as i64))]
+    mode: Option<u32>,
     #[command(flatten)]
     model: ModelArgs,
-    /// Colours of the response arrows.
-    #[arg(long, value_enum, default_value = "classes")]
-    scale: Scale,
+    /// Colours of the response arrows [default: classes].
+    #[arg(long, value_enum)]
+    scale: Option<Scale>,
     /// Output picture, .png or .svg [default: PILE-WHAT.png in the current directory].
     #[arg(short = 'o', long)]
     output: Option<PathBuf>,
@@ -54,16 +55,37 @@ pub fn run(args: Args) -> Result<()> {
     let loaded = load_pile_with(&path, &args.import).context("loading the pile")?;
     warn_if_not_static(&path, &loaded);
     let what = args.what;
+    // a flag the kind drawn does not read is named, not silently dropped
+    let unused: Vec<&str> = [
+        (
+            args.site.is_some(),
+            "--site",
+            matches!(what, What::Response | What::Mode),
+        ),
+        (args.mode.is_some(), "--mode", what == What::Mode),
+        (args.scale.is_some(), "--scale", what == What::Response),
+    ]
+    .into_iter()
+    .filter(|&(given, _, used)| given && !used)
+    .map(|(_, flag, _)| flag)
+    .collect();
+    if !unused.is_empty() {
+        say!(
+            "note: {} not used by --what {}",
+            unused.join(", "),
+            what.as_str()
+        );
+    }
     let out = args
         .output
         .clone()
         .unwrap_or_else(|| default_output(&path, what));
     let params = DrawParams {
         what,
-        site: args.site,
-        mode: args.mode as usize,
+        site: args.site.unwrap_or(Site::Center),
+        mode: args.mode.unwrap_or(0) as usize,
         stiffness: args.model.stiffness(),
-        scale: args.scale,
+        scale: args.scale.unwrap_or_default(),
         width_px: args.width_px,
         label: path.display().to_string(),
     };

@@ -37,9 +37,10 @@ pub struct Args {
     /// Output directory.
     #[arg(short = 'o', long, default_value = "export")]
     out: PathBuf,
-    /// Push site for the right-hand side (mtx) and the response (vtk).
-    #[arg(long, default_value = "center", value_parser = parse_site)]
-    site: Site,
+    /// Push site for the right-hand side (mtx) and the response (vtk)
+    /// [default: center].
+    #[arg(long, value_parser = parse_site)]
+    site: Option<Site>,
     #[command(flatten)]
     model: ModelArgs,
     #[command(flatten)]
@@ -55,9 +56,15 @@ pub fn run(args: Args) -> Result<()> {
         warn_if_not_static(&path, &loaded);
     }
     let stiffness = args.model.stiffness();
+    if args.to == To::Csv && (args.site.is_some() || !args.model.is_default()) {
+        say!(
+            "note: --site and the model flags (--tangential, --prestress) are not used by --to \
+             csv, which writes the pile's disks and stored contacts"
+        );
+    }
     let site = one_site(
         pile,
-        args.site,
+        args.site.unwrap_or(Site::Center),
         &path,
         "--site all is not available for export: name one site",
     )?;
