@@ -758,6 +758,14 @@ fn records_that_are_not_the_specs_realizations_are_refused() {
             ),
             "differs from the spec's",
         ),
+        (
+            "z",
+            {
+                let z = r["count"]["z"].to_string();
+                first.replacen(&format!("\"z\":{z}"), "\"z\":99.0", 1)
+            },
+            "its count does not hold together (z = 99",
+        ),
     ];
     for (what, line, needle) in edits {
         assert_ne!(line, first, "{what}: the edit changed nothing");

@@ -304,6 +304,29 @@ impl Known {
                     .into(),
             ));
         }
+        if let Some(c) = &r.count {
+            // the count's numbers are tied to each other: an edited one
+            // shows (z from the contacts, the Maxwell-Calladine count)
+            use crate::math::Real;
+            let n = c.n.max(1) as Real;
+            let close = |a: Real, b: Real| (a - b).abs() <= 1e-9 * b.abs().max(1.0);
+            let z_contacts = (2 * c.n_mm + c.n_mf) as Real / n;
+            let z_prime = 2.0 * (c.n_mm + c.n_mf) as Real / n;
+            if c.n != z.scene.n
+                || !close(c.z, z_contacts)
+                || !close(c.z_prime, z_prime)
+                || c.rank > c.n_dof.min(c.n_con)
+                || c.floppy_modes != c.n_dof - c.rank
+                || c.self_stress_states != c.n_con - c.rank
+            {
+                return Err(foreign(format!(
+                    "its count does not hold together (z = {} against (2 N_mm + N_mf) / N = \
+                     {z_contacts}, \
+                     or N, z', the rank, N_f or N_s edited)",
+                    c.z
+                )));
+            }
+        }
         Ok(())
     }
 
