@@ -2712,3 +2712,16 @@ fn flags_a_picture_or_an_export_does_not_read_are_named() {
     let o = d.run(&["export", "p.json", "--to", "csv", "-o", "e2"]);
     assert!(!stderr(&o).contains("not used"), "{}", stderr(&o));
 }
+
+/// A message cut for length keeps its end, where the reason is: an output
+/// name of 3000 bytes is refused as too long, and the message says so.
+#[test]
+fn a_long_message_keeps_its_reason() {
+    let d = Dir::new("long-message");
+    let name = format!("{}.json", "d".repeat(3000));
+    refuse(
+        &d,
+        &["settle", "--n", "5", "--width", "4", "-q", "-o", &name],
+        &["more bytes", "File name too long"],
+    );
+}

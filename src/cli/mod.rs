@@ -154,18 +154,29 @@ fn error_message(e: &anyhow::Error) -> String {
 /// The longest message of one cause printed whole, in bytes.
 const MAX_CAUSE_BYTES: usize = 2000;
 
-/// `msg`, cut at [`MAX_CAUSE_BYTES`] (at a character boundary) with the
-/// number of bytes left out: an error that echoes a value from a file (an
-/// unknown name, a bad number) stays readable however long the value is.
+/// `msg`, its middle cut out when it is longer than [`MAX_CAUSE_BYTES`]
+/// (at character boundaries), with the number of bytes left out: an error
+/// that echoes a value from a file (an unknown name, a bad number, a path
+/// of thousands of bytes) stays readable however long the value is, and
+/// keeps its end, where the reason usually is.
 fn capped(msg: &str) -> String {
     if msg.len() <= MAX_CAUSE_BYTES {
         return msg.to_string();
     }
-    let mut cut = MAX_CAUSE_BYTES;
-    while !msg.is_char_boundary(cut) {
-        cut -= 1;
+    let mut head = MAX_CAUSE_BYTES * 3 / 4;
+    while !msg.is_char_boundary(head) {
+        head -= 1;
     }
-    format!("{}... ({} more bytes)", &msg[..cut], msg.len() - cut)
+    let mut tail = msg.len() - MAX_CAUSE_BYTES / 4;
+    while !msg.is_char_boundary(tail) {
+        tail += 1;
+    }
+    format!(
+        "{} ... ({} more bytes) ... {}",
+        &msg[..head],
+        tail - head,
+        &msg[tail..]
+    )
 }
 
 /// Print clap's help, version or usage error; the exit code clap gives it
