@@ -241,6 +241,12 @@ pub enum SpecError {
     },
 }
 
+/// The first value of `list` that an earlier one repeats.
+fn twice<T: Ord>(list: &[T]) -> Option<&T> {
+    let mut seen = BTreeSet::new();
+    list.iter().find(|v| !seen.insert(*v))
+}
+
 /// A spec value as the spec file spells it (its serde name: `native`,
 /// `zeta`), for messages.
 fn spelt<T: Serialize>(v: &T) -> String {
@@ -423,25 +429,19 @@ impl StudySpec {
                     ));
                 }
             }
-            let mut seen_models = BTreeSet::new();
-            for m in &e.responses {
-                if !seen_models.insert(*m) {
-                    return Err(bad(
-                        "responses",
-                        format!("{} (listed twice)", spelt(m)),
-                        "must list each model once",
-                    ));
-                }
+            if let Some(m) = twice(&e.responses) {
+                return Err(bad(
+                    "responses",
+                    format!("{} (listed twice)", spelt(m)),
+                    "must list each model once",
+                ));
             }
-            let mut seen_measures = BTreeSet::new();
-            for m in &e.measure {
-                if !seen_measures.insert(*m) {
-                    return Err(bad(
-                        "measure",
-                        format!("{} (listed twice)", spelt(m)),
-                        "must list each measurement once",
-                    ));
-                }
+            if let Some(m) = twice(&e.measure) {
+                return Err(bad(
+                    "measure",
+                    format!("{} (listed twice)", spelt(m)),
+                    "must list each measurement once",
+                ));
             }
             // NOTE: zeta = |f_t| / f_n needs tangential forces: on an
             // ensemble of frictionless procedures it would measure nothing
